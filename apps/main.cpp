@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// `smplcap`: command-line entry point. Errors from the library are printed as one line and give
+// exit status 1 (2 for bad command-line usage); no stack trace, no half-written files.
+#include <iostream>
+
+#include "commands.h"
+#include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
+#include "smplcap/core/log.h"
+#include "smplcap/core/version.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"smplcap: markerless motion capture from RGB video (SMPL pose and shape)"};
+  app.set_version_flag("--version", smplcap::version());
+  app.require_subcommand(1);
+  smplcap::cli::GlobalOptions global;
+  app.add_option("--threads", global.threads, "libtorch threads (0 = all cores)");
+  app.add_flag("-q,--quiet", global.quiet, "only warnings and errors");
+  app.parse_complete_callback([&]() {
+    smplcap::set_num_threads(global.threads);
+    if (global.quiet) smplcap::set_log_level(smplcap::LogLevel::Warning);
+  });
+  smplcap::cli::register_body_commands(app, global);
+#ifdef SMPLCAP_HAS_NETS
+  smplcap::cli::register_nets_commands(app, global);
+#endif
+#ifdef SMPLCAP_HAS_DATA
+  smplcap::cli::register_data_commands(app, global);
+#endif
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const smplcap::Error& e) {
+    std::cerr << "smplcap: error: " << e.what() << std::endl;
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "smplcap: internal error: " << e.what() << std::endl;
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,12 @@
+# SPDX-License-Identifier: BSD-3-Clause
+find_package(benchmark REQUIRED)
+file(GLOB _bench_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src IN LISTS _bench_src)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE smplcap::smplcap benchmark::benchmark)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  if(SMPLCAP_USE_PCH)
+    target_precompile_headers(${name} PRIVATE ${PROJECT_SOURCE_DIR}/libsmplcap/src/pch.h)
+  endif()
+endforeach()

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
+# smplcap developer entry point (see README.md):
+#   ./dev.sh demo    install what is missing, build (Release), run the main job on the embedded default
+#   ./dev.sh test    install what is missing, build, run every test (GoogleTest via ctest, and pytest)
+#   ./dev.sh deps | build | bench
+set -euo pipefail
+cd "$(dirname "$0")"
+BUILD_DIR=${SMPLCAP_BUILD_DIR:-build}
+JOBS=${JOBS:-$(nproc)}
+
+PACKAGES=(
+  build-essential cmake pkg-config ccache
+  libtorch-dev pybind11-dev libopencv-dev libeigen3-dev libhdf5-dev libgtest-dev libbenchmark-dev
+  libmatio-dev libzip-dev zipcmp zipmerge ziptool nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libopenblas0-pthread
+  python3-dev python3-torch python3-torchvision python3-numpy python3-h5py python3-scipy python3-pytest
+)
+
+deps() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then return 0; fi
+  echo "dev.sh: installing ${missing[*]}"
+  local sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+build() {
+  # ccache and precompiled headers: these options let ccache reuse PCH-using objects.
+  export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake --build "$BUILD_DIR" -j "$JOBS"
+}
+
+demo() {
+  local out=${1:-demo_out}
+  "$BUILD_DIR/bin/smplcap" body-demo --out "$out"
+}
+
+run_tests() {
+  ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" --timeout 1800
+}
+
+case "${1:-}" in
+  deps) deps ;;
+  build) deps && build ;;
+  demo) deps && build && demo "${2:-demo_out}" ;;
+  test) deps && build && run_tests ;;
+  bench) deps && build && "$BUILD_DIR/bin/bench_body" --benchmark_counters_tabular=true &&
+         PYTHONPATH="$BUILD_DIR/python" /usr/bin/python3 bench/bench_body_baseline.py ;;
+  *) echo "usage: ./dev.sh demo|test|deps|build|bench" >&2; exit 2 ;;
+esac

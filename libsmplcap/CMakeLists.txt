@@ -1,0 +1,60 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# One library, one folder per module (see docs/architecture.md). Sources are globbed per module so a
+# new file in src/<module>/ joins the build without editing this list.
+# SMPLCAP_MODULES lets a developer build a subset while other modules are being written.
+set(SMPLCAP_MODULES core geometry body camera io nets losses data render CACHE STRING "Modules to build")
+set(SMPLCAP_SOURCES)
+foreach(mod IN LISTS SMPLCAP_MODULES)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${mod}/*.cpp)
+  list(APPEND SMPLCAP_SOURCES ${_src})
+endforeach()
+
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/core/version.h.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/smplcap/core/version_config.h @ONLY)
+
+option(SMPLCAP_SHARED "Build libsmplcap as a shared library" ON)
+if(SMPLCAP_SHARED)
+  add_library(smplcap SHARED ${SMPLCAP_SOURCES})
+else()
+  add_library(smplcap STATIC ${SMPLCAP_SOURCES})
+endif()
+add_library(smplcap::smplcap ALIAS smplcap)
+target_compile_features(smplcap PUBLIC cxx_std_17)
+target_include_directories(smplcap
+  PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# Torch is public: the API takes and returns at::Tensor.
+target_link_libraries(smplcap
+  PUBLIC torch
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs Eigen3::Eigen hdf5::hdf5
+          nlohmann_json::nlohmann_json yaml-cpp libzip::zip PkgConfig::MATIO Threads::Threads)
+target_compile_options(smplcap PRIVATE -Wall -Wextra -Wno-unused-parameter)
+set_target_properties(smplcap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+                                         EXPORT_NAME smplcap)
+if(SMPLCAP_USE_PCH)
+  target_precompile_headers(smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/pch.h)
+endif()
+
+if(SMPLCAP_INSTALL)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS smplcap EXPORT smplcapTargets
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+          INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY include/smplcap DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/generated/smplcap DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT smplcapTargets NAMESPACE smplcap:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smplcap)
+  configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/smplcapConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/smplcapConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smplcap)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/smplcapConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/smplcapConfig.cmake
+                ${CMAKE_CURRENT_BINARY_DIR}/smplcapConfigVersion.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/smplcap)
+endif()

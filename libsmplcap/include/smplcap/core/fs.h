@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// File helpers shared by every writer: outputs are written atomically (to a temporary file in the
+/// same folder, then renamed), so a crash or an error never leaves a half-written file behind.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace smplcap {
+
+/// Calls `write(tmp_path)` and renames tmp_path onto `path` when it returns; on exception the
+/// temporary file is removed and the exception re-thrown. Creates missing parent folders.
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write);
+
+/// Writes `bytes` to `path` atomically.
+void write_file_atomically(const std::string& path, const std::string& bytes);
+
+/// Reads a whole file; IoError naming the path when it cannot.
+std::string read_file(const std::string& path);
+
+/// Lower-cased extension with the dot (".pkl"), or "" when none.
+std::string file_extension(const std::string& path);
+
+/// Sets libtorch's intra-op thread count; n <= 0 means all cores. libtorch on Debian defaults to 1.
+void set_num_threads(int n);
+/// Threads libtorch currently uses for intra-op work.
+int num_threads();
+
+}  // namespace smplcap

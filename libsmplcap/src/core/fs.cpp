@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "smplcap/core/fs.h"
+
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "smplcap/core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace smplcap {
+
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write) {
+  static std::atomic<unsigned> counter{0};
+  fs::path target(path);
+  std::error_code ec;
+  if (target.has_parent_path()) {
+    fs::create_directories(target.parent_path(), ec);
+    SMPLCAP_CHECK(!ec, IoError, path, ": cannot create the folder ", target.parent_path().string(),
+                  ": ", ec.message());
+  }
+  // Same folder as the target so the rename is atomic (same filesystem).
+  std::string tmp = str(path, ".tmp.", ::getpid(), ".", counter++);
+  try {
+    write(tmp);
+  } catch (...) {
+    fs::remove(tmp, ec);
+    throw;
+  }
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    std::error_code ec2;
+    fs::remove(tmp, ec2);
+    throw IoError(str(path, ": cannot move the finished file into place: ", ec.message()));
+  }
+}
+
+void write_file_atomically(const std::string& path, const std::string& bytes) {
+  write_atomically(path, [&](const std::string& tmp) {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    SMPLCAP_CHECK(out.good(), IoError, path, ": cannot open for writing: ", std::strerror(errno));
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    SMPLCAP_CHECK(out.good(), IoError, path, ": write failed (disk full?)");
+  });
+}
+
+std::string read_file(const std::string& path) {
+  std::error_code ec;
+  SMPLCAP_CHECK(fs::exists(path, ec), IoError, path, ": no such file");
+  SMPLCAP_CHECK(!fs::is_directory(path, ec), IoError, path, ": is a folder, expected a file");
+  std::ifstream in(path, std::ios::binary);
+  SMPLCAP_CHECK(in.good(), IoError, path, ": cannot open for reading: ", std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  SMPLCAP_CHECK(!in.bad(), IoError, path, ": read failed");
+  return ss.str();
+}
+
+std::string file_extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+void set_num_threads(int n) {
+  if (n <= 0) n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  at::set_num_threads(n);
+}
+
+int num_threads() { return at::get_num_threads(); }
+
+}  // namespace smplcap

@@ -1,0 +1,56 @@
+# SPDX-License-Identifier: BSD-3-Clause
+# The extension is built against Debian's /usr/bin/python3 and python3-torch (the same build as
+# libtorch-dev), so torch tensors cross the boundary without copies.
+set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python with python3-torch")
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+find_library(TORCH_PYTHON_LIBRARY torch_python PATHS "${TORCH_INSTALL_PREFIX}/lib" REQUIRED)
+
+# bind_<module>.cpp joins when <module> is built (SMPLCAP_MODULES); module.cpp sees SMPLCAP_HAS_<MODULE>.
+file(GLOB _bind_all CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+set(_bind_src)
+set(_bind_defs)
+foreach(f IN LISTS _bind_all)
+  get_filename_component(_n ${f} NAME_WE)
+  if(_n MATCHES "^bind_(.+)$")
+    set(_mod ${CMAKE_MATCH_1})
+    if(NOT _mod IN_LIST SMPLCAP_MODULES AND NOT _mod STREQUAL "geometry")
+      continue()
+    endif()
+    string(TOUPPER ${_mod} _MOD)
+    list(APPEND _bind_defs SMPLCAP_HAS_${_MOD})
+  endif()
+  list(APPEND _bind_src ${f})
+endforeach()
+pybind11_add_module(_smplcap MODULE ${_bind_src})
+target_compile_definitions(_smplcap PRIVATE ${_bind_defs})
+target_link_libraries(_smplcap PRIVATE smplcap::smplcap ${TORCH_PYTHON_LIBRARY})
+target_include_directories(_smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+if(SMPLCAP_USE_PCH)
+  target_precompile_headers(_smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/bind_pch.h)
+endif()
+
+# The importable package in the build tree: build/python/smplcap/{__init__.py, ..., _smplcap*.so}
+set(_pkg_out ${PROJECT_BINARY_DIR}/python/smplcap)
+set_target_properties(_smplcap PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${_pkg_out}
+                                          BUILD_RPATH "$<TARGET_FILE_DIR:smplcap>")
+file(GLOB_RECURSE _py_src CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/smplcap
+     ${CMAKE_CURRENT_SOURCE_DIR}/smplcap/*.py)
+set(_py_out)
+foreach(f IN LISTS _py_src)
+  add_custom_command(OUTPUT ${_pkg_out}/${f}
+    COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/smplcap/${f} ${_pkg_out}/${f}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/smplcap/${f})
+  list(APPEND _py_out ${_pkg_out}/${f})
+endforeach()
+add_custom_target(smplcap_python_files ALL DEPENDS ${_py_out})
+add_dependencies(_smplcap smplcap_python_files)
+
+if(SMPLCAP_INSTALL)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c
+    "import sysconfig; print(sysconfig.get_path('platlib', vars={'platbase': '', 'base': ''}).lstrip('/'))"
+    OUTPUT_VARIABLE _py_rel OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(SMPLCAP_PYTHON_INSTALL_DIR "${_py_rel}" CACHE STRING "Where `import smplcap` is installed")
+  install(TARGETS _smplcap LIBRARY DESTINATION ${SMPLCAP_PYTHON_INSTALL_DIR}/smplcap)
+  install(DIRECTORY smplcap/ DESTINATION ${SMPLCAP_PYTHON_INSTALL_DIR}/smplcap FILES_MATCHING PATTERN "*.py")
+endif()

@@ -1,0 +1,28 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// One bind_<module>() per binding file (as Open3D does), called in a fixed order from module.cpp.
+#pragma once
+
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <torch/csrc/autograd/python_variable.h>
+#include <torch/csrc/utils/pybind.h>
+
+namespace py = pybind11;
+
+namespace smplcap::python {
+
+void bind_core(py::module_& m);
+void bind_geometry(py::module_& m);
+void bind_io(py::module_& m);
+void bind_body(py::module_& m);
+void bind_camera(py::module_& m);
+void bind_nets(py::module_& m);
+void bind_losses(py::module_& m);
+void bind_data(py::module_& m);
+
+/// Accepts a torch tensor or anything numpy can turn into an array (lists, numpy arrays) and
+/// returns a tensor; None → undefined tensor. `name` appears in the error message.
+at::Tensor to_tensor(const py::handle& obj, const char* name);
+
+}  // namespace smplcap::python

@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// smplcap.SMPL with smplx's names: body = smplcap.SMPL(path); out = body(betas=..., body_pose=...).
+#include <torch/torch.h>
+
+#include "bind.h"
+#include "smplcap/body/joint_sets.h"
+#include "smplcap/body/model_data.h"
+#include "smplcap/body/smpl.h"
+#include "smplcap/body/synthetic.h"
+#include "smplcap/core/error.h"
+
+namespace smplcap::python {
+namespace {
+
+c10::ScalarType parse_dtype(const py::object& o) {
+  std::string s = py::str(o);
+  if (s == "torch.float32" || s == "float32" || s == "float" || s == "torch.float") return c10::kFloat;
+  if (s == "torch.float64" || s == "float64" || s == "double" || s == "torch.double") return c10::kDouble;
+  throw ConfigError(smplcap::str("dtype must be torch.float32 or torch.float64, got ", s));
+}
+
+c10::Device parse_device(const py::object& o) { return c10::Device(std::string(py::str(o))); }
+
+body::SMPLInput make_input(const py::object& betas, const py::object& body_pose, const py::object& global_orient,
+                           const py::object& transl, const py::object& pose) {
+  body::SMPLInput in;
+  in.betas = to_tensor(betas, "betas");
+  in.body_pose = to_tensor(body_pose, "body_pose");
+  in.global_orient = to_tensor(global_orient, "global_orient");
+  in.transl = to_tensor(transl, "transl");
+  in.pose = to_tensor(pose, "pose");
+  return in;
+}
+
+}  // namespace
+
+void bind_body(py::module_& m) {
+  py::class_<body::SMPLOutput>(m, "SMPLOutput", "Outputs of SMPL.forward; fields not computed are None.")
+      .def_readonly("vertices", &body::SMPLOutput::vertices, "[B, N, 3] posed mesh")
+      .def_readonly("joints", &body::SMPLOutput::joints, "[B, 24, 3] posed SMPL joints")
+      .def_readonly("keypoints", &body::SMPLOutput::keypoints, "[B, 19, 3] LSP-14 + 5 face keypoints")
+      .def_readonly("transforms", &body::SMPLOutput::transforms, "[B, 24, 4, 4] global joint transforms")
+      .def_readonly("rot_mats", &body::SMPLOutput::rot_mats, "[B, 24, 3, 3] local joint rotations")
+      .def_readonly("full_pose", &body::SMPLOutput::full_pose, "[B, 24, 3, 3] (same as rot_mats)")
+      .def_readonly("betas", &body::SMPLOutput::betas, "[B, S] betas used (zero-padded)")
+      .def("__repr__", [](const body::SMPLOutput& o) {
+        return smplcap::str("SMPLOutput(vertices=", o.vertices.defined() ? smplcap::str(o.vertices.sizes()) : "None",
+                   ", joints=", o.joints.sizes(), ", keypoints=",
+                   o.keypoints.defined() ? smplcap::str(o.keypoints.sizes()) : "None", ")");
+      });
+
+  py::class_<body::SMPL>(m, "SMPL", R"doc(The SMPL body model (smplx's lbs computation).
+
+    body = smplcap.SMPL("SMPL_NEUTRAL.pkl")          # .pkl, .npz or .h5
+    out = body(betas=b, body_pose=p, global_orient=g, transl=t)
+    out.vertices  # [B, N, 3]; out.joints [B, 24, 3]; out.keypoints [B, 19, 3]
+
+Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are zeros.
+)doc")
+      .def(py::init([](const std::string& path, int64_t num_betas, py::object dtype, py::object device) {
+             return body::SMPL(path, num_betas, parse_dtype(dtype), parse_device(device));
+           }),
+           py::arg("model_path"), py::arg("num_betas") = 10, py::arg("dtype") = "float32",
+           py::arg("device") = "cpu", "Loads a model file; num_betas <= 0 keeps all shape directions.")
+      .def(
+          "forward",
+          [](const body::SMPL& b, py::object betas, py::object body_pose, py::object global_orient,
+             py::object transl, py::object pose, bool return_verts, bool return_keypoints) {
+            auto in = make_input(betas, body_pose, global_orient, transl, pose);
+            body::SMPLOutputOptions what;
+            what.vertices = return_verts;
+            what.keypoints = return_keypoints;
+            py::gil_scoped_release nogil;
+            return b.forward(in, what);
+          },
+          py::arg("betas") = py::none(), py::arg("body_pose") = py::none(), py::arg("global_orient") = py::none(),
+          py::arg("transl") = py::none(), py::arg("pose") = py::none(), py::arg("return_verts") = true,
+          py::arg("return_keypoints") = true,
+          "betas [B,S'<=S], body_pose [B,69]/[B,23,3]/[B,23,3,3], global_orient [B,3]/[B,1,3,3], transl [B,3]; "
+          "or pose [B,72]/[B,24,3]/[B,24,3,3] instead of body_pose+global_orient.")
+      .def(
+          "__call__",
+          [](const body::SMPL& b, py::object betas, py::object body_pose, py::object global_orient,
+             py::object transl, py::object pose, bool return_verts, bool return_keypoints) {
+            auto in = make_input(betas, body_pose, global_orient, transl, pose);
+            body::SMPLOutputOptions what;
+            what.vertices = return_verts;
+            what.keypoints = return_keypoints;
+            py::gil_scoped_release nogil;
+            return b.forward(in, what);
+          },
+          py::arg("betas") = py::none(), py::arg("body_pose") = py::none(), py::arg("global_orient") = py::none(),
+          py::arg("transl") = py::none(), py::arg("pose") = py::none(), py::arg("return_verts") = true,
+          py::arg("return_keypoints") = true)
+      .def(
+          "forward_joints",
+          [](const body::SMPL& b, py::object betas, py::object body_pose, py::object global_orient,
+             py::object transl, py::object pose) {
+            auto in = make_input(betas, body_pose, global_orient, transl, pose);
+            py::gil_scoped_release nogil;
+            return b.forward_joints(in);
+          },
+          py::arg("betas") = py::none(), py::arg("body_pose") = py::none(), py::arg("global_orient") = py::none(),
+          py::arg("transl") = py::none(), py::arg("pose") = py::none(),
+          "Joints-only path: joints, keypoints and transforms without skinning the whole mesh.")
+      .def(
+          "height", [](const body::SMPL& b, py::object betas) { return b.height(to_tensor(betas, "betas")); },
+          py::arg("betas"), "f_h(beta): rest-pose vertical extent of the shaped template, metres. [B,S'] -> [B]")
+      .def(
+          "to",
+          [](const body::SMPL& b, py::object device, py::object dtype) {
+            return b.to(device.is_none() ? b.device() : parse_device(device),
+                        dtype.is_none() ? b.dtype() : parse_dtype(dtype));
+          },
+          py::arg("device") = py::none(), py::arg("dtype") = py::none())
+      .def_property_readonly("faces", &body::SMPL::faces, "[F, 3] int64 triangle indices")
+      .def_property_readonly("parents", &body::SMPL::parents, "kinematic tree parents (root -1)")
+      .def_property_readonly("num_vertices", &body::SMPL::num_vertices)
+      .def_property_readonly("num_joints", &body::SMPL::num_joints)
+      .def_property_readonly("num_betas", &body::SMPL::num_betas)
+      .def_property_readonly("v_template", &body::SMPL::v_template)
+      .def_property_readonly("shapedirs", &body::SMPL::shapedirs)
+      .def_property_readonly("posedirs", &body::SMPL::posedirs, "[9(J-1), 3N] (smplx layout)")
+      .def_property_readonly("J_regressor", &body::SMPL::J_regressor)
+      .def_property_readonly("lbs_weights", &body::SMPL::lbs_weights)
+      .def_property_readonly("keypoint_regressor", &body::SMPL::keypoint_regressor)
+      .def_property_readonly("dtype", [](const body::SMPL& b) {
+        return py::module_::import("torch").attr(b.dtype() == c10::kDouble ? "float64" : "float32");
+      })
+      .def_property_readonly("device", [](const body::SMPL& b) { return b.device().str(); })
+      .def_property_readonly("source", &body::SMPL::source)
+      .def("__repr__", [](const body::SMPL& b) {
+        return smplcap::str("SMPL(source='", b.source(), "', vertices=", b.num_vertices(), ", joints=", b.num_joints(),
+                   ", betas=", b.num_betas(), ")");
+      });
+
+  m.def("convert_model", &body::convert_model, py::arg("src"), py::arg("dst"),
+        "Converts a model file between .pkl, .npz and .h5 (format by extension).");
+  m.def(
+      "make_synthetic_model",
+      [](const std::string& path, int64_t num_betas, uint64_t seed) {
+        body::SyntheticModelOptions o;
+        o.num_betas = num_betas;
+        o.seed = seed;
+        body::save_model_data(body::make_synthetic_model(o), path);
+        return path;
+      },
+      py::arg("path"), py::arg("num_betas") = 10, py::arg("seed") = 0,
+      "Writes the deterministic synthetic SMPL-format model (not SMPL; for tests and demos) to `path` "
+      "(.h5, .npz or .pkl with the official structure).");
+  m.def("smpl_joint_names", &body::smpl_joint_names);
+  m.def("keypoint_names", &body::keypoint_names);
+  m.def("smpl_parents", &body::smpl_parents);
+}
+
+}  // namespace smplcap::python

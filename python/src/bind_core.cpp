@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <torch/torch.h>
+
+#include <torch/csrc/autograd/python_variable.h>
+
+#include "bind.h"
+#include "smplcap/core/fs.h"
+#include "smplcap/core/log.h"
+#include "smplcap/core/version.h"
+
+namespace smplcap::python {
+
+at::Tensor to_tensor(const py::handle& obj, const char* name) {
+  if (obj.is_none()) return at::Tensor();
+  if (THPVariable_Check(obj.ptr())) return THPVariable_Unpack(obj.ptr());
+  try {
+    py::object torch = py::module_::import("torch");
+    py::object np = py::module_::import("numpy");
+    py::object arr = np.attr("asarray")(obj);
+    py::object t = torch.attr("from_numpy")(np.attr("ascontiguousarray")(arr));
+    return THPVariable_Unpack(t.ptr());
+  } catch (py::error_already_set& e) {
+    throw ConfigError(str(name, ": expected a torch tensor or an array-like of numbers, got ",
+                          std::string(py::str(obj.get_type().attr("__name__")))));
+  }
+}
+
+void bind_core(py::module_& m) {
+  m.def("version", &smplcap::version, "The library version string.");
+  m.def("set_num_threads", &smplcap::set_num_threads, py::arg("n") = 0,
+        "Sets libtorch's intra-op thread count (n <= 0: all cores). Debian's libtorch defaults to 1.");
+  m.def("num_threads", &smplcap::num_threads, "libtorch's current intra-op thread count.");
+
+  py::enum_<LogLevel>(m, "LogLevel")
+      .value("debug", LogLevel::Debug)
+      .value("info", LogLevel::Info)
+      .value("warning", LogLevel::Warning)
+      .value("error", LogLevel::Error)
+      .value("off", LogLevel::Off);
+  m.def("set_log_level", &smplcap::set_log_level, py::arg("level"));
+  m.def(
+      "set_log_sink",
+      [](py::object fn) {
+        if (fn.is_none()) {
+          smplcap::set_log_sink(nullptr);
+          return;
+        }
+        // Keep a reference; call back under the GIL (log may be called from C++ worker threads).
+        auto holder = std::make_shared<py::object>(fn);
+        smplcap::set_log_sink([holder](LogLevel level, const std::string& msg) {
+          py::gil_scoped_acquire gil;
+          try {
+            (*holder)(level, msg);
+          } catch (py::error_already_set&) {
+          }
+        });
+      },
+      py::arg("sink"),
+      "Routes library log messages to `sink(level, message)`; None restores stderr.");
+}
+
+}  // namespace smplcap::python

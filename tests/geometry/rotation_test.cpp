@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "smplcap/camera/projection.h"
+#include "smplcap/geometry/procrustes.h"
+#include "smplcap/geometry/rotation.h"
+
+using namespace smplcap;
+
+namespace {
+double max_abs(const at::Tensor& a, const at::Tensor& b) { return (a - b).abs().max().item<double>(); }
+}  // namespace
+
+TEST(Rodrigues, ClosedFormRotations) {
+  // 90° about z maps x to y.
+  auto R = geometry::batch_rodrigues(torch::tensor({0.0, 0.0, M_PI / 2}, torch::kDouble));
+  auto expect = torch::tensor({{0.0, -1.0, 0.0}, {1.0, 0.0, 0.0}, {0.0, 0.0, 1.0}}, torch::kDouble);
+  EXPECT_LT(max_abs(R, expect), 1e-12);
+  // Random rotations are orthonormal with det +1 and rotate about their own axis.
+  auto w = torch::randn({100, 3}, torch::kDouble) * 2;
+  auto Rs = geometry::batch_rodrigues(w);
+  EXPECT_LT(max_abs(torch::matmul(Rs, Rs.transpose(1, 2)), torch::eye(3, torch::kDouble).expand({100, 3, 3})), 1e-12);
+  EXPECT_LT(max_abs(torch::det(Rs), torch::ones({100}, torch::kDouble)), 1e-12);
+  EXPECT_LT(max_abs(torch::matmul(Rs, w.unsqueeze(-1)).squeeze(-1), w), 1e-12);
+  // Against the unit-axis formula of SPEC.md §1.
+  auto th = w.norm(2, 1, true).unsqueeze(-1);
+  auto K = geometry::skew(w / w.norm(2, 1, true));
+  auto ref = torch::eye(3, torch::kDouble) + th.sin() * K + (1 - th.cos()) * torch::matmul(K, K);
+  EXPECT_LT(max_abs(Rs, ref), 1e-12);
+}
+
+TEST(Rodrigues, StableAndDifferentiableAtZero) {
+  auto w = torch::zeros({1, 3}, torch::kDouble).set_requires_grad(true);
+  auto R = geometry::batch_rodrigues(w);
+  EXPECT_LT(max_abs(R[0], torch::eye(3, torch::kDouble)), 1e-15);
+  // dR/dω_x at 0 is the generator skew(e_x): check d R[2][1] / dω_x = 1.
+  auto g = torch::autograd::grad({R[0][2][1]}, {w})[0];
+  EXPECT_NEAR(g[0][0].item<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(g[0][1].item<double>(), 0.0, 1e-12);
+  // Tiny angles in float32 stay orthonormal and finite.
+  auto small = geometry::batch_rodrigues(torch::full({4, 3}, 1e-6f));
+  EXPECT_TRUE(torch::isfinite(small).all().item<bool>());
+}
+
+TEST(AxisAngle, InvertsRodriguesIncludingZeroAndPi) {
+  auto w = torch::randn({200, 3}, torch::kDouble);
+  w = w / w.norm(2, 1, true) * torch::rand({200, 1}, torch::kDouble) * (M_PI - 1e-3);
+  auto extra = torch::tensor({{0.0, 0.0, 0.0}, {1e-9, 0.0, 0.0}, {M_PI - 1e-7, 0.0, 0.0}, {0.0, 0.0, M_PI - 1e-6}},
+                             torch::kDouble);
+  w = torch::cat({w, extra});
+  auto back = geometry::rotation_matrix_to_axis_angle(geometry::batch_rodrigues(w));
+  EXPECT_LT(max_abs(geometry::batch_rodrigues(back), geometry::batch_rodrigues(w)), 1e-9);
+  EXPECT_LT(max_abs(back.narrow(0, 0, 200), w.narrow(0, 0, 200)), 1e-9);
+}
+
+TEST(Procrustes, RecoversAKnownSimilarity) {
+  auto X = torch::randn({3, 20, 3}, torch::kDouble);
+  auto R = geometry::batch_rodrigues(torch::randn({3, 3}, torch::kDouble));
+  auto s = torch::tensor({0.5, 2.0, 1.3}, torch::kDouble);
+  auto t = torch::randn({3, 3}, torch::kDouble);
+  auto Y = s.view({3, 1, 1}) * torch::matmul(X, R.transpose(1, 2)) + t.unsqueeze(1);
+  auto res = geometry::procrustes_align(X, Y);
+  EXPECT_LT(max_abs(res.aligned, Y), 1e-10);
+  EXPECT_LT(max_abs(res.scale, s), 1e-10);
+  EXPECT_LT(max_abs(res.rotation, R), 1e-10);
+  EXPECT_LT(max_abs(res.translation, t), 1e-10);
+}
+
+TEST(Procrustes, ExcludesReflections) {
+  auto X = torch::randn({1, 30, 3}, torch::kDouble);
+  auto mirror = X.clone();
+  mirror.select(2, 0).mul_(-1);
+  auto res = geometry::procrustes_align(X, mirror);
+  EXPECT_NEAR(torch::det(res.rotation[0]).item<double>(), 1.0, 1e-10);
+}
+
+TEST(WeakPerspective, BothFormsMatchTheirClosedForms) {
+  auto X = torch::randn({2, 5, 3}, torch::kDouble);
+  auto cam = torch::tensor({{2.0, 0.1, -0.3}, {0.5, 1.0, 2.0}}, torch::kDouble);
+  auto p = camera::weak_perspective_project(X, cam);
+  auto h = camera::weak_perspective_project(X, cam, camera::WeakPerspective::Hmr);
+  for (int b = 0; b < 2; ++b) {
+    auto s = cam[b][0];
+    auto t = cam[b].narrow(0, 1, 2);
+    EXPECT_LT(max_abs(p[b], s * X[b].narrow(1, 0, 2) + t), 1e-14);
+    EXPECT_LT(max_abs(h[b], s * (X[b].narrow(1, 0, 2) + t)), 1e-14);
+  }
+}
