@@ -1,0 +1,137 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// The HMR-style generator G (SPEC.md §3, paper Figure 3): encoder E (ResNet) → Z [B, F] →
+/// decoder f_d (3-iteration regressor) → Θ [B, 85], plus single-image inference (SPEC.md §5).
+///
+/// The encode/decode split is what the video refinement (Section 2.2) needs: it encodes every
+/// frame once and then optimises Z through decode() with all weights frozen.
+///
+/// Example:
+/// \code
+///   smplcap::nets::Hmr hmr(smplcap::nets::HmrOptions().encoder_weights("resnet50.pth"));
+///   hmr->eval();
+///   auto z = hmr->encode(images);         // [B, 2048]; images as a torchvision ResNet takes them
+///   auto theta = hmr->decode(z).theta;    // [B, 85]
+///   smplcap::body::SMPL smpl("SMPL_NEUTRAL.pkl");
+///   auto res = hmr->predict({image}, smpl, smplcap::nets::PersonHint::from_box(x0, y0, x1, y1));
+/// \endcode
+/// `Hmr` is a `ModuleHolder` (a shared pointer): copying it shares the weights.
+#pragma once
+
+#include <torch/nn/cloneable.h>
+#include <torch/nn/pimpl.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "smplcap/body/smpl.h"
+#include "smplcap/camera/projection.h"
+#include "smplcap/nets/regressor.h"
+#include "smplcap/nets/resnet.h"
+#include "smplcap/nets/theta.h"
+
+namespace smplcap::nets {
+
+struct HmrOptions {
+  /// ResNet depth of the encoder: 18, 34 or 50.
+  TORCH_ARG(int64_t, depth) = 50;
+  /// Network input size (square crop), 224 as in the paper.
+  TORCH_ARG(int64_t, input_size) = 224;
+  /// Regressor iterations (3 in the paper).
+  TORCH_ARG(int64_t, iterations) = 3;
+  /// Mean parameters file (see load_mean_theta); empty = the documented default.
+  TORCH_ARG(std::string, mean_params) = "";
+  /// A torchvision ResNet state dict (`.pth`, or `.npz` / `.pt` written by import-weights) to
+  /// initialise the encoder with; empty = random (torchvision's initialisation).
+  TORCH_ARG(std::string, encoder_weights) = "";
+  /// In eval mode without autograd, run the encoder's batch-norm-folded channels-last copy.
+  TORCH_ARG(bool, fused_inference) = true;
+  /// Camera form used by predict() (SPEC.md §2 decision).
+  TORCH_ARG(camera::WeakPerspective, projection) = camera::WeakPerspective::Paper;
+};
+
+/// Where the person is in an image, for predict(): a box, or 2D keypoints whose bounding box is
+/// used (SPEC.md §5).
+struct PersonHint {
+  /// [4] = x0, y0, x1, y1 in image pixels; or undefined.
+  at::Tensor box;
+  /// [J, 2] or [J, 3] (x, y[, confidence]) in image pixels; points with confidence ≤ 0 or at
+  /// (0, 0) are ignored.
+  at::Tensor keypoints;
+  static PersonHint from_box(double x0, double y0, double x1, double y1);
+  static PersonHint from_keypoints(const at::Tensor& keypoints);
+};
+
+/// Crop settings of predict() (SPEC.md §5 preprocessing).
+struct CropOptions {
+  TORCH_ARG(double, target_diagonal) = 150.0;  ///< the box diagonal is scaled to this many pixels
+  TORCH_ARG(int64_t, crop_size) = 224;         ///< square crop, centred on the box centre
+};
+
+/// Everything predict() returns, batched over the images.
+struct Prediction {
+  at::Tensor theta;           ///< [B, 85]
+  at::Tensor cam;             ///< [B, 3] = s, tx, ty (normalised crop coordinates)
+  at::Tensor pose;            ///< [B, 72] axis-angle, global orientation first
+  at::Tensor betas;           ///< [B, 10]
+  at::Tensor joints;          ///< [B, 24, 3] SMPL joints (undefined without a body model)
+  at::Tensor keypoints3d;     ///< [B, 19, 3] LSP-14 + 5 face
+  at::Tensor keypoints_crop;  ///< [B, 19, 2] projected, normalised crop coordinates in [−1, 1]
+  at::Tensor keypoints2d;     ///< [B, 19, 2] projected, original image pixels
+  at::Tensor vertices;        ///< [B, N, 3] when requested
+  at::Tensor crops;           ///< [B, 3, S, S] the network input (ImageNet-normalised)
+  at::Tensor crop_center;     ///< [B, 2] box centre in image pixels
+  at::Tensor crop_scale;      ///< [B] image → crop scale factor
+};
+
+class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
+ public:
+  explicit HmrImpl(const HmrOptions& options = {});
+  void reset() override;
+
+  /// images [B, 3, S, S] float RGB, ImageNet-normalised → Z [B, F] (F = 2048 for ResNet-50).
+  /// In eval mode with autograd off (NoGradGuard / InferenceMode) and fused_inference, runs the
+  /// batch-norm-folded copy of the encoder (rebuilt automatically when the weights change).
+  at::Tensor encode(const at::Tensor& images);
+  /// Z [B, F] → Θ after the regressor's iterations (and each iteration's Θ); `init` [B, 85]
+  /// optionally replaces the mean as the starting point.
+  RegressorOutput decode(const at::Tensor& z, const at::Tensor& init = {});
+  /// decode(encode(images)).theta: [B, 3, S, S] → [B, 85].
+  at::Tensor forward(const at::Tensor& images);
+
+  /// Single-image inference (SPEC.md §5). `images`: each either uint8 [H, W, 3] in BGR order (an
+  /// OpenCV image; see nets/opencv.h) or float [3, H, W] RGB in [0, 1]. One hint per image.
+  /// Runs in eval mode without autograd; the module's train/eval state is restored after.
+  Prediction predict(const std::vector<at::Tensor>& images, const std::vector<PersonHint>& hints,
+                     const body::SMPL* smpl = nullptr, bool vertices = false,
+                     const CropOptions& crop = {});
+
+  /// Builds the network input for one image: returns the crop [3, S, S] (ImageNet-normalised),
+  /// and sets `center` [2] and `scale` (image → crop).
+  at::Tensor crop_image(const at::Tensor& image, const PersonHint& hint, at::Tensor& center, double& scale,
+                        const CropOptions& crop = {}) const;
+
+  /// Loads a torchvision state dict into the encoder (see nets/weights.h).
+  void load_encoder_weights(const std::string& path);
+
+  /// Creates an Hmr from a checkpoint written by save_checkpoint() (nets/checkpoint.h).
+  static std::shared_ptr<HmrImpl> load(const std::string& checkpoint_path);
+
+  HmrOptions options;
+  ResNet encoder{nullptr};
+  Regressor regressor{nullptr};
+
+ private:
+  int64_t weights_key() const;
+  FusedResNet fused_;
+  int64_t fused_key_ = -1;
+};
+TORCH_MODULE(Hmr);
+
+/// ImageNet normalisation constants (RGB) used by torchvision.
+constexpr float kImagenetMean[3] = {0.485f, 0.456f, 0.406f};
+constexpr float kImagenetStd[3] = {0.229f, 0.224f, 0.225f};
+
+}  // namespace smplcap::nets

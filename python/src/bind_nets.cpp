@@ -1,0 +1,243 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Python bindings of smplcap::nets: the generator (Hmr), the discriminators, Θ helpers, state dicts
+// and checkpoints. Modules are held by shared_ptr (as the C++ ModuleHolder does): parameters are the
+// very tensors the C++ side uses, so torch.optim and autograd work on them from Python.
+#include <torch/torch.h>
+
+#include <optional>
+
+#include <torch/csrc/autograd/python_variable.h>
+
+#include "bind.h"
+#include "smplcap/body/smpl.h"
+#include "smplcap/core/error.h"
+#include "smplcap/nets/checkpoint.h"
+#include "smplcap/nets/discriminator.h"
+#include "smplcap/nets/hmr.h"
+#include "smplcap/nets/theta.h"
+#include "smplcap/nets/weights.h"
+
+namespace smplcap::python {
+
+namespace {
+using namespace smplcap::nets;
+
+int64_t depth_from_backbone(const std::string& name) {
+  if (name == "resnet18") return 18;
+  if (name == "resnet34") return 34;
+  if (name == "resnet50") return 50;
+  throw ConfigError(str("backbone must be 'resnet18', 'resnet34' or 'resnet50', got '", name, "'"));
+}
+
+template <typename M>
+void bind_module_common(py::class_<M, std::shared_ptr<M>>& c) {
+  c.def("parameters", [](M& m) { return m.parameters(); }, "All parameters (the live tensors), for torch.optim.")
+      .def("named_parameters",
+           [](M& m) {
+             std::map<std::string, at::Tensor> d;
+             for (const auto& p : m.named_parameters()) d[p.key()] = p.value();
+             return d;
+           },
+           "Parameters by dotted name.")
+      .def("state_dict", [](M& m) { return module_state_dict(m); },
+           "Parameters and buffers by dotted name (torchvision-style names).")
+      .def("load_state_dict",
+           [](M& m, const StateDict& d, bool strict) { return load_state_dict(m, d, strict, {}, "state dict"); },
+           py::arg("state_dict"), py::arg("strict") = true,
+           "Copies tensors in by name; FormatError on missing/unexpected keys (strict) or wrong shapes.")
+      .def("train", [](M& m, bool mode) -> M& { m.train(mode); return m; }, py::arg("mode") = true,
+           py::return_value_policy::reference_internal)
+      .def("eval", [](M& m) -> M& { m.eval(); return m; }, py::return_value_policy::reference_internal)
+      .def_property_readonly("training", [](const M& m) { return m.is_training(); })
+      .def("requires_grad_",
+           [](M& m, bool flag) -> M& {
+             for (auto& p : m.parameters()) p.requires_grad_(flag);
+             return m;
+           },
+           py::arg("requires_grad") = true, py::return_value_policy::reference_internal)
+      .def("zero_grad", [](M& m) { m.zero_grad(); });
+}
+
+py::dict prediction_to_dict(const Prediction& p) {
+  py::dict d;
+  auto put = [&](const char* k, const at::Tensor& t) { d[k] = t.defined() ? py::cast(t) : py::none(); };
+  put("theta", p.theta);
+  put("cam", p.cam);
+  put("pose", p.pose);
+  put("betas", p.betas);
+  put("joints", p.joints);
+  put("keypoints3d", p.keypoints3d);
+  put("keypoints_crop", p.keypoints_crop);
+  put("keypoints2d", p.keypoints2d);
+  put("vertices", p.vertices);
+  put("crops", p.crops);
+  put("crop_center", p.crop_center);
+  put("crop_scale", p.crop_scale);
+  return d;
+}
+
+std::vector<at::Tensor> as_tensor_list(const py::object& obj, const char* name) {
+  std::vector<at::Tensor> out;
+  if (obj.is_none()) return out;
+  if (THPVariable_Check(obj.ptr())) {
+    auto t = THPVariable_Unpack(obj.ptr());
+    if (t.dim() == 4 || (t.dim() == 2 && std::string(name) == "boxes") || (t.dim() == 3 && std::string(name) == "keypoints")) {
+      for (int64_t i = 0; i < t.size(0); ++i) out.push_back(t[i]);
+      return out;
+    }
+    out.push_back(t);
+    return out;
+  }
+  if (py::isinstance<py::list>(obj) || py::isinstance<py::tuple>(obj)) {
+    for (auto h : obj) out.push_back(to_tensor(h, name));
+    return out;
+  }
+  auto t = to_tensor(obj, name);
+  if (t.dim() == 4 || (t.dim() == 2 && std::string(name) == "boxes") || (t.dim() == 3 && std::string(name) == "keypoints")) {
+    for (int64_t i = 0; i < t.size(0); ++i) out.push_back(t[i]);
+  } else {
+    out.push_back(t);
+  }
+  return out;
+}
+}  // namespace
+
+void bind_nets(py::module_& m) {
+  m.attr("THETA_DIM") = kThetaDim;
+  m.def("theta_cam", &theta_cam, py::arg("theta"), "Θ [B, 85] → camera [B, 3] = s, tx, ty (a view).");
+  m.def("theta_pose", &theta_pose, py::arg("theta"), "Θ [B, 85] → pose [B, 72] (a view).");
+  m.def("theta_global_orient", &theta_global_orient, py::arg("theta"), "Θ [B, 85] → [B, 3] (a view).");
+  m.def("theta_body_pose", &theta_body_pose, py::arg("theta"), "Θ [B, 85] → [B, 69] (a view).");
+  m.def("theta_betas", &theta_betas, py::arg("theta"), "Θ [B, 85] → betas [B, 10] (a view).");
+  m.def("make_theta", &make_theta, py::arg("cam"), py::arg("pose"), py::arg("betas"),
+        "cam [B, 3], pose [B, 72], betas [B, 10] → Θ [B, 85].");
+  m.def("rot6d_to_rotmat", &rot6d_to_rotmat, py::arg("x"), "SPIN's 6D rotations [..., 6] → [..., 3, 3].");
+  m.def("load_mean_theta", &load_mean_theta, py::arg("path") = "",
+        "Mean Θ [85] from SPIN's smpl_mean_params.npz or HMR's neutral_smpl_mean_params.h5; '' = the default.");
+  m.def("read_state_dict", &read_state_dict, py::arg("path"),
+        "Reads a state dict (torch.save .pth zip, .npz, or a torch archive) without running pickle code.");
+  m.def("save_state_dict", &save_state_dict, py::arg("path"), py::arg("state_dict"), "Writes .npz or a torch archive.");
+
+  py::class_<HmrImpl, std::shared_ptr<HmrImpl>> hmr(m, "Hmr", R"doc(The HMR-style generator: ResNet encoder → 3-iteration regressor.
+
+Hmr(backbone="resnet50", encoder_weights=None, mean_params=None, input_size=224, iterations=3)
+  encoder_weights: a torchvision state dict file (.pth as torch.save writes it, or .npz).
+  mean_params: SPIN's smpl_mean_params.npz or HMR's .h5; None = s=0.9, global rotation π about x.
+encode(x): x [B,3,H,W] float RGB normalised with the ImageNet mean/std → Z [B, 2048].
+decode(z) → Θ [B, 85] in HMR's order [s, tx, ty | global_orient | body_pose | betas].)doc");
+  hmr.def(py::init([](const std::string& backbone, py::object encoder_weights, py::object mean_params,
+                      int64_t input_size, int64_t iterations, bool fused_inference) {
+            HmrOptions o;
+            o.depth(depth_from_backbone(backbone)).input_size(input_size).iterations(iterations).fused_inference(fused_inference);
+            if (!encoder_weights.is_none()) o.encoder_weights(py::str(encoder_weights));
+            if (!mean_params.is_none()) o.mean_params(py::str(mean_params));
+            py::gil_scoped_release nogil;
+            return std::make_shared<HmrImpl>(o);
+          }),
+          py::arg("backbone") = "resnet50", py::arg("encoder_weights") = py::none(), py::arg("mean_params") = py::none(),
+          py::arg("input_size") = 224, py::arg("iterations") = 3, py::arg("fused_inference") = true)
+      .def_static("load", [](const std::string& path) { return HmrImpl::load(path); }, py::arg("checkpoint"),
+                  "Creates an Hmr from a checkpoint file.")
+      .def("encode", [](HmrImpl& h, const at::Tensor& x) { return h.encode(x); }, py::arg("x"),
+           "x [B, 3, H, W] (ImageNet-normalised RGB) → Z [B, F]. In eval mode under torch.no_grad(), runs the "
+           "batch-norm-folded channels-last encoder.")
+      .def("decode",
+           [](HmrImpl& h, const at::Tensor& z, py::object init, bool all_iterations) -> py::object {
+             auto out = h.decode(z, to_tensor(init, "init"));
+             if (all_iterations) return py::cast(out.thetas);
+             return py::cast(out.theta);
+           },
+           py::arg("z"), py::arg("init") = py::none(), py::arg("all_iterations") = false,
+           "Z [B, F] → Θ [B, 85] (or the list of every iteration's Θ).")
+      .def("forward", [](HmrImpl& h, const at::Tensor& x) { return h.forward(x); }, py::arg("x"))
+      .def("__call__", [](HmrImpl& h, const at::Tensor& x) { return h.forward(x); }, py::arg("x"))
+      .def(
+          "predict",
+          [](HmrImpl& h, py::object images, py::object boxes, py::object keypoints, py::object smpl, bool vertices) {
+            auto imgs = as_tensor_list(images, "images");
+            std::vector<PersonHint> hints;
+            if (!boxes.is_none()) {
+              for (auto& b : as_tensor_list(boxes, "boxes")) {
+                PersonHint p;
+                p.box = b;
+                hints.push_back(p);
+              }
+            } else if (!keypoints.is_none()) {
+              for (auto& k : as_tensor_list(keypoints, "keypoints")) hints.push_back(PersonHint::from_keypoints(k));
+            } else {
+              throw ConfigError("predict() needs boxes=... or keypoints=...");
+            }
+            std::optional<body::SMPL> model;
+            if (!smpl.is_none()) model.emplace(smpl.cast<const body::SMPL&>());
+            Prediction p;
+            {
+              py::gil_scoped_release nogil;
+              p = h.predict(imgs, hints, model ? &*model : nullptr, vertices);
+            }
+            return prediction_to_dict(p);
+          },
+          py::arg("images"), py::arg("boxes") = py::none(), py::arg("keypoints") = py::none(), py::arg("smpl") = py::none(),
+          py::arg("vertices") = false,
+          R"doc(Single-image inference (SPEC §5). images: a list of uint8 HxWx3 BGR arrays (OpenCV) or float
+3xHxW RGB tensors in [0, 1]; boxes: [x0, y0, x1, y1] per image, or keypoints: [J, 2|3] per image (pixels).
+With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image pixels), vertices.)doc")
+      .def("crop", [](const HmrImpl& h, const at::Tensor& image, const at::Tensor& box) {
+             at::Tensor c;
+             double s = 0;
+             PersonHint p;
+             p.box = box;
+             auto crop = h.crop_image(image, p, c, s);
+             return py::make_tuple(crop, c, s);
+           }, py::arg("image"), py::arg("box"), "The network input for one image and box: (crop [3,S,S], centre [2], scale).")
+      .def("load_encoder_weights", &HmrImpl::load_encoder_weights, py::arg("path"))
+      .def("save",
+           [](const HmrImpl& h, const std::string& path, std::shared_ptr<DiscriminatorImpl> d, int64_t epoch, int64_t step) {
+             CheckpointMeta meta;
+             meta.epoch = epoch;
+             meta.step = step;
+             save_checkpoint(path, h, d.get(), nullptr, nullptr, meta);
+           },
+           py::arg("path"), py::arg("discriminator") = nullptr, py::arg("epoch") = 0, py::arg("step") = 0,
+           "Writes a checkpoint (generator, optional discriminator, options, format version), atomically.")
+      .def_property_readonly("feature_dim", [](const HmrImpl& h) { return h.encoder->feature_dim(); })
+      .def_property_readonly("flops_per_image", [](const HmrImpl& h) { return h.encoder->flops_per_image(); })
+      .def_property_readonly("mean_theta", [](const HmrImpl& h) { return h.regressor->mean_theta; })
+      .def("__repr__", [](const HmrImpl& h) {
+        return str("Hmr(backbone=resnet", h.options.depth(), ", input_size=", h.options.input_size(),
+                   ", iterations=", h.options.iterations(), ", training=", h.is_training() ? "True" : "False", ")");
+      });
+  bind_module_common(hmr);
+
+  py::class_<DiscriminatorImpl, std::shared_ptr<DiscriminatorImpl>> disc(m, "Discriminator",
+      R"doc(The K+2 discriminators (SPEC §4): 23 per-joint heads on a shared 9→32→32 trunk, the all-joints
+736→1024→1024→1 head and the shape 10→10→5→1 head. Outputs [B, 25] = [per-joint | all-joints | shape].)doc");
+  disc.def(py::init([](int64_t num_joints, int64_t num_betas, bool sigmoid) {
+             return std::make_shared<DiscriminatorImpl>(
+                 DiscriminatorOptions().num_joints(num_joints).num_betas(num_betas).sigmoid(sigmoid));
+           }),
+           py::arg("num_joints") = 23, py::arg("num_betas") = 10, py::arg("sigmoid") = true)
+      .def("forward", &DiscriminatorImpl::forward, py::arg("body_pose"), py::arg("betas"),
+           "body_pose [B, 23, 3, 3] rotations or [B, 69] axis-angle, betas [B, 10] → [B, 25].")
+      .def("__call__", &DiscriminatorImpl::forward, py::arg("body_pose"), py::arg("betas"))
+      .def("forward_theta", &DiscriminatorImpl::forward_theta, py::arg("theta"), "Θ [B, 85] → [B, 25].")
+      .def_property_readonly("num_outputs", &DiscriminatorImpl::num_outputs)
+      .def("__repr__", [](const DiscriminatorImpl& d) {
+        return str("Discriminator(num_joints=", d.options.num_joints(), ", sigmoid=", d.options.sigmoid() ? "True" : "False", ")");
+      });
+  bind_module_common(disc);
+
+  m.def("load_checkpoint_into",
+        [](const std::string& path, HmrImpl& h, std::shared_ptr<DiscriminatorImpl> d) {
+          auto info = load_checkpoint(path, h, d.get());
+          py::dict out;
+          out["version"] = info.version;
+          out["epoch"] = info.meta.epoch;
+          out["step"] = info.meta.step;
+          return out;
+        },
+        py::arg("path"), py::arg("hmr"), py::arg("discriminator") = nullptr,
+        "Loads a checkpoint into existing networks (shapes checked); returns its metadata.");
+  m.attr("CHECKPOINT_VERSION") = kCheckpointVersion;
+}
+
+}  // namespace smplcap::python

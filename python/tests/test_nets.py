@@ -1,0 +1,120 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""smplcap.Hmr / smplcap.Discriminator against torchvision, autograd and checkpoints."""
+import os
+
+import numpy as np
+import pytest
+import torch
+
+import smplcap
+from smplcap import _smplcap as _C
+
+Hmr = getattr(smplcap, "Hmr", _C.Hmr)
+Discriminator = getattr(smplcap, "Discriminator", _C.Discriminator)
+
+torchvision = pytest.importorskip("torchvision")
+
+
+def _random_bn(model):
+    with torch.no_grad():
+        for m in model.modules():
+            if isinstance(m, torch.nn.BatchNorm2d):
+                m.running_mean.uniform_(-0.1, 0.1)
+                m.running_var.uniform_(0.5, 1.5)
+                m.weight.uniform_(0.5, 1.5)
+
+
+def test_encode_matches_torchvision_resnet50(tmp_path):
+    torch.manual_seed(0)
+    tv = torchvision.models.resnet50()
+    _random_bn(tv)
+    tv.eval()
+    path = str(tmp_path / "resnet50.pth")
+    torch.save(tv.state_dict(), path)
+    tv.fc = torch.nn.Identity()
+    x = torch.randn(2, 3, 224, 224)
+    with torch.no_grad():
+        ref = tv(x)
+    hmr = Hmr(backbone="resnet50", encoder_weights=path).eval()
+    with torch.no_grad():
+        z = hmr.encode(x)  # the batch-norm-folded path
+    assert z.shape == (2, 2048)
+    assert ((z - ref).norm() / ref.norm()).item() < 1e-4
+    z2 = hmr.encode(x)  # autograd on: the module path
+    assert z2.requires_grad
+    assert ((z2 - ref).norm() / ref.norm()).item() < 1e-4
+
+
+def test_state_dict_names_are_torchvision():
+    hmr = Hmr(backbone="resnet18", input_size=64)
+    tv = torchvision.models.resnet18()
+    keys = {k[len("encoder."):] for k in hmr.state_dict() if k.startswith("encoder.")}
+    assert keys == {k for k in tv.state_dict() if not k.startswith("fc.")}
+
+
+def test_decode_shapes_and_autograd():
+    torch.manual_seed(0)
+    hmr = Hmr(backbone="resnet18", input_size=64).train()
+    x = torch.randn(2, 3, 64, 64)
+    z = hmr.encode(x)
+    assert z.shape == (2, 512)
+    theta = hmr.decode(z)
+    assert theta.shape == (2, 85)
+    thetas = hmr.decode(z, all_iterations=True)
+    assert len(thetas) == 3
+    disc = Discriminator()
+    s = disc.forward_theta(theta)
+    assert s.shape == (2, 25)
+    (theta.pow(2).sum() + s.sum()).backward()
+    for p in hmr.parameters() + disc.parameters():
+        assert p.grad is not None and p.grad.abs().sum() > 0
+    # torch.optim works on the live parameters.
+    opt = torch.optim.SGD(hmr.parameters(), lr=0.1)
+    before = hmr.parameters()[0].detach().clone()
+    opt.step()
+    assert not torch.equal(before, hmr.parameters()[0])
+
+
+def test_refine_z_with_frozen_weights():
+    hmr = Hmr(backbone="resnet18", input_size=64).eval().requires_grad_(False)
+    z = torch.randn(3, 512, requires_grad=True)
+    theta = hmr.decode(z)
+    theta.pow(2).sum().backward()
+    assert z.grad is not None and z.grad.abs().sum() > 0
+    assert all(p.grad is None for p in hmr.parameters())
+
+
+def test_discriminator_counts():
+    d = Discriminator()
+    assert sum(p.numel() for p in d.parameters()) == 1807619
+    assert d.num_outputs == 25
+
+
+def test_checkpoint_roundtrip_and_errors(tmp_path):
+    torch.manual_seed(0)
+    hmr = Hmr(backbone="resnet18", input_size=64).eval()
+    d = Discriminator()
+    path = str(tmp_path / "ckpt.pt")
+    hmr.save(path, discriminator=d, epoch=2)
+    back = Hmr.load(path).eval()
+    x = torch.randn(1, 3, 64, 64)
+    with torch.no_grad():
+        assert torch.allclose(hmr(x), back(x), atol=1e-6)
+    other = Hmr(backbone="resnet34", input_size=64)
+    with pytest.raises(ValueError, match="missing keys|has shape"):
+        _C.load_checkpoint_into(path, other)
+    with pytest.raises(OSError):
+        Hmr.load(str(tmp_path / "nope.pt"))
+
+
+def test_predict_boxes_and_keypoints():
+    hmr = Hmr(backbone="resnet18")
+    img = np.random.randint(0, 255, (240, 320, 3), dtype=np.uint8)
+    out = hmr.predict([img], boxes=[[50, 20, 150, 220]])
+    assert out["theta"].shape == (1, 85)
+    assert out["crops"].shape == (1, 3, 224, 224)
+    kp = torch.tensor([[60.0, 30.0, 1.0], [140.0, 210.0, 1.0]])
+    out = hmr.predict([img], keypoints=[kp])
+    assert out["crop_center"][0].tolist() == pytest.approx([100.0, 120.0])
+    with pytest.raises(ValueError):
+        hmr.predict([img])

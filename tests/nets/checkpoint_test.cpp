@@ -1,0 +1,86 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "smplcap/core/error.h"
+#include "smplcap/nets/checkpoint.h"
+#include "smplcap/nets/weights.h"
+#include "test_util.h"
+
+using namespace smplcap;
+using namespace smplcap::nets;
+
+TEST(Checkpoint, RoundTripWithOptimisers) {
+  torch::manual_seed(0);
+  const auto dir = smplcap::testing::temp_dir("checkpoint");
+  Hmr hmr(HmrOptions().depth(18).input_size(64));
+  Discriminator disc;
+  torch::optim::Adam opt_g(hmr->parameters(), torch::optim::AdamOptions(1e-4));
+  torch::optim::Adam opt_d(disc->parameters(), torch::optim::AdamOptions(1e-5));
+  auto theta = hmr->forward(torch::randn({2, 3, 64, 64}));
+  (theta.pow(2).sum() + disc->forward_theta(theta).sum()).backward();
+  opt_g.step();
+  opt_d.step();
+  const auto path = dir + "/ckpt.pt";
+  CheckpointMeta meta;
+  meta.epoch = 7;
+  meta.step = 1234;
+  save_checkpoint(path, *hmr, disc.get(), &opt_g, &opt_d, meta);
+  EXPECT_TRUE(std::filesystem::exists(path));
+
+  auto info = read_checkpoint_info(path);
+  EXPECT_EQ(info.version, kCheckpointVersion);
+  EXPECT_EQ(info.hmr.depth(), 18);
+  EXPECT_EQ(info.hmr.input_size(), 64);
+  EXPECT_TRUE(info.has_discriminator && info.has_optimizer_g && info.has_optimizer_d);
+  EXPECT_EQ(info.meta.epoch, 7);
+  EXPECT_EQ(info.meta.step, 1234);
+
+  auto back = HmrImpl::load(path);
+  auto a = module_state_dict(*hmr), b = module_state_dict(*back);
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [k, v] : a) EXPECT_TRUE(v.equal(b.at(k))) << k;
+
+  Discriminator disc2;
+  Hmr hmr2(HmrOptions().depth(18).input_size(64));
+  torch::optim::Adam og2(hmr2->parameters(), torch::optim::AdamOptions(1e-4));
+  torch::optim::Adam od2(disc2->parameters(), torch::optim::AdamOptions(1e-5));
+  load_checkpoint(path, *hmr2, disc2.get(), &og2, &od2);
+  for (const auto& [k, v] : module_state_dict(*disc)) EXPECT_TRUE(v.equal(module_state_dict(*disc2).at(k))) << k;
+}
+
+TEST(Checkpoint, ClearErrors) {
+  const auto dir = smplcap::testing::temp_dir("checkpoint_err");
+  Hmr hmr(HmrOptions().depth(18).input_size(64));
+  const auto path = dir + "/ckpt.pt";
+  save_checkpoint(path, *hmr);
+  // Wrong shapes: a ResNet-34 generator has more blocks; a ResNet-50 one has other shapes.
+  Hmr r34(HmrOptions().depth(34).input_size(64));
+  EXPECT_THROW(load_checkpoint(path, *r34), FormatError);
+  Hmr r50(HmrOptions().depth(50).input_size(64));
+  try {
+    load_checkpoint(path, *r50);
+    ADD_FAILURE() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  Discriminator d;
+  EXPECT_THROW(load_checkpoint(path, *hmr, d.get()), FormatError);  // no discriminator in the file
+  EXPECT_THROW(read_checkpoint_info(dir + "/missing.pt"), IoError);
+  // Another torch archive without the marker, and a wrong version.
+  torch::serialize::OutputArchive ar;
+  ar.write("format", c10::IValue(std::string("smplcap-hmr-checkpoint")));
+  ar.write("format_version", c10::IValue(int64_t(99)));
+  ar.save_to(dir + "/v99.pt");
+  try {
+    read_checkpoint_info(dir + "/v99.pt");
+    ADD_FAILURE() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("version 99"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir + "/junk.pt") << "not a checkpoint";
+  EXPECT_THROW(read_checkpoint_info(dir + "/junk.pt"), FormatError);
+}
