@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Data subcommands: make-synthetic-data, data-info.
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "smplcap/body/smpl.h"
+#include "smplcap/body/synthetic.h"
+#include "smplcap/data/readers.h"
+#include "smplcap/data/synthetic.h"
+
+namespace smplcap::cli {
+
+void register_data_commands(CLI::App& app, GlobalOptions& global) {
+  {
+    auto opts = std::make_shared<data::SyntheticDataOptions>();
+    auto model = std::make_shared<std::string>("synthetic");
+    auto out = std::make_shared<std::string>();
+    auto* cmd = app.add_subcommand("make-synthetic-data",
+                                   "Render posed bodies into JPEGs with labels in a real dataset's format");
+    cmd->add_option("--model", *model, "SMPL model file (.pkl/.npz/.h5), or 'synthetic' for the built-in stand-in")
+        ->capture_default_str();
+    cmd->add_option("--out", *out, "output folder")->required();
+    cmd->add_option("--format", opts->format, "lsp, lsp_ext, mpii, coco, h36m, mocap or video")->capture_default_str();
+    cmd->add_option("--count", opts->count, "samples (frames per camera for video)")->capture_default_str();
+    cmd->add_option("--seed", opts->seed, "random seed")->capture_default_str();
+    cmd->add_option("--width", opts->width, "image width (px)")->capture_default_str();
+    cmd->add_option("--height", opts->height, "image height (px)")->capture_default_str();
+    cmd->add_option("--focal", opts->focal, "focal length (px)")->capture_default_str();
+    cmd->callback([opts, model, out]() {
+      body::SMPL smpl = (*model == "synthetic" || *model == "SMPL" || model->empty())
+                            ? body::SMPL(body::make_synthetic_model())
+                            : body::SMPL(*model);
+      std::cout << data::make_synthetic_data(smpl, *out, *opts) << std::endl;
+    });
+  }
+  {
+    auto path = std::make_shared<std::string>();
+    auto format = std::make_shared<std::string>("auto");
+    auto* cmd = app.add_subcommand("data-info", "Read a dataset's annotations and print counts");
+    cmd->add_option("PATH", *path, "annotation file or dataset root")->required();
+    cmd->add_option("--format", *format, "lsp, mpii, mpii_mat, coco, spin, h36m, 3dhp or auto")->capture_default_str();
+    cmd->callback([path, format]() {
+      data::Annotations a = data::read_annotations(*path, *format);
+      std::cout << a.dataset << ": " << a.size() << " samples from " << a.source << "\n"
+                << "  with 2D " << a.has_2d.sum().item<int64_t>() << ", 3D " << a.has_3d.sum().item<int64_t>()
+                << ", SMPL " << a.has_smpl.sum().item<int64_t>() << ", height " << a.has_height.sum().item<int64_t>()
+                << "\n  visible keypoints " << a.keypoints2d.select(-1, 2).sum().item<double>() << std::endl;
+    });
+  }
+}
+
+}  // namespace smplcap::cli

@@ -1,0 +1,98 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "smplcap/data/joints.h"
+
+#include <torch/torch.h>
+
+#include "smplcap/core/error.h"
+
+namespace smplcap::data {
+
+const std::vector<std::string>& keypoint_names() {
+  static const std::vector<std::string> names = {
+      "R ankle", "R knee", "R hip", "L hip", "L knee", "L ankle", "R wrist", "R elbow", "R shoulder", "L shoulder",
+      "L elbow", "L wrist", "Neck", "Head top", "Nose", "L eye", "R eye", "L ear", "R ear"};
+  return names;
+}
+
+const std::array<int, kNumKeypoints>& flip_permutation() {
+  static const std::array<int, kNumKeypoints> p = {5, 4, 3, 2, 1, 0, 11, 10, 9, 8, 7, 6, 12, 13, 14, 16, 15, 18, 17};
+  return p;
+}
+
+const std::array<int, 24>& smpl_flip_permutation() {
+  static const std::array<int, 24> p = {0,  2,  1,  3,  5,  4,  6,  8,  7,  9,  11, 10,
+                                        12, 14, 13, 15, 17, 16, 19, 18, 21, 20, 23, 22};
+  return p;
+}
+
+namespace {
+// The table documented in joints.h; keep the two in step.
+const std::vector<JointMap>& table() {
+  static const std::vector<JointMap> t = {
+      {"lsp", 14, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, -1, -1, -1, -1, -1}},
+      {"mpii", 16, {0, 1, 2, 3, 4, 5, 10, 11, 12, 13, 14, 15, 8, 9, -1, -1, -1, -1, -1}},
+      {"coco", 17, {16, 14, 12, 11, 13, 15, 10, 8, 6, 5, 7, 9, -1, -1, 0, 1, 2, 3, 4}},
+      {"spin24", 24, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 19, 20, 21, 22, 23}},
+      {"3dhp28", 28, {25, 24, 23, 18, 19, 20, 16, 15, 14, 9, 10, 11, 5, 7, -1, -1, -1, -1, -1}},
+      {"3dhp17", 17, {10, 9, 8, 11, 12, 13, 4, 3, 2, 5, 6, 7, 1, 0, -1, -1, -1, -1, -1}},
+      {"h36m17", 17, {3, 2, 1, 4, 5, 6, 16, 15, 14, 11, 12, 13, 8, 10, -1, -1, -1, -1, -1}},
+      {"body25", 25, {11, 10, 9, 12, 13, 14, 4, 3, 2, 5, 6, 7, 1, -1, 0, 16, 15, 18, 17}},
+  };
+  return t;
+}
+}  // namespace
+
+const JointMap& joint_map(const std::string& name) {
+  for (const auto& m : table())
+    if (m.name == name) return m;
+  throw ConfigError(str("unknown joint map '", name, "'"));
+}
+
+std::vector<std::string> joint_map_names() {
+  std::vector<std::string> out;
+  for (const auto& m : table()) out.push_back(m.name);
+  return out;
+}
+
+at::Tensor map_joints(const at::Tensor& source, const JointMap& map) {
+  SMPLCAP_CHECK(source.dim() >= 2 && source.size(-2) == map.num_source_joints, ConfigError, "map_joints(",
+                map.name, "): expected [..., ", map.num_source_joints, ", C], got ", source.sizes());
+  auto sizes = source.sizes().vec();
+  sizes[sizes.size() - 2] = kNumKeypoints;
+  at::Tensor out = torch::zeros(sizes, source.options());
+  for (int k = 0; k < kNumKeypoints; ++k)
+    if (map.index[k] >= 0) out.select(-2, k).copy_(source.select(-2, map.index[k]));
+  return out;
+}
+
+at::Tensor flip_keypoints(const at::Tensor& kp, double width) {
+  SMPLCAP_CHECK(kp.dim() >= 2 && kp.size(-2) == kNumKeypoints, ConfigError,
+                "flip_keypoints: expected [..., 19, C], got ", kp.sizes());
+  const auto& p = flip_permutation();
+  at::Tensor idx = torch::tensor(std::vector<int64_t>(p.begin(), p.end()), torch::kLong);
+  at::Tensor out = kp.index_select(-2, idx).clone();
+  at::Tensor missing = (out == 0).all(-1);  // [..., 19]
+  at::Tensor x = out.select(-1, 0);
+  if (width > 0)
+    x.copy_(torch::where(missing, x, (width - 1) - x));
+  else
+    x.neg_();
+  return out;
+}
+
+at::Tensor flip_smpl_pose(const at::Tensor& pose) {
+  SMPLCAP_CHECK(pose.dim() >= 1 && pose.size(-1) == 72, ConfigError, "flip_smpl_pose: expected [..., 72], got ",
+                pose.sizes());
+  const auto& p = smpl_flip_permutation();
+  auto shape = pose.sizes().vec();
+  shape.back() = 24;
+  shape.push_back(3);
+  at::Tensor j = pose.reshape(shape);
+  at::Tensor idx = torch::tensor(std::vector<int64_t>(p.begin(), p.end()), torch::kLong);
+  at::Tensor out = j.index_select(-2, idx).clone();
+  out.select(-1, 1).neg_();
+  out.select(-1, 2).neg_();
+  return out.reshape(pose.sizes());
+}
+
+}  // namespace smplcap::data

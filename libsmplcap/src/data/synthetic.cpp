@@ -1,0 +1,296 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "smplcap/data/synthetic.h"
+
+#include <torch/torch.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
+#include "smplcap/core/log.h"
+#include "smplcap/core/progress.h"
+#include "smplcap/data/joints.h"
+#include "smplcap/data/readers.h"
+#include "smplcap/geometry/rotation.h"
+#include "smplcap/io/npy.h"
+#include "smplcap/render/rasterizer.h"
+
+namespace fs = std::filesystem;
+
+namespace smplcap::data {
+
+at::Tensor sample_plausible_poses(int64_t n, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  at::Tensor pose = torch::zeros({n, 24, 3}, torch::kDouble);
+  auto p = pose.accessor<double, 3>();
+  for (int64_t i = 0; i < n; ++i) {
+    // Generic joints: small twists and bends everywhere (radians).
+    for (int j = 1; j < 24; ++j)
+      for (int c = 0; c < 3; ++c) p[i][j][c] = 0.12 * u(rng);
+    // Hips: flexion about x, some abduction; knees bend one way only (SMPL: +x).
+    for (int j : {1, 2}) p[i][j][0] = -0.55 + 0.55 * u(rng), p[i][j][2] = 0.2 * u(rng);
+    for (int j : {4, 5}) p[i][j][0] = 0.6 + 0.6 * u(rng), p[i][j][1] = p[i][j][2] = 0;
+    // Shoulders: from T-pose (0) down to the side (left −z, right +z), some forward swing.
+    const double ldown = 0.65 + 0.6 * u(rng), rdown = 0.65 + 0.6 * u(rng);
+    p[i][16][2] = -ldown, p[i][17][2] = rdown;
+    p[i][16][1] = 0.45 * u(rng), p[i][17][1] = 0.45 * u(rng);
+    // Elbows bend about y (left −y, right +y).
+    p[i][18][1] = -0.8 - 0.8 * u(rng), p[i][19][1] = 0.8 + 0.8 * u(rng);
+    // Spine and neck: mild.
+    for (int j : {3, 6, 9, 12, 15}) p[i][j][0] = 0.15 * u(rng);
+  }
+  return pose.reshape({n, 72}).to(torch::kFloat);
+}
+
+namespace {
+
+// Background: a two-colour gradient with a few random shapes, so the network cannot learn "body =
+// the only thing in the image".
+cv::Mat make_background(int W, int H, std::mt19937_64& rng) {
+  std::uniform_int_distribution<int> c(0, 255);
+  cv::Vec3b a(c(rng), c(rng), c(rng)), b(c(rng), c(rng), c(rng));
+  cv::Mat img(H, W, CV_8UC3);
+  for (int y = 0; y < H; ++y) {
+    const double t = static_cast<double>(y) / std::max(1, H - 1);
+    cv::Vec3b v;
+    for (int k = 0; k < 3; ++k) v[k] = static_cast<uint8_t>((1 - t) * a[k] + t * b[k]);
+    img.row(y).setTo(cv::Scalar(v[0], v[1], v[2]));
+  }
+  std::uniform_int_distribution<int> px(0, W - 1), py(0, H - 1), r(4, std::max(5, W / 6)), nshape(3, 8);
+  const int m = nshape(rng);
+  for (int s = 0; s < m; ++s) {
+    cv::Scalar col(c(rng), c(rng), c(rng));
+    if (s % 2)
+      cv::circle(img, {px(rng), py(rng)}, r(rng), col, cv::FILLED);
+    else
+      cv::rectangle(img, cv::Rect(px(rng), py(rng), r(rng), r(rng)), col, cv::FILLED);
+  }
+  return img;
+}
+
+at::Tensor to_tensor_rgb(const cv::Mat& m) {
+  return torch::from_blob(m.data, {m.rows, m.cols, 3}, torch::kUInt8).clone();
+}
+
+void write_jpeg(const std::string& path, const at::Tensor& rgb, int quality) {
+  at::Tensor c = rgb.contiguous();
+  cv::Mat m(static_cast<int>(c.size(0)), static_cast<int>(c.size(1)), CV_8UC3, c.data_ptr<uint8_t>());
+  cv::Mat bgr;
+  cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+  fs::create_directories(fs::path(path).parent_path());
+  std::vector<uchar> buf;
+  SMPLCAP_CHECK(cv::imencode(".jpg", bgr, buf, {cv::IMWRITE_JPEG_QUALITY, quality}), IoError, "cannot encode ", path);
+  write_file_atomically(path, std::string(buf.begin(), buf.end()));
+}
+
+// Global rotation turning SMPL's y-up, z-front body into the camera frame (y down, facing the
+// camera), then turned by `yaw` about the body's vertical axis.
+at::Tensor global_orient(double yaw) {
+  at::Tensor Rx = geometry::batch_rodrigues(torch::tensor({M_PI, 0.0, 0.0}, torch::kDouble).view({1, 3}));
+  at::Tensor Ry = geometry::batch_rodrigues(torch::tensor({0.0, yaw, 0.0}, torch::kDouble).view({1, 3}));
+  return geometry::rotation_matrix_to_axis_angle(Rx.matmul(Ry)).view({3}).to(torch::kFloat);
+}
+
+struct Posed {
+  at::Tensor vertices;   // [V, 3] camera frame
+  at::Tensor keypoints;  // [19, 3] camera frame
+};
+
+Posed pose_body(const body::SMPL& model, const at::Tensor& pose72, const at::Tensor& betas, const at::Tensor& transl) {
+  body::SMPLInput in;
+  in.pose = pose72.view({1, 72}).to(model.dtype());
+  in.betas = betas.view({1, -1}).to(model.dtype());
+  in.transl = transl.view({1, 3}).to(model.dtype());
+  body::SMPLOutputOptions what;
+  what.transforms = false;
+  body::SMPLOutput out = model.forward(in, what);
+  return {out.vertices[0].to(torch::kDouble), out.keypoints[0].to(torch::kDouble)};
+}
+
+// 2D labels [19, 3] (px, visibility = inside the image) of camera-frame keypoints.
+at::Tensor labels2d(const at::Tensor& kp3, const render::PinholeCamera& cam, int W, int H) {
+  at::Tensor uv = render::project_points(kp3, cam);
+  at::Tensor inside = (uv.select(1, 0) >= 0) & (uv.select(1, 0) <= W - 1) & (uv.select(1, 1) >= 0) &
+                      (uv.select(1, 1) <= H - 1) & (kp3.select(1, 2) > 0);
+  at::Tensor vis = inside.to(torch::kDouble).unsqueeze(1);
+  return torch::cat({uv * vis, vis}, 1).to(torch::kFloat);
+}
+
+std::string image_name(const std::string& format, int64_t i) {
+  char buf[96];
+  if (format == "lsp") std::snprintf(buf, sizeof(buf), "images/im%04lld.jpg", static_cast<long long>(i + 1));
+  else if (format == "lsp_ext") std::snprintf(buf, sizeof(buf), "images/im%05lld.jpg", static_cast<long long>(i + 1));
+  else if (format == "mpii") std::snprintf(buf, sizeof(buf), "images/%09lld.jpg", static_cast<long long>(i + 1));
+  else if (format == "coco") std::snprintf(buf, sizeof(buf), "train2017/%012lld.jpg", static_cast<long long>(i + 1));
+  else std::snprintf(buf, sizeof(buf), "images/S1_Synthetic.cam0_%06lld.jpg", static_cast<long long>(i + 1));
+  return buf;
+}
+
+}  // namespace
+
+std::string make_synthetic_data(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
+  const std::string& fmt = o.format;
+  if (fmt == "video") return make_synthetic_video(model, out_dir, o);
+  SMPLCAP_CHECK(fmt == "lsp" || fmt == "lsp_ext" || fmt == "mpii" || fmt == "coco" || fmt == "h36m" || fmt == "mocap",
+                ConfigError, "make-synthetic-data: unknown format '", fmt,
+                "' (expected lsp, lsp_ext, mpii, coco, h36m, mocap or video)");
+  SMPLCAP_CHECK(o.count >= 1, ConfigError, "make-synthetic-data: count must be >= 1, got ", o.count);
+  fs::create_directories(out_dir);
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> u01(0, 1);
+  const int64_t n = o.count;
+  at::Tensor body_pose = sample_plausible_poses(n, rng);
+  at::Tensor betas = torch::zeros({n, 10});  // drawn from `rng` below (not torch's global generator)
+  {
+    std::normal_distribution<double> g(0, 0.8);
+    auto b = betas.accessor<float, 2>();
+    for (int64_t i = 0; i < n; ++i)
+      for (int k = 0; k < 10; ++k) b[i][k] = static_cast<float>(std::clamp(g(rng), -2.0, 2.0));
+  }
+  if (fmt == "mocap") {
+    MocapSet set;
+    set.pose = body_pose.clone();
+    for (int64_t i = 0; i < n; ++i) set.pose[i].narrow(0, 0, 3).copy_(global_orient(2 * M_PI * u01(rng)));
+    set.betas = betas;
+    std::string path = (fs::path(out_dir) / "mocap.npz").string();
+    write_mocap(set, path);
+    log_info("make-synthetic-data: wrote ", n, " mocap samples to ", path);
+    return path;
+  }
+  const int W = o.width, H = o.height;
+  render::PinholeCamera cam{o.focal, o.focal, 0.5 * (W - 1), 0.5 * (H - 1)};
+  at::Tensor colors = render::part_colors(model.lbs_weights(), model.faces());
+  at::Tensor faces = model.faces();
+  Annotations ann = Annotations::zeros(n);
+  ann.dataset = fmt;
+  ann.image_root = out_dir;
+  Progress progress("rendering " + fmt, n, "img");
+  for (int64_t i = 0; i < n; ++i) {
+    at::Tensor pose = body_pose[i].clone();
+    pose.narrow(0, 0, 3).copy_(global_orient(2 * M_PI * u01(rng) * 0.5 - M_PI * 0.5));  // ±90° yaw
+    // Place the body centre at the sampled distance, slightly off the optical axis.
+    Posed rest = pose_body(model, pose, betas[i], torch::zeros({3}));
+    at::Tensor centre = (rest.keypoints.narrow(0, 0, 14).amax(0) + rest.keypoints.narrow(0, 0, 14).amin(0)) / 2;
+    const double d = o.distance_min + (o.distance_max - o.distance_min) * u01(rng);
+    const double ox = (u01(rng) - 0.5) * 0.15 * d, oy = (u01(rng) - 0.5) * 0.15 * d;
+    at::Tensor transl = torch::tensor({ox, oy, d}, torch::kDouble) - centre;
+    at::Tensor vertices = rest.vertices + transl, kp3 = rest.keypoints + transl;
+    cv::Mat bg = make_background(W, H, rng);
+    render::RenderOutput r = render::render_mesh(to_tensor_rgb(bg), vertices, faces, colors, cam);
+    ann.image_paths[static_cast<size_t>(i)] = image_name(fmt, i);
+    write_jpeg((fs::path(out_dir) / ann.image_paths[static_cast<size_t>(i)]).string(), r.image, o.jpeg_quality);
+    ann.keypoints2d[i].copy_(labels2d(kp3, cam, W, H));
+    ann.keypoints3d[i].narrow(1, 0, 3).copy_(kp3);
+    ann.keypoints3d[i].select(1, 3).fill_(1);
+    ann.pose[i].copy_(pose);
+    ann.betas[i].copy_(betas[i]);
+    progress.advance();
+  }
+  ann.has_2d.fill_(true);
+  ann.has_3d.fill_(true);
+  ann.has_smpl.fill_(true);
+  // Centre/scale from the keypoint box (SPIN's rule), as the real preprocessors store them.
+  {
+    at::Tensor vis = ann.keypoints2d.select(2, 2) > 0;
+    for (int64_t i = 0; i < n; ++i) {
+      at::Tensor m = vis[i];
+      if (m.sum().item<int64_t>() == 0) continue;
+      at::Tensor x = ann.keypoints2d[i].select(1, 0).masked_select(m), y = ann.keypoints2d[i].select(1, 1).masked_select(m);
+      ann.center[i][0] = (x.max() + x.min()) / 2;
+      ann.center[i][1] = (y.max() + y.min()) / 2;
+      ann.scale[i] = 1.2 * std::max((x.max() - x.min()).item<float>(), (y.max() - y.min()).item<float>()) / 200;
+    }
+  }
+  std::string path;
+  if (fmt == "lsp" || fmt == "lsp_ext") {
+    path = (fs::path(out_dir) / "joints.mat").string();
+    write_lsp(ann, path, fmt == "lsp_ext");
+  } else if (fmt == "mpii") {
+    path = (fs::path(out_dir) / "annot" / "train.h5").string();
+    write_mpii_h5(ann, path);
+  } else if (fmt == "coco") {
+    path = (fs::path(out_dir) / "annotations" / "person_keypoints_train2017.json").string();
+    Annotations named = ann;
+    for (auto& p : named.image_paths) p = fs::path(p).filename().string();  // COCO file_name has no folder
+    std::vector<int> sizes;
+    for (int64_t i = 0; i < n; ++i) sizes.push_back(W), sizes.push_back(H);
+    write_coco(named, path, sizes);
+  } else {
+    path = (fs::path(out_dir) / "h36m_train.h5").string();
+    write_h36m_h5(ann, path);
+    write_spin_npz(ann, (fs::path(out_dir) / "h36m_train.npz").string());
+  }
+  log_info("make-synthetic-data: wrote ", n, " ", fmt, " samples to ", out_dir);
+  return path;
+}
+
+std::string make_synthetic_video(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
+  SMPLCAP_CHECK(o.count >= 2, ConfigError, "make-synthetic-data --format video: count (frames) must be >= 2");
+  fs::create_directories(out_dir);
+  std::mt19937_64 rng(o.seed);
+  const int64_t T = o.count;
+  const int W = o.width, H = o.height;
+  // Key poses every ~15 frames, interpolated with a smooth (cosine) ease; frame 0 = T-pose.
+  const int64_t nkeys = std::max<int64_t>(2, T / 15 + 2);
+  at::Tensor keys = sample_plausible_poses(nkeys, rng);
+  keys[0].zero_();
+  at::Tensor pose = torch::zeros({T, 72});
+  for (int64_t t = 0; t < T; ++t) {
+    double s = static_cast<double>(t) / 15.0;
+    int64_t k = std::min<int64_t>(static_cast<int64_t>(s), nkeys - 2);
+    double a = std::clamp(s - static_cast<double>(k), 0.0, 1.0);
+    a = 0.5 - 0.5 * std::cos(M_PI * a);
+    pose[t].copy_(keys[k] * (1 - a) + keys[k + 1] * a);
+  }
+  for (int64_t t = 0; t < T; ++t) pose[t].narrow(0, 0, 3).copy_(global_orient(0.3 * std::sin(0.05 * t)));
+  at::Tensor betas = torch::zeros({T, 10});
+  {
+    std::normal_distribution<double> g(0, 0.7);
+    for (int k = 0; k < 10; ++k) betas.select(1, k).fill_(std::clamp(g(rng), -2.0, 2.0));
+  }
+  const double d = 0.5 * (o.distance_min + o.distance_max);
+  // World = camera 0's frame. Camera 1 looks at the body centre from 40° to the side.
+  const double ang = 40.0 * M_PI / 180;
+  at::Tensor centre = torch::tensor({0.0, 0.0, d}, torch::kDouble);
+  at::Tensor R1 = geometry::batch_rodrigues(torch::tensor({0.0, ang, 0.0}, torch::kDouble).view({1, 3}))[0];
+  at::Tensor t1 = centre - R1.matmul(centre);
+  at::Tensor R = torch::stack({torch::eye(3, torch::kDouble), R1}), tt = torch::stack({torch::zeros({3}, torch::kDouble), t1});
+  render::PinholeCamera cam{o.focal, o.focal, 0.5 * (W - 1), 0.5 * (H - 1)};
+  at::Tensor K = torch::tensor({o.focal, 0.0, cam.cx, 0.0, o.focal, cam.cy, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
+  at::Tensor colors = render::part_colors(model.lbs_weights(), model.faces());
+  cv::Mat bg0 = make_background(W, H, rng), bg1 = make_background(W, H, rng);
+  at::Tensor joints3d = torch::zeros({2, T, 19, 3}), kp2d = torch::zeros({2, T, 19, 3}), transl = torch::zeros({T, 3});
+  // Root placement from the first frame, then a slow walk sideways.
+  Posed first = pose_body(model, pose[0], betas[0], torch::zeros({3}));
+  at::Tensor c0 = (first.keypoints.narrow(0, 0, 14).amax(0) + first.keypoints.narrow(0, 0, 14).amin(0)) / 2;
+  Progress progress("rendering video", T, "frame");
+  char name[64];
+  for (int64_t t = 0; t < T; ++t) {
+    at::Tensor tr = centre - c0 + torch::tensor({0.3 * std::sin(0.03 * t), 0.0, 0.0}, torch::kDouble);
+    transl[t].copy_(tr);
+    Posed p = pose_body(model, pose[t], betas[t], tr.to(torch::kFloat));
+    for (int c = 0; c < 2; ++c) {
+      at::Tensor v = p.vertices.matmul(R[c].t()) + tt[c], k = p.keypoints.matmul(R[c].t()) + tt[c];
+      render::RenderOutput r = render::render_mesh(to_tensor_rgb(c ? bg1 : bg0), v, model.faces(), colors, cam);
+      std::snprintf(name, sizeof(name), "cam%d/frame_%06lld.jpg", c, static_cast<long long>(t));
+      write_jpeg((fs::path(out_dir) / name).string(), r.image, o.jpeg_quality);
+      joints3d[c][t].copy_(k);
+      kp2d[c][t].copy_(labels2d(k, cam, W, H));
+    }
+    progress.advance();
+  }
+  at::Tensor height = model.height(betas.narrow(0, 0, 1).to(model.dtype())).to(torch::kDouble);
+  std::string path = (fs::path(out_dir) / "ground_truth.npz").string();
+  io::write_npz(path, std::map<std::string, at::Tensor>{
+                          {"pose", pose.to(torch::kDouble)}, {"betas", betas.to(torch::kDouble)}, {"transl", transl.to(torch::kDouble)},
+                          {"height", height.reshape({1})}, {"joints3d", joints3d.to(torch::kDouble)},
+                          {"keypoints2d", kp2d.to(torch::kDouble)}, {"K", torch::stack({K, K})}, {"R", R}, {"t", tt},
+                          {"fps", torch::tensor({30.0}, torch::kDouble)}});
+  log_info("make-synthetic-data: wrote a ", T, "-frame two-camera video to ", out_dir);
+  return path;
+}
+
+}  // namespace smplcap::data

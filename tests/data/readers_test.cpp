@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Readers against the real sample files in ../shared/data and synthetic round trips.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <set>
+
+#include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
+#include "smplcap/data/joints.h"
+#include "smplcap/data/readers.h"
+#include "test_util.h"
+
+using namespace smplcap;
+using namespace smplcap::data;
+namespace fs = std::filesystem;
+
+TEST(Joints, MapsAndFlip) {
+  EXPECT_EQ(keypoint_names().size(), 19u);
+  for (const auto& name : joint_map_names()) {
+    const auto& m = joint_map(name);
+    for (int i : m.index) EXPECT_LT(i, m.num_source_joints);
+  }
+  // Flip permutation is an involution.
+  const auto& p = flip_permutation();
+  for (int i = 0; i < kNumKeypoints; ++i) EXPECT_EQ(p[p[i]], i);
+  at::Tensor pose = torch::randn({2, 72});
+  EXPECT_TRUE(torch::allclose(flip_smpl_pose(flip_smpl_pose(pose)), pose));
+  at::Tensor kp = torch::rand({19, 3}) * 100;
+  kp[13].zero_();
+  at::Tensor f = flip_keypoints(kp, 200);
+  EXPECT_FLOAT_EQ(f[5][0].item<float>(), 199 - kp[0][0].item<float>());
+  EXPECT_EQ(f[13].abs().sum().item<float>(), 0);
+  EXPECT_THROW(joint_map("nope"), ConfigError);
+}
+
+TEST(Readers, LspExtendedRealFile) {
+  auto ann = read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat"));
+  ASSERT_EQ(ann.size(), 10000);
+  EXPECT_EQ(ann.dataset, "lsp_ext");
+  at::Tensor vis = ann.keypoints2d.narrow(1, 0, 14).select(-1, 2);
+  // 1 = visible in LSP-ext: 123213 ones, 16787 zeros (FORMATS.md §1).
+  EXPECT_EQ(vis.sum().item<double>(), 123213);
+  EXPECT_EQ(ann.keypoints2d.narrow(1, 14, 5).abs().sum().item<double>(), 0);
+  // First sample, joint 1 (R knee): (26.03094352, 86.41022512, 1).
+  EXPECT_NEAR(ann.keypoints2d[0][1][0].item<float>(), 26.03094352, 1e-4);
+  EXPECT_NEAR(ann.keypoints2d[0][1][1].item<float>(), 86.41022512, 1e-4);
+  EXPECT_NEAR(ann.keypoints2d[0][0][1].item<float>(), -26.10911452, 1e-4);
+  EXPECT_EQ(ann.keypoints2d[0][0][2].item<float>(), 0);
+  EXPECT_EQ(ann.image_paths[0], "images/im00001.jpg");
+  EXPECT_EQ(ann.image_paths[9999], "images/im10000.jpg");
+  EXPECT_GT(ann.scale[0].item<float>(), 0);
+  // Giving the folder finds joints.mat in it.
+  EXPECT_EQ(read_lsp(smplcap::testing::shared_data("lsp_ext")).size(), 10000);
+}
+
+TEST(Readers, LspRoundTripBothPolarities) {
+  auto src = read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat")).select(torch::arange(50));
+  std::string dir = smplcap::testing::temp_dir("lsp_rt");
+  for (bool ext : {false, true}) {
+    std::string p = dir + (ext ? "/ext/joints.mat" : "/lsp/joints.mat");
+    write_lsp(src, p, ext);
+    auto back = read_lsp(p);
+    EXPECT_EQ(back.dataset, ext ? "lsp_ext" : "lsp");
+    ASSERT_EQ(back.size(), 50);
+    EXPECT_TRUE(torch::allclose(back.keypoints2d, src.keypoints2d, 0, 1e-4));
+  }
+}
+
+TEST(Readers, MissingImagesNameFileAndSample) {
+  ReaderOptions opt;
+  opt.check_images = true;
+  try {
+    read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat"), opt);
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("im00001.jpg"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("sample 0"), std::string::npos) << e.what();
+  }
+  opt.skip_bad = true;
+  auto ann = read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat"), opt);
+  EXPECT_EQ(ann.size(), 0);
+  EXPECT_EQ(ann.skipped, 10000);
+}
+
+TEST(Readers, CorruptFilesNameTheFile) {
+  std::string dir = smplcap::testing::temp_dir("corrupt");
+  std::string bad = dir + "/joints.mat";
+  smplcap::write_file_atomically(bad, "MATLAB 5.0 garbage");
+  EXPECT_THROW(read_lsp(bad), Error);
+  std::string js = dir + "/coco.json";
+  smplcap::write_file_atomically(js, "{\"images\": [");
+  try {
+    read_coco(js);
+    FAIL();
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("coco.json"), std::string::npos);
+  }
+  EXPECT_THROW(read_lsp(dir + "/nothing.mat"), IoError);
+}
+
+TEST(Readers, MpiiValidH5RealFile) {
+  auto ann = read_mpii_h5(smplcap::testing::shared_data("mpii/valid.h5"));
+  ASSERT_EQ(ann.size(), 2958);
+  EXPECT_EQ(ann.image_paths[0], "images/005808361.jpg");
+  EXPECT_NEAR(ann.center[0][0].item<float>(), 966, 1e-3);
+  EXPECT_NEAR(ann.center[0][1].item<float>(), 410.78, 1e-2);
+  EXPECT_NEAR(ann.scale[0].item<float>(), 5.898, 1e-3);
+  // 38430 annotated joints among the 14 that map to LSP (h5py count; 44240 over all 16).
+  EXPECT_EQ(ann.keypoints2d.narrow(1, 0, 14).select(-1, 2).sum().item<double>(), 38430);
+  // First person: MPII 9 (head top) = (962, 80) → LSP 13; MPII 10 (R wrist) = (869, 214) → LSP 6.
+  EXPECT_FLOAT_EQ(ann.keypoints2d[0][13][0].item<float>(), 962);
+  EXPECT_FLOAT_EQ(ann.keypoints2d[0][13][1].item<float>(), 80);
+  EXPECT_FLOAT_EQ(ann.keypoints2d[0][6][0].item<float>(), 869);
+  EXPECT_FLOAT_EQ(ann.keypoints2d[0][12][1].item<float>(), 235);
+  EXPECT_EQ(ann.keypoints2d.narrow(1, 14, 5).abs().sum().item<double>(), 0);
+}
+
+TEST(Readers, MpiiH5RoundTrip) {
+  auto src = read_mpii_h5(smplcap::testing::shared_data("mpii/valid.h5")).select(torch::arange(20));
+  std::string p = smplcap::testing::temp_dir("mpii_rt") + "/annot/valid.h5";
+  write_mpii_h5(src, p);
+  auto back = read_mpii_h5(p);
+  ASSERT_EQ(back.size(), 20);
+  EXPECT_EQ(back.image_paths, src.image_paths);
+  EXPECT_TRUE(torch::allclose(back.keypoints2d, src.keypoints2d));
+  EXPECT_TRUE(torch::allclose(back.center, src.center));
+}
+
+TEST(Readers, CocoRealFile) {
+  auto ann = read_coco(smplcap::testing::shared_data("coco/test_coco.json"));
+  ASSERT_EQ(ann.size(), 14);
+  std::set<std::string> images(ann.image_paths.begin(), ann.image_paths.end());
+  EXPECT_EQ(images.size(), 4u);
+  EXPECT_EQ(ann.image_paths[0], "000000000785.jpg");
+  // Neck and head top do not exist in COCO.
+  EXPECT_EQ(ann.keypoints2d.narrow(1, 12, 2).abs().sum().item<double>(), 0);
+  // Per-person labelled counts equal num_keypoints: 17, 14, 15, 0, ...
+  at::Tensor labelled = ann.keypoints2d.select(-1, 2).sum(1);
+  EXPECT_EQ(labelled[0].item<float>(), 17);
+  EXPECT_EQ(labelled[1].item<float>(), 14);
+  EXPECT_EQ(labelled[3].item<float>(), 0);
+  EXPECT_FALSE(ann.has_2d[3].item<bool>());
+  EXPECT_EQ(read_coco(smplcap::testing::shared_data("coco/test_coco.json"), {}, 1).size(), 12);
+}
+
+TEST(Readers, CocoRoundTrip) {
+  auto src = read_coco(smplcap::testing::shared_data("coco/test_coco.json"));
+  std::string p = smplcap::testing::temp_dir("coco_rt") + "/coco.json";
+  write_coco(src, p);
+  auto back = read_coco(p);
+  ASSERT_EQ(back.size(), 14);
+  EXPECT_EQ(back.image_paths, src.image_paths);
+  EXPECT_TRUE(torch::allclose(back.keypoints2d, src.keypoints2d));
+}
