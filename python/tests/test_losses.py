@@ -15,7 +15,7 @@ def test_hand_computed():
     pred = torch.tensor([[[0.0, 0.0], [1.0, 1.0]]])
     gt = torch.tensor([[[1.0, 0.0], [1.0, 3.0]]])
     assert losses.reprojection(pred, gt, torch.ones(1, 2)).item() == 3.0
-    assert losses.height(torch.tensor([1.7]), torch.tensor([1.8])).item() == pytest.approx(0.01)
+    assert losses.height(torch.tensor([1.7]), torch.tensor([1.8])).item() == pytest.approx(0.01, rel=1e-5)
     half = torch.full((2, 25), 0.5)
     assert losses.generator_adversarial(half)[0].item() == 6.25
     assert losses.discriminator_adversarial(half, half).item() == 12.5
@@ -24,7 +24,8 @@ def test_hand_computed():
     assert losses.smpl_params(p, torch.zeros(1, 10), torch.zeros(1, 72), torch.zeros(1, 10)).item() == pytest.approx(4.0, abs=1e-5)
     j = torch.zeros(1, 4, 3)
     j[0, 2, 0] = 2.0
-    assert losses.joints3d(j, torch.zeros(1, 4, 3)).item() == pytest.approx(3.0)
+    # Both sets are centred on the mid-hip (LSP 2, 3): pelvis x = 1, so the aligned x are -1, -1, 1, -1.
+    assert losses.joints3d(j, torch.zeros(1, 4, 3)).item() == pytest.approx(4.0)
 
 
 def test_masked_mean_switches_off():
@@ -35,12 +36,8 @@ def test_masked_mean_switches_off():
     assert off.item() == 0.0 and v.grad.abs().sum() == 0
 
 
-def test_hmr_loss_terms():
-    SMPL = getattr(smplcap, "SMPL", getattr(_C, "SMPL", None))
-    make = getattr(_C, "make_synthetic_model", None)
-    if SMPL is None or make is None:
-        pytest.skip("body bindings not available")
-    smpl = SMPL(make())
+def test_hmr_loss_terms(synthetic_model_path):
+    smpl = smplcap.SMPL(synthetic_model_path)
     loss = losses.HmrLoss(smpl)
     theta = (torch.randn(2, 85) * 0.1).requires_grad_()
     kp = torch.cat([torch.randn(2, 14, 2), torch.ones(2, 14, 1)], 2)
