@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "smplcap/body/smpl.h"
 #include "smplcap/core/error.h"
+#include "smplcap/render/overlay.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/io/hdf5.h"
@@ -153,18 +154,8 @@ void register_nets_commands(CLI::App& app, GlobalOptions& global) {
         f.write("crop_scale", p.crop_scale);
         if (p.vertices.defined()) f.write("vertices", p.vertices);
       });
-      // Overlay: projected keypoints (green) and LSP-14 bones.
-      cv::Mat overlay = img.clone();
-      auto k = p.keypoints2d[0].contiguous();
-      static const int bones[][2] = {{0, 1}, {1, 2}, {3, 4}, {4, 5}, {6, 7}, {7, 8}, {9, 10},
-                                     {10, 11}, {2, 3}, {8, 9}, {12, 13}, {2, 8}, {3, 9}};
-      const int thick = std::max(1, int(std::lround(std::max(img.cols, img.rows) / 300.0)));
-      auto pt = [&](int i) { return cv::Point(int(k[i][0].item<float>()), int(k[i][1].item<float>())); };
-      for (const auto& b : bones) cv::line(overlay, pt(b[0]), pt(b[1]), cv::Scalar(255, 128, 0), thick, cv::LINE_AA);
-      for (int i = 0; i < k.size(0); ++i) cv::circle(overlay, pt(i), 2 * thick, cv::Scalar(0, 255, 0), -1, cv::LINE_AA);
-      std::vector<uchar> png;
-      SMPLCAP_CHECK(cv::imencode(".png", overlay, png), IoError, "cannot encode the overlay PNG");
-      write_file_atomically(base + "_overlay.png", std::string(png.begin(), png.end()));
+      // Overlay: projected keypoints (green) and LSP-14 bones (BGR, as OpenCV read the image).
+      render::write_image(base + "_overlay.png", render::draw_keypoints(image, p.keypoints2d[0]));
       log_info("wrote ", base, "_smpl.json, _smpl.h5, _overlay.png");
     });
   }

@@ -15,6 +15,7 @@ namespace smplcap::cli {
 struct GlobalOptions {
   int threads = 0;  ///< libtorch threads; 0 = all cores
   bool quiet = false;
+  bool no_caching_allocator = false;
 };
 
 /// Registration functions, one per cmd_<group>.cpp; each adds subcommands to `app`.

@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // `smplcap`: command-line entry point. Errors from the library are printed as one line and give
 // exit status 1 (2 for bad command-line usage); no stack trace, no half-written files.
+#include <cstdlib>
+#include <cstring>
 #include <iostream>
 
 #include "commands.h"
+#include "smplcap/core/allocator.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
@@ -16,8 +19,15 @@ int main(int argc, char** argv) {
   smplcap::cli::GlobalOptions global;
   app.add_option("--threads", global.threads, "libtorch threads (0 = all cores)");
   app.add_flag("-q,--quiet", global.quiet, "only warnings and errors");
+  app.add_flag("--no-caching-allocator", global.no_caching_allocator,
+               "use libtorch's plain CPU allocator instead of smplcap's caching one (also: "
+               "SMPLCAP_CACHING_ALLOCATOR=0)");
   app.parse_complete_callback([&]() {
     smplcap::set_num_threads(global.threads);
+    // Reusing large buffers avoids re-faulting them on every batch (core/allocator.h).
+    const char* env = std::getenv("SMPLCAP_CACHING_ALLOCATOR");
+    const bool env_off = env && (std::strcmp(env, "0") == 0 || std::strcmp(env, "off") == 0);
+    if (!global.no_caching_allocator && !env_off) smplcap::set_caching_allocator(true);
     if (global.quiet) smplcap::set_log_level(smplcap::LogLevel::Warning);
   });
   smplcap::cli::register_body_commands(app, global);

@@ -9,6 +9,7 @@
 
 #include "smplcap/body/smpl.h"
 #include "smplcap/body/synthetic.h"
+#include "smplcap/core/allocator.h"
 #include "smplcap/core/fs.h"
 
 namespace {
@@ -33,7 +34,8 @@ Inputs make_inputs(int64_t B, bool grad) {
   return in;
 }
 
-void run(benchmark::State& state, bool joints_only, bool backward) {
+void run(benchmark::State& state, bool joints_only, bool backward, bool caching = false) {
+  smplcap::set_caching_allocator(caching);
   const int64_t B = state.range(0);
   const auto& smpl = model();
   auto in = make_inputs(B, backward);
@@ -55,17 +57,26 @@ void run(benchmark::State& state, bool joints_only, bool backward) {
   }
   state.counters["bodies/s"] = benchmark::Counter(static_cast<double>(B * state.iterations()), benchmark::Counter::kIsRate);
   state.counters["threads"] = smplcap::num_threads();
+  smplcap::set_caching_allocator(false);
 }
 
 void BM_FullForward(benchmark::State& s) { run(s, false, false); }
 void BM_FullForwardBackward(benchmark::State& s) { run(s, false, true); }
 void BM_JointsForward(benchmark::State& s) { run(s, true, false); }
 void BM_JointsForwardBackward(benchmark::State& s) { run(s, true, true); }
+// The same with smplcap's caching CPU allocator (core/allocator.h): large buffers are reused
+// instead of being faulted in again each call.
+void BM_FullForward_Caching(benchmark::State& s) { run(s, false, false, true); }
+void BM_FullForwardBackward_Caching(benchmark::State& s) { run(s, false, true, true); }
+void BM_JointsForward_Caching(benchmark::State& s) { run(s, true, false, true); }
 
 BENCHMARK(BM_FullForward)->Arg(1)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FullForwardBackward)->Arg(1)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_JointsForward)->Arg(1)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_JointsForwardBackward)->Arg(1)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FullForward_Caching)->Arg(1)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FullForwardBackward_Caching)->Arg(1)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_JointsForward_Caching)->Arg(1)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

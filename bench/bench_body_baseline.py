@@ -4,7 +4,10 @@
 smplx itself cannot be installed here) against smplcap.SMPL through Python, on the same SMPL-size
 synthetic model, float32, same thread count.
 
-    PYTHONPATH=build/python /usr/bin/python3 bench/bench_body_baseline.py [--threads N]
+    PYTHONPATH=build/python /usr/bin/python3 bench/bench_body_baseline.py [--threads N] [--caching-allocator]
+
+--caching-allocator installs smplcap's caching CPU allocator for the whole process, so it serves
+smplx's tensors as much as smplcap's (a fair comparison of the two computations with buffer reuse).
 """
 import argparse
 import os
@@ -89,7 +92,10 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", type=int, default=os.cpu_count())
     ap.add_argument("--batches", type=int, nargs="*", default=[1, 64, 1024])
+    ap.add_argument("--caching-allocator", action="store_true",
+                    help="use smplcap's caching CPU allocator for every tensor in the process")
     args = ap.parse_args()
+    smplcap.set_caching_allocator(args.caching_allocator)
     torch.set_num_threads(args.threads)
     smplcap.set_num_threads(args.threads)
     with tempfile.TemporaryDirectory() as d:
@@ -105,7 +111,7 @@ def main():
     weights = a["weights"].float()
     parents = a["kintree_table"][0].long()
     parents[0] = -1
-    print(f"threads={args.threads} model N={v_template.shape[0]}")
+    print(f"threads={args.threads} model N={v_template.shape[0]} caching_allocator={args.caching_allocator}")
     print(f"{'batch':>6} {'mode':<14} {'smplx bodies/s':>15} {'smplcap bodies/s':>17} {'speed-up':>9}")
     for B in args.batches:
         torch.manual_seed(0)

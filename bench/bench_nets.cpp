@@ -9,12 +9,15 @@
 //   ChannelsLast + NHWC input and weights (oneDNN's preferred layout)
 //   Fused        + batch norm folded into the convolutions (ResNet::fuse), channels-last
 //   FusedNCHW    folded, but NCHW (isolates the layout effect)
+//   Fused_Caching / TrainStep_Caching: the same with smplcap's caching CPU allocator
+//                (core/allocator.h), so activations reuse memory instead of page-faulting it in
 // Counters: images/s (items_per_second) and GFLOP/s (ResNet-50 at 224 ≈ 4.1 GFLOP per image).
 #include <benchmark/benchmark.h>
 #include <torch/torch.h>
 
 #include <cstdlib>
 
+#include "smplcap/core/allocator.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/losses/losses.h"
 #include "smplcap/nets/discriminator.h"
@@ -97,6 +100,11 @@ void BM_Encode_FusedNCHW(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(fused.forward(x).data_ptr());
   report(state, state.range(0));
 }
+void BM_Encode_Fused_Caching(benchmark::State& state) {
+  set_caching_allocator(true);
+  BM_Encode_Fused(state);
+  set_caching_allocator(false);
+}
 /// The full generator (encode + 3-iteration decode) as Hmr::forward runs it in eval + inference mode.
 void BM_Hmr_Forward(benchmark::State& state) {
   auto& hmr = model();
@@ -111,6 +119,7 @@ SMPLCAP_ENCODE_BENCH(BM_Encode_Inference);
 SMPLCAP_ENCODE_BENCH(BM_Encode_ChannelsLast);
 SMPLCAP_ENCODE_BENCH(BM_Encode_FusedNCHW);
 SMPLCAP_ENCODE_BENCH(BM_Encode_Fused);
+SMPLCAP_ENCODE_BENCH(BM_Encode_Fused_Caching);
 SMPLCAP_ENCODE_BENCH(BM_Hmr_Forward);
 
 /// One adversarial training step at batch 8 (+ 3 × 8 mocap samples): generator forward (train mode),
@@ -144,6 +153,12 @@ void BM_TrainStep(benchmark::State& state) {
   state.counters["threads"] = num_threads();
 }
 BENCHMARK(BM_TrainStep)->Arg(8)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5.0);
+void BM_TrainStep_Caching(benchmark::State& state) {
+  set_caching_allocator(true);
+  BM_TrainStep(state);
+  set_caching_allocator(false);
+}
+BENCHMARK(BM_TrainStep_Caching)->Arg(8)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5.0);
 
 }  // namespace
 

@@ -102,7 +102,12 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", type=int, default=os.cpu_count())
     ap.add_argument("--seconds", type=float, default=5.0)
+    ap.add_argument("--caching-allocator", action="store_true",
+                    help="install smplcap's caching CPU allocator for the whole process")
     args = ap.parse_args()
+    if args.caching_allocator:
+        import smplcap
+        smplcap.set_caching_allocator(True)
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     results = {"threads": torch.get_num_threads()}

@@ -12,6 +12,7 @@ from . import _smplcap
 from ._smplcap import (  # noqa: F401
     Error, IoError, FormatError, ConfigError, LogLevel,
     version, set_num_threads, num_threads, set_log_level, set_log_sink,
+    set_caching_allocator, caching_allocator_enabled, caching_allocator_stats, empty_cache,
     SMPL, SMPLOutput, convert_model, make_synthetic_model, smpl_joint_names, keypoint_names, smpl_parents,
     geometry, camera, lbs, io,
 )
@@ -20,6 +21,7 @@ from ._smplcap import (  # noqa: F401  (networks and losses, issue 3)
     theta_cam, theta_pose, theta_global_orient, theta_body_pose, theta_betas, make_theta, rot6d_to_rotmat,
     load_mean_theta, read_state_dict, save_state_dict, load_checkpoint_into, THETA_DIM, CHECKPOINT_VERSION,
 )
+from ._smplcap import render  # noqa: F401,E402  (rasteriser, overlays, image files)
 from . import data  # noqa: F401,E402  (dataset readers, preprocessing, mixed loader; issue 4)
 
 __version__ = version()

@@ -4,6 +4,7 @@
 #include <torch/csrc/autograd/python_variable.h>
 
 #include "bind.h"
+#include "smplcap/core/allocator.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/core/version.h"
@@ -30,6 +31,38 @@ void bind_core(py::module_& m) {
   m.def("set_num_threads", &smplcap::set_num_threads, py::arg("n") = 0,
         "Sets libtorch's intra-op thread count (n <= 0: all cores). Debian's libtorch defaults to 1.");
   m.def("num_threads", &smplcap::num_threads, "libtorch's current intra-op thread count.");
+
+  m.def(
+      "set_caching_allocator",
+      [](bool enable, std::size_t max_cached_mb, std::size_t min_block_kb, bool huge_pages) {
+        CachingAllocatorOptions o;
+        o.max_cached_bytes = max_cached_mb << 20;
+        o.min_block_bytes = min_block_kb << 10;
+        o.huge_pages = huge_pages;
+        smplcap::set_caching_allocator(enable, o);
+      },
+      py::arg("enable") = true, py::arg("max_cached_mb") = 0, py::arg("min_block_kb") = 1024,
+      py::arg("huge_pages") = true,
+      "Installs (or removes) smplcap's caching CPU allocator as libtorch's process-wide CPU allocator:\n"
+      "freed blocks of at least min_block_kb are kept (up to max_cached_mb; 0 = a quarter of RAM) and\n"
+      "reused, so repeated large batches do not page-fault their buffers in again. It serves every\n"
+      "torch CPU tensor in the process, PyTorch's own included.");
+  m.def("caching_allocator_enabled", &smplcap::caching_allocator_enabled,
+        "Whether smplcap's caching allocator is libtorch's current CPU allocator.");
+  m.def(
+      "caching_allocator_stats",
+      []() {
+        auto s = smplcap::caching_allocator_stats();
+        py::dict d;
+        d["cached_bytes"] = s.cached_bytes;
+        d["in_use_bytes"] = s.in_use_bytes;
+        d["peak_in_use_bytes"] = s.peak_in_use_bytes;
+        d["hits"] = s.hits;
+        d["misses"] = s.misses;
+        return d;
+      },
+      "Counters of the caching allocator: cached_bytes, in_use_bytes, peak_in_use_bytes, hits, misses.");
+  m.def("empty_cache", &smplcap::empty_cache, "Frees every block the caching allocator holds unused.");
 
   py::enum_<LogLevel>(m, "LogLevel")
       .value("debug", LogLevel::Debug)

@@ -57,6 +57,9 @@ PYBIND11_MODULE(_smplcap, m) {
 #ifdef SMPLCAP_HAS_LOSSES
   smplcap::python::bind_losses(m);
 #endif
+#ifdef SMPLCAP_HAS_RENDER
+  smplcap::python::bind_render(m);
+#endif
 #ifdef SMPLCAP_HAS_DATA
   smplcap::python::bind_data(m);
 #endif

@@ -166,3 +166,32 @@ def test_geometry_helpers():
     assert torch.allclose(p, cam[:, :1, None] * X[..., :2] + cam[:, None, 1:])
     r = smplcap.geometry.procrustes_align(X.double(), 2 * X.double() + 1)
     assert torch.allclose(r["aligned"], 2 * X.double() + 1, atol=1e-10)
+
+
+def test_caching_allocator_serves_repeated_batches(synthetic_model_path, arrays):
+    """With smplcap's caching allocator on, repeated large forwards reuse blocks (hits counted) and
+    give the same vertices as the Python reference; switching it off restores libtorch's own."""
+    body = smplcap.SMPL(synthetic_model_path)
+    torch.manual_seed(5)
+    betas, pose = torch.randn(64, 10), torch.randn(64, 24, 3) * 0.5
+    a = {k: v.float() for k, v in arrays.items() if v.dtype.is_floating_point}
+    ref, _ = reference_lbs(betas, pose, a["v_template"], a["shapedirs"], a["posedirs"], a["J_regressor"],
+                           body.parents, a["weights"])
+    smplcap.set_caching_allocator(True)
+    try:
+        assert smplcap.caching_allocator_enabled()
+        before = smplcap.caching_allocator_stats()
+        for _ in range(3):
+            with torch.no_grad():
+                v = body(betas=betas, pose=pose).vertices  # [64, 6890, 3]: 5.3 MB, cached
+            assert (v - ref).abs().max() < 2e-5
+            del v
+        after = smplcap.caching_allocator_stats()
+        assert after["hits"] >= before["hits"] + 2
+        big = torch.empty(4 << 20)  # PyTorch's own tensors come from it too (16 MiB)
+        assert smplcap.caching_allocator_stats()["in_use_bytes"] >= after["in_use_bytes"] + (16 << 20)
+        del big
+    finally:
+        smplcap.set_caching_allocator(False)
+    assert not smplcap.caching_allocator_enabled()
+    assert smplcap.caching_allocator_stats()["cached_bytes"] == 0

@@ -100,6 +100,39 @@ TEST(Lbs, JointsOnlyPathEqualsFullForward) {
   EXPECT_LT(max_abs(full.transforms, jo.transforms), 1e-12);
 }
 
+TEST(Lbs, InferencePathsEqualTheAutogradPath) {
+  // Without autograd the forward skins in place and, for up to 4 bodies, blends with its own loop
+  // instead of addmm; with autograd it takes the Function path. Both must equal the reference.
+  const auto& m = synthetic_model();
+  auto smpl = model64();
+  auto posedirs = m.posedirs.reshape({-1, 207}).t().contiguous();
+  for (int64_t B : {1, 3, 8}) {
+    auto betas = random_betas(B, 10, 20 + B);
+    auto pose = random_pose(B, 0.9, 30 + B);
+    auto transl = torch::randn({B, 3}, torch::kDouble);
+    body::SMPLOutput fast;
+    {
+      torch::NoGradGuard ng;
+      fast = smpl.forward({betas, {}, {}, transl, pose});
+    }
+    auto bg = betas.clone().set_requires_grad(true), pg = pose.clone().set_requires_grad(true),
+         tg = transl.clone().set_requires_grad(true);
+    auto slow = smpl.forward({bg, {}, {}, tg, pg});
+    ASSERT_TRUE(slow.vertices.requires_grad());
+    auto [v, j, A] = body::lbs(betas, geometry::batch_rodrigues(pose), m.v_template, m.shapedirs, posedirs,
+                               m.J_regressor, m.parents(), m.weights);
+    auto t = transl.unsqueeze(1);
+    EXPECT_LT(max_abs(fast.vertices, v + t), 1e-10) << "B " << B;
+    EXPECT_LT(max_abs(slow.vertices.detach(), v + t), 1e-10) << "B " << B;
+    EXPECT_LT(max_abs(fast.keypoints, torch::matmul(m.cocoplus_regressor, v) + t), 1e-10) << "B " << B;
+    EXPECT_LT(max_abs(slow.keypoints.detach(), fast.keypoints), 1e-10) << "B " << B;
+    EXPECT_LT(max_abs(fast.joints, j + t), 1e-10) << "B " << B;
+    // The fused translation's gradient: d(sum of vertices)/dt = N per component.
+    slow.vertices.sum().backward();
+    EXPECT_LT(max_abs(tg.grad(), torch::full({B, 3}, double(m.num_vertices()), torch::kDouble)), 1e-9);
+  }
+}
+
 TEST(Lbs, InputFormsAgree) {
   auto smpl = model64();
   auto pose = random_pose(2, 1.0, 6);

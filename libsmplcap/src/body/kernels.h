@@ -27,8 +27,15 @@ struct SkinWeights {
 };
 SkinWeights make_skin_weights(const at::Tensor& weights);
 
-/// Linear blend skinning of `v_posed` [B, M, 3] with weights [M, J] and `A` [B, J, 4, 4]:
-/// v_i = Σ_k w_ik A_k·[v_i; 1]. Fused CPU kernel with a hand-written backward (to v_posed and A).
-at::Tensor skin(const at::Tensor& v_posed, const SkinWeights& weights, const at::Tensor& A);
+/// Linear blend skinning of `v_posed` [B, M, 3] with weights [M, J] and `A` [B, J, 4, 4], plus an
+/// optional translation [B, 3]: v_i = Σ_k w_ik A_k·[v_i; 1] + t. Fused CPU kernel with a
+/// hand-written backward (to v_posed, A and t). `in_place`: when no gradient is needed, write the
+/// result over `v_posed` (which must then be a temporary the caller owns).
+at::Tensor skin(const at::Tensor& v_posed, const SkinWeights& weights, const at::Tensor& A,
+                const at::Tensor& transl = {}, bool in_place = false);
+
+/// Blend shapes plus template, `base` [D] + `coeffs` [B, K] · `dirs` [K, D] → [B, D] (addmm). For
+/// small batches on CPU a fused kernel streams `dirs` once with both cores; otherwise addmm.
+at::Tensor blend(const at::Tensor& base, const at::Tensor& coeffs, const at::Tensor& dirs);
 
 }  // namespace smplcap::body::kernels

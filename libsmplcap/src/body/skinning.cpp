@@ -35,15 +35,18 @@ Csr to_csr(const at::Tensor& weights) {
 }
 
 template <typename T>
-void skin_forward(const T* vp, const int64_t* ptr, const int64_t* idx, const T* val, const T* A, T* out, int64_t B,
-                  int64_t M, int64_t J) {
-  // Parallel over (batch, vertex block) so batch 1 uses every core too.
+void skin_forward(const T* vp, const int64_t* ptr, const int64_t* idx, const T* val, const T* A, const T* transl,
+                  T* out, int64_t B, int64_t M, int64_t J) {
+  // Parallel over (batch, vertex block) so batch 1 uses every core too. `out` may alias `vp`
+  // (in-place skinning when no gradient is needed): each vertex is read before it is written.
   const int64_t block = 512;
   const int64_t nblk = (M + block - 1) / block;
   at::parallel_for(0, B * nblk, 1, [&](int64_t begin, int64_t end) {
     for (int64_t task = begin; task < end; ++task) {
       const int64_t b = task / nblk, i0 = (task % nblk) * block, i1 = std::min(M, i0 + block);
       const T* Ab = A + b * J * 16;
+      const T tx = transl ? transl[3 * b] : T(0), ty = transl ? transl[3 * b + 1] : T(0),
+              tz = transl ? transl[3 * b + 2] : T(0);
       for (int64_t i = i0; i < i1; ++i) {
         T t[12] = {0};
         for (int64_t p = ptr[i]; p < ptr[i + 1]; ++p) {
@@ -52,8 +55,11 @@ void skin_forward(const T* vp, const int64_t* ptr, const int64_t* idx, const T* 
           for (int r = 0; r < 12; ++r) t[r] += w * a[r];
         }
         const T* v = vp + (b * M + i) * 3;
+        const T v0 = v[0], v1 = v[1], v2 = v[2];
         T* o = out + (b * M + i) * 3;
-        for (int r = 0; r < 3; ++r) o[r] = t[4 * r] * v[0] + t[4 * r + 1] * v[1] + t[4 * r + 2] * v[2] + t[4 * r + 3];
+        o[0] = t[0] * v0 + t[1] * v1 + t[2] * v2 + t[3] + tx;
+        o[1] = t[4] * v0 + t[5] * v1 + t[6] * v2 + t[7] + ty;
+        o[2] = t[8] * v0 + t[9] * v1 + t[10] * v2 + t[11] + tz;
       }
     }
   });
@@ -115,18 +121,28 @@ void skin_backward(const T* vp, const int64_t* ptr, const int64_t* idx, const T*
   }
 }
 
+void run_forward(const at::Tensor& vp, const at::Tensor& A, const at::Tensor& transl, const at::Tensor& ptr,
+                 const at::Tensor& idx, const at::Tensor& val, at::Tensor& out) {
+  const int64_t B = vp.size(0), M = vp.size(1), J = A.size(1);
+  AT_DISPATCH_FLOATING_TYPES(vp.scalar_type(), "smplcap_skin_forward", [&] {
+    skin_forward<scalar_t>(vp.data_ptr<scalar_t>(), ptr.data_ptr<int64_t>(), idx.data_ptr<int64_t>(),
+                           val.data_ptr<scalar_t>(), A.data_ptr<scalar_t>(),
+                           transl.defined() ? transl.data_ptr<scalar_t>() : nullptr, out.data_ptr<scalar_t>(), B,
+                           M, J);
+  });
+}
+
 class SkinFunction : public torch::autograd::Function<SkinFunction> {
  public:
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& v_posed, const at::Tensor& A,
-                            const at::Tensor& ptr, const at::Tensor& idx, const at::Tensor& val) {
+                            const at::Tensor& transl, const at::Tensor& ptr, const at::Tensor& idx,
+                            const at::Tensor& val) {
     auto vp = v_posed.contiguous();
     auto Ac = A.contiguous();
+    auto tc = transl.defined() ? transl.contiguous() : transl;
     const int64_t B = vp.size(0), M = vp.size(1), J = Ac.size(1);
     auto out = torch::empty({B, M, 3}, vp.options());
-    AT_DISPATCH_FLOATING_TYPES(vp.scalar_type(), "smplcap_skin_forward", [&] {
-      skin_forward<scalar_t>(vp.data_ptr<scalar_t>(), ptr.data_ptr<int64_t>(), idx.data_ptr<int64_t>(),
-                             val.data_ptr<scalar_t>(), Ac.data_ptr<scalar_t>(), out.data_ptr<scalar_t>(), B, M, J);
-    });
+    run_forward(vp, Ac, tc, ptr, idx, val, out);
     ctx->save_for_backward({vp, Ac, ptr, idx, val});
     return out;
   }
@@ -146,7 +162,9 @@ class SkinFunction : public torch::autograd::Function<SkinFunction> {
                               need_vp ? g_vp.data_ptr<scalar_t>() : nullptr,
                               need_A ? g_A.data_ptr<scalar_t>() : nullptr, B, M, J);
     });
-    return {g_vp, g_A, at::Tensor(), at::Tensor(), at::Tensor()};
+    at::Tensor g_t;
+    if (ctx->needs_input_grad(2)) g_t = g.sum(1);
+    return {g_vp, g_A, g_t, at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };
 
@@ -162,18 +180,36 @@ SkinWeights make_skin_weights(const at::Tensor& weights) {
   return s;
 }
 
-at::Tensor skin(const at::Tensor& v_posed, const SkinWeights& w, const at::Tensor& A) {
+at::Tensor skin(const at::Tensor& v_posed, const SkinWeights& w, const at::Tensor& A, const at::Tensor& transl,
+                bool in_place) {
   SMPLCAP_CHECK(v_posed.dim() == 3 && v_posed.size(2) == 3 && A.dim() == 4 && A.size(0) == v_posed.size(0),
                 ConfigError, "skin: expected v_posed [B, M, 3] and A [B, J, 4, 4], got ", v_posed.sizes(), " and ",
                 A.sizes());
+  SMPLCAP_CHECK(!transl.defined() || (transl.dim() == 2 && transl.size(0) == v_posed.size(0) && transl.size(1) == 3),
+                ConfigError, "skin: expected transl [B, 3], got ", transl.sizes());
   if (!v_posed.device().is_cpu() || !A.device().is_cpu()) {
     // Other devices: the reference formulation in tensor ops (same values).
     const int64_t B = v_posed.size(0), M = v_posed.size(1), J = A.size(1);
     auto T = torch::matmul(w.dense, A.reshape({B, J, 16}).narrow(2, 0, 12)).view({B, M, 3, 4});
-    return (T.narrow(-1, 0, 3) * v_posed.unsqueeze(-2)).sum(-1) + T.select(-1, 3);
+    auto v = (T.narrow(-1, 0, 3) * v_posed.unsqueeze(-2)).sum(-1) + T.select(-1, 3);
+    return transl.defined() ? v + transl.unsqueeze(1) : v;
   }
-  auto val = w.val.scalar_type() == v_posed.scalar_type() ? w.val : w.val.to(v_posed.scalar_type());
-  return SkinFunction::apply(v_posed, A.to(v_posed.scalar_type()), w.ptr, w.idx, val);
+  const auto st = v_posed.scalar_type();
+  auto val = w.val.scalar_type() == st ? w.val : w.val.to(st);
+  auto Ac = A.to(st);
+  auto t = transl.defined() ? transl.to(st) : transl;
+  const bool needs_grad = torch::GradMode::is_enabled() &&
+                          (v_posed.requires_grad() || Ac.requires_grad() || (t.defined() && t.requires_grad()));
+  if (in_place && !needs_grad && v_posed.is_contiguous()) {
+    // No autograd: overwrite v_posed (a temporary of the caller) instead of faulting in a second
+    // [B, M, 3] buffer; at batch 1024 that buffer is 85 MB.
+    at::Tensor out = v_posed;
+    run_forward(v_posed, Ac.contiguous(), t.defined() ? t.contiguous() : t, w.ptr, w.idx, val, out);
+    return out;
+  }
+  // autograd Functions take no undefined inputs: a zero translation adds exactly nothing.
+  if (!t.defined()) t = torch::zeros({v_posed.size(0), 3}, v_posed.options());
+  return SkinFunction::apply(v_posed, Ac, t, w.ptr, w.idx, val);
 }
 
 }  // namespace smplcap::body::kernels

@@ -85,6 +85,7 @@ std::shared_ptr<SMPL::Impl> build_impl(const ModelData& data, int64_t num_betas,
   impl->sub_weights = conv(weights.index_select(0, support));
   // A keypoint row's weights need not sum to one; translation then moves it by that sum.
   impl->kp_rowsum = conv(KVfull.sum(1) + KJ.sum(1));
+  impl->kp_jrowsum = conv(KJ.sum(1));
   impl->skin_full = kernels::make_skin_weights(impl->lbs_weights);
   impl->skin_sub = kernels::make_skin_weights(impl->sub_weights);
   return impl;
@@ -174,30 +175,35 @@ SMPLOutput SMPL::forward(const SMPLInput& in, const SMPLOutputOptions& what) con
     auto pose_feature = kernels::pose_feature(rot_mats);  // [B, 9(J-1)]
     coeffs = torch::cat({betas, pose_feature}, 1);
   }
+  at::Tensor t;
+  if (in.transl.defined()) {
+    SMPLCAP_CHECK(in.transl.dim() == 2 && in.transl.size(1) == 3 && in.transl.size(0) == B, ConfigError,
+                  "SMPL.forward: transl must be [B, 3], got ", in.transl.sizes());
+    t = cv(in.transl);
+  }
   if (what.vertices) {
-    auto v_posed = torch::addmm(m.v_flat.unsqueeze(0), coeffs, m.blend_dirs).view({B, m.N, 3});
-    out.vertices = kernels::skin(v_posed, m.skin_full, A);
+    // v_posed is our own temporary: without autograd it is skinned in place, and the translation
+    // is added inside the skinning loop, so the mesh costs one [B, N, 3] buffer instead of three.
+    auto v_posed = kernels::blend(m.v_flat, coeffs, m.blend_dirs).view({B, m.N, 3});
+    out.vertices = kernels::skin(v_posed, m.skin_full, A, t, /*in_place=*/true);
   }
   if (what.keypoints) {
-    at::Tensor verts_sub;
     if (out.vertices.defined() && m.KV.size(1) * 4 > m.N) {
-      // Dense regressor: use the full mesh we already have.
+      // Dense regressor: use the full mesh we already have (already translated).
       out.keypoints = torch::matmul(m.kp_regressor, out.vertices) + torch::matmul(m.KJ, posed_joints);
+      if (t.defined()) out.keypoints = out.keypoints + m.kp_jrowsum.view({1, -1, 1}) * t.unsqueeze(1);
     } else {
-      auto v_sub = torch::addmm(m.sub_v_flat.unsqueeze(0), coeffs, m.sub_blend_dirs).view({B, -1, 3});
-      auto skinned = kernels::skin(v_sub, m.skin_sub, A);
+      auto v_sub = kernels::blend(m.sub_v_flat, coeffs, m.sub_blend_dirs).view({B, -1, 3});
+      auto skinned = kernels::skin(v_sub, m.skin_sub, A, {}, /*in_place=*/true);
       out.keypoints = torch::matmul(m.KV, skinned) + torch::matmul(m.KJ, posed_joints);
+      if (t.defined()) out.keypoints = out.keypoints + m.kp_rowsum.view({1, -1, 1}) * t.unsqueeze(1);
     }
   }
-  if (in.transl.defined()) {
-    SMPLCAP_CHECK(in.transl.dim() == 2 && in.transl.size(1) == 3, ConfigError,
-                  "SMPL.forward: transl must be [B, 3], got ", in.transl.sizes());
-    auto t = cv(in.transl).unsqueeze(1);
-    out.joints = out.joints + t;
-    if (out.vertices.defined()) out.vertices = out.vertices + t;
-    if (out.keypoints.defined()) out.keypoints = out.keypoints + m.kp_rowsum.view({1, -1, 1}) * t;
+  if (t.defined()) {
+    auto tu = t.unsqueeze(1);
+    out.joints = out.joints + tu;
     if (what.transforms) {
-      auto pad = torch::cat({t.unsqueeze(-1).expand({B, J, 3, 1}), torch::zeros({B, J, 1, 1}, opt)}, 2);
+      auto pad = torch::cat({tu.unsqueeze(-1).expand({B, J, 3, 1}), torch::zeros({B, J, 1, 1}, opt)}, 2);
       A = A + torch::cat({torch::zeros({B, J, 4, 3}, opt), pad}, 3);
     }
   }
@@ -232,7 +238,7 @@ SMPL SMPL::to(c10::Device device, c10::ScalarType dtype) const {
   for (at::Tensor* t : {&impl->v_template, &impl->shapedirs, &impl->posedirs, &impl->J_regressor,
                         &impl->lbs_weights, &impl->faces, &impl->kp_regressor, &impl->blend_dirs, &impl->v_flat,
                         &impl->J_template, &impl->J_shapedirs, &impl->KJ, &impl->KV, &impl->sub_blend_dirs,
-                        &impl->sub_v_flat, &impl->sub_weights, &impl->height_y, &impl->height_dirs, &impl->kp_rowsum})
+                        &impl->sub_v_flat, &impl->sub_weights, &impl->height_y, &impl->height_dirs, &impl->kp_rowsum, &impl->kp_jrowsum})
     conv(*t);
   impl->skin_full = kernels::make_skin_weights(impl->lbs_weights);
   impl->skin_sub = kernels::make_skin_weights(impl->sub_weights);

@@ -41,6 +41,7 @@ struct SMPL::Impl {
   at::Tensor sub_weights;    // [M, J]
   kernels::SkinWeights skin_full, skin_sub;  // lbs_weights / sub_weights in CSR form
   at::Tensor kp_rowsum;     // [19] row sums of [KJ | KV]
+  at::Tensor kp_jrowsum;    // [19] row sums of KJ
   at::Tensor height_y;       // [N] rest template y
   at::Tensor height_dirs;    // [S, N] y rows of shapedirs
 };

@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// Pictures people look at: the 19 keypoints (LSP-14 + 5 face points) and their bones drawn over an
+/// image, a posed mesh shown from a virtual camera, and PNG/JPEG encoding. Images are tensors
+/// [H, W, 3] uint8 (channel order is the caller's; colours are given in that order too).
+///
+/// Example:
+/// \code
+///   auto img = smplcap::render::read_image("frame.jpg");            // [H, W, 3] uint8, BGR
+///   auto out = smplcap::render::draw_keypoints(img, keypoints2d);   // keypoints2d [19, 2|3]
+///   smplcap::render::write_image("overlay.png", out);               // atomic
+/// \endcode
+#pragma once
+
+#include <torch/types.h>
+
+#include <array>
+#include <string>
+
+#include "smplcap/render/rasterizer.h"
+
+namespace smplcap::render {
+
+/// LSP-14 bones as keypoint index pairs (right leg, left leg, arms, hips/shoulders, neck-head).
+const std::vector<std::array<int, 2>>& lsp_bones();
+
+struct KeypointStyle {
+  std::array<double, 3> point_color{0, 255, 0};
+  std::array<double, 3> bone_color{255, 128, 0};
+  /// Line thickness in pixels; 0 = about max(H, W) / 300.
+  int thickness = 0;
+  /// Keypoints whose third column (visibility or confidence) is below this are not drawn.
+  double min_visibility = 0.1;
+};
+
+/// Draws `keypoints` [K, 2] or [K, 3] (x, y[, visibility]) in pixels over `image` [H, W, 3]
+/// uint8 (copied); bones are drawn for the LSP-14 pairs when K ≥ 14.
+at::Tensor draw_keypoints(const at::Tensor& image, const at::Tensor& keypoints, const KeypointStyle& style = {});
+
+/// Renders `vertices` [V, 3] (any frame, metres) with part colours from `weights` [V, J] seen
+/// from a camera looking at the mesh's bounding-box centre along +z (camera frame = model frame
+/// with y and z flipped, so a y-up SMPL body stands upright), framed to fill `size` pixels.
+/// `background` 0-255 grey level. Returns [size, size, 3] uint8 RGB.
+at::Tensor render_body_view(const at::Tensor& vertices, const at::Tensor& faces, const at::Tensor& weights,
+                            int size = 512, int background = 255);
+
+/// Reads an image file as [H, W, 3] uint8 BGR (grey and alpha images converted). IoError naming
+/// the file when it cannot be read.
+at::Tensor read_image(const std::string& path);
+/// Writes [H, W, 3] uint8 (BGR) as PNG or JPEG by extension, atomically.
+void write_image(const std::string& path, const at::Tensor& image);
+
+}  // namespace smplcap::render

@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// smplcap.render: the rasteriser and the overlay pictures (render/rasterizer.h, render/overlay.h).
+#include <torch/torch.h>
+
+#include "bind.h"
+#include "smplcap/core/error.h"
+#include "smplcap/render/overlay.h"
+#include "smplcap/render/rasterizer.h"
+
+namespace smplcap::python {
+
+void bind_render(py::module_& parent) {
+  auto m = parent.def_submodule("render", "Mesh rasteriser, keypoint overlays and image files.");
+  py::class_<render::PinholeCamera>(m, "PinholeCamera", "Pinhole intrinsics in pixels (OpenCV camera frame).")
+      .def(py::init([](double fx, double fy, double cx, double cy, double near) {
+             return render::PinholeCamera{fx, fy, cx, cy, near};
+           }),
+           py::arg("fx"), py::arg("fy"), py::arg("cx"), py::arg("cy"), py::arg("near") = 1e-3)
+      .def_readwrite("fx", &render::PinholeCamera::fx)
+      .def_readwrite("fy", &render::PinholeCamera::fy)
+      .def_readwrite("cx", &render::PinholeCamera::cx)
+      .def_readwrite("cy", &render::PinholeCamera::cy)
+      .def("__repr__", [](const render::PinholeCamera& c) {
+        return smplcap::str("PinholeCamera(fx=", c.fx, ", fy=", c.fy, ", cx=", c.cx, ", cy=", c.cy, ")");
+      });
+  m.def("project_points",
+        [](py::object points, const render::PinholeCamera& cam) {
+          return render::project_points(to_tensor(points, "points"), cam);
+        },
+        py::arg("points"), py::arg("camera"), "Camera-frame points [N, 3] → pixels [N, 2].");
+  m.def(
+      "render_mesh",
+      [](py::object background, py::object vertices, py::object faces, py::object colors,
+         const render::PinholeCamera& cam) {
+        auto r = render::render_mesh(to_tensor(background, "background"), to_tensor(vertices, "vertices"),
+                                     to_tensor(faces, "faces"), to_tensor(colors, "face_colors"), cam);
+        return py::make_tuple(r.image, r.depth, r.face_index);
+      },
+      py::arg("background"), py::arg("vertices"), py::arg("faces"), py::arg("face_colors"), py::arg("camera"),
+      "Z-buffered, shaded mesh over background [H, W, 3] uint8; vertices [V, 3] camera frame, faces [F, 3],\n"
+      "face_colors [F, 3] in [0, 1]. Returns (image [H, W, 3] uint8, depth [H, W], face_index [H, W]).");
+  m.def("part_colors",
+        [](py::object weights, py::object faces) {
+          return render::part_colors(to_tensor(weights, "weights"), to_tensor(faces, "faces"));
+        },
+        py::arg("weights"), py::arg("faces"), "Per-face colours [F, 3] from skinning weights [V, J].");
+  m.def(
+      "draw_keypoints",
+      [](py::object image, py::object keypoints, int thickness, double min_visibility) {
+        render::KeypointStyle s;
+        s.thickness = thickness;
+        s.min_visibility = min_visibility;
+        return render::draw_keypoints(to_tensor(image, "image"), to_tensor(keypoints, "keypoints"), s);
+      },
+      py::arg("image"), py::arg("keypoints"), py::arg("thickness") = 0, py::arg("min_visibility") = 0.1,
+      "Keypoints [K, 2|3] (x, y[, visibility]) and LSP-14 bones drawn over image [H, W, 3] uint8 (a copy).");
+  m.def(
+      "render_body_view",
+      [](py::object vertices, py::object faces, py::object weights, int size, int background) {
+        return render::render_body_view(to_tensor(vertices, "vertices"), to_tensor(faces, "faces"),
+                                        to_tensor(weights, "weights"), size, background);
+      },
+      py::arg("vertices"), py::arg("faces"), py::arg("weights"), py::arg("size") = 512, py::arg("background") = 255,
+      "A y-up body mesh [V, 3] seen from the front, framed to fill a [size, size, 3] uint8 RGB picture.");
+  m.def("read_image", &render::read_image, py::arg("path"), "Image file → [H, W, 3] uint8 BGR.");
+  m.def(
+      "write_image", [](const std::string& path, py::object image) { render::write_image(path, to_tensor(image, "image")); },
+      py::arg("path"), py::arg("image"), "Writes [H, W, 3] uint8 as .png/.jpg, atomically.");
+}
+
+}  // namespace smplcap::python

@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The caching CPU allocator: blocks are reused after a free, small blocks bypass it, it can be
+// switched off again, and tensors computed through it hold the same values.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <c10/core/CPUAllocator.h>
+
+#include "smplcap/core/allocator.h"
+
+using namespace smplcap;
+
+namespace {
+struct CachingOn {
+  CachingOn() { set_caching_allocator(true); }
+  ~CachingOn() { set_caching_allocator(false); }
+};
+}  // namespace
+
+TEST(CachingAllocator, ReusesAFreedBlock) {
+  CachingOn on;
+  ASSERT_TRUE(caching_allocator_enabled());
+  const auto before = caching_allocator_stats();
+  void* first = nullptr;
+  {
+    auto t = torch::empty({3 << 20}, torch::kFloat);  // 12 MiB
+    first = t.data_ptr();
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(first) % (2u << 20), 0u) << "blocks are huge-page aligned";
+    EXPECT_GE(caching_allocator_stats().in_use_bytes, before.in_use_bytes + (12u << 20));
+  }
+  EXPECT_GE(caching_allocator_stats().cached_bytes, 12u << 20);
+  auto again = torch::empty({3 << 20}, torch::kFloat);
+  EXPECT_EQ(again.data_ptr(), first);
+  const auto after = caching_allocator_stats();
+  EXPECT_EQ(after.hits, before.hits + 1);
+  EXPECT_EQ(after.misses, before.misses + 1);
+}
+
+TEST(CachingAllocator, SmallBlocksAndPoorFitsAreNotServedFromTheCache) {
+  CachingOn on;
+  empty_cache();
+  const auto before = caching_allocator_stats();
+  { auto small = torch::empty({1000}, torch::kFloat); }
+  EXPECT_EQ(caching_allocator_stats().misses, before.misses);  // went to the default allocator
+  void* big = nullptr;
+  {
+    auto t = torch::empty({16 << 20}, torch::kByte);  // 16 MiB
+    big = t.data_ptr();
+  }
+  // A 4 MiB request must not take the cached 16 MiB block (more than 1/8 wasted).
+  auto t4 = torch::empty({4 << 20}, torch::kByte);
+  EXPECT_NE(t4.data_ptr(), big);
+  EXPECT_EQ(caching_allocator_stats().hits, before.hits);
+}
+
+TEST(CachingAllocator, SwitchingOffRestoresTheDefaultAndKeepsLiveTensorsValid) {
+  at::Tensor live;
+  {
+    CachingOn on;
+    live = torch::arange(1 << 20, torch::kFloat);  // allocated by the caching allocator
+  }
+  EXPECT_FALSE(caching_allocator_enabled());
+  EXPECT_EQ(c10::GetCPUAllocator(), c10::GetDefaultCPUAllocator());
+  EXPECT_EQ(caching_allocator_stats().cached_bytes, 0u);
+  EXPECT_EQ(live[12345].item<float>(), 12345.0f);
+  live = at::Tensor();  // freed after the switch: goes back to the system, no crash
+  EXPECT_EQ(caching_allocator_stats().cached_bytes, 0u);
+}
+
+TEST(CachingAllocator, ResultsAreUnchanged) {
+  torch::manual_seed(3);
+  auto a = torch::randn({700, 800}), b = torch::randn({800, 900});
+  auto plain = torch::matmul(a, b);
+  CachingOn on;
+  for (int rep = 0; rep < 3; ++rep) {  // the second and third use recycled (dirty) blocks
+    auto c = torch::matmul(a, b);
+    EXPECT_TRUE(torch::equal(c, plain)) << "rep " << rep;
+  }
+}
+
+TEST(CachingAllocator, RespectsTheCacheLimit) {
+  CachingAllocatorOptions o;
+  o.max_cached_bytes = 8u << 20;
+  set_caching_allocator(true, o);
+  empty_cache();
+  { auto t = torch::empty({16 << 20}, torch::kByte); }
+  EXPECT_EQ(caching_allocator_stats().cached_bytes, 0u);  // over the limit: freed, not cached
+  { auto t = torch::empty({6 << 20}, torch::kByte); }
+  EXPECT_EQ(caching_allocator_stats().cached_bytes, 6u << 20);
+  set_caching_allocator(false);
+}
