@@ -21,8 +21,11 @@ void register_data_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--model", *model, "SMPL model file (.pkl/.npz/.h5), or 'synthetic' for the built-in stand-in")
         ->capture_default_str();
     cmd->add_option("--out", *out, "output folder")->required();
-    cmd->add_option("--format", opts->format, "lsp, lsp_ext, mpii, coco, h36m, mocap or video")->capture_default_str();
-    cmd->add_option("--count", opts->count, "samples (frames per camera for video)")->capture_default_str();
+    cmd->add_option("--format", opts->format, "lsp, lsp_ext, mpii, coco, h36m, mocap, video or ipi")
+        ->capture_default_str();
+    cmd->add_option("--count", opts->count, "samples (frames per camera and sequence for video and ipi)")
+        ->capture_default_str();
+    cmd->add_option("--sequences", opts->sequences, "ipi: sequences, one subject each")->capture_default_str();
     cmd->add_option("--seed", opts->seed, "random seed")->capture_default_str();
     cmd->add_option("--width", opts->width, "image width (px)")->capture_default_str();
     cmd->add_option("--height", opts->height, "image height (px)")->capture_default_str();
@@ -39,7 +42,8 @@ void register_data_commands(CLI::App& app, GlobalOptions& global) {
     auto format = std::make_shared<std::string>("auto");
     auto* cmd = app.add_subcommand("data-info", "Read a dataset's annotations and print counts");
     cmd->add_option("PATH", *path, "annotation file or dataset root")->required();
-    cmd->add_option("--format", *format, "lsp, mpii, mpii_mat, coco, spin, h36m, 3dhp or auto")->capture_default_str();
+    cmd->add_option("--format", *format, "lsp, mpii, mpii_mat, coco, spin, h36m, 3dhp, ipi or auto")
+        ->capture_default_str();
     cmd->callback([path, format]() {
       data::Annotations a = data::read_annotations(*path, *format);
       std::cout << a.dataset << ": " << a.size() << " samples from " << a.source << "\n"

@@ -31,6 +31,8 @@ map_joints = _C.map_joints
 flip_smpl_pose = _C.flip_smpl_pose
 read_annotations = _C.read_annotations
 read_mocap = _C.read_mocap
+read_ipi = _C.read_ipi
+read_mpi_inf_3dhp_calibration = _C.read_mpi_inf_3dhp_calibration
 Annotations = _C.Annotations
 MocapSet = _C.MocapSet
 MixedLoader = _C.MixedLoader
@@ -123,15 +125,27 @@ class H36M(_ImageDataset):
 
 
 class MPIINF3DHP(_ImageDataset):
-    """MPI-INF-3DHP training ``annot.mat`` (28 joints) or a SPIN ``.npz``."""
+    """MPI-INF-3DHP training ``annot.mat`` (28 joints) or a SPIN ``.npz``; per-sample intrinsics from the
+    ``camera.calibration`` beside annot.mat (``require_calibration=True`` makes a missing file an error)."""
     _format = "3dhp"
 
     @classmethod
     def _dataset_name(cls):
         return "mpi_inf_3dhp"
 
-    def _read(self, path, check_images, skip_bad, image_root, frame_step=10, **kw):
-        return _C.read_mpi_inf_3dhp(path, check_images, skip_bad, image_root, frame_step)
+    def _read(self, path, check_images, skip_bad, image_root, frame_step=10, require_calibration=False, **kw):
+        return _C.read_mpi_inf_3dhp(path, check_images, skip_bad, image_root, frame_step, require_calibration)
+
+
+class IPI(_ImageDataset):
+    """iPi-style mocap set: ``<root>/<sequence>/motion.bvh``, ``subject.json`` (``height_m``, cameras) and
+    ``frames/<camera>/frame_%06d.jpg`` (docs/datasets.md). 3D joints from the BVH in each camera's frame (m),
+    their projections as 2D labels, and the subject's height. ``frame_step`` keeps every n-th BVH frame;
+    ``bvh_unit`` is metres per BVH unit (0.01 = centimetres)."""
+    _format = "ipi"
+
+    def _read(self, path, check_images, skip_bad, image_root, frame_step=1, bvh_unit=0.01, **kw):
+        return _C.read_ipi(path, check_images, skip_bad, image_root, frame_step, bvh_unit)
 
 
 class Mocap(_Dataset):

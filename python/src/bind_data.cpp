@@ -36,6 +36,8 @@ py::dict annotation_dict(const Annotations& a, int64_t i) {
     d["betas"] = to_numpy(s.betas);
   }
   if (s.has_height) d["height"] = s.height;
+  if (s.intrinsics[0] > 0)
+    d["intrinsics"] = py::make_tuple(s.intrinsics[0], s.intrinsics[1], s.intrinsics[2], s.intrinsics[3]);
   return d;
 }
 
@@ -121,7 +123,8 @@ void bind_data(py::module_& parent) {
       .def("__len__", &Annotations::size)
       .def("annotation", &annotation_dict, py::arg("i"),
            "The raw label of sample i in original image pixels: image_path, keypoints2d [19,3], "
-           "keypoints3d [19,4], pose [72], betas [10], height (where present) and has_* flags.")
+           "keypoints3d [19,4], pose [72], betas [10], height, intrinsics (fx, fy, cx, cy) (where present) and "
+           "has_* flags.")
       .def_readonly("dataset", &Annotations::dataset)
       .def_readonly("source", &Annotations::source)
       .def_readwrite("image_root", &Annotations::image_root)
@@ -133,6 +136,7 @@ void bind_data(py::module_& parent) {
       .def_readonly("height", &Annotations::height)
       .def_readonly("center", &Annotations::center)
       .def_readonly("scale", &Annotations::scale)
+      .def_readonly("intrinsics", &Annotations::intrinsics)
       .def_readonly("has_2d", &Annotations::has_2d)
       .def_readonly("has_3d", &Annotations::has_3d)
       .def_readonly("has_smpl", &Annotations::has_smpl)
@@ -169,10 +173,34 @@ void bind_data(py::module_& parent) {
           return read_spin_npz(p, reader_options(c, s, r), ds);
         }, py::arg("path"), py::arg("check_images") = false, py::arg("skip_bad") = false, py::arg("image_root") = "",
         py::arg("dataset") = "", "SPIN-style preprocessed .npz (any dataset).");
-  m.def("read_mpi_inf_3dhp", [](const std::string& p, bool c, bool s, const std::string& r, int step) {
-          return read_mpi_inf_3dhp(p, reader_options(c, s, r), step);
+  m.def("read_mpi_inf_3dhp", [](const std::string& p, bool c, bool s, const std::string& r, int step, bool calib) {
+          return read_mpi_inf_3dhp(p, reader_options(c, s, r), step, calib);
         }, py::arg("path"), py::arg("check_images") = false, py::arg("skip_bad") = false, py::arg("image_root") = "",
-        py::arg("frame_step") = 10, "MPI-INF-3DHP annot.mat (28 joints).");
+        py::arg("frame_step") = 10, py::arg("require_calibration") = false,
+        "MPI-INF-3DHP annot.mat (28 joints); intrinsics from camera.calibration beside it (IoError when missing "
+        "and require_calibration).");
+  m.def("read_mpi_inf_3dhp_calibration", [](const std::string& p) {
+          py::list out;
+          auto mat4 = [](const std::array<double, 16>& v) {
+            return torch::tensor(std::vector<double>(v.begin(), v.end()), torch::kDouble).view({4, 4});
+          };
+          for (const auto& c : read_mpi_inf_3dhp_calibration(p)) {
+            py::dict d;
+            d["name"] = c.name;
+            d["size"] = py::make_tuple(c.width, c.height);
+            d["intrinsic"] = mat4(c.intrinsic);
+            d["extrinsic"] = mat4(c.extrinsic);
+            out.append(d);
+          }
+          return out;
+        }, py::arg("path"), "MPI-INF-3DHP camera.calibration: one dict per camera (name, size, intrinsic 4x4, "
+        "extrinsic 4x4 with translation in mm).");
+  m.def("read_ipi", [](const std::string& p, bool c, bool s, const std::string& r, int step, double unit) {
+          return read_ipi(p, reader_options(c, s, r), step, unit);
+        }, py::arg("path"), py::arg("check_images") = false, py::arg("skip_bad") = false, py::arg("image_root") = "",
+        py::arg("frame_step") = 1, py::arg("bvh_unit") = 0.01,
+        "iPi-style set (root of sequence folders, or one sequence): motion.bvh + subject.json + frames/<camera>/. "
+        "bvh_unit: metres per BVH unit (0.01 = cm).");
   m.def("read_annotations", [](const std::string& p, const std::string& f, bool c, bool s, const std::string& r) {
           return read_annotations(p, f, reader_options(c, s, r));
         }, py::arg("path"), py::arg("format") = "auto", py::arg("check_images") = false, py::arg("skip_bad") = false,

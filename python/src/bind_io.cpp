@@ -1,10 +1,11 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// smplcap.io: model files (.pkl via the restricted unpickler, .npz, .h5) and npz/pickle helpers.
+// smplcap.io: model files (.pkl via the restricted unpickler, .npz, .h5), npz/pickle helpers, BVH.
 #include <torch/torch.h>
 
 #include "bind.h"
 #include "smplcap/core/error.h"
 #include "smplcap/io/array_dict.h"
+#include "smplcap/io/bvh.h"
 #include "smplcap/io/npy.h"
 #include "smplcap/io/pickle.h"
 
@@ -66,6 +67,88 @@ py::object to_python(const io::PyValuePtr& v, int depth) {
   return py::none();
 }
 
+py::object numpy_of(const at::Tensor& t) {
+  py::object torch_t = py::reinterpret_steal<py::object>(THPVariable_Wrap(t.contiguous().clone()));
+  return torch_t.attr("numpy")();
+}
+
+/// Bvh → dict of plain Python values and numpy arrays (the layout documented on read_bvh).
+py::dict bvh_to_dict(const io::Bvh& b) {
+  const int64_t J = static_cast<int64_t>(b.joints.size()), E = static_cast<int64_t>(b.end_sites.size());
+  std::vector<std::string> names;
+  std::vector<std::vector<std::string>> channels;
+  at::Tensor parents = torch::empty({J}, torch::kLong), offsets = torch::empty({J, 3}, torch::kDouble);
+  for (int64_t j = 0; j < J; ++j) {
+    const auto& x = b.joints[static_cast<size_t>(j)];
+    names.push_back(x.name);
+    channels.push_back(x.channels);
+    parents[j] = x.parent;
+    for (int k = 0; k < 3; ++k) offsets[j][k] = x.offset[static_cast<size_t>(k)];
+  }
+  at::Tensor ep = torch::empty({E}, torch::kLong), eo = torch::empty({E, 3}, torch::kDouble);
+  for (int64_t e = 0; e < E; ++e) {
+    ep[e] = b.end_sites[static_cast<size_t>(e)].parent;
+    for (int k = 0; k < 3; ++k) eo[e][k] = b.end_sites[static_cast<size_t>(e)].offset[static_cast<size_t>(k)];
+  }
+  py::dict d;
+  d["names"] = names;
+  d["parents"] = numpy_of(parents);
+  d["offsets"] = numpy_of(offsets);
+  d["channels"] = channels;
+  d["end_site_parents"] = numpy_of(ep);
+  d["end_site_offsets"] = numpy_of(eo);
+  d["num_frames"] = b.num_frames;
+  d["frame_time"] = b.frame_time;
+  d["motion"] =
+      numpy_of(b.motion.defined() ? b.motion : torch::zeros({b.num_frames, b.num_channels()}, torch::kDouble));
+  d["source"] = b.source;
+  return d;
+}
+
+/// The inverse of bvh_to_dict; missing end-site keys mean none, num_frames defaults to motion's rows.
+io::Bvh bvh_from_dict(const py::dict& d) {
+  for (const char* key : {"names", "parents", "offsets", "channels", "frame_time", "motion"})
+    if (!d.contains(key)) throw ConfigError(std::string("BVH dict: missing key '") + key + "'");
+  io::Bvh b;
+  auto names = d["names"].cast<std::vector<std::string>>();
+  auto channels = d["channels"].cast<std::vector<std::vector<std::string>>>();
+  at::Tensor parents = to_tensor(d["parents"], "parents").to(torch::kLong).reshape({-1});
+  at::Tensor offsets = to_tensor(d["offsets"], "offsets").to(torch::kDouble);
+  const int64_t J = static_cast<int64_t>(names.size());
+  if (static_cast<int64_t>(channels.size()) != J || parents.size(0) != J || offsets.sizes() != c10::IntArrayRef({J, 3}))
+    throw ConfigError(smplcap::str("BVH dict: names, parents [J], offsets [J, 3] and channels must agree on J = ", J,
+                                   ", got parents ", parents.sizes(), ", offsets ", offsets.sizes(), ", channels ",
+                                   channels.size()));
+  for (int64_t j = 0; j < J; ++j) {
+    io::BvhJoint x;
+    x.name = names[static_cast<size_t>(j)];
+    x.parent = static_cast<int>(parents[j].item<int64_t>());
+    for (int k = 0; k < 3; ++k) x.offset[static_cast<size_t>(k)] = offsets[j][k].item<double>();
+    x.channels = channels[static_cast<size_t>(j)];
+    b.joints.push_back(x);
+  }
+  if (d.contains("end_site_parents")) {
+    at::Tensor ep = to_tensor(d["end_site_parents"], "end_site_parents").to(torch::kLong).reshape({-1});
+    at::Tensor eo = d.contains("end_site_offsets")
+                        ? to_tensor(d["end_site_offsets"], "end_site_offsets").to(torch::kDouble)
+                        : torch::zeros({ep.size(0), 3}, torch::kDouble);
+    if (eo.sizes() != c10::IntArrayRef({ep.size(0), 3}))
+      throw ConfigError(
+          smplcap::str("BVH dict: end_site_offsets must be [E, 3] with E = ", ep.size(0), ", got ", eo.sizes()));
+    for (int64_t e = 0; e < ep.size(0); ++e) {
+      io::BvhEndSite s;
+      s.parent = static_cast<int>(ep[e].item<int64_t>());
+      for (int k = 0; k < 3; ++k) s.offset[static_cast<size_t>(k)] = eo[e][k].item<double>();
+      b.end_sites.push_back(s);
+    }
+  }
+  b.motion = to_tensor(d["motion"], "motion").to(torch::kDouble).contiguous();
+  if (b.motion.dim() == 1 && b.motion.numel() == 0) b.motion = b.motion.reshape({0, b.num_channels()});
+  b.num_frames = d.contains("num_frames") ? d["num_frames"].cast<int64_t>() : (b.motion.dim() ? b.motion.size(0) : 0);
+  b.frame_time = d["frame_time"].cast<double>();
+  return b;
+}
+
 }  // namespace
 
 void bind_io(py::module_& m) {
@@ -116,6 +199,43 @@ void bind_io(py::module_& m) {
       "Loads a pickle with the restricted unpickler (numpy/scipy/chumpy data only). ndarrays become "
       "tensors (or lists of str); chumpy/sparse objects become dicts with '__class__', 'args', 'state' "
       "(sparse: also 'dense').");
+
+  io.def(
+      "read_bvh",
+      [](const std::string& path) {
+        io::Bvh b;
+        {
+          py::gil_scoped_release release;
+          b = io::read_bvh(path);
+        }
+        return bvh_to_dict(b);
+      },
+      py::arg("path"),
+      "Reads a BVH file (tabs, CRLF/LF, any channel order, End Sites) into a dict: names [J] (str), "
+      "parents (J,) int64 (-1 = root), offsets (J, 3), channels [J] lists of channel names in file order, "
+      "end_site_parents (E,), end_site_offsets (E, 3), num_frames, frame_time (s), motion (F, C) float64, "
+      "source. Joints are in depth-first file order. FormatError names the file and line.");
+  io.def(
+      "write_bvh",
+      [](const std::string& path, const py::dict& bvh, int precision) {
+        io::Bvh b = bvh_from_dict(bvh);
+        io::BvhWriteOptions o;
+        o.precision = precision;
+        py::gil_scoped_release release;
+        io::write_bvh(b, path, o);
+      },
+      py::arg("path"), py::arg("bvh"), py::arg("precision") = -1,
+      "Writes a BVH dict (as read_bvh returns) atomically. precision: decimals per number; -1 = the shortest "
+      "text that reads back to the identical value.");
+  io.def(
+      "bvh_global_positions",
+      [](const py::dict& bvh) { return numpy_of(io::bvh_global_positions(bvh_from_dict(bvh))); }, py::arg("bvh"),
+      "Forward kinematics of a BVH dict: global joint positions (F, J, 3) in file units. local = "
+      "T(offset + position channels) · R, R = product of the rotation channels in listed order (degrees).");
+  io.def(
+      "bvh_end_site_positions",
+      [](const py::dict& bvh) { return numpy_of(io::bvh_end_site_positions(bvh_from_dict(bvh))); }, py::arg("bvh"),
+      "Global End Site positions (F, E, 3) in file units, in the order of end_site_parents.");
 }
 
 }  // namespace smplcap::python

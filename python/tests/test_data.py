@@ -185,16 +185,84 @@ def test_mpi_inf_3dhp_annot_mat(tmp_path):
     np.testing.assert_allclose(a["keypoints2d"][:14, :2], j28[lsp_from_3dhp], rtol=1e-5)
     np.testing.assert_allclose(a["keypoints3d"][:14, :3], a3[1, 0][10].reshape(28, 3)[lsp_from_3dhp] / 1000, atol=1e-5)
     assert a["image_path"].endswith("imageFrames/video_1/frame_000011.jpg")
+    # No camera.calibration: intrinsics unknown (zeros), or an error when they are required.
+    assert "intrinsics" not in a and ds.annotations.intrinsics.abs().sum() == 0
+    with pytest.raises(OSError, match="camera.calibration"):
+        D.MPIINF3DHP(str(tmp_path / "annot.mat"), require_calibration=True)
+    # camera.calibration in the Skeletool layout: header, then 7 lines per camera.
+    K = [(1497.693, 1497.103, 1024.704, 1051.394), (1495.587, 1495.248, 983.8873, 987.5902)]
+    lines = ["Skeletool Camera Calibration File V1.0"]
+    for c, (fx, fy, cx, cy) in enumerate(K):
+        intr = [fx, 0, cx, 0, 0, fy, cy, 0, 0, 0, 1, 0, 0, 0, 0, 1]
+        lines += [f"name          {c}", "  sensor      10 10", "  size        2048 2048", "  animated    0",
+                  "  intrinsic   " + " ".join(map(str, intr)) + " ",
+                  "  extrinsic   1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1 ", "  radial      0"]
+    (tmp_path / "camera.calibration").write_text("\n".join(lines) + "\n")
+    ds = D.MPIINF3DHP(str(tmp_path / "annot.mat"), frame_step=10, require_calibration=True)
+    np.testing.assert_allclose(ds.annotations.intrinsics.numpy(), np.repeat(np.array(K), 3, axis=0), rtol=1e-6)
+    assert ds.annotation(4)["intrinsics"] == pytest.approx(K[1])
+    cams = D.read_mpi_inf_3dhp_calibration(str(tmp_path / "camera.calibration"))
+    assert [c["name"] for c in cams] == ["0", "1"] and float(cams[1]["intrinsic"][1, 2]) == pytest.approx(K[1][3])
 
 
-def test_make_synthetic_data_cli(tmp_path):
+def _cli():
     bindir = os.environ.get("SMPLCAP_BIN", "")
-    candidates = [os.path.join(bindir, "smplcap"), os.path.join(bindir, "..", "bin", "smplcap"), shutil.which("smplcap")]
+    here = os.path.dirname(D.__file__)
+    candidates = [os.path.join(bindir, "smplcap"), os.path.join(bindir, "..", "bin", "smplcap"),
+                  os.path.join(here, "..", "..", "bin", "smplcap"), shutil.which("smplcap")]
     exe = next((c for c in candidates if c and os.path.isfile(c)), None)
     if exe is None:
         pytest.skip("smplcap CLI not built")
+    return exe
+
+
+def test_make_synthetic_data_cli(tmp_path):
+    exe = _cli()
     out = subprocess.run([exe, "make-synthetic-data", "--out", str(tmp_path / "coco"), "--format", "coco",
                           "--count", "2", "--width", "128", "--height", "128", "--focal", "240"],
                          capture_output=True, text=True, check=True).stdout.strip()
     ds = D.COCO(out, check_images=True)
     assert len(ds) == 2 and ds[0]["image"].shape == (3, 224, 224)
+
+
+def test_ipi_synthetic_set_round_trips(tmp_path):
+    """`make-synthetic-data --format ipi` → IPI(root): labels equal the generator's ground truth, and the 2D
+    labels are the 3D ones projected with the K of subject.json (computed here with numpy)."""
+    exe = _cli()
+    root = subprocess.run([exe, "make-synthetic-data", "--out", str(tmp_path / "ipi"), "--format", "ipi", "--count", "3",
+                           "--sequences", "2", "--width", "128", "--height", "128", "--focal", "240", "--seed", "5"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    ds = D.IPI(root, check_images=True)
+    assert len(ds) == 2 * 2 * 3
+    gt = np.load(os.path.join(root, "ground_truth.npz"))
+    a = ds.annotations
+    np.testing.assert_allclose(a.keypoints3d.numpy(), gt["keypoints3d"], atol=1e-4)
+    np.testing.assert_allclose(a.keypoints2d.numpy(), gt["keypoints2d"], atol=1e-2)
+    for seq in (0, 1):
+        subject = json.load(open(os.path.join(root, f"subject{seq + 1:02d}", "subject.json")))
+        for c, cam in enumerate(subject["cameras"]):
+            K = np.array(cam["K"])
+            rows = slice((2 * seq + c) * 3, (2 * seq + c + 1) * 3)
+            X = a.keypoints3d.numpy()[rows, :14, :3]
+            uv = X @ K.T
+            uv = uv[..., :2] / uv[..., 2:]
+            vis = a.keypoints2d.numpy()[rows, :14, 2] > 0
+            assert vis.sum() > 0.8 * vis.size
+            np.testing.assert_allclose(a.keypoints2d.numpy()[rows, :14, :2][vis], uv[vis], atol=1e-2)
+            np.testing.assert_allclose(a.height.numpy()[rows], subject["height_m"], rtol=1e-6)
+            np.testing.assert_allclose(a.intrinsics.numpy()[rows], [[K[0, 0], K[1, 1], K[0, 2], K[1, 2]]] * 3)
+    item = ds.annotation(0)
+    assert item["has_3d"] and item["has_height"] and not item["has_smpl"]
+    assert item["image_path"].endswith("subject01/frames/cam0/frame_000001.jpg")
+    assert item["keypoints3d"][14:].sum() == 0  # no face points in a mocap skeleton
+    s = ds[0]
+    assert s["image"].shape == (3, 224, 224) and s["has_height"]
+    assert len(D.IPI(root, frame_step=2)) == 2 * 2 * 2
+    assert next(iter(ds))["keypoints2d"].shape == (19, 3)
+    bvh = pytest.importorskip("smplcap._smplcap").io.read_bvh(os.path.join(root, "subject01", "motion.bvh"))
+    assert bvh["names"][:3] == ["Hip", "LThigh", "LShin"] and bvh["num_frames"] == 3
+    with pytest.raises(ValueError, match="height_m"):
+        bad = tmp_path / "bad" / "seq"
+        shutil.copytree(os.path.join(root, "subject01"), bad)
+        (bad / "subject.json").write_text(json.dumps({"cameras": subject["cameras"]}))
+        D.IPI(str(bad))

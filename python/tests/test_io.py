@@ -150,3 +150,86 @@ def test_npz_and_h5_written_by_us(tmp_path):
     _io.write_array_dict(str(tmp_path / "m.h5"), arrays, compress=True)
     with h5py.File(str(tmp_path / "m.h5"), "r") as f:
         np.testing.assert_array_equal(f["b"][()], arrays["b"].numpy())
+
+
+# --- BVH -----------------------------------------------------------------------------------------
+
+def _bvh_counts(path):
+    """Joint/End Site/frame counts and the motion block, read with plain string handling."""
+    text = open(path, newline="").read().replace("\r\n", "\n")
+    lines = [ln.split() for ln in text.split("\n")]
+    joints = sum(1 for t in lines if t and t[0] in ("ROOT", "JOINT"))
+    ends = sum(1 for t in lines if t[:2] == ["End", "Site"])
+    frames = next(int(t[1]) for t in lines if t and t[0] == "Frames:")
+    start = next(i for i, t in enumerate(lines) if t[:2] == ["Frame", "Time:"])
+    frame_time = float(lines[start][2])
+    motion = np.array([[float(v) for v in t] for t in lines[start + 1:] if t])
+    return joints, ends, frames, frame_time, motion
+
+
+@pytest.mark.parametrize("name", ["bvh_test2.bvh", "bvh_test3.bvh", "cmu_12_01_walk.bvh"])
+def test_read_bvh_matches_the_text(name, tmp_path):
+    p = _data("bvh/" + name)
+    joints, ends, frames, frame_time, motion = _bvh_counts(p)
+    b = _io.read_bvh(p)
+    assert len(b["names"]) == joints and b["parents"].shape == (joints,) and b["offsets"].shape == (joints, 3)
+    assert len(b["end_site_parents"]) == ends
+    assert b["num_frames"] == frames and b["frame_time"] == frame_time
+    assert b["motion"].shape == motion.shape == (frames, sum(len(c) for c in b["channels"]))
+    np.testing.assert_array_equal(b["motion"], motion)
+    assert b["names"][0] == "Hips" and b["parents"][0] == -1
+    assert all(b["parents"][j] < j for j in range(joints))
+    # Round trip: identical values.
+    _io.write_bvh(str(tmp_path / name), b)
+    back = _io.read_bvh(str(tmp_path / name))
+    for k in ("names", "channels", "num_frames", "frame_time"):
+        assert back[k] == b[k], k
+    for k in ("parents", "offsets", "end_site_parents", "end_site_offsets", "motion"):
+        np.testing.assert_array_equal(back[k], b[k])
+
+
+def _rot(axis, deg):
+    a = np.radians(deg)
+    c, s = np.cos(a), np.sin(a)
+    return {"X": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+            "Y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+            "Z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+
+
+def test_bvh_forward_kinematics_of_a_hand_built_chain(tmp_path):
+    # Root with 6 channels (YXZ), child with ZXY at (0, 3, 0), End Site (0, 2, 0) on the child.
+    angles_root, angles_child = [30.0, -20.0, 45.0], [10.0, 60.0, -35.0]
+    b = {"names": ["Root", "Child"], "parents": [-1, 0], "offsets": [[1.0, 2.0, 3.0], [0.0, 3.0, 0.0]],
+         "channels": [["Xposition", "Yposition", "Zposition", "Yrotation", "Xrotation", "Zrotation"],
+                      ["Zrotation", "Xrotation", "Yrotation"]],
+         "end_site_parents": [1], "end_site_offsets": [[0.0, 2.0, 0.0]], "frame_time": 0.02,
+         "motion": np.array([[5.0, 6.0, 7.0] + angles_root + angles_child])}
+    R0 = _rot("Y", angles_root[0]) @ _rot("X", angles_root[1]) @ _rot("Z", angles_root[2])
+    R1 = _rot("Z", angles_child[0]) @ _rot("X", angles_child[1]) @ _rot("Y", angles_child[2])
+    root = np.array([1.0 + 5, 2.0 + 6, 3.0 + 7])
+    child = root + R0 @ [0, 3, 0]
+    end = child + R0 @ R1 @ [0, 2, 0]
+    p = _io.bvh_global_positions(b)
+    assert p.shape == (1, 2, 3)
+    np.testing.assert_allclose(p[0], [root, child], atol=1e-12)
+    np.testing.assert_allclose(_io.bvh_end_site_positions(b)[0, 0], end, atol=1e-12)
+    _io.write_bvh(str(tmp_path / "chain.bvh"), b)
+    np.testing.assert_allclose(_io.bvh_global_positions(_io.read_bvh(str(tmp_path / "chain.bvh"))), p)
+
+
+def test_bvh_errors_name_file_and_line(tmp_path):
+    good = ("HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n}\n"
+            "MOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n4 5\n")
+    p = tmp_path / "short.bvh"
+    p.write_text(good)
+    with pytest.raises(ValueError, match=r"short\.bvh:11: frame 1 has 2 values, expected 3"):
+        _io.read_bvh(str(p))
+    p.write_text(good.replace("Yposition", "Yspin"))
+    with pytest.raises(ValueError, match=r"short\.bvh:5: .*unknown channel 'Yspin'"):
+        _io.read_bvh(str(p))
+    with pytest.raises(OSError):
+        _io.read_bvh(str(tmp_path / "missing.bvh"))
+    with pytest.raises(ValueError, match="motion"):
+        _io.write_bvh(str(tmp_path / "x.bvh"), {"names": ["A"], "parents": [-1], "offsets": [[0, 0, 0]],
+                                                  "channels": [["Xrotation"]], "frame_time": 0.1,
+                                                  "motion": np.zeros((2, 3))})

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Blend shapes for small batches: base + coeffs·dirs with dirs [K, D] streamed once. For one body
 // this is a matrix-vector product that OpenBLAS runs at about 10 GFLOP/s here (48 µs for the
-// 217 × 1095 keypoint sub-mesh); a column-blocked loop keeps each output block in L1, skips zero
+// 217 × 1095 keypoint sub-mesh); a column-sliced loop keeps each output slice in L2, skips zero
 // coefficients (rest-pose joints) and splits the columns over the cores.
 #include <ATen/Parallel.h>
 #include <torch/torch.h>
@@ -13,7 +13,13 @@
 namespace smplcap::body::kernels {
 namespace {
 
-constexpr int64_t kBlock = 512;  // columns per task: 2 KiB of float32 per body in L1
+// Columns per task: one contiguous slice per thread, so every row of dirs is read as a few long
+// streams (the hardware prefetcher's case) and each thread's output slice stays in L2.
+int64_t block_for(int64_t D) {
+  const int64_t threads = std::max<int64_t>(1, at::get_num_threads());
+  const int64_t per = (D + threads - 1) / threads;
+  return std::max<int64_t>(256, (per + 63) / 64 * 64);
+}
 
 // One column block for every body: out[b, n0:n0+len] = base + Σ_k c[b, k] · dirs[k, n0:n0+len].
 // Cloned for AVX-512 / AVX2 so the inner loop vectorises wherever the CPU allows, with a portable
@@ -39,10 +45,11 @@ SMPLCAP_BLEND_BLOCK(double, blend_block_f64)
 
 template <typename T>
 void blend_small(const T* base, const T* c, const T* dirs, T* out, int64_t B, int64_t K, int64_t D) {
-  const int64_t nblk = (D + kBlock - 1) / kBlock;
+  const int64_t block = block_for(D);
+  const int64_t nblk = (D + block - 1) / block;
   at::parallel_for(0, nblk, 1, [&](int64_t begin, int64_t end) {
     for (int64_t blk = begin; blk < end; ++blk) {
-      const int64_t n0 = blk * kBlock, len = std::min(kBlock, D - n0);
+      const int64_t n0 = blk * block, len = std::min(block, D - n0);
       if constexpr (std::is_same_v<T, float>)
         blend_block_f32(base, c, dirs, out, B, K, D, n0, len);
       else
@@ -58,8 +65,11 @@ at::Tensor blend(const at::Tensor& base, const at::Tensor& coeffs, const at::Ten
   const bool needs_grad = torch::GradMode::is_enabled() && (coeffs.requires_grad() || dirs.requires_grad() ||
                                                            base.requires_grad());
   const auto st = coeffs.scalar_type();
-  // Above a few bodies the GEMM's register blocking wins; the fused loop is for B ≤ 4.
-  if (needs_grad || B > 4 || !coeffs.device().is_cpu() || !dirs.device().is_cpu() || dirs.scalar_type() != st ||
+  // Above a few bodies the GEMM's register blocking wins, and when dirs outgrows the caches
+  // (the full mesh: 18 MB) OpenBLAS's streaming GEMV is as fast as memory allows (measured:
+  // 0.62 ms against 0.78 ms for this loop); the fused loop is for B ≤ 4 and cache-sized dirs.
+  const bool cache_sized = K * D * static_cast<int64_t>(dirs.element_size()) <= (int64_t(4) << 20);
+  if (needs_grad || B > 4 || !cache_sized || !coeffs.device().is_cpu() || !dirs.device().is_cpu() || dirs.scalar_type() != st ||
       base.scalar_type() != st || (st != torch::kFloat && st != torch::kDouble))
     return torch::addmm(base.reshape({1, D}), coeffs, dirs);
   auto c = coeffs.contiguous(), d = dirs.contiguous(), v = base.reshape({D}).contiguous();

@@ -119,6 +119,21 @@ SMPL::SMPL(const std::string& path, int64_t num_betas, c10::ScalarType dtype, c1
 SMPL::SMPL(const ModelData& data, int64_t num_betas, c10::ScalarType dtype, c10::Device device)
     : impl_(build_impl(data, num_betas, dtype, device)) {}
 
+namespace {
+
+// W [K, N] applied to every body's points X [B, N, 3] → [B, K, 3], as one GEMM over all bodies.
+// For a dense regressor on the full mesh torch::matmul(W, X) would first broadcast W to a
+// [B, K, N] copy (536 MB at batch 1024). The sparse sub-mesh path keeps torch::matmul: its
+// batched kernel measured faster there than handing a small GEMM to OpenBLAS's threads, which
+// keep spinning and slow the OpenMP loops that follow.
+at::Tensor regress(const at::Tensor& W, const at::Tensor& X) {
+  const int64_t B = X.size(0), M = X.size(1), K = W.size(0);
+  auto cols = X.permute({1, 0, 2}).reshape({M, B * 3});  // a view when B == 1
+  return torch::mm(W, cols).view({K, B, 3}).permute({1, 0, 2});
+}
+
+}  // namespace
+
 SMPL::SMPL(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
 
 SMPLOutput SMPL::forward(const SMPLInput& in, const SMPLOutputOptions& what) const {
@@ -190,7 +205,7 @@ SMPLOutput SMPL::forward(const SMPLInput& in, const SMPLOutputOptions& what) con
   if (what.keypoints) {
     if (out.vertices.defined() && m.KV.size(1) * 4 > m.N) {
       // Dense regressor: use the full mesh we already have (already translated).
-      out.keypoints = torch::matmul(m.kp_regressor, out.vertices) + torch::matmul(m.KJ, posed_joints);
+      out.keypoints = regress(m.kp_regressor, out.vertices) + torch::matmul(m.KJ, posed_joints);
       if (t.defined()) out.keypoints = out.keypoints + m.kp_jrowsum.view({1, -1, 1}) * t.unsqueeze(1);
     } else {
       auto v_sub = kernels::blend(m.sub_v_flat, coeffs, m.sub_blend_dirs).view({B, -1, 3});
@@ -198,6 +213,7 @@ SMPLOutput SMPL::forward(const SMPLInput& in, const SMPLOutputOptions& what) con
       out.keypoints = torch::matmul(m.KV, skinned) + torch::matmul(m.KJ, posed_joints);
       if (t.defined()) out.keypoints = out.keypoints + m.kp_rowsum.view({1, -1, 1}) * t.unsqueeze(1);
     }
+    out.keypoints = out.keypoints.contiguous();  // regress() gives a permuted view
   }
   if (t.defined()) {
     auto tu = t.unsqueeze(1);

@@ -24,6 +24,7 @@ Annotation Annotations::at(int64_t i) const {
   a.center[0] = center[i][0].item<float>();
   a.center[1] = center[i][1].item<float>();
   a.scale = scale[i].item<float>();
+  for (int k = 0; k < 4; ++k) a.intrinsics[k] = intrinsics[i][k].item<float>();
   a.has_2d = has_2d[i].item<bool>();
   a.has_3d = has_3d[i].item<bool>();
   a.has_smpl = has_smpl[i].item<bool>();
@@ -48,6 +49,7 @@ Annotations Annotations::zeros(int64_t n) {
   a.height = torch::zeros({n}, f);
   a.center = torch::zeros({n, 2}, f);
   a.scale = torch::zeros({n}, f);
+  a.intrinsics = torch::zeros({n, 4}, f);
   a.has_2d = torch::zeros({n}, torch::kBool);
   a.has_3d = torch::zeros({n}, torch::kBool);
   a.has_smpl = torch::zeros({n}, torch::kBool);
@@ -71,6 +73,7 @@ Annotations Annotations::select(const at::Tensor& keep) const {
   a.height = height.index_select(0, k);
   a.center = center.index_select(0, k);
   a.scale = scale.index_select(0, k);
+  a.intrinsics = intrinsics.index_select(0, k);
   a.has_2d = has_2d.index_select(0, k);
   a.has_3d = has_3d.index_select(0, k);
   a.has_smpl = has_smpl.index_select(0, k);
@@ -91,6 +94,7 @@ void Annotations::validate() const {
   check(height, {n}, "height");
   check(center, {n, 2}, "center");
   check(scale, {n}, "scale");
+  check(intrinsics, {n, 4}, "intrinsics");
   check(has_2d, {n}, "has_2d");
   check(has_3d, {n}, "has_3d");
   check(has_smpl, {n}, "has_smpl");

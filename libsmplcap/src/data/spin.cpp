@@ -237,6 +237,11 @@ Annotations read_annotations(const std::string& path, const std::string& format,
   if (f == "auto") {
     std::string file = path;
     if (fs::is_directory(path)) {
+      // iPi-style: the folder is a sequence (motion.bvh) or holds sequence folders with one.
+      bool ipi = fs::is_regular_file(fs::path(path) / "motion.bvh");
+      for (const auto& e : fs::directory_iterator(path))
+        if (!ipi && e.is_directory() && fs::is_regular_file(e.path() / "motion.bvh")) ipi = true;
+      if (ipi) return read_ipi(path, options);
       for (const char* c : {"joints.mat", "annot/train.h5", "annot/valid.h5", "annotations/person_keypoints_train2017.json",
                             "mpii_human_pose_v1_u12_1.mat", "annot.mat"})
         if (fs::is_regular_file(fs::path(path) / c)) {
@@ -279,6 +284,7 @@ Annotations read_annotations(const std::string& path, const std::string& format,
   if (f == "spin") return read_spin_npz(path, options);
   if (f == "h36m") return read_h36m(path, options);
   if (f == "3dhp" || f == "mpi_inf_3dhp") return read_mpi_inf_3dhp(path, options);
+  if (f == "ipi") return read_ipi(path, options);
   throw ConfigError(str("unknown dataset format '", format, "'"));
 }
 

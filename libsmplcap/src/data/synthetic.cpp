@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -15,6 +16,7 @@
 #include "smplcap/data/joints.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/geometry/rotation.h"
+#include "smplcap/io/bvh.h"
 #include "smplcap/io/npy.h"
 #include "smplcap/render/rasterizer.h"
 
@@ -129,14 +131,32 @@ std::string image_name(const std::string& format, int64_t i) {
   return buf;
 }
 
+// Smooth motion [T, 72] (global orientation zero): key poses every 15 frames, eased with a
+// cosine; key 0 is the T-pose.
+at::Tensor smooth_motion(int64_t T, std::mt19937_64& rng) {
+  const int64_t nkeys = std::max<int64_t>(2, T / 15 + 2);
+  at::Tensor keys = sample_plausible_poses(nkeys, rng);
+  keys[0].zero_();
+  at::Tensor pose = torch::zeros({T, 72});
+  for (int64_t t = 0; t < T; ++t) {
+    double s = static_cast<double>(t) / 15.0;
+    int64_t k = std::min<int64_t>(static_cast<int64_t>(s), nkeys - 2);
+    double a = std::clamp(s - static_cast<double>(k), 0.0, 1.0);
+    a = 0.5 - 0.5 * std::cos(M_PI * a);
+    pose[t].copy_(keys[k] * (1 - a) + keys[k + 1] * a);
+  }
+  return pose;
+}
+
 }  // namespace
 
 std::string make_synthetic_data(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
   const std::string& fmt = o.format;
   if (fmt == "video") return make_synthetic_video(model, out_dir, o);
+  if (fmt == "ipi") return make_synthetic_ipi(model, out_dir, o);
   SMPLCAP_CHECK(fmt == "lsp" || fmt == "lsp_ext" || fmt == "mpii" || fmt == "coco" || fmt == "h36m" || fmt == "mocap",
                 ConfigError, "make-synthetic-data: unknown format '", fmt,
-                "' (expected lsp, lsp_ext, mpii, coco, h36m, mocap or video)");
+                "' (expected lsp, lsp_ext, mpii, coco, h36m, mocap, video or ipi)");
   SMPLCAP_CHECK(o.count >= 1, ConfigError, "make-synthetic-data: count must be >= 1, got ", o.count);
   fs::create_directories(out_dir);
   std::mt19937_64 rng(o.seed);
@@ -234,17 +254,7 @@ std::string make_synthetic_video(const body::SMPL& model, const std::string& out
   const int64_t T = o.count;
   const int W = o.width, H = o.height;
   // Key poses every ~15 frames, interpolated with a smooth (cosine) ease; frame 0 = T-pose.
-  const int64_t nkeys = std::max<int64_t>(2, T / 15 + 2);
-  at::Tensor keys = sample_plausible_poses(nkeys, rng);
-  keys[0].zero_();
-  at::Tensor pose = torch::zeros({T, 72});
-  for (int64_t t = 0; t < T; ++t) {
-    double s = static_cast<double>(t) / 15.0;
-    int64_t k = std::min<int64_t>(static_cast<int64_t>(s), nkeys - 2);
-    double a = std::clamp(s - static_cast<double>(k), 0.0, 1.0);
-    a = 0.5 - 0.5 * std::cos(M_PI * a);
-    pose[t].copy_(keys[k] * (1 - a) + keys[k + 1] * a);
-  }
+  at::Tensor pose = smooth_motion(T, rng);
   for (int64_t t = 0; t < T; ++t) pose[t].narrow(0, 0, 3).copy_(global_orient(0.3 * std::sin(0.05 * t)));
   at::Tensor betas = torch::zeros({T, 10});
   {
@@ -291,6 +301,207 @@ std::string make_synthetic_video(const body::SMPL& model, const std::string& out
                           {"fps", torch::tensor({30.0}, torch::kDouble)}});
   log_info("make-synthetic-data: wrote a ", T, "-frame two-camera video to ", out_dir);
   return path;
+}
+
+namespace {
+// SMPL joints in BVH (depth-first) order with iPi Mocap Studio names; SMPL's L_Hand/R_Hand (22/23)
+// become End Sites of the wrists, so the skeleton has iPi's 22 joints.
+struct IpiJoint {
+  int smpl;
+  const char* name;
+};
+constexpr IpiJoint kIpiJoints[] = {
+    {0, "Hip"},          {1, "LThigh"},      {4, "LShin"},       {7, "LFoot"},      {10, "LToe"},
+    {2, "RThigh"},       {5, "RShin"},       {8, "RFoot"},       {11, "RToe"},      {3, "LowerSpine"},
+    {6, "MiddleSpine"},  {9, "Chest"},       {12, "Neck"},       {15, "Head"},      {13, "LClavicle"},
+    {16, "LShoulder"},   {18, "LForearm"},   {20, "LHand"},      {14, "RClavicle"}, {17, "RShoulder"},
+    {19, "RForearm"},    {21, "RHand"},
+};
+// SMPL joint of each LSP keypoint (the reader's name table applied to the names above); head top
+// (13) is the Head's End Site, the face points are missing.
+constexpr int kLspFromSmpl[14] = {8, 5, 2, 1, 4, 7, 21, 19, 17, 16, 18, 20, 12, -1};
+}  // namespace
+
+std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
+  SMPLCAP_CHECK(o.count >= 1, ConfigError, "make-synthetic-data --format ipi: count (frames) must be >= 1, got ",
+                o.count);
+  SMPLCAP_CHECK(o.sequences >= 1, ConfigError, "make-synthetic-data --format ipi: sequences must be >= 1, got ",
+                o.sequences);
+  SMPLCAP_CHECK(model.num_joints() == 24, ConfigError,
+                "make-synthetic-data --format ipi needs a 24-joint SMPL model, got ", model.num_joints(), " joints");
+  fs::create_directories(out_dir);
+  std::mt19937_64 rng(o.seed);
+  const int64_t T = o.count, S = o.sequences;
+  constexpr int kCams = 2, kFirstFrame = 1;
+  const int W = o.width, H = o.height;
+  const double d = 0.5 * (o.distance_min + o.distance_max);
+  render::PinholeCamera cam{o.focal, o.focal, 0.5 * (W - 1), 0.5 * (H - 1)};
+  at::Tensor K =
+      torch::tensor({o.focal, 0.0, cam.cx, 0.0, o.focal, cam.cy, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
+  at::Tensor colors = render::part_colors(model.lbs_weights(), model.faces());
+  const int64_t J = static_cast<int64_t>(sizeof(kIpiJoints) / sizeof(kIpiJoints[0]));
+  std::vector<int64_t> smpl_of(static_cast<size_t>(J)), bvh_of(24, -1);
+  for (int64_t j = 0; j < J; ++j) {
+    smpl_of[static_cast<size_t>(j)] = kIpiJoints[j].smpl;
+    bvh_of[static_cast<size_t>(kIpiJoints[j].smpl)] = j;
+  }
+  const std::vector<int64_t>& parents = model.parents();
+  const auto f64 = torch::kDouble;
+  at::Tensor all_pose = torch::zeros({S, T, 72}, f64), all_betas = torch::zeros({S, 10}, f64),
+             all_transl = torch::zeros({S, T, 3}, f64), all_height = torch::zeros({S}, f64),
+             all_R = torch::zeros({S, kCams, 3, 3}, f64), all_t = torch::zeros({S, kCams, 3}, f64);
+  std::vector<at::Tensor> gt3, gt2;
+  Progress progress("rendering ipi", S * T, "frame");
+  char name[64];
+  for (int64_t s = 0; s < S; ++s) {
+    std::snprintf(name, sizeof(name), "subject%02lld", static_cast<long long>(s + 1));
+    const std::string seq = name;
+    const fs::path dir = fs::path(out_dir) / seq;
+    // Subject: shape and motion (world: SMPL's y up, facing +z; a slow yaw and sideways sway).
+    at::Tensor betas = torch::zeros({1, 10});
+    {
+      std::normal_distribution<double> g(0, 0.7);
+      for (int k = 0; k < 10; ++k) betas[0][k] = std::clamp(g(rng), -2.0, 2.0);
+    }
+    at::Tensor pose = smooth_motion(T, rng);
+    const double phase = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
+    for (int64_t t = 0; t < T; ++t)
+      pose[t].narrow(0, 0, 3).copy_(torch::tensor({0.0, 0.3 * std::sin(0.05 * static_cast<double>(t) + phase), 0.0}));
+    body::SMPLInput rest_in;
+    rest_in.betas = betas.to(model.dtype());
+    body::SMPLOutput rest = model.forward(rest_in);
+    at::Tensor rest_joints = rest.joints[0].to(torch::kDouble), rest_verts = rest.vertices[0].to(torch::kDouble);
+    at::Tensor rest_kp = rest.keypoints[0].to(torch::kDouble);
+    const double floor_y = -rest_verts.select(1, 1).min().item<double>();
+    at::Tensor transl = torch::zeros({T, 3}, torch::kDouble);
+    for (int64_t t = 0; t < T; ++t) {
+      transl[t][0] = 0.3 * std::sin(0.03 * static_cast<double>(t));
+      transl[t][1] = floor_y;
+    }
+    body::SMPLInput in;
+    in.pose = pose.to(model.dtype());
+    in.betas = betas.expand({T, 10}).to(model.dtype());
+    in.transl = transl.to(model.dtype());
+    body::SMPLOutput out = model.forward(in);
+    at::Tensor joints = out.joints.to(torch::kDouble), rot = out.rot_mats.to(torch::kDouble);
+    at::Tensor Rglob = out.transforms.to(torch::kDouble).narrow(2, 0, 3).narrow(3, 0, 3);  // [T, 24, 3, 3]
+    // Ground truth (world, m): SMPL joints; head top rigid with the head at its rest-pose offset.
+    at::Tensor head_top_offset = rest_kp[13] - rest_joints[15];
+    at::Tensor world = torch::zeros({T, 19, 4}, torch::kDouble);
+    for (int k = 0; k < 13; ++k) world.select(1, k).narrow(1, 0, 3).copy_(joints.select(1, kLspFromSmpl[k]));
+    world.select(1, 13).narrow(1, 0, 3).copy_(joints.select(1, 15) +
+                                              torch::matmul(Rglob.select(1, 15), head_top_offset));
+    world.narrow(1, 0, 14).select(2, 3).fill_(1);
+    // BVH: cm, iPi names, root YXZ + position, the others ZXY.
+    io::Bvh bvh;
+    bvh.num_frames = T;
+    bvh.frame_time = 1.0 / 30.0;
+    for (int64_t j = 0; j < J; ++j) {
+      const int64_t sj = smpl_of[static_cast<size_t>(j)];
+      io::BvhJoint b;
+      b.name = kIpiJoints[j].name;
+      b.parent = sj == 0 ? -1 : static_cast<int>(bvh_of[static_cast<size_t>(parents[static_cast<size_t>(sj)])]);
+      if (sj != 0) {
+        at::Tensor off = (rest_joints[sj] - rest_joints[parents[static_cast<size_t>(sj)]]) * 100.0;
+        for (int k = 0; k < 3; ++k) b.offset[static_cast<size_t>(k)] = off[k].item<double>();
+        b.channels = {"Zrotation", "Xrotation", "Yrotation"};
+      } else {
+        b.channels = {"Xposition", "Yposition", "Zposition", "Yrotation", "Xrotation", "Zrotation"};
+      }
+      bvh.joints.push_back(b);
+    }
+    auto end_site = [&](int64_t smpl_parent, const at::Tensor& offset_m) {
+      io::BvhEndSite e;
+      e.parent = static_cast<int>(bvh_of[static_cast<size_t>(smpl_parent)]);
+      for (int k = 0; k < 3; ++k) e.offset[static_cast<size_t>(k)] = offset_m[k].item<double>() * 100.0;
+      bvh.end_sites.push_back(e);
+    };
+    end_site(10, torch::zeros({3}, torch::kDouble));
+    end_site(11, torch::zeros({3}, torch::kDouble));
+    end_site(15, head_top_offset);
+    end_site(20, rest_joints[22] - rest_joints[20]);
+    end_site(21, rest_joints[23] - rest_joints[21]);
+    std::stable_sort(bvh.end_sites.begin(), bvh.end_sites.end(),
+                     [](const io::BvhEndSite& a, const io::BvhEndSite& b) { return a.parent < b.parent; });
+    std::vector<at::Tensor> columns;
+    for (int64_t j = 0; j < J; ++j) {
+      const int64_t sj = smpl_of[static_cast<size_t>(j)];
+      if (sj == 0) {
+        columns.push_back(joints.select(1, 0) * 100.0);
+        columns.push_back(io::bvh_matrix_to_euler(rot.select(1, 0), "YXZ"));
+      } else {
+        columns.push_back(io::bvh_matrix_to_euler(rot.select(1, sj), "ZXY"));
+      }
+    }
+    bvh.motion = torch::cat(columns, 1).contiguous();
+    io::BvhWriteOptions wo;
+    wo.precision = 6;
+    io::write_bvh(bvh, (dir / "motion.bvh").string(), wo);
+    // Cameras on a horizontal circle around the body centre, looking at it (image y down).
+    at::Tensor c0 = (rest_kp.narrow(0, 0, 14).amax(0) + rest_kp.narrow(0, 0, 14).amin(0)) / 2 + transl[0];
+    nlohmann::json cams = nlohmann::json::array();
+    at::Tensor height = model.height(betas.to(model.dtype())).to(torch::kDouble);
+    for (int c = 0; c < kCams; ++c) {
+      const double phi = c * 40.0 * M_PI / 180.0;
+      at::Tensor z = torch::tensor({-std::sin(phi), 0.0, -std::cos(phi)}, torch::kDouble);
+      at::Tensor y = torch::tensor({0.0, -1.0, 0.0}, torch::kDouble);
+      at::Tensor R = torch::stack({torch::cross(y, z, 0), y, z});
+      at::Tensor P = c0 - d * z;
+      at::Tensor t = -torch::matmul(R, P);
+      all_R[s][c].copy_(R);
+      all_t[s][c].copy_(t);
+      auto rows = [](const at::Tensor& m) {
+        nlohmann::json a = nlohmann::json::array();
+        for (int64_t i = 0; i < m.size(0); ++i) {
+          nlohmann::json r = nlohmann::json::array();
+          for (int64_t j = 0; j < m.size(1); ++j) r.push_back(m[i][j].item<double>());
+          a.push_back(r);
+        }
+        return a;
+      };
+      cams.push_back({{"name", "cam" + std::to_string(c)}, {"width", W}, {"height", H}, {"K", rows(K)}, {"R", rows(R)},
+                      {"t", {t[0].item<double>(), t[1].item<double>(), t[2].item<double>()}}});
+    }
+    nlohmann::json subject = {{"subject", seq}, {"height_m", height[0].item<double>()}, {"first_frame", kFirstFrame},
+                              {"cameras", cams}};
+    write_file_atomically((dir / "subject.json").string(), subject.dump(2) + "\n");
+    // Frames and the labels read_ipi must give back, camera by camera.
+    std::vector<cv::Mat> backgrounds;
+    for (int c = 0; c < kCams; ++c) backgrounds.push_back(make_background(W, H, rng));
+    at::Tensor vertices = out.vertices.to(torch::kDouble);
+    for (int c = 0; c < kCams; ++c) {
+      at::Tensor R = all_R[s][c], t = all_t[s][c];
+      at::Tensor Xc = torch::matmul(world.narrow(2, 0, 3), R.t()) + t;  // [T, 19, 3]
+      at::Tensor present = world.select(2, 3).unsqueeze(2);
+      at::Tensor uv = torch::matmul(Xc, K.t());
+      uv = uv.narrow(2, 0, 2) / torch::where(present > 0, uv.narrow(2, 2, 1), torch::ones_like(present));
+      at::Tensor vis = (present.squeeze(2) > 0) & (Xc.select(2, 2) > 0) & (uv.select(2, 0) >= 0) &
+                       (uv.select(2, 0) <= W - 1) & (uv.select(2, 1) >= 0) & (uv.select(2, 1) <= H - 1);
+      at::Tensor v2 = vis.to(torch::kDouble).unsqueeze(2);
+      gt3.push_back(torch::cat({Xc * present, present}, 2));
+      gt2.push_back(torch::cat({uv * v2, v2}, 2));
+      for (int64_t f = 0; f < T; ++f) {
+        at::Tensor v = torch::matmul(vertices[f], R.t()) + t;
+        render::RenderOutput r =
+            render::render_mesh(to_tensor_rgb(backgrounds[static_cast<size_t>(c)]), v, model.faces(), colors, cam);
+        std::snprintf(name, sizeof(name), "frame_%06lld.jpg", static_cast<long long>(f + kFirstFrame));
+        write_jpeg((dir / "frames" / ("cam" + std::to_string(c)) / name).string(), r.image, o.jpeg_quality);
+        if (c == kCams - 1) progress.advance();
+      }
+    }
+    all_pose[s].copy_(pose);
+    all_betas[s].copy_(betas[0]);
+    all_transl[s].copy_(transl);
+    all_height[s] = height[0];
+  }
+  const std::string gt = (fs::path(out_dir) / "ground_truth.npz").string();
+  io::write_npz(gt, std::map<std::string, at::Tensor>{
+                        {"keypoints3d", torch::cat(gt3)}, {"keypoints2d", torch::cat(gt2)}, {"pose", all_pose},
+                        {"betas", all_betas}, {"transl", all_transl}, {"height", all_height}, {"R", all_R},
+                        {"t", all_t}, {"K", torch::stack({K, K})}});
+  log_info("make-synthetic-data: wrote ", S, " iPi-style sequences of ", T, " frames x ", kCams, " cameras to ",
+           out_dir);
+  return out_dir;
 }
 
 }  // namespace smplcap::data

@@ -24,6 +24,8 @@ struct Annotation {
   double height = 0;       ///< subject height (m); 0 when !has_height
   double center[2] = {0, 0};  ///< person centre (px) as the file gives it or the keypoint box's
   double scale = 0;        ///< person size / 200 px (the convention of every file format here)
+  /// fx, fy, cx, cy (px) of the camera that took the image; all 0 when the dataset gives none.
+  double intrinsics[4] = {0, 0, 0, 0};
   bool has_2d = false, has_3d = false, has_smpl = false, has_height = false;
 };
 
@@ -40,6 +42,7 @@ struct Annotations {
   at::Tensor height;       ///< [N]
   at::Tensor center;       ///< [N, 2]
   at::Tensor scale;        ///< [N]
+  at::Tensor intrinsics;   ///< [N, 4] fx, fy, cx, cy (px); a row of zeros where the camera is unknown
   at::Tensor has_2d, has_3d, has_smpl, has_height;  ///< [N] bool
   int64_t skipped = 0;     ///< samples the reader dropped (bad labels, missing images) when asked to
 

@@ -13,7 +13,9 @@
 /// \endcode
 #pragma once
 
+#include <array>
 #include <string>
+#include <vector>
 
 #include "smplcap/data/annotations.h"
 
@@ -69,11 +71,47 @@ Annotations read_h36m(const std::string& path, const ReaderOptions& options = {}
 /// Writes the HDF5 layout read_h36m reads (SPIN-24 joints).
 void write_h36m_h5(const Annotations& ann, const std::string& path);
 
+/// One camera of an MPI-INF-3DHP `camera.calibration` file.
+struct CameraCalibration {
+  std::string name;                 ///< the `name` field ("0", "1", ...)
+  int width = 0, height = 0;        ///< `size` (px)
+  std::array<double, 16> intrinsic{};  ///< row-major 4×4: [fx 0 cx 0; 0 fy cy 0; 0 0 1 0; 0 0 0 1]
+  std::array<double, 16> extrinsic{};  ///< row-major 4×4 world → camera, translation in mm
+  double fx() const { return intrinsic[0]; }
+  double fy() const { return intrinsic[5]; }
+  double cx() const { return intrinsic[2]; }
+  double cy() const { return intrinsic[6]; }
+};
+
+/// Reads an MPI-INF-3DHP `camera.calibration` (FORMATS.md §5): a header line, then 7 lines per
+/// camera: `name <id>`, `sensor w h`, `size w h`, `animated 0`, `intrinsic` + 16 values,
+/// `extrinsic` + 16 values, `radial`. Parsed by key (unknown keys ignored), cameras in file order.
+/// IoError when missing; FormatError naming file and line for a field without its 16 (or 2) values
+/// or a camera without intrinsic/extrinsic.
+std::vector<CameraCalibration> read_mpi_inf_3dhp_calibration(const std::string& path);
+
 /// MPI-INF-3DHP training `annot.mat` (annot2/annot3 cells per camera, 28 joints): `path` the
 /// annot.mat of one S<i>/Seq<j>; every `frame_step`-th frame of the listed cameras. Images:
 /// `imageFrames/video_<cam>/frame_%06d.jpg` next to annot.mat. 3D in metres.
+/// Intrinsics (fx, fy, cx, cy per sample) come from `camera.calibration` next to annot.mat: camera
+/// c of annot.mat is the calibration block named `c` (else the c-th block). Without that file the
+/// intrinsics stay 0, or, with `require_calibration`, IoError naming the missing file.
 Annotations read_mpi_inf_3dhp(const std::string& path, const ReaderOptions& options = {},
-                              int frame_step = 10);
+                              int frame_step = 10, bool require_calibration = false);
+
+/// An iPi-style multi-camera mocap set with subject heights (SPEC.md §5; layout in
+/// docs/datasets.md): `path` is the root holding one folder per sequence, or one sequence folder.
+/// Each sequence folder holds `motion.bvh` (the mocap), `subject.json` (`height_m`, `cameras`:
+/// name, K 3×3, R 3×3, t [3] in metres with x_cam = R·(bvh_unit·x_bvh) + t, optional width/height,
+/// optional `first_frame`) and `frames/<camera>/frame_%06d.jpg`, where image index
+/// first_frame + f shows BVH frame f. One sample per camera and every `frame_step`-th BVH frame
+/// (sequences in name order, then cameras in file order, then frames). 3D keypoints: BVH forward
+/// kinematics through the name table of bvh_keypoints.h, × `bvh_unit` (metres per BVH unit;
+/// 0.01 = a file in cm), in the camera's frame; 2D: their projection with K, visible where the
+/// keypoint exists, lies in front of the camera and (when width/height are given) inside the
+/// image. has_3d = has_height = 1, has_smpl = 0, dataset "ipi".
+Annotations read_ipi(const std::string& path, const ReaderOptions& options = {}, int frame_step = 1,
+                     double bvh_unit = 0.01);
 
 /// Mocap SMPL parameters for the discriminator: HDF5 or `.npz` with `poses`|`pose` [N,72+] and
 /// optional `betas`|`shape` [N,10+] (or [10] for one subject, broadcast — AMASS style). Extra
@@ -83,7 +121,8 @@ MocapSet read_mocap(const std::string& path);
 void write_mocap(const MocapSet& set, const std::string& path);
 
 /// Reads any of the above by extension / layout: `format` = "lsp", "mpii", "mpii_mat", "coco",
-/// "spin", "h36m", "3dhp", or "auto" (decided by the file's extension and keys).
+/// "spin", "h36m", "3dhp", "ipi", or "auto" (decided by the file's extension and keys; a folder with
+/// `motion.bvh`, or with sequence folders holding one, is "ipi").
 Annotations read_annotations(const std::string& path, const std::string& format = "auto",
                              const ReaderOptions& options = {});
 

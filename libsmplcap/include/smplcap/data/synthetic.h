@@ -17,6 +17,7 @@
 /// | h36m    | h36m_train.h5 (HMR/SPIN HDF5) + h36m_train.npz (SPIN) | images/S1_Synthetic.cam0_%06d.jpg |
 /// | mocap   | mocap.npz (pose [N,72], shape [N,10])         | –                           |
 /// | video   | ground_truth.npz (see make_synthetic_video)   | cam0/, cam1/ frame_%06d.jpg |
+/// | ipi     | <seq>/motion.bvh, <seq>/subject.json, ground_truth.npz | <seq>/frames/cam0/frame_%06d.jpg |
 #pragma once
 
 #include <ATen/core/Tensor.h>
@@ -30,8 +31,9 @@
 namespace smplcap::data {
 
 struct SyntheticDataOptions {
-  std::string format = "lsp";  ///< lsp, lsp_ext, mpii, coco, h36m, mocap, video
-  int64_t count = 100;         ///< samples (frames per camera for video)
+  std::string format = "lsp";  ///< lsp, lsp_ext, mpii, coco, h36m, mocap, video, ipi
+  int64_t count = 100;         ///< samples (frames per camera and sequence for video and ipi)
+  int sequences = 2;           ///< ipi: sequences, one subject (shape, height) each
   uint64_t seed = 0;
   int width = 320, height = 320;  ///< image size (px)
   double focal = 600;             ///< focal length (px)
@@ -53,5 +55,21 @@ std::string make_synthetic_data(const body::SMPL& model, const std::string& out_
 /// joints3d [2,T,19,3] (each camera's frame, m), keypoints2d [2,T,19,3] (px, visibility),
 /// K [2,3,3], R [2,3,3], t [2,3] (x_cam = R·x_world + t), fps [1].
 std::string make_synthetic_video(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& options);
+
+/// An iPi-style set (docs/datasets.md) that read_ipi reads back: `sequences` subjects, each with
+/// its own betas and a smooth motion of `count` frames (feet on the floor y = 0, a slow sway
+/// sideways) seen by two cameras, frontal and 40° to the side, looking horizontally at the body
+/// centre from (distance_min + distance_max)/2. The 3D labels are SMPL's kinematic joints.
+/// The BVH (cm, y up) has iPi joint names (Hip, LThigh, LShin, LFoot, LToe, LowerSpine,
+/// MiddleSpine, Chest, Neck, Head, L/RClavicle, L/RShoulder, L/RForearm, L/RHand) for the SMPL
+/// joints, offsets = shaped rest joints minus their parent, Euler angles of SMPL's local rotations
+/// (root YXZ with position channels, the others ZXY, 6 decimals); End Sites at the toes, the hand
+/// joints and the rest-pose head-top keypoint (head top). subject.json: height_m = f_h(β)
+/// (SMPL::height), first_frame = 1 (ffmpeg's numbering), the cameras' K, R, t, width, height.
+/// Returns the root folder. ground_truth.npz at the root, in read_ipi's sample order (sequence,
+/// camera, frame): keypoints3d [N,19,4] (camera frame, m), keypoints2d [N,19,3]; per sequence:
+/// pose [S,T,72], betas [S,10], transl [S,T,3] (world = BVH frame in m), height [S];
+/// R [S,2,3,3], t [S,2,3], K [2,3,3].
+std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& options);
 
 }  // namespace smplcap::data

@@ -1,0 +1,602 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// BVH reading, writing and forward kinematics (FORMATS.md §8).
+#include "smplcap/io/bvh.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <string_view>
+
+#include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
+
+namespace smplcap::io {
+
+namespace {
+
+constexpr const char* kChannelNames[6] = {"Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"};
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (auto& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+// Index 0..5 into kChannelNames (case-insensitive), or -1.
+int channel_index(std::string_view name) {
+  const std::string l = lower(name);
+  for (int k = 0; k < 6; ++k)
+    if (l == lower(kChannelNames[k])) return k;
+  return -1;
+}
+
+int axis_index(char c) {
+  switch (std::toupper(static_cast<unsigned char>(c))) {
+    case 'X': return 0;
+    case 'Y': return 1;
+    case 'Z': return 2;
+    default: return -1;
+  }
+}
+
+// Whitespace-separated tokens with their line numbers; `{` and `}` are tokens of their own even
+// when they touch a name.
+class Lexer {
+ public:
+  Lexer(const std::string& text, const std::string& what) : s_(text), what_(what) {}
+
+  struct Token {
+    std::string_view text;
+    int line = 0;
+  };
+
+  // The next token (empty text at the end of the input).
+  Token peek() {
+    if (!has_peeked_) {
+      peeked_ = scan();
+      has_peeked_ = true;
+    }
+    return peeked_;
+  }
+  Token next() {
+    Token t = peek();
+    has_peeked_ = false;
+    return t;
+  }
+  // The next token, which must exist; `expected` says what was wanted.
+  Token need(const char* expected) {
+    Token t = next();
+    if (t.text.empty()) fail(line_, "unexpected end of file, expected ", expected);
+    return t;
+  }
+  double number(const char* expected) {
+    Token t = need(expected);
+    double v = 0;
+    if (!parse_double(t.text, &v)) fail(t.line, "expected ", expected, ", got '", t.text, "'");
+    return v;
+  }
+  int line() const { return line_; }
+
+  template <typename... Args>
+  [[noreturn]] void fail(int line, const Args&... args) const {
+    throw FormatError(::smplcap::str(what_, ":", line, ": ", args...));
+  }
+
+  static bool parse_double(std::string_view t, double* v) {
+    if (!t.empty() && t[0] == '+') t.remove_prefix(1);
+    if (t.empty()) return false;
+    auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), *v);
+    return ec == std::errc() && p == t.data() + t.size();
+  }
+
+ private:
+  Token scan() {
+    while (pos_ < s_.size()) {
+      const char c = s_[pos_];
+      if (c == '\n') {
+        ++line_;
+        ++pos_;
+      } else if (std::isspace(static_cast<unsigned char>(c))) {
+        ++pos_;
+      } else {
+        break;
+      }
+    }
+    if (pos_ >= s_.size()) return {std::string_view(), line_};
+    const size_t start = pos_;
+    if (s_[pos_] == '{' || s_[pos_] == '}') {
+      ++pos_;
+    } else {
+      while (pos_ < s_.size() && !std::isspace(static_cast<unsigned char>(s_[pos_])) && s_[pos_] != '{' &&
+             s_[pos_] != '}')
+        ++pos_;
+    }
+    return {std::string_view(s_).substr(start, pos_ - start), line_};
+  }
+
+  const std::string& s_;
+  const std::string& what_;
+  size_t pos_ = 0;
+  int line_ = 1;
+  Token peeked_;
+  bool has_peeked_ = false;
+};
+
+bool keyword(std::string_view token, const char* kw) { return lower(token) == lower(kw); }
+
+struct Parser {
+  Lexer lex;
+  Bvh bvh;
+
+  Parser(const std::string& text, const std::string& what) : lex(text, what) {}
+
+  // After ROOT/JOINT: the name is every token up to `{` on the keyword's line.
+  std::string joint_name(int line) {
+    std::string name;
+    while (true) {
+      Lexer::Token t = lex.peek();
+      if (t.text.empty() || t.line != line || t.text == "{") break;
+      lex.next();
+      if (!name.empty()) name += ' ';
+      name += std::string(t.text);
+    }
+    if (name.empty()) lex.fail(line, "joint without a name");
+    return name;
+  }
+
+  void open_brace(const std::string& owner) {
+    Lexer::Token t = lex.need("'{'");
+    if (t.text != "{") lex.fail(t.line, "expected '{' after ", owner, ", got '", t.text, "'");
+  }
+
+  std::array<double, 3> offset(const std::string& owner) {
+    std::array<double, 3> o{};
+    for (int k = 0; k < 3; ++k) o[static_cast<size_t>(k)] = lex.number(("3 OFFSET values of " + owner).c_str());
+    return o;
+  }
+
+  void joint(int parent, int line) {
+    BvhJoint j;
+    j.parent = parent;
+    j.name = joint_name(line);
+    const std::string owner = "joint '" + j.name + "'";
+    open_brace(owner);
+    const int index = static_cast<int>(bvh.joints.size());
+    bvh.joints.push_back(j);
+    bool has_offset = false, has_children = false, has_channels = false;
+    while (true) {
+      Lexer::Token t = lex.need(("'}' closing " + owner).c_str());
+      if (t.text == "}") break;
+      if (keyword(t.text, "OFFSET")) {
+        bvh.joints[static_cast<size_t>(index)].offset = offset(owner);
+        has_offset = true;
+      } else if (keyword(t.text, "CHANNELS")) {
+        if (has_channels) lex.fail(t.line, owner, " has a second CHANNELS line");
+        if (has_children) lex.fail(t.line, owner, ": CHANNELS must come before the child joints");
+        has_channels = true;
+        Lexer::Token n = lex.need("the channel count");
+        double count = -1;
+        if (!Lexer::parse_double(n.text, &count) || count != std::floor(count) || count < 0 || count > 6)
+          lex.fail(n.line, owner, ": channel count must be an integer 0..6, got '", n.text, "'");
+        std::vector<std::string> channels;
+        for (int c = 0; c < static_cast<int>(count); ++c) {
+          Lexer::Token name = lex.need("a channel name");
+          const int k = channel_index(name.text);
+          if (k < 0)
+            lex.fail(name.line, owner, ": unknown channel '", name.text,
+                     "' (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)");
+          if (std::find(channels.begin(), channels.end(), kChannelNames[k]) != channels.end())
+            lex.fail(name.line, owner, ": channel ", kChannelNames[k], " listed twice");
+          channels.emplace_back(kChannelNames[k]);
+        }
+        bvh.joints[static_cast<size_t>(index)].channels = std::move(channels);
+      } else if (keyword(t.text, "JOINT")) {
+        has_children = true;
+        joint(index, t.line);
+      } else if (keyword(t.text, "End")) {
+        Lexer::Token site = lex.need("'Site'");
+        if (!keyword(site.text, "Site")) lex.fail(site.line, "expected 'End Site', got 'End ", site.text, "'");
+        has_children = true;
+        end_site(index, owner);
+      } else {
+        lex.fail(t.line, owner, ": expected OFFSET, CHANNELS, JOINT, End Site or '}', got '", t.text, "'");
+      }
+    }
+    if (!has_offset) lex.fail(lex.line(), owner, " has no OFFSET");
+  }
+
+  void end_site(int parent, const std::string& owner) {
+    const std::string what = "the End Site of " + owner;
+    open_brace(what);
+    BvhEndSite e;
+    e.parent = parent;
+    bool has_offset = false;
+    while (true) {
+      Lexer::Token t = lex.need(("'}' closing " + what).c_str());
+      if (t.text == "}") break;
+      if (!keyword(t.text, "OFFSET")) lex.fail(t.line, what, ": expected OFFSET or '}', got '", t.text, "'");
+      e.offset = offset(what);
+      has_offset = true;
+    }
+    if (!has_offset) lex.fail(lex.line(), what, " has no OFFSET");
+    bvh.end_sites.push_back(e);
+  }
+
+  void run() {
+    Lexer::Token t = lex.need("HIERARCHY");
+    if (!keyword(t.text, "HIERARCHY")) lex.fail(t.line, "expected HIERARCHY, got '", t.text, "'");
+    while (true) {
+      t = lex.need("ROOT or MOTION");
+      if (keyword(t.text, "ROOT")) {
+        joint(-1, t.line);
+      } else if (keyword(t.text, "MOTION")) {
+        break;
+      } else {
+        lex.fail(t.line, "expected ROOT or MOTION, got '", t.text, "'");
+      }
+    }
+    if (bvh.joints.empty()) lex.fail(t.line, "MOTION before any ROOT joint");
+    // "Frames: N" (also "Frames : N").
+    t = lex.need("'Frames:'");
+    if (!keyword(t.text, "Frames:")) {
+      if (!keyword(t.text, "Frames")) lex.fail(t.line, "expected 'Frames:', got '", t.text, "'");
+      if (lex.peek().text == ":") lex.next();
+    }
+    Lexer::Token n = lex.need("the frame count");
+    double frames = -1;
+    if (!Lexer::parse_double(n.text, &frames) || frames < 0 || frames != std::floor(frames))
+      lex.fail(n.line, "expected a frame count after 'Frames:', got '", n.text, "'");
+    // "Frame Time: s" (also "Frame Time : s").
+    t = lex.need("'Frame Time:'");
+    Lexer::Token t2 = lex.need("'Frame Time:'");
+    if (!keyword(t.text, "Frame") || !(keyword(t2.text, "Time:") || keyword(t2.text, "Time")))
+      lex.fail(t.line, "expected 'Frame Time:', got '", t.text, " ", t2.text, "'");
+    if (keyword(t2.text, "Time") && lex.peek().text == ":") lex.next();
+    bvh.frame_time = lex.number("the frame time (seconds) after 'Frame Time:'");
+    bvh.num_frames = static_cast<int64_t>(frames);
+    const int64_t C = bvh.num_channels();
+    bvh.motion = torch::empty({bvh.num_frames, C}, torch::kDouble);
+    double* m = bvh.motion.data_ptr<double>();
+    // A skeleton without channels has empty frame lines: nothing to read.
+    for (int64_t f = 0; C > 0 && f < bvh.num_frames; ++f) {
+      Lexer::Token first = lex.peek();
+      if (first.text.empty())
+        lex.fail(first.line, "'Frames: ", bvh.num_frames, "' but the file ends after ", f, " frame lines");
+      int64_t k = 0;
+      while (true) {
+        Lexer::Token v = lex.peek();
+        if (v.text.empty() || v.line != first.line) break;
+        lex.next();
+        if (k >= C) lex.fail(v.line, "frame ", f, " has more than the ", C, " values the HIERARCHY declares");
+        if (!Lexer::parse_double(v.text, &m[f * C + k]))
+          lex.fail(v.line, "frame ", f, ", channel ", k, ": not a number: '", v.text, "'");
+        ++k;
+      }
+      if (k != C)
+        lex.fail(first.line, "frame ", f, " has ", k, " values, expected ", C, " (the channels of the HIERARCHY)");
+    }
+    Lexer::Token rest = lex.peek();
+    if (!rest.text.empty())
+      lex.fail(rest.line, "data after the ", bvh.num_frames, " frames that 'Frames:' announces: '", rest.text, "'");
+    // Canonical end-site order: by parent joint, file order within one joint.
+    std::stable_sort(bvh.end_sites.begin(), bvh.end_sites.end(),
+                     [](const BvhEndSite& a, const BvhEndSite& b) { return a.parent < b.parent; });
+  }
+};
+
+// 3×3 row-major matrices and rigid transforms in plain doubles (the FK inner loop).
+struct Rigid {
+  double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  double t[3] = {0, 0, 0};
+};
+
+void axis_rotation(int axis, double degrees, double* R) {
+  const double a = degrees * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
+  const double X[9] = {1, 0, 0, 0, c, -s, 0, s, c};
+  const double Y[9] = {c, 0, s, 0, 1, 0, -s, 0, c};
+  const double Z[9] = {c, -s, 0, s, c, 0, 0, 0, 1};
+  const double* src = axis == 0 ? X : axis == 1 ? Y : Z;
+  std::copy(src, src + 9, R);
+}
+
+void matmul3(const double* A, const double* B, double* out) {
+  double r[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+  std::copy(r, r + 9, out);
+}
+
+Rigid compose(const Rigid& a, const Rigid& b) {
+  Rigid out;
+  matmul3(a.R, b.R, out.R);
+  for (int i = 0; i < 3; ++i)
+    out.t[i] = a.R[3 * i] * b.t[0] + a.R[3 * i + 1] * b.t[1] + a.R[3 * i + 2] * b.t[2] + a.t[i];
+  return out;
+}
+
+// Global transforms of every joint, frame-major: out[f * J + j].
+std::vector<Rigid> forward_kinematics(const Bvh& bvh) {
+  bvh.validate(bvh.source.empty() ? "bvh" : bvh.source);
+  const int64_t F = bvh.num_frames, J = static_cast<int64_t>(bvh.joints.size()), C = bvh.num_channels();
+  const std::vector<int64_t> first = bvh.channel_offsets();
+  at::Tensor motion = bvh.motion.defined() ? bvh.motion.to(torch::kCPU, torch::kDouble).contiguous()
+                                           : torch::zeros({F, C}, torch::kDouble);
+  const double* m = motion.data_ptr<double>();
+  // Channel kinds per joint, decoded once.
+  std::vector<std::vector<int>> kinds(static_cast<size_t>(J));
+  for (int64_t j = 0; j < J; ++j)
+    for (const auto& c : bvh.joints[static_cast<size_t>(j)].channels)
+      kinds[static_cast<size_t>(j)].push_back(channel_index(c));
+  std::vector<Rigid> out(static_cast<size_t>(F * J));
+  double Rk[9];
+  for (int64_t f = 0; f < F; ++f) {
+    const double* row = m + f * C;
+    for (int64_t j = 0; j < J; ++j) {
+      const BvhJoint& joint = bvh.joints[static_cast<size_t>(j)];
+      Rigid local;
+      for (int k = 0; k < 3; ++k) local.t[k] = joint.offset[static_cast<size_t>(k)];
+      const auto& kj = kinds[static_cast<size_t>(j)];
+      for (size_t c = 0; c < kj.size(); ++c) {
+        const double v = row[first[static_cast<size_t>(j)] + static_cast<int64_t>(c)];
+        if (kj[c] < 3) {
+          local.t[kj[c]] += v;
+        } else {
+          axis_rotation(kj[c] - 3, v, Rk);
+          matmul3(local.R, Rk, local.R);
+        }
+      }
+      out[static_cast<size_t>(f * J + j)] =
+          joint.parent < 0 ? local : compose(out[static_cast<size_t>(f * J + joint.parent)], local);
+    }
+  }
+  return out;
+}
+
+std::vector<int> parse_axes(const std::string& axes, bool distinct) {
+  std::vector<int> a;
+  for (char c : axes) {
+    const int k = axis_index(c);
+    SMPLCAP_CHECK(k >= 0, ConfigError, "BVH Euler axes must be letters X, Y, Z, got '", axes, "'");
+    a.push_back(k);
+  }
+  SMPLCAP_CHECK(a.size() == 3, ConfigError, "BVH Euler axes must be 3 letters, got '", axes, "'");
+  if (distinct)
+    SMPLCAP_CHECK(a[0] != a[1] && a[1] != a[2] && a[0] != a[2], ConfigError,
+                  "bvh_matrix_to_euler needs three distinct axes, got '", axes, "'");
+  return a;
+}
+
+void append_number(std::string& out, double v, int precision) {
+  char buf[64];
+  std::to_chars_result r = precision < 0
+                               ? std::to_chars(buf, buf + sizeof(buf), v)
+                               : std::to_chars(buf, buf + sizeof(buf), v, std::chars_format::fixed, precision);
+  SMPLCAP_CHECK(r.ec == std::errc(), ConfigError, "write_bvh: cannot format the number ", v);
+  out.append(buf, r.ptr);
+}
+
+}  // namespace
+
+int64_t Bvh::num_channels() const {
+  int64_t c = 0;
+  for (const auto& j : joints) c += static_cast<int64_t>(j.channels.size());
+  return c;
+}
+
+std::vector<int64_t> Bvh::channel_offsets() const {
+  std::vector<int64_t> out;
+  int64_t c = 0;
+  for (const auto& j : joints) {
+    out.push_back(c);
+    c += static_cast<int64_t>(j.channels.size());
+  }
+  return out;
+}
+
+int Bvh::find_joint(const std::string& name) const {
+  for (size_t j = 0; j < joints.size(); ++j)
+    if (joints[j].name == name) return static_cast<int>(j);
+  return -1;
+}
+
+void Bvh::validate(const std::string& what) const {
+  SMPLCAP_CHECK(!joints.empty(), ConfigError, what, ": a BVH needs at least one joint");
+  // Depth-first order: each joint's parent is the previous joint or one of its ancestors.
+  for (size_t j = 0; j < joints.size(); ++j) {
+    const BvhJoint& b = joints[j];
+    SMPLCAP_CHECK(!b.name.empty() && b.name.find_first_of("{}\r\n") == std::string::npos, ConfigError, what, ": joint ",
+                  j, " has an empty name or one with braces / line breaks: '", b.name, "'");
+    SMPLCAP_CHECK(b.parent >= -1 && b.parent < static_cast<int>(j), ConfigError, what, ": joint ", j, " ('", b.name,
+                  "') has parent ", b.parent, ", expected -1 or an earlier joint");
+    if (j == 0) {
+      SMPLCAP_CHECK(b.parent == -1, ConfigError, what, ": joint 0 ('", b.name, "') must be a root (parent -1)");
+    } else if (b.parent >= 0) {
+      int a = static_cast<int>(j) - 1;
+      while (a >= 0 && a != b.parent) a = joints[static_cast<size_t>(a)].parent;
+      SMPLCAP_CHECK(a == b.parent, ConfigError, what, ": joints are not in depth-first order: joint ", j, " ('", b.name,
+                    "') has parent ", b.parent, ", which is not an ancestor of joint ", j - 1);
+    }
+    std::vector<std::string> seen;
+    for (const auto& c : b.channels) {
+      const int k = channel_index(c);
+      SMPLCAP_CHECK(k >= 0 && c == kChannelNames[k], ConfigError, what, ": joint '", b.name, "': unknown channel '", c,
+                    "' (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)");
+      SMPLCAP_CHECK(std::find(seen.begin(), seen.end(), c) == seen.end(), ConfigError, what, ": joint '", b.name,
+                    "': channel ", c, " listed twice");
+      seen.push_back(c);
+    }
+  }
+  for (size_t e = 0; e < end_sites.size(); ++e) {
+    SMPLCAP_CHECK(end_sites[e].parent >= 0 && end_sites[e].parent < static_cast<int>(joints.size()), ConfigError, what,
+                  ": end site ", e, " has parent ", end_sites[e].parent, ", expected a joint index");
+    SMPLCAP_CHECK(e == 0 || end_sites[e - 1].parent <= end_sites[e].parent, ConfigError, what,
+                  ": end sites must be ordered by parent joint");
+  }
+  SMPLCAP_CHECK(num_frames >= 0, ConfigError, what, ": num_frames is ", num_frames);
+  const std::vector<int64_t> shape{num_frames, num_channels()};
+  SMPLCAP_CHECK(motion.defined() ? motion.sizes().vec() == shape : num_frames * num_channels() == 0, ConfigError, what,
+                ": motion has shape ", motion.defined() ? ::smplcap::str(motion.sizes()) : std::string("(undefined)"),
+                ", expected [num_frames, num_channels] = ", c10::IntArrayRef(shape));
+}
+
+Bvh parse_bvh(const std::string& text, const std::string& what) {
+  Parser p(text, what);
+  p.run();
+  p.bvh.source = what;
+  return std::move(p.bvh);
+}
+
+Bvh read_bvh(const std::string& path) { return parse_bvh(read_file(path), path); }
+
+std::string format_bvh(const Bvh& bvh, const BvhWriteOptions& options) {
+  bvh.validate(bvh.source.empty() ? "format_bvh" : bvh.source);
+  std::string out = "HIERARCHY\n";
+  const int J = static_cast<int>(bvh.joints.size());
+  std::vector<std::vector<int>> children(static_cast<size_t>(J));
+  for (int j = 0; j < J; ++j)
+    if (bvh.joints[static_cast<size_t>(j)].parent >= 0)
+      children[static_cast<size_t>(bvh.joints[static_cast<size_t>(j)].parent)].push_back(j);
+  auto offset_line = [&](const std::string& indent, const std::array<double, 3>& o) {
+    out += indent + "OFFSET";
+    for (double v : o) {
+      out += ' ';
+      append_number(out, v, options.precision);
+    }
+    out += '\n';
+  };
+  // Depth-first: validate() guarantees this visits joints in index order.
+  auto emit = [&](auto&& self, int j, int depth) -> void {
+    const BvhJoint& b = bvh.joints[static_cast<size_t>(j)];
+    const std::string ind(static_cast<size_t>(depth), '\t'), in1 = ind + '\t';
+    out += ind + (b.parent < 0 ? "ROOT " : "JOINT ") + b.name + "\n" + ind + "{\n";
+    offset_line(in1, b.offset);
+    out += in1 + "CHANNELS " + std::to_string(b.channels.size());
+    for (const auto& c : b.channels) out += " " + c;
+    out += '\n';
+    for (int c : children[static_cast<size_t>(j)]) self(self, c, depth + 1);
+    for (const auto& e : bvh.end_sites) {
+      if (e.parent != j) continue;
+      out += in1 + "End Site\n" + in1 + "{\n";
+      offset_line(in1 + '\t', e.offset);
+      out += in1 + "}\n";
+    }
+    out += ind + "}\n";
+  };
+  for (int j = 0; j < J; ++j)
+    if (bvh.joints[static_cast<size_t>(j)].parent < 0) emit(emit, j, 0);
+  out += "MOTION\nFrames: " + std::to_string(bvh.num_frames) + "\nFrame Time: ";
+  append_number(out, bvh.frame_time, -1);
+  out += '\n';
+  const int64_t C = bvh.num_channels();
+  if (bvh.num_frames > 0 && C > 0) {
+    at::Tensor m = bvh.motion.to(torch::kCPU, torch::kDouble).contiguous();
+    const double* p = m.data_ptr<double>();
+    out.reserve(out.size() + static_cast<size_t>(bvh.num_frames * C * 12));
+    for (int64_t f = 0; f < bvh.num_frames; ++f) {
+      for (int64_t c = 0; c < C; ++c) {
+        if (c) out += ' ';
+        append_number(out, p[f * C + c], options.precision);
+      }
+      out += '\n';
+    }
+  } else {
+    for (int64_t f = 0; f < bvh.num_frames; ++f) out += '\n';
+  }
+  return out;
+}
+
+void write_bvh(const Bvh& bvh, const std::string& path, const BvhWriteOptions& options) {
+  bvh.validate(path);
+  write_file_atomically(path, format_bvh(bvh, options));
+}
+
+at::Tensor bvh_global_transforms(const Bvh& bvh) {
+  const std::vector<Rigid> g = forward_kinematics(bvh);
+  const int64_t F = bvh.num_frames, J = static_cast<int64_t>(bvh.joints.size());
+  at::Tensor out = torch::zeros({F, J, 4, 4}, torch::kDouble);
+  double* p = out.data_ptr<double>();
+  for (size_t i = 0; i < g.size(); ++i) {
+    double* T = p + 16 * i;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) T[4 * r + c] = g[i].R[3 * r + c];
+      T[4 * r + 3] = g[i].t[r];
+    }
+    T[15] = 1;
+  }
+  return out;
+}
+
+at::Tensor bvh_global_positions(const Bvh& bvh) {
+  const std::vector<Rigid> g = forward_kinematics(bvh);
+  const int64_t F = bvh.num_frames, J = static_cast<int64_t>(bvh.joints.size());
+  at::Tensor out = torch::empty({F, J, 3}, torch::kDouble);
+  double* p = out.data_ptr<double>();
+  for (size_t i = 0; i < g.size(); ++i) std::copy(g[i].t, g[i].t + 3, p + 3 * i);
+  return out;
+}
+
+at::Tensor bvh_end_site_positions(const Bvh& bvh) {
+  const std::vector<Rigid> g = forward_kinematics(bvh);
+  const int64_t F = bvh.num_frames, J = static_cast<int64_t>(bvh.joints.size()),
+                E = static_cast<int64_t>(bvh.end_sites.size());
+  at::Tensor out = torch::empty({F, E, 3}, torch::kDouble);
+  double* p = out.data_ptr<double>();
+  for (int64_t f = 0; f < F; ++f)
+    for (int64_t e = 0; e < E; ++e) {
+      const BvhEndSite& s = bvh.end_sites[static_cast<size_t>(e)];
+      const Rigid& G = g[static_cast<size_t>(f * J + s.parent)];
+      for (int i = 0; i < 3; ++i)
+        p[3 * (f * E + e) + i] =
+            G.R[3 * i] * s.offset[0] + G.R[3 * i + 1] * s.offset[1] + G.R[3 * i + 2] * s.offset[2] + G.t[i];
+    }
+  return out;
+}
+
+at::Tensor bvh_euler_to_matrix(const at::Tensor& degrees, const std::string& axes) {
+  const std::vector<int> a = parse_axes(axes, false);
+  SMPLCAP_CHECK(degrees.dim() >= 1 && degrees.size(-1) == 3, ConfigError,
+                "bvh_euler_to_matrix: angles must be [..., 3], got ", degrees.sizes());
+  at::Tensor rad = degrees.to(torch::kDouble) * (M_PI / 180.0);
+  at::Tensor R;
+  for (int k = 0; k < 3; ++k) {
+    at::Tensor t = rad.select(-1, k), c = torch::cos(t), s = torch::sin(t), o = torch::ones_like(t),
+               z = torch::zeros_like(t);
+    at::Tensor m;
+    if (a[static_cast<size_t>(k)] == 0)
+      m = torch::stack({o, z, z, z, c, -s, z, s, c}, -1);
+    else if (a[static_cast<size_t>(k)] == 1)
+      m = torch::stack({c, z, s, z, o, z, -s, z, c}, -1);
+    else
+      m = torch::stack({c, -s, z, s, c, z, z, z, o}, -1);
+    std::vector<int64_t> shape = t.sizes().vec();
+    shape.push_back(3);
+    shape.push_back(3);
+    m = m.reshape(shape);
+    R = R.defined() ? torch::matmul(R, m) : m;
+  }
+  return R;
+}
+
+at::Tensor bvh_matrix_to_euler(const at::Tensor& rotations, const std::string& axes) {
+  const std::vector<int> ax = parse_axes(axes, true);
+  SMPLCAP_CHECK(rotations.dim() >= 2 && rotations.size(-1) == 3 && rotations.size(-2) == 3, ConfigError,
+                "bvh_matrix_to_euler: rotations must be [..., 3, 3], got ", rotations.sizes());
+  const int a = ax[0], b = ax[1], c = ax[2];
+  // R = Ra(α)·Rb(β)·Rc(γ); s = +1 when (a, b, c) is a cyclic order of (x, y, z).
+  const double s = ((b - a + 3) % 3 == 1) ? 1.0 : -1.0;
+  at::Tensor R = rotations.to(torch::kDouble);
+  auto e = [&](int i, int j) { return R.select(-2, i).select(-1, j); };
+  at::Tensor beta = torch::asin(torch::clamp(s * e(a, c), -1.0, 1.0));
+  at::Tensor alpha = torch::atan2(-s * e(b, c), e(c, c));
+  at::Tensor gamma = torch::atan2(-s * e(a, b), e(a, a));
+  // Gimbal lock (|β| = 90°): only α ± γ is defined; take γ = 0 and α from the b-th column.
+  at::Tensor locked = torch::abs(s * e(a, c)) > 1.0 - 1e-12;
+  alpha = torch::where(locked, torch::atan2(s * e(c, b), e(b, b)), alpha);
+  gamma = torch::where(locked, torch::zeros_like(gamma), gamma);
+  return torch::stack({alpha, beta, gamma}, -1) * (180.0 / M_PI);
+}
+
+}  // namespace smplcap::io
