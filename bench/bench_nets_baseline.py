@@ -4,14 +4,13 @@
 
 Usage: /usr/bin/python3 bench/bench_nets_baseline.py [--threads N] [--seconds S]
 """
-import argparse
 import json
 import math
-import os
-import time
 
 import torch
 import torchvision
+
+from bench_common import parse_args, timeit
 
 
 class Regressor(torch.nn.Module):
@@ -87,28 +86,8 @@ class Discriminator(torch.nn.Module):
         return torch.sigmoid(torch.cat([joints, pose, shape], 1))
 
 
-def timeit(fn, seconds):
-    fn()  # warm-up
-    n, t0 = 0, time.perf_counter()
-    while True:
-        fn()
-        n += 1
-        dt = time.perf_counter() - t0
-        if dt >= seconds and n >= 3:
-            return dt / n
-
-
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--threads", type=int, default=os.cpu_count())
-    ap.add_argument("--seconds", type=float, default=5.0)
-    ap.add_argument("--caching-allocator", action="store_true",
-                    help="install smplcap's caching CPU allocator for the whole process")
-    args = ap.parse_args()
-    if args.caching_allocator:
-        import smplcap
-        smplcap.set_caching_allocator(True)
-    torch.set_num_threads(args.threads)
+    args = parse_args(__doc__)
     torch.manual_seed(0)
     results = {"threads": torch.get_num_threads()}
     a, b = torch.randn(2048, 2048), torch.randn(2048, 2048)

@@ -4,43 +4,18 @@ smplcap.losses, torch.optim), to compare with bench_nets_baseline.py at the same
 
 Usage: PYTHONPATH=build/python /usr/bin/python3 bench/bench_nets_python.py [--threads N] [--seconds S]
 """
-import argparse
 import json
-import os
-import time
 
 import torch
 
-try:
-    import smplcap
-    Hmr, Discriminator, losses = smplcap.Hmr, smplcap.Discriminator, smplcap.losses
-except AttributeError:  # package re-exports not in place yet: use the extension directly
-    from smplcap import _smplcap
-    Hmr, Discriminator, losses = _smplcap.Hmr, _smplcap.Discriminator, _smplcap.losses
+import smplcap
+from bench_common import parse_args, timeit
 
-
-def timeit(fn, seconds):
-    fn()
-    n, t0 = 0, time.perf_counter()
-    while True:
-        fn()
-        n += 1
-        dt = time.perf_counter() - t0
-        if dt >= seconds and n >= 3:
-            return dt / n
+Hmr, Discriminator, losses = smplcap.Hmr, smplcap.Discriminator, smplcap.losses
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--threads", type=int, default=os.cpu_count())
-    ap.add_argument("--seconds", type=float, default=5.0)
-    ap.add_argument("--caching-allocator", action="store_true",
-                    help="install smplcap's caching CPU allocator for the whole process")
-    args = ap.parse_args()
-    if args.caching_allocator:
-        import smplcap
-        smplcap.set_caching_allocator(True)
-    torch.set_num_threads(args.threads)
+    args = parse_args(__doc__)
     torch.manual_seed(0)
     hmr = Hmr("resnet50").eval()
     flops = hmr.flops_per_image

@@ -5,6 +5,8 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <tuple>
+#include <utility>
 
 #include "reader_util.h"
 #include "smplcap/core/error.h"
@@ -107,7 +109,11 @@ Annotations read_spin_npz(const std::string& path, const ReaderOptions& options,
   return from_spin_arrays(t, names, path, dataset.empty() ? dataset_from_stem(path) : dataset, options);
 }
 
-void write_spin_npz(const Annotations& ann, const std::string& path) {
+namespace {
+
+// The 19 keypoints placed in SPIN's 24-joint layout: part [N, 24, 3] and S [N, 24, 4], zeros
+// (visibility 0) for the SPIN joints without an LSP-14/face counterpart.
+std::pair<at::Tensor, at::Tensor> to_spin24(const Annotations& ann) {
   const int64_t n = ann.size();
   const auto& m = joint_map("spin24");
   at::Tensor part = torch::zeros({n, 24, 3}, torch::kDouble), S = torch::zeros({n, 24, 4}, torch::kDouble);
@@ -115,6 +121,15 @@ void write_spin_npz(const Annotations& ann, const std::string& path) {
     part.select(1, m.index[k]).copy_(ann.keypoints2d.select(1, k));
     S.select(1, m.index[k]).copy_(ann.keypoints3d.select(1, k));
   }
+  return {part, S};
+}
+
+}  // namespace
+
+void write_spin_npz(const Annotations& ann, const std::string& path) {
+  const int64_t n = ann.size();
+  at::Tensor part, S;
+  std::tie(part, S) = to_spin24(ann);
   std::map<std::string, io::NpyArray> out;
   auto put = [&](const char* key, const at::Tensor& t) {
     io::NpyArray a;
@@ -159,13 +174,8 @@ Annotations read_h36m(const std::string& path, const ReaderOptions& options) {
 }
 
 void write_h36m_h5(const Annotations& ann, const std::string& path) {
-  const int64_t n = ann.size();
-  const auto& m = joint_map("spin24");
-  at::Tensor part = torch::zeros({n, 24, 3}, torch::kDouble), S = torch::zeros({n, 24, 4}, torch::kDouble);
-  for (int k = 0; k < kNumKeypoints; ++k) {
-    part.select(1, m.index[k]).copy_(ann.keypoints2d.select(1, k));
-    S.select(1, m.index[k]).copy_(ann.keypoints3d.select(1, k));
-  }
+  at::Tensor part, S;
+  std::tie(part, S) = to_spin24(ann);
   write_atomically(path, [&](const std::string& tmp) {
     detail::H5Writer w(tmp);
     w.write_strings("imgname", ann.image_paths);
