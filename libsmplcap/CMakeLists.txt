@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # One library, one folder per module (see docs/architecture.md). Sources are globbed per module so a
 # new file in src/<module>/ joins the build without editing this list.
-# SMPLCAP_MODULES lets a developer build a subset while other modules are being written.
-set(SMPLCAP_MODULES core geometry body camera io nets losses data render CACHE STRING "Modules to build")
+# SMPLCAP_MODULES lists the module folders (a plain variable; apps, python and tests follow it).
+set(SMPLCAP_MODULES core geometry body camera io nets losses data render eval)
+set(SMPLCAP_MODULES ${SMPLCAP_MODULES} PARENT_SCOPE)  # apps/, python/ and tests/ glob by module too
 set(SMPLCAP_SOURCES)
 foreach(mod IN LISTS SMPLCAP_MODULES)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${mod}/*.cpp)

@@ -22,6 +22,7 @@ from ._smplcap import (  # noqa: F401  (networks and losses, issue 3)
     load_mean_theta, read_state_dict, save_state_dict, load_checkpoint_into, THETA_DIM, CHECKPOINT_VERSION,
 )
 from ._smplcap import render  # noqa: F401,E402  (rasteriser, overlays, image files)
+from ._smplcap import eval  # noqa: F401,E402  (MPJPE, PA-MPJPE, PCK, acceleration error)
 from . import data  # noqa: F401,E402  (dataset readers, preprocessing, mixed loader; issue 4)
 
 __version__ = version()

@@ -63,4 +63,7 @@ PYBIND11_MODULE(_smplcap, m) {
 #ifdef SMPLCAP_HAS_DATA
   smplcap::python::bind_data(m);
 #endif
+#ifdef SMPLCAP_HAS_EVAL
+  smplcap::python::bind_eval(m);
+#endif
 }

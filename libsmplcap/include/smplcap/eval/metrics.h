@@ -1,0 +1,73 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// Pose-accuracy metrics used by the trainer's validation, `smplcap evaluate` and the video
+/// refinement checks: MPJPE, PA-MPJPE (similarity Procrustes), PCK and acceleration error.
+///
+/// All functions are pure tensor functions: dtype and device follow the inputs, the units of the
+/// result are those of the input (multiply metres by 1000 for the customary millimetres). They are
+/// evaluation code and run without autograd.
+///
+/// Example:
+/// \code
+///   namespace ev = smplcap::eval;
+///   auto err = ev::mpjpe(pred, gt, ev::MetricOptions().root_joints(ev::kLspMidHip));  // [B]
+///   double mm = 1000.0 * err.mean().item<double>();
+/// \endcode
+#pragma once
+
+#include <ATen/core/Tensor.h>
+#include <torch/arg.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace smplcap::eval {
+
+/// Root joints for LSP-14 ordered keypoints: the mid-hip (right hip 2, left hip 3), SPEC §5's
+/// alignment point for L_3d.
+inline const std::vector<int64_t> kLspMidHip{2, 3};
+/// Root joint of the SMPL-24 set: the pelvis.
+inline const std::vector<int64_t> kSmplPelvis{0};
+/// LSP-14 head segment used by PCKh: neck (12) to head top (13).
+inline constexpr int64_t kLspNeck = 12;
+inline constexpr int64_t kLspHeadTop = 13;
+
+/// Options shared by the 3D metrics.
+struct MetricOptions {
+  /// Joints whose mean is subtracted from prediction and ground truth before comparing (per sample);
+  /// empty = compare as given. Ignored by pa_mpjpe, whose alignment removes translation anyway.
+  TORCH_ARG(std::vector<int64_t>, root_joints) = {};
+  /// Optional [B, J] weights (1 = joint has ground truth, 0 = missing). Missing joints do not count
+  /// in the mean, nor in the Procrustes fit of pa_mpjpe. A sample with no valid joint gives NaN.
+  TORCH_ARG(at::Tensor, mask) = {};
+};
+
+/// Mean per-joint position error. pred, gt: [B, J, 3] (or [J, 3]) → [B] (or scalar): the mean over
+/// joints of the Euclidean distance ‖pred_j − gt_j‖ after the optional root alignment.
+at::Tensor mpjpe(const at::Tensor& pred, const at::Tensor& gt, const MetricOptions& options = {});
+
+/// Procrustes-aligned MPJPE: each prediction is mapped onto its ground truth by the least-squares
+/// similarity transform (scale, rotation without reflection, translation; Umeyama 1991, weighted by
+/// the mask), then MPJPE. pred, gt: [B, J, 3] → [B].
+at::Tensor pa_mpjpe(const at::Tensor& pred, const at::Tensor& gt, const MetricOptions& options = {});
+
+/// Percentage of correct keypoints: the fraction of visible joints whose 2D error is at most
+/// `threshold` × `reference` (per sample). pred, gt: [B, J, 2]; visibility: [B, J] (undefined = all
+/// visible); reference: [B] lengths (undefined = the LSP-14 head segment ‖gt[12] − gt[13]‖, i.e.
+/// PCKh; needs J ≥ 14). Returns [B] in [0, 1]; NaN for a sample with no visible joint.
+at::Tensor pck(const at::Tensor& pred, const at::Tensor& gt, const at::Tensor& visibility = {},
+               double threshold = 0.5, const at::Tensor& reference = {});
+
+/// LSP-14 head segment length per sample, gt [B, J ≥ 14, 2|3] → [B].
+at::Tensor lsp_head_size(const at::Tensor& gt);
+
+/// Acceleration error (as in HMMR/VIBE): the mean over joints of ‖a_pred − a_gt‖ with the second
+/// difference a_t = x_{t−1} − 2·x_t + x_{t+1}. pred, gt: [T, J, 3], T ≥ 3 → [T − 2] (entry k is
+/// frame k + 1). `valid` [T] (undefined = all): an entry counts only where its three frames are valid,
+/// others are NaN.
+at::Tensor accel_error(const at::Tensor& pred, const at::Tensor& gt, const at::Tensor& valid = {});
+
+/// Mean of the finite entries of `values` as a double (NaN when none): the summary the trainer logs.
+double finite_mean(const at::Tensor& values);
+
+}  // namespace smplcap::eval

@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <torch/torch.h>
+
+#include "bind.h"
+#include "smplcap/eval/metrics.h"
+
+namespace smplcap::python {
+namespace {
+
+eval::MetricOptions metric_options(py::object root_joints, py::object mask) {
+  eval::MetricOptions o;
+  if (!root_joints.is_none()) o.root_joints(root_joints.cast<std::vector<int64_t>>());
+  if (!mask.is_none()) o.mask(to_tensor(mask, "mask"));
+  return o;
+}
+
+}  // namespace
+
+void bind_eval(py::module_& m) {
+  auto e = m.def_submodule("eval", "Pose-accuracy metrics: MPJPE, PA-MPJPE, PCK, acceleration error.");
+  e.attr("LSP_MID_HIP") = eval::kLspMidHip;
+  e.attr("SMPL_PELVIS") = eval::kSmplPelvis;
+  e.def(
+      "mpjpe",
+      [](py::object pred, py::object gt, py::object root_joints, py::object mask) {
+        return eval::mpjpe(to_tensor(pred, "pred"), to_tensor(gt, "gt"), metric_options(root_joints, mask));
+      },
+      py::arg("pred"), py::arg("gt"), py::kw_only(), py::arg("root_joints") = py::none(), py::arg("mask") = py::none(),
+      "Mean per-joint position error. pred, gt: [B, J, 3] (or [J, 3]) -> [B] in the input's unit.\n"
+      "root_joints: joints whose mean is subtracted first (e.g. smplcap.eval.LSP_MID_HIP); mask: [B, J] weights.");
+  e.def(
+      "pa_mpjpe",
+      [](py::object pred, py::object gt, py::object mask) {
+        return eval::pa_mpjpe(to_tensor(pred, "pred"), to_tensor(gt, "gt"), metric_options(py::none(), mask));
+      },
+      py::arg("pred"), py::arg("gt"), py::kw_only(), py::arg("mask") = py::none(),
+      "MPJPE after a per-sample similarity Procrustes alignment (scale, rotation, translation).\n"
+      "pred, gt: [B, J, 3] -> [B]; mask [B, J] excludes joints from the error and from the fit.");
+  e.def(
+      "pck",
+      [](py::object pred, py::object gt, py::object vis, double threshold, py::object reference) {
+        return eval::pck(to_tensor(pred, "pred"), to_tensor(gt, "gt"), to_tensor(vis, "visibility"), threshold,
+                         to_tensor(reference, "reference"));
+      },
+      py::arg("pred"), py::arg("gt"), py::arg("visibility") = py::none(), py::kw_only(), py::arg("threshold") = 0.5,
+      py::arg("reference") = py::none(),
+      "Fraction of visible joints within threshold x reference. pred, gt: [B, J, 2]; visibility [B, J];\n"
+      "reference [B] (default: the LSP-14 head segment, i.e. PCKh@threshold). Returns [B].");
+  e.def(
+      "lsp_head_size", [](py::object gt) { return eval::lsp_head_size(to_tensor(gt, "gt")); }, py::arg("gt"),
+      "LSP-14 neck-to-head-top length per sample: [B, J>=14, D] -> [B].");
+  e.def(
+      "accel_error",
+      [](py::object pred, py::object gt, py::object valid) {
+        return eval::accel_error(to_tensor(pred, "pred"), to_tensor(gt, "gt"), to_tensor(valid, "valid"));
+      },
+      py::arg("pred"), py::arg("gt"), py::arg("valid") = py::none(),
+      "Acceleration error: mean over joints of |a_pred - a_gt|, a_t = x[t-1] - 2x[t] + x[t+1].\n"
+      "pred, gt: [T, J, 3] -> [T-2] (entry k is frame k+1); valid [T] masks frames (NaN where invalid).");
+}
+
+}  // namespace smplcap::python

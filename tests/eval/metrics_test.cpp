@@ -1,0 +1,106 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Metrics against closed forms: a known offset, a known similarity transform, points at known
+// distances, and a trajectory with a known second difference.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "smplcap/core/error.h"
+#include "smplcap/eval/metrics.h"
+#include "smplcap/geometry/procrustes.h"
+#include "smplcap/geometry/rotation.h"
+
+namespace ev = smplcap::eval;
+
+TEST(Eval, MpjpeOfAConstantOffsetIsItsLength) {
+  torch::manual_seed(0);
+  auto gt = torch::randn({4, 14, 3}, torch::kFloat64);
+  auto offset = torch::tensor({0.03, -0.04, 0.12}, torch::kFloat64);  // |offset| = 0.13
+  auto e = ev::mpjpe(gt + offset, gt);
+  ASSERT_EQ(e.sizes(), (std::vector<int64_t>{4}));
+  EXPECT_TRUE(torch::allclose(e, torch::full({4}, 0.13, torch::kFloat64), 1e-12, 1e-12));
+  // Root alignment removes a per-sample translation entirely.
+  auto aligned = ev::mpjpe(gt + offset, gt, ev::MetricOptions().root_joints(ev::kLspMidHip));
+  EXPECT_LT(aligned.abs().max().item<double>(), 1e-12);
+  // Unbatched input gives a scalar.
+  EXPECT_EQ(ev::mpjpe(gt[0] + offset, gt[0]).dim(), 0);
+}
+
+TEST(Eval, MpjpeWithMaskIgnoresMissingJoints) {
+  auto gt = torch::zeros({1, 3, 3}, torch::kFloat64);
+  auto pred = gt.clone();
+  pred[0][0][0] = 1.0;   // error 1 on joint 0
+  pred[0][2][1] = 10.0;  // error 10 on joint 2, which is masked out
+  auto mask = torch::tensor({{1.0, 1.0, 0.0}}, torch::kFloat64);
+  EXPECT_NEAR(ev::mpjpe(pred, gt, ev::MetricOptions().mask(mask)).item<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(ev::mpjpe(pred, gt).item<double>(), 11.0 / 3.0, 1e-12);
+}
+
+TEST(Eval, PaMpjpeRemovesASimilarityTransform) {
+  torch::manual_seed(1);
+  auto gt = torch::randn({3, 17, 3}, torch::kFloat64);
+  auto R = smplcap::geometry::batch_rodrigues(torch::tensor({{0.3, -1.2, 2.0}, {3.0, 0.1, 0.0}, {0.0, 0.0, 0.5}},
+                                                            torch::kFloat64));
+  auto s = torch::tensor({0.5, 2.0, 1.3}, torch::kFloat64).view({3, 1, 1});
+  auto pred = s * torch::matmul(gt, R.transpose(1, 2)) + torch::tensor({1.0, 2.0, -3.0}, torch::kFloat64);
+  EXPECT_LT(ev::pa_mpjpe(pred, gt).max().item<double>(), 1e-9);
+  EXPECT_GT(ev::mpjpe(pred, gt).min().item<double>(), 0.1);
+}
+
+TEST(Eval, PaMpjpeAgreesWithGeometryProcrustesAndHonoursTheMask) {
+  torch::manual_seed(2);
+  auto gt = torch::randn({5, 14, 3}, torch::kFloat64);
+  auto pred = gt + 0.1 * torch::randn({5, 14, 3}, torch::kFloat64);
+  // A second implementation: geometry::procrustes_align (unweighted) then the plain mean distance.
+  auto ref = (smplcap::geometry::procrustes_align(pred, gt).aligned - gt).norm(2, -1).mean(1);
+  EXPECT_TRUE(torch::allclose(ev::pa_mpjpe(pred, gt), ref, 1e-10, 1e-12));
+  // A joint with garbage ground truth, masked out, changes nothing against the fit on the others.
+  auto bad = gt.clone();
+  bad.select(1, 13).fill_(100.0);
+  auto mask = torch::ones({5, 14}, torch::kFloat64);
+  mask.select(1, 13).zero_();
+  auto sub = ev::pa_mpjpe(pred.slice(1, 0, 13), gt.slice(1, 0, 13));
+  EXPECT_TRUE(torch::allclose(ev::pa_mpjpe(pred, bad, ev::MetricOptions().mask(mask)), sub, 1e-10, 1e-12));
+}
+
+TEST(Eval, PckCountsJointsWithinTheHeadFraction) {
+  // LSP-14: neck (12) at the origin, head top (13) at (0, 2): head size 2, threshold 0.5 -> 1 px.
+  auto gt = torch::zeros({1, 14, 2});
+  gt[0][13][1] = 2.0;
+  auto pred = gt.clone();
+  for (int j = 0; j < 12; ++j) pred[0][j][0] = (j < 6) ? 0.9f : 1.1f;  // 6 within 1 px, 6 outside
+  auto p = ev::pck(pred, gt);
+  EXPECT_NEAR(p.item<double>(), 8.0 / 14.0, 1e-6);  // joints 12 and 13 are exact
+  auto vis = torch::ones({1, 14});
+  vis.slice(1, 6, 12).zero_();
+  EXPECT_NEAR(ev::pck(pred, gt, vis).item<double>(), 1.0, 1e-6);
+  // An explicit reference length: 0.5 * 4 = 2 px covers every joint.
+  EXPECT_NEAR(ev::pck(pred, gt, {}, 0.5, torch::full({1}, 4.0)).item<double>(), 1.0, 1e-6);
+  EXPECT_THROW(ev::pck(pred.slice(1, 0, 5), gt.slice(1, 0, 5)), smplcap::ConfigError);
+}
+
+TEST(Eval, AccelErrorOfAQuadraticIsTwiceItsCoefficient) {
+  const int64_t T = 10;
+  auto t = torch::arange(T, torch::kFloat64).view({T, 1, 1});
+  auto gt = torch::ones({T, 2, 3}, torch::kFloat64) * t * 0.1;  // linear: zero acceleration
+  auto c = torch::tensor({0.3, 0.0, 0.4}, torch::kFloat64);      // |c| = 0.5
+  auto pred = gt + c * t * t;                                     // second difference 2c
+  auto e = ev::accel_error(pred, gt);
+  ASSERT_EQ(e.size(0), T - 2);
+  EXPECT_TRUE(torch::allclose(e, torch::full({T - 2}, 1.0, torch::kFloat64), 1e-9, 1e-9));
+  auto valid = torch::ones({T}, torch::kBool);
+  valid[4] = false;  // entries 2, 3, 4 (frames 3, 4, 5) touch frame 4
+  auto m = ev::accel_error(pred, gt, valid);
+  EXPECT_TRUE(std::isnan(m[2].item<double>()) && std::isnan(m[3].item<double>()) && std::isnan(m[4].item<double>()));
+  EXPECT_NEAR(m[5].item<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(ev::finite_mean(m), 1.0, 1e-9);
+}
+
+TEST(Eval, BadShapesAreConfigErrors) {
+  EXPECT_THROW(ev::mpjpe(torch::zeros({2, 3, 3}), torch::zeros({2, 4, 3})), smplcap::ConfigError);
+  EXPECT_THROW(ev::mpjpe(torch::zeros({2, 3, 2}), torch::zeros({2, 3, 2})), smplcap::ConfigError);
+  EXPECT_THROW(ev::accel_error(torch::zeros({2, 3, 3}), torch::zeros({2, 3, 3})), smplcap::ConfigError);
+  EXPECT_THROW(ev::mpjpe(torch::zeros({2, 3, 3}), torch::zeros({2, 3, 3}), ev::MetricOptions().root_joints({7})),
+               smplcap::ConfigError);
+}
