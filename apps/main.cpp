@@ -27,7 +27,8 @@ int main(int argc, char** argv) {
     // Reusing large buffers avoids re-faulting them on every batch (core/allocator.h).
     const char* env = std::getenv("SMPLCAP_CACHING_ALLOCATOR");
     const bool env_off = env && (std::strcmp(env, "0") == 0 || std::strcmp(env, "off") == 0);
-    if (!global.no_caching_allocator && !env_off) smplcap::set_caching_allocator(true);
+    // Decided here either way, so the library's default (on at the first model) does not override it.
+    smplcap::set_caching_allocator(!global.no_caching_allocator && !env_off);
     if (global.quiet) smplcap::set_log_level(smplcap::LogLevel::Warning);
   });
   smplcap::cli::register_body_commands(app, global);

@@ -112,7 +112,11 @@ def main():
     parents = a["kintree_table"][0].long()
     parents[0] = -1
     print(f"threads={args.threads} model N={v_template.shape[0]} caching_allocator={args.caching_allocator}")
-    print(f"{'batch':>6} {'mode':<14} {'smplx bodies/s':>15} {'smplcap bodies/s':>17} {'speed-up':>9}")
+    # "native" calls the extension's SMPL directly, without the torch.nn.Module wrapper (issue 11):
+    # the difference is the wrapper's per-call cost.
+    native = body._native_object()
+    print(f"{'batch':>6} {'mode':<14} {'smplx bodies/s':>15} {'smplcap bodies/s':>17} {'speed-up':>9} "
+          f"{'native bodies/s':>16}")
     for B in args.batches:
         torch.manual_seed(0)
         betas = torch.randn(B, 10)
@@ -126,6 +130,10 @@ def main():
                 def ours():
                     with torch.no_grad():
                         body(betas=betas, pose=pose, return_keypoints=False)
+
+                def ours_native():
+                    with torch.no_grad():
+                        native.forward(betas, None, None, None, pose, True, False)
             else:
                 bg, pg = betas.clone().requires_grad_(), pose.clone().requires_grad_()
 
@@ -135,8 +143,11 @@ def main():
 
                 def ours():
                     body(betas=bg, pose=pg, return_keypoints=False).vertices.sum().backward()
-            t_ref, t_ours = timeit(ref), timeit(ours)
-            print(f"{B:>6} {mode:<14} {B / t_ref:>15.0f} {B / t_ours:>17.0f} {t_ref / t_ours:>8.1f}x"
+
+                def ours_native():
+                    native.forward(bg, None, None, None, pg, True, False).vertices.sum().backward()
+            t_ref, t_ours, t_native = timeit(ref), timeit(ours), timeit(ours_native)
+            print(f"{B:>6} {mode:<14} {B / t_ref:>15.0f} {B / t_ours:>17.0f} {t_ref / t_ours:>8.1f}x {B / t_native:>16.0f}"
                   f"   ({t_ref * 1e3:.2f} ms vs {t_ours * 1e3:.2f} ms per batch)")
         with torch.no_grad():
             t_j = timeit(lambda: body.forward_joints(betas=betas, pose=pose))

@@ -20,9 +20,12 @@ def timeit(fn, seconds):
             return dt / n
 
 
-def parse_args(description):
-    """--threads, --seconds, --caching-allocator; applies the thread count and the allocator."""
+def parse_args(description, extra=None):
+    """--threads, --seconds, --caching-allocator (+ what `extra(parser)` adds); applies the thread
+    count and the allocator."""
     ap = argparse.ArgumentParser(description=description)
+    if extra is not None:
+        extra(ap)
     ap.add_argument("--threads", type=int, default=os.cpu_count())
     ap.add_argument("--seconds", type=float, default=5.0)
     ap.add_argument("--caching-allocator", action="store_true",

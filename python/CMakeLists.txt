@@ -33,9 +33,11 @@ endif()
 # The importable package in the build tree: build/python/smplcap/{__init__.py, ..., _smplcap*.so}
 set(_pkg_out ${PROJECT_BINARY_DIR}/python/smplcap)
 set_target_properties(_smplcap PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${_pkg_out}
-                                          BUILD_RPATH "$<TARGET_FILE_DIR:smplcap>")
+                                          BUILD_RPATH "\$ORIGIN;$<TARGET_FILE_DIR:smplcap>")
+# ($ORIGIN first: `pip install .` puts libsmplcap beside the extension; see setup.py.)
 file(GLOB_RECURSE _py_src CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/smplcap
-     ${CMAKE_CURRENT_SOURCE_DIR}/smplcap/*.py)
+     ${CMAKE_CURRENT_SOURCE_DIR}/smplcap/*.py ${CMAKE_CURRENT_SOURCE_DIR}/smplcap/*.pyi
+     ${CMAKE_CURRENT_SOURCE_DIR}/smplcap/py.typed)
 set(_py_out)
 foreach(f IN LISTS _py_src)
   add_custom_command(OUTPUT ${_pkg_out}/${f}
@@ -52,5 +54,6 @@ if(SMPLCAP_INSTALL)
     OUTPUT_VARIABLE _py_rel OUTPUT_STRIP_TRAILING_WHITESPACE)
   set(SMPLCAP_PYTHON_INSTALL_DIR "${_py_rel}" CACHE STRING "Where `import smplcap` is installed")
   install(TARGETS _smplcap LIBRARY DESTINATION ${SMPLCAP_PYTHON_INSTALL_DIR}/smplcap)
-  install(DIRECTORY smplcap/ DESTINATION ${SMPLCAP_PYTHON_INSTALL_DIR}/smplcap FILES_MATCHING PATTERN "*.py")
+  install(DIRECTORY smplcap/ DESTINATION ${SMPLCAP_PYTHON_INSTALL_DIR}/smplcap FILES_MATCHING PATTERN "*.py"
+          PATTERN "*.pyi" PATTERN "py.typed")
 endif()

@@ -3,33 +3,68 @@
 
     import smplcap
     smplcap.make_synthetic_model("synthetic.h5")   # or bring your own SMPL .pkl/.npz
-    body = smplcap.SMPL("synthetic.h5")
+    body = smplcap.SMPL("synthetic.h5")            # a torch.nn.Module (str or pathlib.Path)
     out = body(betas=torch.zeros(1, 10), body_pose=torch.zeros(1, 69))
+
+Import has one documented side effect (docs/python.md): when torch still runs on its single-thread
+default (Debian's libtorch starts with 1) and OMP_NUM_THREADS is unset, the intra-op thread count
+is raised to all cores. Set OMP_NUM_THREADS or call torch.set_num_threads() before the import to
+keep your own.
 """
-import torch as _torch  # noqa: F401  (registers torch's tensor type casters before the extension loads)
+import os as _os
+
+import torch as _torch  # (registers torch's tensor type casters before the extension loads)
 
 from . import _smplcap
-from ._smplcap import (  # noqa: F401
+from . import _pathlike as _pathlike
+
+if not _os.environ.get("_SMPLCAP_STUBGEN"):  # (python/make_stubs.py reads the unwrapped signatures)
+    _pathlike.accept_pathlike(_smplcap)  # every path argument takes str or os.PathLike
+
+from ._smplcap import (  # noqa: E402
     Error, IoError, FormatError, ConfigError, LogLevel,
     version, set_num_threads, num_threads, set_log_level, set_log_sink,
     set_caching_allocator, caching_allocator_enabled, caching_allocator_stats, empty_cache,
-    SMPL, SMPLOutput, convert_model, make_synthetic_model, smpl_joint_names, keypoint_names, smpl_parents,
+    SMPLOutput, convert_model, make_synthetic_model, smpl_joint_names, keypoint_names, smpl_parents,
     geometry, camera, lbs, io,
 )
-from ._smplcap import (  # noqa: F401  (networks and losses, issue 3)
-    Hmr, Discriminator, losses,
+from ._smplcap import (  # noqa: E402  (networks and losses, issue 3)
+    losses,
     theta_cam, theta_pose, theta_global_orient, theta_body_pose, theta_betas, make_theta, rot6d_to_rotmat,
-    load_mean_theta, read_state_dict, save_state_dict, load_checkpoint_into, THETA_DIM, CHECKPOINT_VERSION,
+    load_mean_theta, read_state_dict, save_state_dict, THETA_DIM, CHECKPOINT_VERSION,
 )
-from ._smplcap import render  # noqa: F401,E402  (rasteriser, overlays, image files)
-from . import data  # noqa: F401,E402  (dataset readers, preprocessing, mixed loader; issue 4)
+from ._modules import (  # noqa: E402  (torch.nn.Module faces, issue 11)
+    Hmr, Discriminator, SMPL, Prediction, CropResult, CheckpointInfo,
+    save_checkpoint, load_checkpoint, load_checkpoint_into,
+)
+from ._smplcap import render  # noqa: E402  (rasteriser, overlays, image files)
+from . import data  # noqa: E402  (dataset readers, preprocessing, mixed loader; issue 4)
 
 __version__ = version()
 
-import atexit as _atexit
+__all__ = [
+    "Error", "IoError", "FormatError", "ConfigError", "LogLevel",
+    "version", "set_num_threads", "num_threads", "set_log_level", "set_log_sink",
+    "set_caching_allocator", "caching_allocator_enabled", "caching_allocator_stats", "empty_cache",
+    "SMPL", "SMPLOutput", "convert_model", "make_synthetic_model", "smpl_joint_names", "keypoint_names",
+    "smpl_parents", "geometry", "camera", "lbs", "io", "losses", "render", "data",
+    "Hmr", "Discriminator", "Prediction", "CropResult", "CheckpointInfo",
+    "save_checkpoint", "load_checkpoint", "load_checkpoint_into",
+    "theta_cam", "theta_pose", "theta_global_orient", "theta_body_pose", "theta_betas", "make_theta",
+    "rot6d_to_rotmat", "load_mean_theta", "read_state_dict", "save_state_dict", "THETA_DIM",
+    "CHECKPOINT_VERSION", "__version__",
+]
+
+import atexit as _atexit  # noqa: E402
 
 # A Python log sink must not outlive the interpreter.
 _atexit.register(set_log_sink, None)
 
-# libtorch here defaults to one thread; use every core unless the user says otherwise.
-set_num_threads(0)
+
+def _default_threads() -> None:
+    # Only when nobody chose: torch still on its single-thread default and OMP_NUM_THREADS unset.
+    if "OMP_NUM_THREADS" not in _os.environ and _torch.get_num_threads() == 1 and (_os.cpu_count() or 1) > 1:
+        set_num_threads(0)
+
+
+_default_threads()

@@ -26,4 +26,12 @@ void bind_render(py::module_& m);
 /// returns a tensor; None → undefined tensor. `name` appears in the error message.
 at::Tensor to_tensor(const py::handle& obj, const char* name);
 
+/// The native (C++) object behind a Python wrapper: smplcap.Hmr, smplcap.Discriminator and
+/// smplcap.SMPL are torch.nn.Modules that keep theirs behind `_native_object()` (python/smplcap/_modules.py).
+/// Anything else is returned as it is.
+inline py::object unwrap_native(const py::handle& obj) {
+  if (!obj.is_none() && py::hasattr(obj, "_native_object")) return obj.attr("_native_object")();
+  return py::reinterpret_borrow<py::object>(obj);
+}
+
 }  // namespace smplcap::python

@@ -62,6 +62,47 @@ Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are
            }),
            py::arg("model_path"), py::arg("num_betas") = 10, py::arg("dtype") = "float32",
            py::arg("device") = "cpu", "Loads a model file; num_betas <= 0 keeps all shape directions.")
+      .def_static(
+          "_from_arrays",
+          [](const at::Tensor& v_template, const at::Tensor& shapedirs, const at::Tensor& posedirs,
+             const at::Tensor& J_regressor, const at::Tensor& lbs_weights, const at::Tensor& faces,
+             const std::vector<int64_t>& parents, py::object keypoint_regressor, const std::string& source) {
+            // The torch.nn.Module wrapper's buffers (smplx layout) back to the file layout; the
+            // model is then rebuilt on their device and dtype (precomputation in float64).
+            body::ModelData d;
+            const int64_t N = v_template.size(0), J = lbs_weights.size(1);
+            SMPLCAP_CHECK(posedirs.dim() == 2 && posedirs.size(1) == 3 * N, ConfigError,
+                          "SMPL buffer 'posedirs' must be [P, 3N] with N = ", N, ", got ", posedirs.sizes());
+            SMPLCAP_CHECK(int64_t(parents.size()) == J, ConfigError, "SMPL: ", parents.size(),
+                          " parents for ", J, " joints");
+            d.v_template = v_template.detach();
+            d.shapedirs = shapedirs.detach();
+            d.posedirs = posedirs.detach().t().reshape({N, 3, posedirs.size(0)});
+            d.J_regressor = J_regressor.detach();
+            d.weights = lbs_weights.detach();
+            d.faces = faces.detach();
+            auto kt = torch::empty({2, J}, torch::kLong);
+            for (int64_t j = 0; j < J; ++j) {
+              kt[0][j] = parents[j];
+              kt[1][j] = j;
+            }
+            d.kintree_table = kt;
+            if (!keypoint_regressor.is_none()) d.cocoplus_regressor = to_tensor(keypoint_regressor, "keypoint_regressor").detach();
+            d.source = source;
+            const auto dtype = v_template.scalar_type();
+            SMPLCAP_CHECK(dtype == c10::kFloat || dtype == c10::kDouble, ConfigError,
+                          "SMPL buffers must be float32 or float64, got ", dtype);
+            // Validation and precomputation on the CPU in float64, then one conversion.
+            for (at::Tensor* t : {&d.v_template, &d.shapedirs, &d.posedirs, &d.J_regressor, &d.weights, &d.cocoplus_regressor})
+              if (t->defined()) *t = t->to(c10::kCPU, c10::kDouble);
+            d.faces = d.faces.to(c10::kCPU, c10::kLong);
+            py::gil_scoped_release nogil;
+            return body::SMPL(d, shapedirs.size(2), dtype, v_template.device());
+          },
+          py::arg("v_template"), py::arg("shapedirs"), py::arg("posedirs"), py::arg("J_regressor"),
+          py::arg("lbs_weights"), py::arg("faces"), py::arg("parents"), py::arg("keypoint_regressor"),
+          py::arg("source") = "")
+      .def_property_readonly("has_keypoint_regressor_from_file", &body::SMPL::has_keypoint_regressor_from_file)
       .def(
           "forward",
           [](const body::SMPL& b, py::object betas, py::object body_pose, py::object global_orient,

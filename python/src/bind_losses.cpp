@@ -46,7 +46,7 @@ Call with theta [B, 85] and keyword targets; returns a dict of scalar terms and 
              SMPLCAP_CHECK(projection == "paper" || projection == "hmr", ConfigError,
                            "projection must be 'paper' or 'hmr', got '", projection, "'");
              o.projection = projection == "hmr" ? camera::WeakPerspective::Hmr : camera::WeakPerspective::Paper;
-             return HmrLoss(smpl.cast<const body::SMPL&>(), o);
+             return HmrLoss(unwrap_native(smpl).cast<const body::SMPL&>(), o);
            }),
            py::arg("smpl"), py::arg("w_reproject") = 60.0, py::arg("w_3d") = 60.0, py::arg("w_adversarial") = 1.0,
            py::arg("w_height") = 100.0, py::arg("align_pelvis") = true, py::arg("projection") = "paper")

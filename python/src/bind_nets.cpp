@@ -39,6 +39,22 @@ void bind_module_common(py::class_<M, std::shared_ptr<M>>& c) {
              return d;
            },
            "Parameters by dotted name.")
+      .def("_named_parameters_ordered",
+           [](M& m) {
+             std::vector<std::pair<std::string, at::Tensor>> v;
+             for (const auto& p : m.named_parameters()) v.emplace_back(p.key(), p.value());
+             return v;
+           },
+           "(name, tensor) pairs in registration order (the torch.nn.Module wrapper registers these).")
+      .def("_named_buffers_ordered",
+           [](M& m) {
+             std::vector<std::pair<std::string, at::Tensor>> v;
+             for (const auto& p : m.named_buffers()) v.emplace_back(p.key(), p.value());
+             return v;
+           },
+           "(name, tensor) pairs of the buffers in registration order.")
+      .def("_clone", [](const M& m) { return std::dynamic_pointer_cast<M>(m.clone()); },
+           "A deep copy (torch::nn::Cloneable::clone).")
       .def("state_dict", [](M& m) { return module_state_dict(m); },
            "Parameters and buffers by dotted name (torchvision-style names).")
       .def("load_state_dict",
@@ -168,7 +184,7 @@ decode(z) → Θ [B, 85] in HMR's order [s, tx, ty | global_orient | body_pose |
               throw ConfigError("predict() needs boxes=... or keypoints=...");
             }
             std::optional<body::SMPL> model;
-            if (!smpl.is_none()) model.emplace(smpl.cast<const body::SMPL&>());
+            if (!smpl.is_none()) model.emplace(unwrap_native(smpl).cast<const body::SMPL&>());
             Prediction p;
             {
               py::gil_scoped_release nogil;
@@ -191,13 +207,14 @@ With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image
            }, py::arg("image"), py::arg("box"), "The network input for one image and box: (crop [3,S,S], centre [2], scale).")
       .def("load_encoder_weights", &HmrImpl::load_encoder_weights, py::arg("path"))
       .def("save",
-           [](const HmrImpl& h, const std::string& path, std::shared_ptr<DiscriminatorImpl> d, int64_t epoch, int64_t step) {
+           [](const HmrImpl& h, const std::string& path, py::object disc, int64_t epoch, int64_t step) {
+             auto d = unwrap_native(disc).cast<std::shared_ptr<DiscriminatorImpl>>();
              CheckpointMeta meta;
              meta.epoch = epoch;
              meta.step = step;
              save_checkpoint(path, h, d.get(), nullptr, nullptr, meta);
            },
-           py::arg("path"), py::arg("discriminator") = nullptr, py::arg("epoch") = 0, py::arg("step") = 0,
+           py::arg("path"), py::arg("discriminator") = py::none(), py::arg("epoch") = 0, py::arg("step") = 0,
            "Writes a checkpoint (generator, optional discriminator, options, format version), atomically.")
       .def_property_readonly("feature_dim", [](const HmrImpl& h) { return h.encoder->feature_dim(); })
       .def_property_readonly("flops_per_image", [](const HmrImpl& h) { return h.encoder->flops_per_image(); })
@@ -227,7 +244,9 @@ With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image
   bind_module_common(disc);
 
   m.def("load_checkpoint_into",
-        [](const std::string& path, HmrImpl& h, std::shared_ptr<DiscriminatorImpl> d) {
+        [](const std::string& path, py::object hmr, py::object disc) {
+          auto& h = unwrap_native(hmr).cast<HmrImpl&>();
+          auto d = unwrap_native(disc).cast<std::shared_ptr<DiscriminatorImpl>>();
           auto info = load_checkpoint(path, h, d.get());
           py::dict out;
           out["version"] = info.version;
@@ -235,7 +254,7 @@ With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image
           out["step"] = info.meta.step;
           return out;
         },
-        py::arg("path"), py::arg("hmr"), py::arg("discriminator") = nullptr,
+        py::arg("path"), py::arg("hmr"), py::arg("discriminator") = py::none(),
         "Loads a checkpoint into existing networks (shapes checked); returns its metadata.");
   m.attr("CHECKPOINT_VERSION") = kCheckpointVersion;
 }

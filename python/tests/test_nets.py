@@ -35,7 +35,7 @@ def test_encode_matches_torchvision_resnet50(tmp_path):
     x = torch.randn(2, 3, 224, 224)
     with torch.no_grad():
         ref = tv(x)
-    hmr = Hmr(backbone="resnet50", encoder_weights=path).eval()
+    hmr = Hmr(depth=50, encoder_weights=path).eval()
     with torch.no_grad():
         z = hmr.encode(x)  # the batch-norm-folded path
     assert z.shape == (2, 2048)
@@ -46,7 +46,7 @@ def test_encode_matches_torchvision_resnet50(tmp_path):
 
 
 def test_state_dict_names_are_torchvision():
-    hmr = Hmr(backbone="resnet18", input_size=64)
+    hmr = Hmr(depth=18, input_size=64)
     tv = torchvision.models.resnet18()
     keys = {k[len("encoder."):] for k in hmr.state_dict() if k.startswith("encoder.")}
     assert keys == {k for k in tv.state_dict() if not k.startswith("fc.")}
@@ -54,7 +54,7 @@ def test_state_dict_names_are_torchvision():
 
 def test_decode_shapes_and_autograd():
     torch.manual_seed(0)
-    hmr = Hmr(backbone="resnet18", input_size=64).train()
+    hmr = Hmr(depth=18, input_size=64).train()
     x = torch.randn(2, 3, 64, 64)
     z = hmr.encode(x)
     assert z.shape == (2, 512)
@@ -66,17 +66,17 @@ def test_decode_shapes_and_autograd():
     s = disc.forward_theta(theta)
     assert s.shape == (2, 25)
     (theta.pow(2).sum() + s.sum()).backward()
-    for p in hmr.parameters() + disc.parameters():
+    for p in list(hmr.parameters()) + list(disc.parameters()):
         assert p.grad is not None and p.grad.abs().sum() > 0
     # torch.optim works on the live parameters.
     opt = torch.optim.SGD(hmr.parameters(), lr=0.1)
-    before = hmr.parameters()[0].detach().clone()
+    before = next(hmr.parameters()).detach().clone()
     opt.step()
-    assert not torch.equal(before, hmr.parameters()[0])
+    assert not torch.equal(before, next(hmr.parameters()))
 
 
 def test_refine_z_with_frozen_weights():
-    hmr = Hmr(backbone="resnet18", input_size=64).eval().requires_grad_(False)
+    hmr = Hmr(depth=18, input_size=64).eval().requires_grad_(False)
     z = torch.randn(3, 512, requires_grad=True)
     theta = hmr.decode(z)
     theta.pow(2).sum().backward()
@@ -92,23 +92,23 @@ def test_discriminator_counts():
 
 def test_checkpoint_roundtrip_and_errors(tmp_path):
     torch.manual_seed(0)
-    hmr = Hmr(backbone="resnet18", input_size=64).eval()
+    hmr = Hmr(depth=18, input_size=64).eval()
     d = Discriminator()
     path = str(tmp_path / "ckpt.pt")
-    hmr.save(path, discriminator=d, epoch=2)
+    smplcap.save_checkpoint(path, hmr, discriminator=d, epoch=2)
     back = Hmr.load(path).eval()
     x = torch.randn(1, 3, 64, 64)
     with torch.no_grad():
         assert torch.allclose(hmr(x), back(x), atol=1e-6)
-    other = Hmr(backbone="resnet34", input_size=64)
+    other = Hmr(depth=34, input_size=64)
     with pytest.raises(ValueError, match="missing keys|has shape"):
-        _C.load_checkpoint_into(path, other)
+        smplcap.load_checkpoint(path, other)
     with pytest.raises(OSError):
         Hmr.load(str(tmp_path / "nope.pt"))
 
 
 def test_predict_boxes_and_keypoints():
-    hmr = Hmr(backbone="resnet18")
+    hmr = Hmr(depth=18)
     img = np.random.randint(0, 255, (240, 320, 3), dtype=np.uint8)
     out = hmr.predict([img], boxes=[[50, 20, 150, 220]])
     assert out["theta"].shape == (1, 85)

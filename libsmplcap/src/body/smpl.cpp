@@ -7,6 +7,7 @@
 #include "body/smpl_impl.h"
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/lbs.h"
+#include "smplcap/core/allocator.h"
 #include "smplcap/core/error.h"
 #include "smplcap/geometry/rotation.h"
 
@@ -114,10 +115,14 @@ at::Tensor to_rot_mats(const at::Tensor& t, int64_t B, int64_t count, const char
 }  // namespace
 
 SMPL::SMPL(const std::string& path, int64_t num_betas, c10::ScalarType dtype, c10::Device device)
-    : impl_(build_impl(load_model_data(path), num_betas, dtype, device)) {}
+    : impl_(build_impl(load_model_data(path), num_betas, dtype, device)) {
+  enable_caching_allocator_by_default();
+}
 
 SMPL::SMPL(const ModelData& data, int64_t num_betas, c10::ScalarType dtype, c10::Device device)
-    : impl_(build_impl(data, num_betas, dtype, device)) {}
+    : impl_(build_impl(data, num_betas, dtype, device)) {
+  enable_caching_allocator_by_default();  // the fast path by default (core/allocator.h)
+}
 
 namespace {
 

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <map>
 #include <mutex>
+#include <string>
 #include <unordered_map>
 
 namespace smplcap {
@@ -129,7 +130,12 @@ constexpr uint8_t kPriority = 1;
 
 }  // namespace
 
+namespace {
+std::atomic<bool> g_allocator_decided{false};  // set_caching_allocator() or the default has run
+}  // namespace
+
 void set_caching_allocator(bool enable, const CachingAllocatorOptions& options) {
+  g_allocator_decided.store(true);
   auto& a = CachingCpuAllocator::instance();
   a.configure(options, enable);
   if (enable) {
@@ -138,6 +144,15 @@ void set_caching_allocator(bool enable, const CachingAllocatorOptions& options) 
     if (c10::GetCPUAllocator() == &a) c10::SetCPUAllocator(c10::GetDefaultCPUAllocator(), kPriority);
     a.release_cached();
   }
+}
+
+void enable_caching_allocator_by_default() {
+  if (g_allocator_decided.load(std::memory_order_relaxed) || g_allocator_decided.exchange(true)) return;
+  if (const char* env = std::getenv("SMPLCAP_CACHING_ALLOCATOR")) {
+    const std::string v(env);
+    if (v == "0" || v == "off" || v == "false" || v == "OFF" || v == "FALSE") return;
+  }
+  set_caching_allocator(true);
 }
 
 bool caching_allocator_enabled() { return c10::GetCPUAllocator() == &CachingCpuAllocator::instance(); }

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "smplcap/core/allocator.h"
 #include "smplcap/core/error.h"
 #include "smplcap/nets/weights.h"
 
@@ -23,7 +24,10 @@ PersonHint PersonHint::from_keypoints(const at::Tensor& keypoints) {
   return h;
 }
 
-HmrImpl::HmrImpl(const HmrOptions& options_) : options(options_) { reset(); }
+HmrImpl::HmrImpl(const HmrOptions& options_) : options(options_) {
+  enable_caching_allocator_by_default();  // the fast path by default (core/allocator.h)
+  reset();
+}
 
 void HmrImpl::reset() {
   encoder = register_module("encoder", ResNet(ResNetOptions().depth(options.depth()).input_size(options.input_size())));

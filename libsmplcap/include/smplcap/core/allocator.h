@@ -13,8 +13,11 @@
 ///
 /// It replaces libtorch's process-wide CPU allocator (c10::SetCPUAllocator), so it also serves
 /// tensors made by other code in the process (PyTorch in the same Python interpreter included).
-/// The library never turns it on by itself; the `smplcap` command line does unless
-/// `--no-caching-allocator` is given or SMPLCAP_CACHING_ALLOCATOR=0 is set.
+/// It is the default: building the first body model (body::SMPL) or generator (nets::Hmr) turns it
+/// on unless the process decided already (set_caching_allocator() called before) or
+/// SMPLCAP_CACHING_ALLOCATOR=0 is set, so C++ programs, Python (`import smplcap`) and the CLI get
+/// the fast path without asking (measurements against glibc, jemalloc and tcmalloc:
+/// docs/benchmarks.md). The `smplcap` command line also takes `--no-caching-allocator`.
 ///
 /// Example:
 /// \code
@@ -50,6 +53,10 @@ struct CachingAllocatorStats {
 /// Installs (true) or removes (false) the caching allocator as libtorch's CPU allocator. Removing it
 /// frees the cached blocks; blocks still in use are freed when their tensors go.
 void set_caching_allocator(bool enable, const CachingAllocatorOptions& options = {});
+/// The default described above: turns the caching allocator on once per process, unless
+/// set_caching_allocator() was called before or SMPLCAP_CACHING_ALLOCATOR=0 (or "off", "false").
+/// Called by the body::SMPL and nets::Hmr constructors; cheap after the first call.
+void enable_caching_allocator_by_default();
 /// Whether the caching allocator is libtorch's current CPU allocator.
 bool caching_allocator_enabled();
 /// Counters since the allocator was first enabled.

@@ -1,0 +1,72 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Every path argument of the native API accepts `str` and `os.PathLike` (pathlib.Path).
+
+The extension's functions take `std::string` paths. Instead of a second signature per function,
+each native function, static method and constructor is wrapped once at import so that any
+argument that is an `os.PathLike` is passed as `os.fspath(arg)`; other arguments pass unchanged
+(an `os.PathLike` is never a valid non-path argument, so the rule is exact).
+"""
+from __future__ import annotations
+
+import functools
+import os
+import types
+from typing import Any, Callable
+
+_BUILTIN = (types.BuiltinFunctionType, types.BuiltinMethodType)
+
+
+def _needs(args, kwargs) -> bool:
+    for a in args:
+        if isinstance(a, os.PathLike):
+            return True
+    for a in kwargs.values():
+        if isinstance(a, os.PathLike):
+            return True
+    return False
+
+
+def _convert(args, kwargs):
+    args = tuple(os.fspath(a) if isinstance(a, os.PathLike) else a for a in args)
+    kwargs = {k: (os.fspath(v) if isinstance(v, os.PathLike) else v) for k, v in kwargs.items()}
+    return args, kwargs
+
+
+def _wrap(fn: Callable) -> Callable:
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any):
+        if _needs(args, kwargs):
+            args, kwargs = _convert(args, kwargs)
+        return fn(*args, **kwargs)
+
+    wrapper.__smplcap_pathlike__ = True  # type: ignore[attr-defined]
+    return wrapper
+
+
+def _wrap_class(cls: type) -> None:
+    for name, attr in list(vars(cls).items()):
+        if name == "__init__" or not name.startswith("_") or name == "_from_arrays":
+            if isinstance(attr, staticmethod):
+                inner = attr.__func__
+                if not getattr(inner, "__smplcap_pathlike__", False):
+                    setattr(cls, name, staticmethod(_wrap(inner)))
+            elif callable(attr) and type(attr).__name__ in ("instancemethod", "function", "builtin_function_or_method") \
+                    and not getattr(attr, "__smplcap_pathlike__", False):
+                setattr(cls, name, _wrap(attr))
+
+
+def accept_pathlike(module: types.ModuleType, _seen=None) -> None:
+    """Wraps the functions and classes of a native (sub)module in place."""
+    seen = _seen if _seen is not None else set()
+    if id(module) in seen:
+        return
+    seen.add(id(module))
+    for name, attr in list(vars(module).items()):
+        if name.startswith("__"):
+            continue
+        if isinstance(attr, _BUILTIN) and not getattr(attr, "__smplcap_pathlike__", False):
+            setattr(module, name, _wrap(attr))
+        elif isinstance(attr, type) and "_smplcap" in (attr.__module__ or "") and not issubclass(attr, BaseException):
+            _wrap_class(attr)
+        elif isinstance(attr, types.ModuleType) and "_smplcap" in attr.__name__:
+            accept_pathlike(attr, seen)

@@ -1,0 +1,65 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""`pip install --no-build-isolation .` from a clean copy of the tree into a fresh venv (made with
+`--system-site-packages` from Debian's python3), then `import smplcap` from `/` (docs/install.md).
+
+The copy is `git clone` of the repository when the working tree is clean, else the tracked and
+untracked-but-not-ignored files as they are on disk (what a clone of the next commit would hold).
+It is placed under the build tree (so under ccache's base_dir when the checkout is) and built in
+its own `build/`, the layout of the developer build, so ccache serves the compiled objects."""
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def _git(*args, cwd=ROOT):
+    return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True, text=True).stdout
+
+
+@pytest.fixture
+def work_dir():
+    base = pathlib.Path(os.environ.get("SMPLCAP_PIP_TEST_DIR", ROOT / "build" / "pip-test"))
+    if base.exists():
+        shutil.rmtree(base)
+    base.mkdir(parents=True)
+    yield base
+    shutil.rmtree(base, ignore_errors=True)
+
+
+def test_pip_install_into_fresh_venv(work_dir):
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("needs git and a git checkout of smplcap")
+    src = work_dir / "src"
+    if _git("status", "--porcelain", "--untracked-files=normal").strip() == "":
+        _git("clone", "-q", str(ROOT), str(src), cwd=work_dir)
+    else:
+        for rel in _git("ls-files", "-z", "--cached", "--others", "--exclude-standard").split("\0"):
+            if rel and (ROOT / rel).is_file():
+                (src / rel).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(ROOT / rel, src / rel)
+    assert not (src / "build").exists()
+    venv = work_dir / "venv"
+    subprocess.run(["/usr/bin/python3", "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env.setdefault("JOBS", str(os.cpu_count() or 1))
+    r = subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "--no-index", "--no-build-isolation", str(src)],
+                       env=env, capture_output=True, text=True, timeout=3000)
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-4000:]
+    shutil.rmtree(src)  # the installed package must not need the source or build tree
+    code = ("import os, pathlib, torch, smplcap; p = pathlib.Path(smplcap.__file__).parent; "
+            "print(p); print(smplcap.version()); "
+            "print((p / 'py.typed').exists(), (p / '_smplcap' / '__init__.pyi').exists()); "
+            "b = smplcap.SMPL(smplcap.make_synthetic_model(pathlib.Path(os.environ['TMPF']))); "
+            "print(tuple(b(body_pose=torch.zeros(1, 69)).vertices.shape))")
+    env["TMPF"] = str(work_dir / "m.h5")
+    r = subprocess.run([str(venv / "bin" / "python"), "-c", code], cwd="/", env=env, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-4000:]
+    lines = r.stdout.split("\n")
+    assert pathlib.Path(lines[0]).is_relative_to(venv), lines[0]
+    assert lines[2] == "True True"
+    assert lines[3].startswith("(1, ") and lines[3].endswith(", 3)")
