@@ -22,5 +22,6 @@ struct GlobalOptions {
 void register_body_commands(CLI::App& app, GlobalOptions& global);
 void register_nets_commands(CLI::App& app, GlobalOptions& global);
 void register_data_commands(CLI::App& app, GlobalOptions& global);
+void register_mocap_commands(CLI::App& app, GlobalOptions& global);
 
 }  // namespace smplcap::cli

@@ -37,6 +37,9 @@ int main(int argc, char** argv) {
 #ifdef SMPLCAP_HAS_DATA
   smplcap::cli::register_data_commands(app, global);
 #endif
+#ifdef SMPLCAP_HAS_MOCAP
+  smplcap::cli::register_mocap_commands(app, global);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

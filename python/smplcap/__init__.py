@@ -23,6 +23,9 @@ from ._smplcap import (  # noqa: F401  (networks and losses, issue 3)
 )
 from ._smplcap import render  # noqa: F401,E402  (rasteriser, overlays, image files)
 from . import data  # noqa: F401,E402  (dataset readers, preprocessing, mixed loader; issue 4)
+from ._smplcap import mocap  # noqa: F401,E402  (motion outputs: BVH export, fusion, comparison, overlays; issue 10)
+from . import bvh  # noqa: F401,E402
+from ._mocap import fuse, compare, write_motion_outputs  # noqa: F401,E402
 
 __version__ = version()
 

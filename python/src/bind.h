@@ -21,6 +21,7 @@ void bind_nets(py::module_& m);
 void bind_losses(py::module_& m);
 void bind_data(py::module_& m);
 void bind_render(py::module_& m);
+void bind_mocap(py::module_& m);
 
 /// Accepts a torch tensor or anything numpy can turn into an array (lists, numpy arrays) and
 /// returns a tensor; None → undefined tensor. `name` appears in the error message.

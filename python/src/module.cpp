@@ -63,4 +63,7 @@ PYBIND11_MODULE(_smplcap, m) {
 #ifdef SMPLCAP_HAS_DATA
   smplcap::python::bind_data(m);
 #endif
+#ifdef SMPLCAP_HAS_MOCAP
+  smplcap::python::bind_mocap(m);
+#endif
 }

@@ -1,0 +1,146 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Motion-capture output subcommands: export-bvh, fuse, compare, motion-outputs (docs/outputs.md).
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "smplcap/core/fs.h"
+#include "smplcap/core/log.h"
+#include "smplcap/eval/compare.h"
+#include "smplcap/io/bvh.h"
+#include "smplcap/mocap/fuse.h"
+#include "smplcap/mocap/motion.h"
+#include "smplcap/mocap/outputs.h"
+#include "smplcap/render/overlay.h"
+#include "smplcap/render/plot.h"
+
+namespace smplcap::cli {
+
+namespace {
+struct ExportArgs {
+  std::string result, out, model, order = "ZXY", unit = "cm";
+  double focal = 0;
+  int precision = 6;
+};
+struct FuseArgs {
+  std::vector<std::string> inputs;
+  std::vector<double> weights;
+  std::vector<int64_t> offsets;
+  std::string out, model;
+  int64_t reference = 0;
+};
+struct CompareArgs {
+  std::string result, reference, model, out, joint = "right_wrist";
+  std::vector<std::string> measures;
+  double max_offset = 5, ref_unit = 0, focal = 0;
+};
+struct OutputsArgs {
+  std::string result, video, out, model, order = "ZXY", unit = "cm";
+  bool no_overlay = false, png = false;
+  int64_t max_frames = 0;
+};
+}  // namespace
+
+void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
+  {
+    auto a = std::make_shared<ExportArgs>();
+    auto* cmd = app.add_subcommand("export-bvh", "Write a capture result's motion as BVH (SMPL skeleton, root motion)");
+    cmd->add_option("RESULT", a->result, "capture result (.h5)")->required();
+    cmd->add_option("OUT", a->out, "output .bvh")->required();
+    cmd->add_option("--order", a->order, "Euler order of the rotation channels")->capture_default_str();
+    cmd->add_option("--unit", a->unit, "cm or m")->capture_default_str();
+    cmd->add_option("--model", a->model, "body model file (default: the one the result names, else synthetic)");
+    cmd->add_option("--focal", a->focal, "focal length (px) for the root depth; 0 = max(image width, height)")
+        ->capture_default_str();
+    cmd->add_option("--precision", a->precision, "decimals")->capture_default_str();
+    cmd->callback([a]() {
+      mocap::MotionResult r = mocap::read_motion_result(a->result);
+      body::SMPL model = mocap::load_result_model(r, a->model);
+      io::Bvh b = mocap::capture_result_to_bvh(model, r, mocap::BvhExportOptions().order(a->order).unit(a->unit).precision(a->precision),
+                                               mocap::RootMotionOptions().focal(a->focal));
+      io::write_bvh(b, a->out, io::BvhWriteOptions{a->precision});
+      std::cout << a->out << ": " << b.joints.size() << " joints, " << b.num_frames << " frames at " << 1.0 / b.frame_time
+                << " fps" << std::endl;
+    });
+  }
+  {
+    auto a = std::make_shared<FuseArgs>();
+    auto* cmd = app.add_subcommand("fuse", "Fuse capture results of several cameras (rotation averaging)");
+    cmd->add_option("RESULTS", a->inputs, "capture results (.h5), two or more")->required()->expected(2, 64);
+    cmd->add_option("--weights", a->weights, "one weight per result (default: equal)")->delimiter(',');
+    cmd->add_option("--offsets", a->offsets, "per result: its frame matching the reference's frame 0 minus 0")->delimiter(',');
+    cmd->add_option("--reference", a->reference, "index of the reference camera")->capture_default_str();
+    cmd->add_option("--out", a->out, "fused result (.h5)")->required();
+    cmd->add_option("--model", a->model, "body model file (default: the one the first result names, else synthetic)");
+    cmd->callback([a]() {
+      std::vector<mocap::MotionResult> rs;
+      for (const auto& p : a->inputs) rs.push_back(mocap::read_motion_result(p));
+      body::SMPL model = mocap::load_result_model(rs[0], a->model);
+      mocap::FuseReport rep;
+      mocap::MotionResult f = mocap::fuse_results(
+          model, rs, mocap::FuseOptions().weights(a->weights).frame_offsets(a->offsets).reference(a->reference), &rep);
+      mocap::write_motion_result(a->out, f);
+      std::cout << a->out << ": " << rep.num_frames << " frames fused from " << rs.size() << " results" << std::endl;
+    });
+  }
+  {
+    auto a = std::make_shared<CompareArgs>();
+    auto* cmd = app.add_subcommand("compare", "Compare a capture result with a reference mocap BVH (paper Section 3)");
+    cmd->add_option("RESULT", a->result, "capture result (.h5)")->required();
+    cmd->add_option("REFERENCE", a->reference, "reference motion (.bvh)")->required();
+    cmd->add_option("--joint", a->joint, "joint whose height is measured")->capture_default_str();
+    cmd->add_option("--measure", a->measures, "height and/or knee_angle (default both)");
+    cmd->add_option("--max-offset", a->max_offset, "largest time offset searched (s)")->capture_default_str();
+    cmd->add_option("--ref-unit", a->ref_unit, "metres per reference unit (0 = guess cm/m)")->capture_default_str();
+    cmd->add_option("--focal", a->focal, "focal length (px) for our root depth; 0 = max(W, H)")->capture_default_str();
+    cmd->add_option("--model", a->model, "body model file");
+    cmd->add_option("--out", a->out, "folder for comparison.txt, comparison.json and one figure per measure");
+    cmd->callback([a]() {
+      mocap::MotionResult r = mocap::read_motion_result(a->result);
+      body::SMPL model = mocap::load_result_model(r, a->model);
+      io::Bvh ref = io::read_bvh(a->reference);
+      eval::CompareOptions o;
+      o.joint(a->joint).max_offset_s(a->max_offset).reference_unit(a->ref_unit).root(mocap::RootMotionOptions().focal(a->focal));
+      if (!a->measures.empty()) o.measures(a->measures);
+      eval::Comparison c = eval::compare_to_reference(model, r, ref, o);
+      std::cout << c.to_text();
+      if (!a->out.empty()) {
+        std::filesystem::create_directories(a->out);
+        write_file_atomically(a->out + "/comparison.txt", c.to_text());
+        write_file_atomically(a->out + "/comparison.json", c.to_json(true));
+        for (const auto& m : c.measures) {
+          const std::string title = m.name == "height" ? m.joint + " height above the floor" : m.joint + " angle";
+          render::write_image(a->out + "/" + m.name + ".png",
+                              render::plot_comparison(m.time, m.ours, m.reference, render::PlotOptions().title(title).ylabel(m.unit)));
+        }
+        std::cout << "written to " << a->out << std::endl;
+      }
+    });
+  }
+  {
+    auto a = std::make_shared<OutputsArgs>();
+    auto* cmd = app.add_subcommand("motion-outputs", "Write motion.bvh, overlay.mp4 and plots for a capture result");
+    cmd->add_option("RESULT", a->result, "capture result (.h5)")->required();
+    cmd->add_option("--video", a->video, "the video or frame folder the result came from (default: grey frames)");
+    cmd->add_option("--out", a->out, "output folder")->required();
+    cmd->add_option("--model", a->model, "body model file");
+    cmd->add_option("--order", a->order, "BVH Euler order")->capture_default_str();
+    cmd->add_option("--unit", a->unit, "BVH unit: cm or m")->capture_default_str();
+    cmd->add_flag("--no-overlay", a->no_overlay, "skip the overlay video");
+    cmd->add_flag("--png", a->png, "also write the overlay frames as PNG (OUT/overlay_frames)");
+    cmd->add_option("--max-frames", a->max_frames, "overlay at most this many frames (0 = all)")->capture_default_str();
+    cmd->callback([a]() {
+      mocap::MotionOutputOptions o;
+      o.model(a->model).write_overlay(!a->no_overlay);
+      o.bvh(mocap::BvhExportOptions().order(a->order).unit(a->unit));
+      o.overlay(mocap::OverlayOptions().max_frames(a->max_frames).png_dir(a->png ? a->out + "/overlay_frames" : ""));
+      mocap::MotionOutputs w = mocap::write_motion_outputs(a->result, a->video, a->out, o);
+      if (!w.bvh.empty()) std::cout << w.bvh << "\n";
+      if (!w.overlay.empty()) std::cout << w.overlay << "\n";
+      for (const auto& p : w.plots) std::cout << p << "\n";
+    });
+  }
+}
+
+}  // namespace smplcap::cli

@@ -1,0 +1,68 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// Multi-view fusion (SPEC.md §6, paper Section 2.3.2): results of one performance seen by several
+/// synchronised cameras merged into one by averaging the per-frame pose parameters with weights
+/// (0.5 / 0.5 in the paper). Rotations are averaged as rotations, not as axis-angle vectors: the
+/// weighted chordal L2 mean R̄ = argmin_R Σ_k w_k‖R − R_k‖²_F, i.e. the projection of Σ_k w_k R_k
+/// onto SO(3) by SVD (Hartley et al., "Rotation averaging", 2013). The body joints' local rotations
+/// do not depend on the camera; the root orientation does, so each camera's root is first turned
+/// into the reference camera's frame: R₀ᵏ → R_ref,k · R₀ᵏ with R_ref,k = R_ref · R_kᵀ from given
+/// world→camera rotations, or estimated from the results as the chordal mean over frames of
+/// R₀^ref(t) · R₀ᵏ(t)ᵀ. Shapes are averaged with the same weights; the weak-perspective camera and
+/// the image metadata are the reference camera's.
+///
+/// Example:
+/// \code
+///   auto a = smplcap::mocap::read_motion_result("left.h5"), b = smplcap::mocap::read_motion_result("right.h5");
+///   auto fused = smplcap::mocap::fuse_results(body, {a, b}, smplcap::mocap::FuseOptions().weights({0.5, 0.5}));
+///   smplcap::mocap::write_motion_result("fused.h5", fused);
+/// \endcode
+#pragma once
+
+#include <ATen/core/Tensor.h>
+#include <torch/arg.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "smplcap/body/smpl.h"
+#include "smplcap/mocap/motion.h"
+
+namespace smplcap::mocap {
+
+/// Weighted chordal L2 mean of rotations: `rotations` [K, ..., 3, 3], `weights` [K] (non-negative,
+/// not all zero; normalised) → [..., 3, 3] float64, the SO(3) projection of Σ w_k R_k.
+at::Tensor rotation_average(const at::Tensor& rotations, const at::Tensor& weights);
+
+/// The rotation R minimising Σ_t ‖R·B_t − A_t‖²_F for root orientations `a`, `b` [T, 3, 3]
+/// (camera B's frame → camera A's frame).
+at::Tensor relative_rotation(const at::Tensor& a, const at::Tensor& b);
+
+struct FuseOptions {
+  /// One weight per result (normalised); empty = equal weights.
+  TORCH_ARG(std::vector<double>, weights) = {};
+  /// Index of the reference camera (its frame, camera and metadata are kept).
+  TORCH_ARG(int64_t, reference) = 0;
+  /// Per result: frame t of the reference is frame t + offset of that result (0 for the reference);
+  /// empty = synchronised. The fused result covers the frames all results have.
+  TORCH_ARG(std::vector<int64_t>, frame_offsets) = {};
+  /// World→camera rotations [K, 3, 3] of the cameras (given extrinsics); undefined = estimate the
+  /// relative rotations from the root orientations (relative_rotation).
+  TORCH_ARG(at::Tensor, extrinsics) = {};
+};
+
+/// What fuse_results did besides the result.
+struct FuseReport {
+  at::Tensor relative_rotations;  ///< [K, 3, 3] camera k → reference camera
+  std::vector<double> weights;    ///< normalised weights
+  int64_t first_frame = 0;        ///< first reference frame of the fused result
+  int64_t num_frames = 0;
+};
+
+/// Fuses `results` (file comment). Joints and keypoints of the fused result are recomputed with
+/// `model`. ConfigError for fewer than 2 results, bad weights / offsets / extrinsics shapes, or no
+/// overlapping frames.
+MotionResult fuse_results(const body::SMPL& model, const std::vector<MotionResult>& results,
+                          const FuseOptions& options = {}, FuseReport* report = nullptr);
+
+}  // namespace smplcap::mocap

@@ -1,0 +1,165 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// Capture results as motion: reading/writing the capture-result HDF5 (docs/outputs.md, the layout
+/// of INTERFACES.md / FORMATS.md), turning the weak-perspective camera into metric root motion over
+/// the ground plane, and SMPL motion → BVH (SPEC.md §7).
+///
+/// Frames. The result's `poses` have the global orientation of the camera-aligned model frame
+/// (x right, y down, z forward: Eq. 3 projects x, y directly). The world frame of the outputs is that
+/// frame turned by 180° about x (y up, z towards the camera, right-handed), shifted so that the
+/// floor is y = 0 and the first frame's pelvis is above the origin. This assumes a level camera.
+///
+/// Root motion (Eq. 3, x̂ = s·Π(X) + t in crop coordinates, crop_to_image A maps them to pixels):
+/// a point X of the model frame lands on pixel u = a·s·X_xy + A·t + b (a = √|det A₂ₓ₂|). A pinhole
+/// camera of focal f (pixels) and principal point c (the image centre) gives the same picture for a
+/// body at depth Z = f / (a·s) whose model origin sits at T = ((A·t + b − c)·Z/f, Z). The body's
+/// size is SMPL's (metres from β), so the translation is metric when the shape is (the height term
+/// of Eq. 16 fixes it when the subject's height is known); the focal length is an option (default
+/// max(image width, height), about 53° horizontal field of view for a 4:3 frame).
+///
+/// Example:
+/// \code
+///   auto result = smplcap::mocap::read_motion_result("result.h5");
+///   smplcap::body::SMPL body("SMPL_NEUTRAL.pkl");
+///   smplcap::io::Bvh bvh = smplcap::mocap::capture_result_to_bvh(body, result);
+///   smplcap::io::write_bvh(bvh, "motion.bvh");
+/// \endcode
+#pragma once
+
+#include <ATen/core/Tensor.h>
+#include <torch/arg.h>
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "smplcap/body/smpl.h"
+#include "smplcap/io/bvh.h"
+
+namespace smplcap::mocap {
+
+/// The fields of a capture result (RESULT.h5) the motion outputs use; float64 CPU tensors.
+struct MotionResult {
+  at::Tensor poses;          ///< [N, 72] axis-angle (global_orient 3 | body_pose 69), model frame
+  at::Tensor betas;          ///< [N, 10]
+  at::Tensor cameras;        ///< [N, 3] weak-perspective (s, tx, ty)
+  at::Tensor joints;         ///< [N, 24, 3] SMPL joints, model frame (m); may be undefined
+  at::Tensor keypoints;      ///< [N, 19, 3] LSP-14 + 5 face, model frame (m); may be undefined
+  at::Tensor keypoints_2d;   ///< [N, 19, 2] image pixels; may be undefined
+  at::Tensor crop_to_image;  ///< [N, 2, 3] crop [-1, 1]² → pixels; may be undefined
+  at::Tensor frame_index;    ///< [N] int64 video frame numbers
+  double fps = 30;
+  int64_t image_width = 0, image_height = 0;
+  double height = std::numeric_limits<double>::quiet_NaN();  ///< subject height (m), NaN if unknown
+  int64_t tpose_frame = -1;
+  std::string projection = "eq3";  ///< "eq3" (x̂ = s·Π(X) + t) or "hmr" (x̂ = s·(Π(X) + t))
+  std::string model;               ///< body model path ("" or "<synthetic>" for the synthetic model)
+  std::string source;              ///< the file it was read from
+
+  int64_t num_frames() const;
+  /// Checks shapes (N agreeing, 72/10/3 columns); ConfigError naming `what` and the field.
+  void validate(const std::string& what) const;
+};
+
+/// Reads RESULT.h5. Required: poses [N, 72], betas [N, 10] (or [1, 10]), cameras [N, 3]; the rest
+/// optional (metadata as root attributes or scalar datasets under meta/). FormatError naming the
+/// file and dataset otherwise.
+MotionResult read_motion_result(const std::string& path);
+/// Writes `r` in the capture-result layout (theta [N, 85], poses, betas, cameras, the optional
+/// tensors that are defined, root attributes), atomically.
+void write_motion_result(const std::string& path, const MotionResult& r);
+
+/// Loads the body model a result names: `path` if not empty, else r.model, else (or for
+/// "<synthetic>") the synthetic model.
+body::SMPL load_result_model(const MotionResult& r, const std::string& path = "");
+
+struct RootMotionOptions {
+  /// Focal length in pixels of the camera the weak-perspective scale is read through; 0 = max(W, H).
+  TORCH_ARG(double, focal) = 0;
+  /// Put the floor at y = 0 (lowest sole over the sequence); false keeps the camera height.
+  TORCH_ARG(bool, ground) = true;
+  /// Move the first frame's pelvis above the origin (x = z = 0).
+  TORCH_ARG(bool, center) = true;
+};
+
+/// A motion in the world frame (y up, metres).
+struct WorldMotion {
+  at::Tensor poses;   ///< [T, 72] axis-angle, global orientation in the world frame
+  at::Tensor betas;   ///< [1, 10] the mean shape (one skeleton for the whole motion)
+  at::Tensor transl;  ///< [T, 3] SMPL translation (world)
+  at::Tensor joints;  ///< [T, 24, 3] SMPL joints (world)
+  at::Tensor keypoints;  ///< [T, 19, 3] LSP-14 + 5 face (world)
+  at::Tensor camera_translation;  ///< [T, 3] model origin in the pinhole camera frame (m), T of the file comment
+  double focal = 0;   ///< the focal length used (px)
+  double floor = 0;   ///< the floor's height in the level camera's up axis before grounding (m)
+  bool metric = false;  ///< true when the subject's height was known
+  double fps = 30;
+};
+
+/// Root motion of a result (file comment): camera translation from (s, t), the world frame, the floor.
+WorldMotion world_motion(const body::SMPL& model, const MotionResult& r, const RootMotionOptions& options = {});
+
+struct BvhExportOptions {
+  /// Euler order of the rotation channels (a permutation of XYZ): "ZXY" writes
+  /// `Zrotation Xrotation Yrotation`, R = Rz·Rx·Ry.
+  TORCH_ARG(std::string, order) = "ZXY";
+  /// "cm" or "m".
+  TORCH_ARG(std::string, unit) = "cm";
+  /// Frames per second (Frame Time = 1 / fps).
+  TORCH_ARG(double, fps) = 30;
+  /// Decimals written.
+  TORCH_ARG(int, precision) = 6;
+  /// Unwrap the Euler angles across frames (unwrap_euler); false keeps each frame's principal angles.
+  TORCH_ARG(bool, unwrap) = true;
+};
+
+/// SMPL motion → BVH: the 24 joints with SMPL's names (pelvis, left_hip, ..., right_hand), OFFSETs
+/// from the shaped rest joints (parent → child, rest joint 0 → root position channels), the root's
+/// position channels = the posed pelvis (SMPL's J₀ + transl), every joint's local rotation as Euler
+/// angles; End Sites at the head top (rest-pose keypoint 13), past the toes and the hands.
+/// `betas` [1|T, S] (one skeleton: the mean over frames when T rows), `poses` [T, 72], `transl`
+/// [T, 3] (or undefined = 0), metres. The BVH's global joint positions equal the SMPL joints of
+/// the mean shape (× 100 for cm).
+io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas, const at::Tensor& poses,
+                           const at::Tensor& transl, const BvhExportOptions& options = {});
+
+/// A capture result as BVH: world_motion(), then smpl_motion_to_bvh() at the result's fps.
+io::Bvh capture_result_to_bvh(const body::SMPL& model, const MotionResult& r, BvhExportOptions options = {},
+                              const RootMotionOptions& root = {});
+
+/// Euler angles in degrees [T, 3] (axes `order`) made continuous: each frame takes, of its two
+/// equivalent triples (a, b, c) and (a + 180, 180 − b, c + 180), each shifted by multiples of 360 to
+/// the previous frame, the one closest to the previous frame. Same rotations, no 360° jumps.
+at::Tensor unwrap_euler(const at::Tensor& degrees);
+
+/// Metres per unit of a BVH unit name ("cm" → 0.01, "m" → 1, "mm" → 0.001); ConfigError otherwise.
+double unit_scale(const std::string& unit);
+
+}  // namespace smplcap::mocap
+
+namespace smplcap::mocap {
+
+/// A level pinhole camera on a horizontal circle around the world origin, for synthetic results.
+struct SyntheticCameraOptions {
+  TORCH_ARG(double, focal) = 1000;     ///< px
+  TORCH_ARG(int64_t, width) = 640;
+  TORCH_ARG(int64_t, height) = 480;
+  TORCH_ARG(double, yaw_deg) = 0;      ///< camera position angle about the world's y axis (0: on +z)
+  TORCH_ARG(double, distance) = 4;     ///< m from the world's y axis
+  TORCH_ARG(double, camera_height) = 1;  ///< m above the floor y = 0
+  TORCH_ARG(double, fps) = 30;
+};
+
+/// World→camera rotation [3, 3] of that camera (x_cam = R·(x_world − C), camera y down, z forward).
+at::Tensor synthetic_camera_rotation(const SyntheticCameraOptions& camera);
+
+/// The capture result a perfect weak-perspective fit of a world motion would give in that camera
+/// (the inverse of world_motion with ground/center off, up to the camera's position): poses with
+/// the root in the camera-aligned model frame, cameras (s, t) with depth Z = f/(a·s) of the model
+/// origin, crop_to_image = the image's enclosing square, joints/keypoints in the model frame,
+/// keypoints_2d by Eq. 3. `poses` [T, 72], `betas` [1|T, 10], `transl` [T, 3] (world, y up, m).
+MotionResult synthetic_capture_result(const body::SMPL& model, const at::Tensor& poses, const at::Tensor& betas,
+                                      const at::Tensor& transl, const SyntheticCameraOptions& camera = {});
+
+}  // namespace smplcap::mocap

@@ -1,0 +1,281 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "smplcap/eval/compare.h"
+
+#include <nlohmann/json.hpp>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "smplcap/body/joint_sets.h"
+#include "smplcap/core/error.h"
+#include "smplcap/core/log.h"
+#include "smplcap/data/bvh_keypoints.h"
+#include "smplcap/geometry/procrustes.h"
+
+namespace smplcap::eval {
+
+namespace {
+const auto f64 = torch::kDouble;
+// LSP-14 from SMPL-24 kinematic joints (head top: -1 = the regressed keypoint 13).
+constexpr int kLspFromSmpl[14] = {8, 5, 2, 1, 4, 7, 21, 19, 17, 16, 18, 20, 12, -1};
+
+int lsp_index(const std::string& joint) {
+  const auto& names = body::keypoint_names();
+  for (int k = 0; k < 14; ++k)
+    if (names[static_cast<size_t>(k)] == joint) return k;
+  std::string all;
+  for (int k = 0; k < 14; ++k) all += (k ? ", " : "") + names[static_cast<size_t>(k)];
+  throw ConfigError(smplcap::str("compare: unknown joint \"", joint, "\" (expected one of ", all, ")"));
+}
+
+// Linear interpolation of rows of `v` [M, D] sampled at increasing times `t` [M] at `q` [Q];
+// `valid` [Q] marks queries inside [t0, t_{M-1}].
+at::Tensor interp(const at::Tensor& t, const at::Tensor& v, const at::Tensor& q, at::Tensor* valid) {
+  const int64_t M = t.size(0), Q = q.size(0), D = v.size(1);
+  at::Tensor out = torch::zeros({Q, D}, f64), ok = torch::zeros({Q}, torch::kBool);
+  auto ta = t.accessor<double, 1>();
+  auto qa = q.accessor<double, 1>();
+  auto va = v.accessor<double, 2>();
+  auto oa = out.accessor<double, 2>();
+  auto ka = ok.accessor<bool, 1>();
+  int64_t j = 0;
+  const double eps = 1e-9;
+  for (int64_t i = 0; i < Q; ++i) {
+    const double x = qa[i];
+    if (M < 2 || x < ta[0] - eps || x > ta[M - 1] + eps) continue;
+    while (j > 0 && ta[j] > x) --j;
+    while (j + 2 < M && ta[j + 1] <= x) ++j;
+    const double w = std::clamp((x - ta[j]) / (ta[j + 1] - ta[j]), 0.0, 1.0);
+    for (int64_t d = 0; d < D; ++d) oa[i][d] = (1 - w) * va[j][d] + w * va[j + 1][d];
+    ka[i] = true;
+  }
+  if (valid) *valid = ok;
+  return out;
+}
+
+double pearson(const at::Tensor& a, const at::Tensor& b) {
+  at::Tensor x = a - a.mean(), y = b - b.mean();
+  const double den = std::sqrt((x * x).sum().item<double>() * (y * y).sum().item<double>());
+  return den > 0 ? (x * y).sum().item<double>() / den : 0.0;
+}
+
+at::Tensor measure(const std::string& name, const at::Tensor& lsp, const std::string& joint, double floor) {
+  if (name == "height") return joint_height_cm(lsp, joint, floor);
+  if (name == "knee_angle") return knee_angle_deg(lsp, true);
+  throw ConfigError(smplcap::str("compare: unknown measure \"", name, "\" (expected height or knee_angle)"));
+}
+
+double lowest_ankle(const at::Tensor& lsp) {  // lsp [T, 14, 3]
+  return torch::minimum(lsp.select(1, 0).select(1, 1), lsp.select(1, 5).select(1, 1)).min().item<double>();
+}
+
+// Mean joint error after removing the mid-hip (LSP 2, 3) per frame; [T, 14, 3] → [T].
+at::Tensor mpjpe_rows(const at::Tensor& p, const at::Tensor& g) {
+  at::Tensor pc = p - (p.select(1, 2) + p.select(1, 3)).unsqueeze(1) / 2;
+  at::Tensor gc = g - (g.select(1, 2) + g.select(1, 3)).unsqueeze(1) / 2;
+  return (pc - gc).norm(2, -1).mean(-1);
+}
+}  // namespace
+
+at::Tensor joint_height_cm(const at::Tensor& lsp, const std::string& joint, double floor_m) {
+  return (lsp.select(1, lsp_index(joint)).select(1, 1).to(f64) - floor_m) * 100.0;
+}
+
+at::Tensor knee_angle_deg(const at::Tensor& lsp, bool right) {
+  const int hip = right ? 2 : 3, knee = right ? 1 : 4, ankle = right ? 0 : 5;
+  at::Tensor a = lsp.select(1, hip).to(f64) - lsp.select(1, knee).to(f64);
+  at::Tensor b = lsp.select(1, ankle).to(f64) - lsp.select(1, knee).to(f64);
+  at::Tensor c = ((a * b).sum(-1) / (a.norm(2, -1) * b.norm(2, -1)).clamp_min(1e-12)).clamp(-1, 1);
+  return 180.0 - c.acos() * (180.0 / M_PI);
+}
+
+std::pair<double, double> estimate_time_offset(const at::Tensor& t_ours, const at::Tensor& ours, const at::Tensor& t_ref,
+                                               const at::Tensor& reference, double max_offset) {
+  const int64_t N = t_ours.size(0);
+  SMPLCAP_CHECK(N >= 3 && t_ref.size(0) >= 3, ConfigError, "compare: too few frames to find the time offset");
+  const double dt = (t_ours[N - 1].item<double>() - t_ours[0].item<double>()) / static_cast<double>(N - 1);
+  SMPLCAP_CHECK(dt > 0, ConfigError, "compare: our frame times do not increase");
+  const int64_t L = static_cast<int64_t>(std::floor(max_offset / dt));
+  const int64_t min_overlap = std::max<int64_t>(8, N / 3);
+  at::Tensor o = ours.to(f64), tr = t_ref.to(f64), r = reference.to(f64).view({-1, 1}), to = t_ours.to(f64);
+  std::vector<double> corr(static_cast<size_t>(2 * L + 1), -2.0);
+  for (int64_t l = -L; l <= L; ++l) {
+    at::Tensor valid;
+    at::Tensor rv = interp(tr, r, to + static_cast<double>(l) * dt, &valid).squeeze(1);
+    if (valid.sum().item<int64_t>() < min_overlap) continue;
+    corr[static_cast<size_t>(l + L)] = pearson(o.masked_select(valid), rv.masked_select(valid));
+  }
+  int64_t best = 0;
+  for (int64_t k = 1; k < static_cast<int64_t>(corr.size()); ++k)
+    if (corr[static_cast<size_t>(k)] > corr[static_cast<size_t>(best)]) best = k;
+  SMPLCAP_CHECK(corr[static_cast<size_t>(best)] > -2.0, ConfigError,
+                "compare: the result and the reference overlap by fewer than ", min_overlap,
+                " frames at every offset within ±", max_offset, " s");
+  double frac = 0;
+  if (best > 0 && best + 1 < static_cast<int64_t>(corr.size()) && corr[static_cast<size_t>(best - 1)] > -2 &&
+      corr[static_cast<size_t>(best + 1)] > -2) {
+    const double ym = corr[static_cast<size_t>(best - 1)], y0 = corr[static_cast<size_t>(best)],
+                 yp = corr[static_cast<size_t>(best + 1)];
+    const double den = ym - 2 * y0 + yp;
+    if (den < 0) frac = std::clamp(0.5 * (ym - yp) / den, -0.5, 0.5);
+  }
+  return {(static_cast<double>(best - L) + frac) * dt, corr[static_cast<size_t>(best)]};
+}
+
+Comparison compare_to_reference(const body::SMPL& model, const mocap::MotionResult& result, const io::Bvh& reference,
+                                const CompareOptions& o) {
+  const std::string ref_what = reference.source.empty() ? std::string("reference BVH") : reference.source;
+  SMPLCAP_CHECK(!o.measures().empty(), ConfigError, "compare: no measures requested");
+  lsp_index(o.joint());
+  for (const auto& m : o.measures())
+    SMPLCAP_CHECK(m == "height" || m == "knee_angle", ConfigError, "compare: unknown measure \"", m,
+                  "\" (expected height or knee_angle)");
+  const std::string sync = o.sync_measure().empty() ? o.measures()[0] : o.sync_measure();
+  Comparison c;
+  c.result_source = result.source;
+  c.reference_source = reference.source;
+  // Ours: world frame, SMPL kinematic joints as LSP-14.
+  mocap::RootMotionOptions root = o.root();
+  mocap::WorldMotion w = mocap::world_motion(model, result, root);
+  const int64_t N = w.joints.size(0);
+  at::Tensor ours = torch::zeros({N, 14, 3}, f64);
+  for (int k = 0; k < 14; ++k)
+    ours.select(1, k).copy_(kLspFromSmpl[k] >= 0 ? w.joints.select(1, kLspFromSmpl[k]) : w.keypoints.select(1, 13));
+  at::Tensor t_ours = result.frame_index.to(f64) / result.fps;
+  // Reference: LSP keypoints by name, metres.
+  data::BvhKeypointMap map = data::resolve_bvh_keypoints(reference, ref_what);
+  double unit = o.reference_unit();
+  at::Tensor ref_raw = data::bvh_keypoints(reference, map, 1.0);  // [F, 19, 4] file units
+  if (unit <= 0) {
+    at::Tensor y = ref_raw.narrow(1, 0, 14).select(2, 1);
+    const double size = (y.amax(1) - y.amin(1)).max().item<double>();
+    unit = size > 3.0 ? 0.01 : 1.0;
+  }
+  c.reference_unit = unit;
+  c.has_lsp14 = true;
+  for (int k = 0; k < 14; ++k) c.has_lsp14 = c.has_lsp14 && map.has(k);
+  at::Tensor ref = ref_raw.narrow(1, 0, 14).narrow(2, 0, 3) * unit;  // [F, 14, 3] m
+  const int64_t F = ref.size(0);
+  at::Tensor t_ref = torch::arange(F, f64) * reference.frame_time;
+  c.floor_ours_m = lowest_ankle(ours);
+  c.floor_reference_m = lowest_ankle(ref);
+  // Time offset.
+  at::Tensor sync_ours = measure(sync, ours, o.joint(), c.floor_ours_m);
+  at::Tensor sync_ref = measure(sync, ref, o.joint(), c.floor_reference_m);
+  if (std::isnan(o.time_offset_s())) {
+    auto [tau, corr] = estimate_time_offset(t_ours, sync_ours, t_ref, sync_ref, o.max_offset_s());
+    c.time_offset_s = tau;
+    c.correlation = corr;
+  } else {
+    c.time_offset_s = o.time_offset_s();
+    c.correlation = std::numeric_limits<double>::quiet_NaN();
+    c.offset_estimated = false;
+  }
+  // Resample the reference at our times + τ.
+  at::Tensor valid;
+  at::Tensor ref_at = interp(t_ref, ref.reshape({F, 42}), t_ours + c.time_offset_s, &valid).view({N, 14, 3});
+  at::Tensor idx = valid.nonzero().squeeze(1);
+  c.frames = idx.size(0);
+  SMPLCAP_CHECK(c.frames >= 2, ConfigError, "compare: ", result.source, " and ", ref_what,
+                " share fewer than 2 frames at time offset ", c.time_offset_s, " s");
+  at::Tensor o_sel = ours.index_select(0, idx), r_sel = ref_at.index_select(0, idx);
+  at::Tensor t_sel = t_ours.index_select(0, idx);
+  for (const auto& name : o.measures()) {
+    MeasureComparison m;
+    m.name = name;
+    m.unit = name == "height" ? "cm" : "deg";
+    m.joint = name == "height" ? o.joint() : "right_knee";
+    m.time = t_sel;
+    m.ours = measure(name, o_sel, o.joint(), c.floor_ours_m);
+    m.reference = measure(name, r_sel, o.joint(), c.floor_reference_m);
+    m.abs_diff = (m.ours - m.reference).abs();
+    m.max = m.abs_diff.max().item<double>();
+    m.mean = m.abs_diff.mean().item<double>();
+    m.variance = m.abs_diff.var(/*unbiased=*/false).item<double>();
+    c.measures.push_back(m);
+  }
+  // Floor-aligned 3D joints for the standard metrics.
+  at::Tensor r_aligned = r_sel.clone();
+  r_aligned.select(2, 1).add_(c.floor_ours_m - c.floor_reference_m);
+  c.ours_lsp14 = o_sel;
+  c.reference_lsp14 = r_aligned;
+  if (c.has_lsp14) {
+    c.mpjpe_mm = mpjpe_rows(o_sel, r_aligned).mean().item<double>() * 1000.0;
+    at::Tensor aligned = geometry::procrustes_align(o_sel, r_aligned).aligned;
+    c.pa_mpjpe_mm = (aligned - r_aligned).norm(2, -1).mean().item<double>() * 1000.0;
+    // Acceleration error on runs of consecutive frames (second differences of positions).
+    if (c.frames >= 3) {
+      at::Tensor ao = o_sel.narrow(0, 0, c.frames - 2) - 2 * o_sel.narrow(0, 1, c.frames - 2) + o_sel.narrow(0, 2, c.frames - 2);
+      at::Tensor ar = r_aligned.narrow(0, 0, c.frames - 2) - 2 * r_aligned.narrow(0, 1, c.frames - 2) +
+                      r_aligned.narrow(0, 2, c.frames - 2);
+      c.accel_error_mm = (ao - ar).norm(2, -1).mean().item<double>() * 1000.0;
+    }
+  }
+  return c;
+}
+
+std::string Comparison::to_text() const {
+  std::ostringstream os;
+  char buf[256];
+  os << "result:    " << result_source << "\nreference: " << reference_source << "\n";
+  std::snprintf(buf, sizeof(buf), "time offset: %+.4f s (%s%s)\n", time_offset_s,
+                offset_estimated ? "cross-correlation" : "given",
+                offset_estimated ? smplcap::str(", r = ", correlation).c_str() : "");
+  os << buf;
+  std::snprintf(buf, sizeof(buf), "floor (lowest ankle): ours %.4f m, reference %.4f m; reference unit %g m; %lld frames\n",
+                floor_ours_m, floor_reference_m, reference_unit, static_cast<long long>(frames));
+  os << buf;
+  os << "measure            unit   max        mean       variance\n";
+  for (const auto& m : measures) {
+    std::snprintf(buf, sizeof(buf), "%-18s %-6s %-10.4f %-10.4f %-10.4f\n", (m.name + ":" + m.joint).c_str(), m.unit.c_str(),
+                  m.max, m.mean, m.variance);
+    os << buf;
+  }
+  if (has_lsp14) {
+    std::snprintf(buf, sizeof(buf), "MPJPE %.2f mm, PA-MPJPE %.2f mm, acceleration error %.3f mm/frame^2 (LSP-14)\n",
+                  mpjpe_mm, pa_mpjpe_mm, accel_error_mm);
+    os << buf;
+  } else {
+    os << "MPJPE / PA-MPJPE: the reference lacks some LSP-14 joints\n";
+  }
+  return os.str();
+}
+
+std::string Comparison::to_json(bool series) const {
+  nlohmann::json j;
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  j["result"] = result_source;
+  j["reference"] = reference_source;
+  j["time_offset_s"] = time_offset_s;
+  j["time_offset_estimated"] = offset_estimated;
+  j["correlation"] = num(correlation);
+  j["floor_ours_m"] = floor_ours_m;
+  j["floor_reference_m"] = floor_reference_m;
+  j["reference_unit_m"] = reference_unit;
+  j["frames"] = frames;
+  j["has_lsp14"] = has_lsp14;
+  j["mpjpe_mm"] = num(mpjpe_mm);
+  j["pa_mpjpe_mm"] = num(pa_mpjpe_mm);
+  j["accel_error_mm"] = num(accel_error_mm);
+  nlohmann::json ms = nlohmann::json::array();
+  for (const auto& m : measures) {
+    nlohmann::json x{{"name", m.name}, {"unit", m.unit}, {"joint", m.joint}, {"max", m.max}, {"mean", m.mean},
+                     {"variance", m.variance}};
+    if (series) {
+      auto vec = [](const at::Tensor& t) {
+        at::Tensor c = t.to(f64).contiguous();
+        return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+      };
+      x["time"] = vec(m.time);
+      x["ours"] = vec(m.ours);
+      x["reference"] = vec(m.reference);
+    }
+    ms.push_back(x);
+  }
+  j["measures"] = ms;
+  return j.dump(2);
+}
+
+}  // namespace smplcap::eval

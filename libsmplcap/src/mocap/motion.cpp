@@ -1,0 +1,423 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "smplcap/mocap/motion.h"
+
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "smplcap/body/joint_sets.h"
+#include "smplcap/body/synthetic.h"
+#include "smplcap/core/error.h"
+#include "smplcap/core/log.h"
+#include "smplcap/geometry/rotation.h"
+#include "smplcap/io/hdf5.h"
+
+namespace smplcap::mocap {
+
+namespace {
+const auto f64 = torch::kDouble;
+
+at::Tensor read_opt(const io::H5File& f, const std::string& name) {
+  if (!f.has(name)) return {};
+  return f.read(name).to(f64);
+}
+
+// A metadata value: root attribute, else scalar dataset meta/<name>.
+template <typename T>
+bool read_meta(const io::H5File& f, const std::string& name, T& out) {
+  if (f.has_attribute("/", name)) {
+    io::H5Attribute a = f.read_attribute("/", name);
+    if constexpr (std::is_same_v<T, std::string>) {
+      if (auto* s = std::get_if<std::string>(&a)) return out = *s, true;
+    } else {
+      if (auto* d = std::get_if<double>(&a)) return out = static_cast<T>(*d), true;
+      if (auto* i = std::get_if<int64_t>(&a)) return out = static_cast<T>(*i), true;
+    }
+    throw FormatError(smplcap::str(f.path(), ": attribute '", name, "' has the wrong type"));
+  }
+  const std::string ds = "meta/" + name;
+  if (!f.has(ds)) return false;
+  if constexpr (std::is_same_v<T, std::string>) {
+    auto v = f.read_strings(ds);
+    SMPLCAP_CHECK(v.size() == 1, FormatError, f.path(), ": dataset '", ds, "' should hold one string");
+    out = v[0];
+  } else {
+    at::Tensor t = f.read(ds);
+    SMPLCAP_CHECK(t.numel() == 1, FormatError, f.path(), ": dataset '", ds, "' should be a scalar");
+    out = static_cast<T>(t.to(f64).item<double>());
+  }
+  return true;
+}
+
+void check_shape(const at::Tensor& t, std::vector<int64_t> tail, int64_t n, const std::string& what,
+                 const std::string& field, bool allow_one = false) {
+  if (!t.defined()) return;
+  bool ok = t.dim() == static_cast<int64_t>(tail.size()) + 1 && (t.size(0) == n || (allow_one && t.size(0) == 1));
+  for (size_t k = 0; ok && k < tail.size(); ++k) ok = t.size(static_cast<int64_t>(k) + 1) == tail[k];
+  if (!ok) {
+    std::string want = "[" + std::to_string(n);
+    for (auto d : tail) want += ", " + std::to_string(d);
+    throw ConfigError(smplcap::str(what, ": '", field, "' should be ", want, "], got ", t.sizes()));
+  }
+}
+
+// Rotation of the model (camera-aligned, y down) frame into the world frame (y up): 180° about x.
+at::Tensor flip() { return torch::diag(torch::tensor({1.0, -1.0, -1.0}, f64)); }
+
+at::Tensor rodrigues(const at::Tensor& aa) { return geometry::batch_rodrigues(aa.to(f64)); }
+}  // namespace
+
+int64_t MotionResult::num_frames() const { return poses.defined() ? poses.size(0) : 0; }
+
+void MotionResult::validate(const std::string& what) const {
+  SMPLCAP_CHECK(poses.defined() && poses.dim() == 2 && poses.size(1) == 72, ConfigError, what,
+                ": 'poses' should be [N, 72]", poses.defined() ? smplcap::str(", got ", poses.sizes()) : std::string(", missing"));
+  const int64_t n = poses.size(0);
+  SMPLCAP_CHECK(n >= 1, ConfigError, what, ": no frames");
+  SMPLCAP_CHECK(betas.defined(), ConfigError, what, ": 'betas' missing");
+  check_shape(betas, {betas.size(-1)}, n, what, "betas", true);
+  SMPLCAP_CHECK(cameras.defined(), ConfigError, what, ": 'cameras' missing");
+  check_shape(cameras, {3}, n, what, "cameras");
+  check_shape(joints, {24, 3}, n, what, "joints");
+  check_shape(keypoints, {19, 3}, n, what, "keypoints");
+  check_shape(keypoints_2d, {19, 2}, n, what, "keypoints_2d");
+  check_shape(crop_to_image, {2, 3}, n, what, "crop_to_image");
+  if (frame_index.defined()) check_shape(frame_index, {}, n, what, "frame_index");
+  SMPLCAP_CHECK(std::isfinite(fps) && fps > 0, ConfigError, what, ": 'fps' should be positive, got ", fps);
+  SMPLCAP_CHECK(projection == "eq3" || projection == "hmr", ConfigError, what,
+                ": 'projection' should be \"eq3\" or \"hmr\", got \"", projection, "\"");
+}
+
+MotionResult read_motion_result(const std::string& path) {
+  io::H5File f(path);
+  MotionResult r;
+  r.source = path;
+  for (const char* req : {"poses", "betas", "cameras"})
+    SMPLCAP_CHECK(f.has(req), FormatError, path, ": capture result has no dataset '", req,
+                  "' (expected poses [N,72], betas [N,10], cameras [N,3])");
+  r.poses = f.read("poses").to(f64);
+  r.betas = f.read("betas").to(f64);
+  r.cameras = f.read("cameras").to(f64);
+  r.joints = read_opt(f, "joints");
+  r.keypoints = read_opt(f, "keypoints");
+  r.keypoints_2d = read_opt(f, "keypoints_2d");
+  r.crop_to_image = read_opt(f, "crop_to_image");
+  if (f.has("frame_index")) r.frame_index = f.read("frame_index").to(torch::kLong);
+  read_meta(f, "fps", r.fps);
+  read_meta(f, "image_width", r.image_width);
+  read_meta(f, "image_height", r.image_height);
+  read_meta(f, "height", r.height);
+  read_meta(f, "tpose_frame", r.tpose_frame);
+  read_meta(f, "projection", r.projection);
+  read_meta(f, "model", r.model);
+  try {
+    r.validate(path);
+  } catch (const ConfigError& e) {
+    throw FormatError(e.what());
+  }
+  if (!r.frame_index.defined()) r.frame_index = torch::arange(r.num_frames(), torch::kLong);
+  return r;
+}
+
+void write_motion_result(const std::string& path, const MotionResult& r) {
+  r.validate(path);
+  const int64_t n = r.num_frames();
+  at::Tensor betas = r.betas.size(0) == n ? r.betas : r.betas.expand({n, r.betas.size(1)});
+  io::H5File::create_atomic(path, [&](io::H5File& f) {
+    auto w = [&](const char* name, const at::Tensor& t) {
+      if (t.defined()) f.write(name, t.to(torch::kFloat).contiguous());
+    };
+    w("theta", torch::cat({r.cameras, r.poses, betas}, 1));
+    w("poses", r.poses);
+    w("betas", betas);
+    w("cameras", r.cameras);
+    w("joints", r.joints);
+    w("keypoints", r.keypoints);
+    w("keypoints_2d", r.keypoints_2d);
+    if (r.crop_to_image.defined()) f.write("crop_to_image", r.crop_to_image.to(f64).contiguous());
+    f.write("frame_index", r.frame_index.defined() ? r.frame_index.to(torch::kLong).contiguous()
+                                                   : torch::arange(n, torch::kLong));
+    f.write_attribute("/", "fps", r.fps);
+    f.write_attribute("/", "image_width", r.image_width);
+    f.write_attribute("/", "image_height", r.image_height);
+    f.write_attribute("/", "height", r.height);
+    f.write_attribute("/", "tpose_frame", r.tpose_frame);
+    f.write_attribute("/", "projection", r.projection);
+    f.write_attribute("/", "model", r.model);
+  });
+}
+
+body::SMPL load_result_model(const MotionResult& r, const std::string& path) {
+  std::string p = path.empty() ? r.model : path;
+  if (p.empty() || p == "<synthetic>" || p == "synthetic") {
+    if (p.empty()) log_warning("no body model given or named by the result: using the synthetic model");
+    return body::SMPL(body::make_synthetic_model(), 10, torch::kDouble);
+  }
+  return body::SMPL(p, 10, torch::kDouble);
+}
+
+double unit_scale(const std::string& unit) {
+  if (unit == "cm") return 0.01;
+  if (unit == "m") return 1.0;
+  if (unit == "mm") return 0.001;
+  throw ConfigError(smplcap::str("unit should be \"cm\", \"m\" or \"mm\", got \"", unit, "\""));
+}
+
+WorldMotion world_motion(const body::SMPL& model, const MotionResult& r, const RootMotionOptions& o) {
+  r.validate(r.source.empty() ? "capture result" : r.source);
+  const int64_t n = r.num_frames();
+  WorldMotion w;
+  w.fps = r.fps;
+  w.metric = std::isfinite(r.height);
+  const double W = static_cast<double>(r.image_width), H = static_cast<double>(r.image_height);
+  w.focal = o.focal() > 0 ? o.focal() : std::max(W, H);
+  if (w.focal <= 0) w.focal = 1000;  // no image size: any focal gives the same motion up to scale
+  // Crop → image affine map; without it, the crop is taken as the whole image's square.
+  at::Tensor A;
+  if (r.crop_to_image.defined()) {
+    A = r.crop_to_image;
+  } else {
+    const double half = std::max(W, H) > 0 ? 0.5 * std::max(W, H) : 1.0;
+    A = torch::tensor({half, 0.0, 0.5 * W, 0.0, half, 0.5 * H}, f64).view({1, 2, 3}).expand({n, 2, 3});
+  }
+  at::Tensor s = r.cameras.select(1, 0);
+  at::Tensor t = r.cameras.narrow(1, 1, 2);
+  if (r.projection == "hmr") t = t * s.unsqueeze(1);  // x̂ = s·(Π X + t) = s·Π X + s·t
+  SMPLCAP_CHECK((s > 0).all().item<bool>(), FormatError, r.source, ": 'cameras' scale s must be positive");
+  at::Tensor A2 = A.narrow(2, 0, 2);
+  at::Tensor a = torch::linalg_det(A2).abs().sqrt();                         // px per crop unit
+  at::Tensor p0 = torch::matmul(A2, t.unsqueeze(2)).squeeze(2) + A.select(2, 2);  // [n, 2] px
+  at::Tensor c = torch::tensor({0.5 * W, 0.5 * H}, f64);
+  at::Tensor Z = w.focal / (a * s);
+  at::Tensor T = torch::cat({(p0 - c) * (Z / w.focal).unsqueeze(1), Z.unsqueeze(1)}, 1);  // [n, 3]
+  w.camera_translation = T;
+
+  // Mean shape, world orientation, SMPL translation (the root rotates about J₀).
+  at::Tensor betas = r.betas.mean(0, true);
+  body::SMPLInput rest_in;
+  rest_in.betas = betas.to(model.dtype());
+  body::SMPLOutput rest = model.forward(rest_in);
+  at::Tensor J0 = rest.joints[0][0].to(f64);
+  const double sole = (rest.joints[0].select(1, 1).min() - rest.vertices[0].select(1, 1).min()).to(f64).item<double>();
+  at::Tensor F = flip();
+  at::Tensor R0 = rodrigues(r.poses.narrow(1, 0, 3));
+  at::Tensor R0w = torch::matmul(F, R0);
+  at::Tensor go = geometry::rotation_matrix_to_axis_angle(R0w);
+  w.poses = r.poses.clone();
+  w.poses.narrow(1, 0, 3).copy_(go);
+  at::Tensor pelvis = torch::matmul(T + J0, F.t());  // F·(J₀ + T) per frame [n, 3]
+  at::Tensor transl = pelvis - J0;
+  body::SMPLInput in;
+  in.pose = w.poses.to(model.dtype());
+  in.betas = betas.expand({n, betas.size(1)}).to(model.dtype());
+  in.transl = transl.to(model.dtype());
+  body::SMPLOutput out = model.forward_joints(in);
+  at::Tensor joints = out.joints.to(f64);
+  at::Tensor shift = torch::zeros({3}, f64);
+  w.floor = joints.select(2, 1).min().item<double>() - sole;
+  if (o.ground()) shift[1] = -w.floor;
+  if (o.center()) {
+    shift[0] = -joints[0][0][0].item<double>();
+    shift[2] = -joints[0][0][2].item<double>();
+  }
+  w.transl = transl + shift;
+  w.joints = joints + shift;
+  w.keypoints = out.keypoints.to(f64) + shift;
+  w.betas = betas;
+  return w;
+}
+
+at::Tensor unwrap_euler(const at::Tensor& degrees) {
+  SMPLCAP_CHECK(degrees.dim() == 2 && degrees.size(1) == 3, ConfigError,
+                "unwrap_euler: degrees should be [T, 3], got ", degrees.sizes());
+  at::Tensor d = degrees.to(f64).contiguous().clone();
+  auto acc = d.accessor<double, 2>();
+  auto near = [](double v, double ref) { return v + 360.0 * std::round((ref - v) / 360.0); };
+  for (int64_t i = 1; i < d.size(0); ++i) {
+    double best[3] = {0, 0, 0}, best_cost = 1e300;
+    const double cand[2][3] = {{acc[i][0], acc[i][1], acc[i][2]},
+                               {acc[i][0] + 180.0, 180.0 - acc[i][1], acc[i][2] + 180.0}};
+    for (const auto& c : cand) {
+      double v[3], cost = 0;
+      for (int k = 0; k < 3; ++k) {
+        v[k] = near(c[k], acc[i - 1][k]);
+        cost += std::abs(v[k] - acc[i - 1][k]);
+      }
+      if (cost < best_cost - 1e-9) {
+        best_cost = cost;
+        for (int k = 0; k < 3; ++k) best[k] = v[k];
+      }
+    }
+    for (int k = 0; k < 3; ++k) acc[i][k] = best[k];
+  }
+  return d;
+}
+
+io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas_in, const at::Tensor& poses_in,
+                           const at::Tensor& transl_in, const BvhExportOptions& o) {
+  SMPLCAP_CHECK(model.num_joints() == 24, ConfigError, "BVH export needs a 24-joint SMPL model, got ",
+                model.num_joints(), " joints");
+  SMPLCAP_CHECK(poses_in.defined() && poses_in.dim() == 2 && poses_in.size(1) == 72 && poses_in.size(0) >= 1,
+                ConfigError, "BVH export: poses should be [T, 72]",
+                poses_in.defined() ? smplcap::str(", got ", poses_in.sizes()) : std::string());
+  const int64_t T = poses_in.size(0);
+  SMPLCAP_CHECK(betas_in.defined() && betas_in.dim() == 2 && (betas_in.size(0) == 1 || betas_in.size(0) == T),
+                ConfigError, "BVH export: betas should be [1, S] or [T, S] with T = ", T,
+                betas_in.defined() ? smplcap::str(", got ", betas_in.sizes()) : std::string());
+  SMPLCAP_CHECK(!transl_in.defined() || (transl_in.dim() == 2 && transl_in.size(0) == T && transl_in.size(1) == 3),
+                ConfigError, "BVH export: transl should be [T, 3] with T = ", T, ", got ",
+                transl_in.defined() ? transl_in.sizes() : at::IntArrayRef{});
+  std::string order = o.order();
+  for (auto& ch : order) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  {
+    std::string sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    SMPLCAP_CHECK(sorted == "XYZ", ConfigError, "BVH export: order should be a permutation of XYZ (e.g. ZXY), got \"",
+                  o.order(), "\"");
+  }
+  SMPLCAP_CHECK(std::isfinite(o.fps()) && o.fps() > 0, ConfigError, "BVH export: fps should be positive, got ", o.fps());
+  const double scale = 1.0 / unit_scale(o.unit());
+  at::Tensor poses = poses_in.to(f64);
+  at::Tensor betas = betas_in.to(f64).mean(0, true);
+  at::Tensor transl = transl_in.defined() ? transl_in.to(f64) : torch::zeros({T, 3}, f64);
+  SMPLCAP_CHECK(torch::isfinite(poses).all().item<bool>() && torch::isfinite(transl).all().item<bool>() &&
+                    torch::isfinite(betas).all().item<bool>(),
+                ConfigError, "BVH export: poses, betas and transl must be finite");
+
+  body::SMPLInput rest_in;
+  rest_in.betas = betas.to(model.dtype());
+  body::SMPLOutput rest = model.forward(rest_in);
+  at::Tensor rj = rest.joints[0].to(f64), rkp = rest.keypoints[0].to(f64);
+  const std::vector<int64_t>& parents = model.parents();
+  const auto& names = body::smpl_joint_names();
+
+  io::Bvh bvh;
+  bvh.num_frames = T;
+  bvh.frame_time = 1.0 / o.fps();
+  std::vector<std::string> rot_channels;
+  for (char ch : order) rot_channels.push_back(std::string(1, ch) + "rotation");
+  // SMPL's joints are already depth-first-compatible (parent < child); BVH needs children of one
+  // parent listed after the whole subtree of their previous sibling, so emit a DFS order.
+  std::vector<std::vector<int64_t>> children(24);
+  for (int64_t j = 1; j < 24; ++j) children[static_cast<size_t>(parents[static_cast<size_t>(j)])].push_back(j);
+  std::vector<int64_t> dfs, stack{0};
+  while (!stack.empty()) {
+    int64_t j = stack.back();
+    stack.pop_back();
+    dfs.push_back(j);
+    const auto& ch = children[static_cast<size_t>(j)];
+    for (auto it = ch.rbegin(); it != ch.rend(); ++it) stack.push_back(*it);
+  }
+  std::vector<int> bvh_of(24, -1);
+  for (size_t k = 0; k < dfs.size(); ++k) bvh_of[static_cast<size_t>(dfs[k])] = static_cast<int>(k);
+  for (int64_t j : dfs) {
+    io::BvhJoint b;
+    b.name = names[static_cast<size_t>(j)];
+    if (j == 0) {
+      b.parent = -1;
+      b.channels = {"Xposition", "Yposition", "Zposition"};
+    } else {
+      const int64_t p = parents[static_cast<size_t>(j)];
+      b.parent = bvh_of[static_cast<size_t>(p)];
+      at::Tensor off = (rj[j] - rj[p]) * scale;
+      for (int k = 0; k < 3; ++k) b.offset[static_cast<size_t>(k)] = off[k].item<double>();
+    }
+    b.channels.insert(b.channels.end(), rot_channels.begin(), rot_channels.end());
+    bvh.joints.push_back(b);
+  }
+  // End sites at the leaves: head top; toes and hands continued by half their last bone.
+  for (int64_t j : dfs) {
+    if (!children[static_cast<size_t>(j)].empty()) continue;
+    const int64_t p = parents[static_cast<size_t>(j)];
+    at::Tensor off = j == 15 ? rkp[13] - rj[15] : 0.5 * (rj[j] - rj[p]);
+    io::BvhEndSite e;
+    e.parent = bvh_of[static_cast<size_t>(j)];
+    for (int k = 0; k < 3; ++k) e.offset[static_cast<size_t>(k)] = off[k].item<double>() * scale;
+    bvh.end_sites.push_back(e);
+  }
+  // Motion: root position = posed pelvis = J₀ + transl; local rotations as Euler angles.
+  at::Tensor R = rodrigues(poses.view({T, 24, 3}));  // [T, 24, 3, 3]
+  std::vector<at::Tensor> cols;
+  for (int64_t j : dfs) {
+    if (j == 0) cols.push_back((transl + rj[0]) * scale);
+    at::Tensor e = io::bvh_matrix_to_euler(R.select(1, j), order);
+    if (o.unwrap()) e = unwrap_euler(e);
+    cols.push_back(e);
+  }
+  bvh.motion = torch::cat(cols, 1).contiguous();
+  bvh.validate("BVH export");
+  return bvh;
+}
+
+io::Bvh capture_result_to_bvh(const body::SMPL& model, const MotionResult& r, BvhExportOptions options,
+                              const RootMotionOptions& root) {
+  WorldMotion w = world_motion(model, r, root);
+  if (!w.metric)
+    log_info("BVH export: subject height unknown; the root motion is in the body model's units (metres "
+             "if the recovered shape is right), focal ", w.focal, " px");
+  options.fps(r.fps);
+  return smpl_motion_to_bvh(model, w.betas, w.poses, w.transl, options);
+}
+
+}  // namespace smplcap::mocap
+
+namespace smplcap::mocap {
+
+at::Tensor synthetic_camera_rotation(const SyntheticCameraOptions& c) {
+  const double phi = c.yaw_deg() * M_PI / 180.0;
+  // Camera at C = (d sin φ, h, d cos φ) looking at the y axis: R = F · Ry(−φ).
+  at::Tensor Ry = torch::tensor({std::cos(phi), 0.0, -std::sin(phi), 0.0, 1.0, 0.0, std::sin(phi), 0.0, std::cos(phi)},
+                                torch::kDouble)
+                      .view({3, 3});
+  return torch::matmul(torch::diag(torch::tensor({1.0, -1.0, -1.0}, torch::kDouble)), Ry);
+}
+
+MotionResult synthetic_capture_result(const body::SMPL& model, const at::Tensor& poses_in, const at::Tensor& betas_in,
+                                      const at::Tensor& transl_in, const SyntheticCameraOptions& c) {
+  const auto f64 = torch::kDouble;
+  SMPLCAP_CHECK(poses_in.dim() == 2 && poses_in.size(1) == 72, ConfigError, "synthetic result: poses should be [T, 72]");
+  const int64_t n = poses_in.size(0);
+  SMPLCAP_CHECK(transl_in.dim() == 2 && transl_in.size(0) == n && transl_in.size(1) == 3, ConfigError,
+                "synthetic result: transl should be [T, 3]");
+  SMPLCAP_CHECK(betas_in.dim() == 2 && (betas_in.size(0) == 1 || betas_in.size(0) == n), ConfigError,
+                "synthetic result: betas should be [1|T, 10]");
+  at::Tensor betas = betas_in.to(f64).expand({n, betas_in.size(1)}).contiguous();
+  const double phi = c.yaw_deg() * M_PI / 180.0;
+  at::Tensor Rc = synthetic_camera_rotation(c);
+  at::Tensor C = torch::tensor({c.distance() * std::sin(phi), c.camera_height(), c.distance() * std::cos(phi)}, f64);
+  at::Tensor poses = poses_in.to(f64).clone();
+  at::Tensor R0 = geometry::batch_rodrigues(poses.narrow(1, 0, 3));
+  poses.narrow(1, 0, 3).copy_(geometry::rotation_matrix_to_axis_angle(torch::matmul(Rc, R0)));
+  body::SMPLInput rin;
+  rin.betas = betas.to(model.dtype());
+  at::Tensor J0 = model.forward_joints(rin).joints.select(1, 0).to(f64);  // [n, 3]
+  at::Tensor pelvis_w = transl_in.to(f64) + J0;
+  at::Tensor T = torch::matmul(pelvis_w - C, Rc.t()) - J0;  // model origin in the camera frame
+  MotionResult r;
+  r.poses = poses;
+  r.betas = betas;
+  r.fps = c.fps();
+  r.image_width = c.width();
+  r.image_height = c.height();
+  const double half = 0.5 * static_cast<double>(std::max(c.width(), c.height()));
+  const double W = static_cast<double>(c.width()), H = static_cast<double>(c.height());
+  r.crop_to_image = torch::tensor({half, 0.0, 0.5 * W, 0.0, half, 0.5 * H}, f64).view({1, 2, 3}).expand({n, 2, 3}).contiguous();
+  at::Tensor Z = T.select(1, 2);
+  SMPLCAP_CHECK((Z > 0.1).all().item<bool>(), ConfigError, "synthetic result: the body is behind the camera");
+  at::Tensor s = c.focal() / (half * Z);
+  at::Tensor t = T.narrow(1, 0, 2) * (c.focal() / Z).unsqueeze(1) / half;  // (p0 − centre)/a
+  r.cameras = torch::cat({s.unsqueeze(1), t}, 1);
+  body::SMPLInput in;
+  in.pose = poses.to(model.dtype());
+  in.betas = betas.to(model.dtype());
+  body::SMPLOutput out = model.forward_joints(in);
+  r.joints = out.joints.to(f64);
+  r.keypoints = out.keypoints.to(f64);
+  r.keypoints_2d = (s.view({n, 1, 1}) * r.keypoints.narrow(2, 0, 2) + t.unsqueeze(1)) * half +
+                   torch::tensor({0.5 * W, 0.5 * H}, f64);
+  r.frame_index = torch::arange(n, torch::kLong);
+  r.model = "<synthetic>";
+  return r;
+}
+
+}  // namespace smplcap::mocap

@@ -1,0 +1,263 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "smplcap/mocap/outputs.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <torch/torch.h>
+
+#include <filesystem>
+
+#include "smplcap/body/joint_sets.h"
+#include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
+#include "smplcap/core/log.h"
+#include "smplcap/core/progress.h"
+#include "smplcap/eval/compare.h"
+#include "smplcap/io/bvh.h"
+#include "smplcap/render/overlay.h"
+#include "smplcap/render/plot.h"
+#include "smplcap/render/rasterizer.h"
+
+namespace fs = std::filesystem;
+
+namespace smplcap::mocap {
+
+namespace {
+const auto f64 = torch::kDouble;
+constexpr double kBigFocal = 1e5;  // px: a pinhole this long is a weak-perspective camera to < 0.01 px
+
+// Model-frame vertices of frame k [V, 3].
+at::Tensor frame_vertices(const body::SMPL& model, const MotionResult& r, int64_t k) {
+  body::SMPLInput in;
+  in.pose = r.poses.narrow(0, k, 1).to(model.dtype());
+  in.betas = (r.betas.size(0) == 1 ? r.betas : r.betas.narrow(0, k, 1)).to(model.dtype());
+  body::SMPLOutputOptions what;
+  what.keypoints = false;
+  what.transforms = false;
+  return model.forward(in, what).vertices[0].to(f64);
+}
+
+at::Tensor uniform_colors(int64_t F, const std::vector<double>& c) {
+  SMPLCAP_CHECK(c.size() == 3, ConfigError, "overlay: color should have 3 values, got ", c.size());
+  return torch::tensor(c, torch::kFloat).view({1, 3}).expand({F, 3}).contiguous();
+}
+
+// Side view: world-frame vertices seen from +x (camera y down), fixed framing (2.4 m tall) about `centre`.
+at::Tensor side_view(const at::Tensor& verts_world, const at::Tensor& faces, const at::Tensor& colors,
+                     const at::Tensor& centre, int size) {
+  at::Tensor M = torch::tensor({0.0, 0.0, -1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 0.0}, f64).view({3, 3});
+  const double f = 4.0 * size, dist = f * 2.4 / size;
+  at::Tensor p = torch::matmul(verts_world - centre, M.t()) + torch::tensor({0.0, 0.0, dist}, f64);
+  render::PinholeCamera cam{f, f, size / 2.0, size / 2.0};
+  at::Tensor bg = torch::full({size, size, 3}, 235, torch::kUInt8);
+  return render::render_mesh(bg, p, faces, colors, cam).image;
+}
+}  // namespace
+
+OverlayFrame render_overlay_frame(const body::SMPL& model, const MotionResult& r, int64_t k, const at::Tensor& image_in,
+                                  const OverlayOptions& o) {
+  SMPLCAP_CHECK(k >= 0 && k < r.num_frames(), ConfigError, "overlay: frame ", k, " out of range [0, ", r.num_frames(), ")");
+  SMPLCAP_CHECK(o.alpha() >= 0 && o.alpha() <= 1, ConfigError, "overlay: alpha should be in [0, 1], got ", o.alpha());
+  at::Tensor image = image_in;
+  if (!image.defined()) {
+    SMPLCAP_CHECK(r.image_width > 0 && r.image_height > 0, ConfigError,
+                  "overlay: no frame given and the result has no image size");
+    image = torch::full({r.image_height, r.image_width, 3}, 96, torch::kUInt8);
+  }
+  SMPLCAP_CHECK(image.dim() == 3 && image.size(2) == 3 && image.scalar_type() == torch::kUInt8, ConfigError,
+                "overlay: image should be [H, W, 3] uint8, got ", image.sizes());
+  const int64_t H = image.size(0), W = image.size(1);
+  at::Tensor A;
+  if (r.crop_to_image.defined()) {
+    A = r.crop_to_image[k];
+  } else {
+    const double half = 0.5 * static_cast<double>(std::max(W, H));
+    A = torch::tensor({half, 0.0, 0.5 * W, 0.0, half, 0.5 * H}, f64).view({2, 3});
+  }
+  const double s = r.cameras[k][0].item<double>();
+  at::Tensor t = r.cameras[k].narrow(0, 1, 2);
+  if (r.projection == "hmr") t = t * s;
+  const double a = std::sqrt(std::abs(torch::linalg_det(A.narrow(1, 0, 2)).item<double>()));
+  at::Tensor p0 = torch::matmul(A.narrow(1, 0, 2), t) + A.select(1, 2);
+  const double cx = 0.5 * static_cast<double>(W), cy = 0.5 * static_cast<double>(H);
+  const double Z = kBigFocal / (a * s);
+  at::Tensor V = frame_vertices(model, r, k);
+  at::Tensor off = torch::stack({(p0[0] - cx) / (a * s), (p0[1] - cy) / (a * s), torch::tensor(Z, f64)});
+  at::Tensor faces = model.faces().to(torch::kCPU);
+  at::Tensor colors = uniform_colors(faces.size(0), o.color());
+  render::PinholeCamera cam{kBigFocal, kBigFocal, cx, cy};
+  render::RenderOutput ro = render::render_mesh(image, V + off, faces, colors, cam);
+  at::Tensor mask = ro.face_index >= 0;
+  at::Tensor blend = (o.alpha() * ro.image.to(torch::kFloat) + (1 - o.alpha()) * image.to(torch::kFloat)).round().to(torch::kUInt8);
+  OverlayFrame out;
+  out.mask = mask;
+  out.image = torch::where(mask.unsqueeze(2), blend, image);
+  return out;
+}
+
+struct FrameSource::Impl {
+  std::string path;
+  cv::VideoCapture cap;
+  std::vector<std::string> files;
+  int64_t next = 0;
+  bool video = false;
+};
+
+FrameSource::FrameSource(const std::string& path) : impl_(new Impl) {
+  impl_->path = path;
+  if (path.empty()) return;
+  if (fs::is_directory(path)) {
+    for (const auto& e : fs::directory_iterator(path)) {
+      std::string ext = e.path().extension().string();
+      for (auto& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp") impl_->files.push_back(e.path().string());
+    }
+    std::sort(impl_->files.begin(), impl_->files.end());
+    if (impl_->files.empty()) {
+      delete impl_;
+      throw IoError(smplcap::str(path, ": no image files (.png, .jpg) in the frame folder"));
+    }
+    return;
+  }
+  impl_->video = true;
+  if (!impl_->cap.open(path)) {
+    delete impl_;
+    throw IoError(smplcap::str(path, ": cannot open the video"));
+  }
+}
+
+FrameSource::~FrameSource() { delete impl_; }
+
+at::Tensor FrameSource::frame(int64_t index) {
+  cv::Mat m;
+  if (!impl_->video) {
+    if (index < 0 || index >= static_cast<int64_t>(impl_->files.size())) return {};
+    return render::read_image(impl_->files[static_cast<size_t>(index)]);
+  }
+  if (index != impl_->next) impl_->cap.set(cv::CAP_PROP_POS_FRAMES, static_cast<double>(index));
+  if (!impl_->cap.read(m) || m.empty()) return {};
+  impl_->next = index + 1;
+  if (m.channels() == 1) cv::cvtColor(m, m, cv::COLOR_GRAY2BGR);
+  return torch::from_blob(m.data, {m.rows, m.cols, 3}, {static_cast<int64_t>(m.step[0]), 3, 1}, torch::kUInt8).clone();
+}
+
+std::string write_overlay_video(const body::SMPL& model, const MotionResult& r, const std::string& frames,
+                                const std::string& out_path, const OverlayOptions& o) {
+  r.validate(r.source.empty() ? "overlay" : r.source);
+  FrameSource src(frames);
+  const int64_t n = o.max_frames() > 0 ? std::min(o.max_frames(), r.num_frames()) : r.num_frames();
+  WorldMotion w = world_motion(model, r);
+  at::Tensor faces = model.faces().to(torch::kCPU);
+  at::Tensor side_colors = render::part_colors(model.lbs_weights().to(torch::kCPU), faces);
+  side_colors = side_colors.flip(1).contiguous();  // RGB palette → BGR frames
+  if (!o.png_dir().empty()) fs::create_directories(o.png_dir());
+  if (fs::path(out_path).has_parent_path()) fs::create_directories(fs::path(out_path).parent_path());
+  cv::VideoWriter writer;
+  std::string written;
+  const std::string tmp_suffix = ".partial";
+  Progress progress("overlay", n, "frame");
+  for (int64_t k = 0; k < n; ++k) {
+    const int64_t fi = r.frame_index[k].item<int64_t>();
+    at::Tensor img = src.frame(fi);
+    OverlayFrame of = render_overlay_frame(model, r, k, img, o);
+    at::Tensor composed = of.image;
+    if (o.side_view()) {
+      body::SMPLInput in;
+      in.pose = w.poses.narrow(0, k, 1).to(model.dtype());
+      in.betas = w.betas.to(model.dtype());
+      in.transl = w.transl.narrow(0, k, 1).to(model.dtype());
+      body::SMPLOutputOptions what;
+      what.keypoints = false;
+      what.transforms = false;
+      at::Tensor vw = model.forward(in, what).vertices[0].to(f64);
+      at::Tensor centre = torch::stack({w.joints[k][0][0], torch::tensor(1.0, f64), w.joints[k][0][2]});
+      const int size = static_cast<int>(composed.size(0));
+      composed = torch::cat({composed, side_view(vw, faces, side_colors, centre, size)}, 1);
+    }
+    // Even sizes for H.264.
+    composed = composed.narrow(0, 0, composed.size(0) / 2 * 2).narrow(1, 0, composed.size(1) / 2 * 2).contiguous();
+    if (!o.png_dir().empty()) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "frame_%06lld.png", static_cast<long long>(fi));
+      render::write_image((fs::path(o.png_dir()) / name).string(), composed);
+    }
+    cv::Mat m(static_cast<int>(composed.size(0)), static_cast<int>(composed.size(1)), CV_8UC3, composed.data_ptr());
+    if (k == 0) {
+      const cv::Size size(m.cols, m.rows);
+      for (const char* cc : {"avc1", "mp4v"}) {
+        written = out_path;
+        // OpenCV picks the container by extension: keep it and write under a temporary name.
+        const std::string tmp = (fs::path(out_path).parent_path() / (".tmp_" + fs::path(out_path).filename().string())).string();
+        cv::VideoWriter vw(tmp, cv::VideoWriter::fourcc(cc[0], cc[1], cc[2], cc[3]), r.fps, size);
+        if (vw.isOpened()) {
+          writer = std::move(vw);
+          written = tmp;
+          break;
+        }
+      }
+      if (!writer.isOpened()) {
+        fs::path avi = fs::path(out_path).replace_extension(".avi");
+        const std::string tmp = (avi.parent_path() / (".tmp_" + avi.filename().string())).string();
+        log_warning("overlay: no MP4 encoder (avc1, mp4v) in this OpenCV build; writing MJPG ", avi.string());
+        writer.open(tmp, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), r.fps, size);
+        SMPLCAP_CHECK(writer.isOpened(), IoError, out_path, ": OpenCV cannot open a video writer (avc1, mp4v, MJPG)");
+        written = tmp;
+      }
+    }
+    writer.write(m);
+    progress.advance();
+  }
+  progress.finish();
+  writer.release();
+  // Rename the temporary file onto its final name.
+  const fs::path tmp(written);
+  const std::string final_name = tmp.filename().string().substr(5);
+  const fs::path dst = tmp.parent_path() / final_name;
+  std::error_code ec;
+  fs::rename(tmp, dst, ec);
+  SMPLCAP_CHECK(!ec, IoError, dst.string(), ": cannot write the video (", ec.message(), ")");
+  return dst.string();
+}
+
+MotionOutputs write_motion_outputs(const std::string& result_h5, const std::string& video_or_frames,
+                                   const std::string& out_dir, const MotionOutputOptions& o) {
+  MotionResult r = read_motion_result(result_h5);
+  body::SMPL model = load_result_model(r, o.model());
+  fs::create_directories(out_dir);
+  MotionOutputs out;
+  if (o.write_bvh()) {
+    out.bvh = (fs::path(out_dir) / "motion.bvh").string();
+    io::write_bvh(capture_result_to_bvh(model, r, o.bvh(), o.root()), out.bvh, io::BvhWriteOptions{o.bvh().precision()});
+  }
+  if (o.write_plots()) {
+    WorldMotion w = world_motion(model, r, o.root());
+    at::Tensor t = r.frame_index.to(f64) / r.fps;
+    const auto& names = body::smpl_joint_names();
+    auto save = [&](const std::string& name, const at::Tensor& img) {
+      const std::string p = (fs::path(out_dir) / name).string();
+      render::write_image(p, img);
+      out.plots.push_back(p);
+    };
+    save("trajectories.png", render::plot_trajectories(t, w.joints, {0, 20, 21, 7, 8}, names,
+                                                       render::PlotOptions().height(900).title("joint position (m, world)")));
+    at::Tensor lsp = torch::zeros({w.joints.size(0), 14, 3}, f64);
+    constexpr int kLsp[14] = {8, 5, 2, 1, 4, 7, 21, 19, 17, 16, 18, 20, 12, 15};
+    for (int k = 0; k < 14; ++k) lsp.select(1, k).copy_(w.joints.select(1, kLsp[k]));
+    const double floor = std::min(lsp.select(1, 0).select(1, 1).min().item<double>(),
+                                  lsp.select(1, 5).select(1, 1).min().item<double>());
+    save("wrist_height.png",
+         render::plot_curves(t, {eval::joint_height_cm(lsp, "right_wrist", floor), eval::joint_height_cm(lsp, "left_wrist", floor)},
+                             {"right wrist", "left wrist"},
+                             render::PlotOptions().title("wrist height above the lowest ankle").ylabel("cm")));
+    save("knee_angle.png", render::plot_curves(t, {eval::knee_angle_deg(lsp, true), eval::knee_angle_deg(lsp, false)},
+                                               {"right knee", "left knee"},
+                                               render::PlotOptions().title("knee angle (0 = straight)").ylabel("deg")));
+  }
+  if (o.write_overlay()) {
+    out.overlay = write_overlay_video(model, r, video_or_frames, (fs::path(out_dir) / "overlay.mp4").string(), o.overlay());
+  }
+  return out;
+}
+
+}  // namespace smplcap::mocap

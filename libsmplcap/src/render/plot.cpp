@@ -1,0 +1,163 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "smplcap/render/plot.h"
+
+#include <opencv2/imgproc.hpp>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "smplcap/core/error.h"
+
+namespace smplcap::render {
+
+namespace {
+const cv::Scalar kColors[] = {{200, 90, 20}, {30, 30, 220}, {40, 160, 40}, {160, 40, 160}, {20, 150, 200},
+                              {120, 120, 120}, {200, 180, 40}, {90, 60, 200}};
+
+std::vector<double> to_vec(const at::Tensor& t) {
+  at::Tensor c = t.to(torch::kDouble).contiguous().view(-1);
+  return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+}
+
+double nice_step(double range, int ticks) {
+  const double raw = range / std::max(1, ticks);
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if (m * p >= raw) return m * p;
+  return 10 * p;
+}
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof(b), "%g", std::abs(v) < 1e-12 ? 0.0 : v);
+  return b;
+}
+
+// Draws one panel into `img` inside rect `r`.
+void panel(cv::Mat& img, cv::Rect r, const std::vector<double>& x, const std::vector<std::vector<double>>& ys,
+           const std::vector<std::string>& labels, const std::string& title, const std::string& xlabel,
+           const std::string& ylabel, const std::vector<cv::Scalar>& colors, bool zero_based = false) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (double v : x)
+    if (std::isfinite(v)) x0 = std::min(x0, v), x1 = std::max(x1, v);
+  for (const auto& y : ys)
+    for (double v : y)
+      if (std::isfinite(v)) y0 = std::min(y0, v), y1 = std::max(y1, v);
+  SMPLCAP_CHECK(x0 <= x1 && y0 <= y1, ConfigError, "plot: nothing finite to plot in \"", title, "\"");
+  if (zero_based) y0 = std::min(0.0, y0);
+  if (x1 - x0 < 1e-12) x1 = x0 + 1;
+  if (y1 - y0 < 1e-12) y0 -= 0.5, y1 += 0.5;
+  const double pad = 0.05 * (y1 - y0);
+  y0 -= zero_based && y0 == 0 ? 0 : pad;
+  y1 += pad;
+  const int left = r.x + 70, right = r.x + r.width - 15, top = r.y + 30, bottom = r.y + r.height - 40;
+  auto px = [&](double v) { return left + (v - x0) / (x1 - x0) * (right - left); };
+  auto py = [&](double v) { return bottom - (v - y0) / (y1 - y0) * (bottom - top); };
+  const auto font = cv::FONT_HERSHEY_SIMPLEX;
+  const cv::Scalar black(0, 0, 0), grid(225, 225, 225);
+  // Grid and ticks.
+  const double xs = nice_step(x1 - x0, 8), ysz = nice_step(y1 - y0, 5);
+  for (double v = std::ceil(x0 / xs) * xs; v <= x1 + 1e-9; v += xs) {
+    const int p = static_cast<int>(std::lround(px(v)));
+    cv::line(img, {p, top}, {p, bottom}, grid, 1);
+    cv::putText(img, fmt(v), {p - 10, bottom + 16}, font, 0.4, black, 1, cv::LINE_AA);
+  }
+  for (double v = std::ceil(y0 / ysz) * ysz; v <= y1 + 1e-9; v += ysz) {
+    const int p = static_cast<int>(std::lround(py(v)));
+    cv::line(img, {left, p}, {right, p}, grid, 1);
+    cv::putText(img, fmt(v), {r.x + 5, p + 4}, font, 0.4, black, 1, cv::LINE_AA);
+  }
+  cv::rectangle(img, {left, top}, {right, bottom}, black, 1);
+  for (size_t k = 0; k < ys.size(); ++k) {
+    std::vector<cv::Point> pts;
+    auto flush = [&]() {
+      if (pts.size() >= 2) cv::polylines(img, pts, false, colors[k % colors.size()], 2, cv::LINE_AA);
+      pts.clear();
+    };
+    for (size_t i = 0; i < x.size() && i < ys[k].size(); ++i) {
+      if (!std::isfinite(ys[k][i]) || !std::isfinite(x[i])) {
+        flush();
+        continue;
+      }
+      pts.emplace_back(static_cast<int>(std::lround(px(x[i]))), static_cast<int>(std::lround(py(ys[k][i]))));
+    }
+    flush();
+    if (k < labels.size() && !labels[k].empty()) {
+      const int ly = top + 16 + 18 * static_cast<int>(k);
+      cv::line(img, {right - 150, ly - 4}, {right - 125, ly - 4}, colors[k % colors.size()], 2, cv::LINE_AA);
+      cv::putText(img, labels[k], {right - 118, ly}, font, 0.45, black, 1, cv::LINE_AA);
+    }
+  }
+  cv::putText(img, title, {left, r.y + 20}, font, 0.55, black, 1, cv::LINE_AA);
+  cv::putText(img, xlabel, {(left + right) / 2 - 30, bottom + 34}, font, 0.45, black, 1, cv::LINE_AA);
+  if (!ylabel.empty()) cv::putText(img, ylabel, {r.x + 5, top - 8}, font, 0.45, black, 1, cv::LINE_AA);
+}
+
+at::Tensor to_tensor(const cv::Mat& img) {
+  return torch::from_blob(img.data, {img.rows, img.cols, 3}, torch::kUInt8).clone();
+}
+
+std::vector<cv::Scalar> palette() { return std::vector<cv::Scalar>(std::begin(kColors), std::end(kColors)); }
+
+void check_series(const at::Tensor& x, const std::vector<at::Tensor>& ys, const char* what) {
+  SMPLCAP_CHECK(x.defined() && x.dim() == 1 && x.size(0) >= 1, ConfigError, what, ": x should be [T]");
+  for (const auto& y : ys)
+    SMPLCAP_CHECK(y.defined() && y.dim() == 1 && y.size(0) == x.size(0), ConfigError, what,
+                  ": every curve should be [T] with T = ", x.size(0), y.defined() ? smplcap::str(", got ", y.sizes()) : "");
+}
+}  // namespace
+
+at::Tensor plot_curves(const at::Tensor& x, const std::vector<at::Tensor>& ys, const std::vector<std::string>& labels,
+                       const PlotOptions& o) {
+  check_series(x, ys, "plot_curves");
+  SMPLCAP_CHECK(o.width() >= 200 && o.height() >= 150, ConfigError, "plot: size should be at least 200×150");
+  cv::Mat img(o.height(), o.width(), CV_8UC3, cv::Scalar(255, 255, 255));
+  std::vector<std::vector<double>> yv;
+  for (const auto& y : ys) yv.push_back(to_vec(y));
+  panel(img, {0, 0, o.width(), o.height()}, to_vec(x), yv, labels, o.title(), o.xlabel(), o.ylabel(), palette());
+  return to_tensor(img);
+}
+
+at::Tensor plot_comparison(const at::Tensor& x, const at::Tensor& ours, const at::Tensor& reference, const PlotOptions& o) {
+  check_series(x, {ours, reference}, "plot_comparison");
+  SMPLCAP_CHECK(o.width() >= 200 && o.height() >= 200, ConfigError, "plot: size should be at least 200×200");
+  cv::Mat img(o.height(), o.width(), CV_8UC3, cv::Scalar(255, 255, 255));
+  const int top_h = o.height() * 3 / 5;
+  at::Tensor d = (ours.to(torch::kDouble) - reference.to(torch::kDouble)).abs();
+  at::Tensor fin = d.masked_select(torch::isfinite(d));
+  SMPLCAP_CHECK(fin.numel() > 0, ConfigError, "plot_comparison: no finite difference");
+  panel(img, {0, 0, o.width(), top_h}, to_vec(x), {to_vec(ours), to_vec(reference)}, {"ours", "reference"}, o.title(),
+        o.xlabel(), o.ylabel(), palette());
+  char stats[160];
+  std::snprintf(stats, sizeof(stats), "|difference|   max %.2f   mean %.2f   var %.2f", fin.max().item<double>(),
+                fin.mean().item<double>(), fin.var(false).item<double>());
+  panel(img, {0, top_h, o.width(), o.height() - top_h}, to_vec(x), {to_vec(d)}, {""}, stats, o.xlabel(), o.ylabel(),
+        {cv::Scalar(40, 160, 40)}, true);
+  return to_tensor(img);
+}
+
+at::Tensor plot_trajectories(const at::Tensor& t, const at::Tensor& positions, const std::vector<int64_t>& joints,
+                             const std::vector<std::string>& names, const PlotOptions& o) {
+  SMPLCAP_CHECK(positions.dim() == 3 && positions.size(2) == 3 && t.dim() == 1 && t.size(0) == positions.size(0),
+                ConfigError, "plot_trajectories: positions should be [T, J, 3] and t [T], got ", positions.sizes(), " and ",
+                t.sizes());
+  SMPLCAP_CHECK(o.width() >= 200 && o.height() >= 300, ConfigError, "plot: size should be at least 200×300");
+  cv::Mat img(o.height(), o.width(), CV_8UC3, cv::Scalar(255, 255, 255));
+  std::vector<std::string> labels;
+  for (int64_t j : joints) {
+    SMPLCAP_CHECK(j >= 0 && j < positions.size(1), ConfigError, "plot_trajectories: joint ", j, " out of range");
+    labels.push_back(j < static_cast<int64_t>(names.size()) ? names[static_cast<size_t>(j)] : smplcap::str("joint ", j));
+  }
+  const int h = o.height() / 3;
+  const char* axis[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    std::vector<std::vector<double>> ys;
+    for (int64_t j : joints) ys.push_back(to_vec(positions.select(1, j).select(1, a)));
+    panel(img, {0, a * h, o.width(), h}, to_vec(t), ys, labels, smplcap::str(o.title(), o.title().empty() ? "" : ": ", axis[a]),
+          o.xlabel(), o.ylabel(), palette());
+  }
+  return to_tensor(img);
+}
+
+}  // namespace smplcap::render

@@ -1,0 +1,40 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Python entry points of the motion outputs (docs/outputs.md): fusion, the paper's comparison, and
+the files ``smplcap capture`` writes after its result."""
+import os as _os
+
+from ._smplcap import mocap as _C
+
+
+def _arg(x):
+    return str(x) if isinstance(x, _os.PathLike) else x
+
+
+def fuse(results, weights=None, out=None, *, reference=0, frame_offsets=None, extrinsics=None, body=None):
+    """Fuses capture results of several cameras (paths to RESULT.h5 or MotionResult objects) by
+    weighted rotation averaging of the per-frame pose parameters (0.5/0.5 by default for two),
+    shapes averaged, the root in the ``reference`` camera's frame (``extrinsics`` [K, 3, 3]
+    world→camera rotations, or estimated). ``frame_offsets[k]``: frame t of the reference is frame
+    t + offset of result k. Writes ``out`` (.h5) when given. Returns the fused MotionResult."""
+    f, _, _ = _C.fuse([_arg(r) for r in results], list(weights or []), int(reference), list(frame_offsets or []),
+                      extrinsics, _arg(body))
+    if out is not None:
+        _C.write_result(str(out), f)
+    return f
+
+
+def compare(result, reference, *, body=None, joint="right_wrist", measures=None, max_offset=5.0, ref_unit=0.0, focal=0.0):
+    """The paper's comparison of a capture result with a reference BVH: time offset
+    (cross-correlation), floors, and max/mean/variance of |ours − reference| for the right wrist's
+    height (cm) and the right knee's angle (deg); MPJPE/PA-MPJPE/accel error (mm) with LSP-14.
+    Returns a dict (``measures`` by name with the series; ``text``; ``json``)."""
+    return _C.compare(_arg(result), str(reference), _arg(body), joint, list(measures or []), float(max_offset),
+                      float(ref_unit), float(focal))
+
+
+def write_motion_outputs(result_h5, video_or_frames="", out_dir=".", *, model="", order="ZXY", unit="cm", overlay=True,
+                         max_frames=0):
+    """Writes motion.bvh, overlay.mp4 (MJPG .avi fallback) and the plots (trajectories.png,
+    wrist_height.png, knee_angle.png) for RESULT.h5 into ``out_dir``; returns the paths."""
+    return _C.write_motion_outputs(str(result_h5), str(video_or_frames or ""), str(out_dir), str(model or ""), order, unit,
+                                   bool(overlay), int(max_frames))

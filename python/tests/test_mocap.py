@@ -1,0 +1,222 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Motion outputs from Python and the CLI (issue 10): BVH export checked against the SMPL forward and,
+when node + three.js are available, against three.js's BVHLoader (an independent reader); capture
+results written here with h5py by the INTERFACES.md names; fusion; the comparison; motion outputs."""
+import json
+import math
+import os
+import pathlib
+import shutil
+import subprocess
+
+import h5py
+import numpy as np
+import pytest
+import torch
+
+import smplcap
+
+HERE = pathlib.Path(__file__).resolve().parent
+
+
+def cli():
+    d = os.environ.get("SMPLCAP_BIN")
+    p = pathlib.Path(d) / "smplcap" if d else pathlib.Path(smplcap.__file__).resolve().parents[2] / "bin" / "smplcap"
+    if not p.exists():
+        p = pathlib.Path(smplcap.__file__).resolve().parents[2] / "bin" / "smplcap"
+    if not p.exists():
+        pytest.skip(f"smplcap CLI not built ({p})")
+    return str(p)
+
+
+def run(*args):
+    r = subprocess.run([cli(), "--threads", "2", *map(str, args)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, f"smplcap {' '.join(map(str, args))} failed:\n{r.stdout}\n{r.stderr}"
+    return r
+
+
+@pytest.fixture(scope="module")
+def body(synthetic_model_path):
+    return smplcap.SMPL(synthetic_model_path, dtype="float64")
+
+
+def motion(T, fps=30.0, shift=0.0):
+    """A smooth motion: right arm raise, right knee bend, walk forward; poses [T,72], transl [T,3]."""
+    t = torch.arange(T, dtype=torch.float64) / fps - shift
+    pose = torch.zeros(T, 24, 3, dtype=torch.float64)
+    pose[:, 0, 1] = 0.4 * torch.sin(0.7 * t)
+    pose[:, 17, 2] = 0.3 + 0.9 * torch.sin(2.1 * t)
+    pose[:, 19, 1] = -0.4 * (1 + torch.sin(1.3 * t))
+    pose[:, 5, 0] = 0.35 * (1 + torch.sin(1.7 * t + 0.5))
+    transl = torch.stack([0.2 * torch.sin(0.5 * t), torch.full_like(t, 0.9), 0.3 * t], 1)
+    return pose.view(T, 72), transl
+
+
+def write_result_h5(path, r, fps=30.0, height=float("nan")):
+    """A capture result by the INTERFACES.md dataset names, written with h5py (not by smplcap)."""
+    n = r.poses.shape[0]
+    with h5py.File(path, "w") as f:
+        theta = torch.cat([r.cameras, r.poses, r.betas.expand(n, 10)], 1)
+        f["theta"] = theta.float().numpy()
+        f["poses"] = r.poses.float().numpy()
+        f["betas"] = r.betas.expand(n, 10).float().numpy()
+        f["cameras"] = r.cameras.float().numpy()
+        f["joints"] = r.joints.float().numpy()
+        f["keypoints"] = r.keypoints.float().numpy()
+        f["keypoints_2d"] = r.keypoints_2d.float().numpy()
+        f["crop_to_image"] = r.crop_to_image.numpy()
+        f["frame_index"] = np.arange(n, dtype=np.int64)
+        f.attrs["fps"] = float(fps)
+        f.attrs["image_width"] = np.int64(r.image_width)
+        f.attrs["image_height"] = np.int64(r.image_height)
+        f.attrs["height"] = float(height)
+        f.attrs["tpose_frame"] = np.int64(-1)
+        f.attrs["projection"] = "eq3"
+        f.attrs["model"] = "<synthetic>"
+        f.attrs["smplcap_version"] = smplcap.version()
+
+
+def test_bvh_write_read_equals_smpl_joints(tmp_path, body):
+    g = torch.Generator().manual_seed(0)
+    T = 8
+    poses = (torch.rand(T, 72, generator=g, dtype=torch.float64) * 2 - 1) * 0.7
+    betas = torch.randn(1, 10, generator=g, dtype=torch.float64)
+    transl = torch.randn(T, 3, generator=g, dtype=torch.float64)
+    path = smplcap.bvh.write(tmp_path / "m.bvh", body=body, betas=betas, poses=poses, transl=transl, fps=25, unit="m")
+    m = smplcap.bvh.read(path)
+    assert m.names == smplcap.smpl_joint_names()  # SMPL's order is already depth-first
+    assert m.positions.shape == (T, 24, 3)
+    assert abs(m.frame_time - 1 / 25) < 1e-9
+    joints = body(betas=betas.expand(T, 10), pose=poses, transl=transl).joints.numpy()
+    size = np.ptp(joints[0], axis=0).max()
+    assert np.abs(m.positions - joints).max() < 1e-4 * size
+    assert list(m.parents) == list(smplcap.smpl_parents())
+    with pytest.raises(TypeError):
+        smplcap.bvh.write(tmp_path / "x.bvh", body=body, poses=poses)
+    with pytest.raises(ValueError, match="order"):
+        smplcap.bvh.write(tmp_path / "x.bvh", body=body, betas=betas, poses=poses, order="XXY")
+
+
+def test_capture_result_to_bvh_python_and_cli(tmp_path, body):
+    poses, transl = motion(30)
+    betas = torch.zeros(1, 10, dtype=torch.float64)
+    r = smplcap.mocap.synthetic_result(body, poses, betas, transl, focal=800)
+    write_result_h5(tmp_path / "result.h5", r, fps=24, height=1.7)
+    smplcap.bvh.write(tmp_path / "py.bvh", str(tmp_path / "result.h5"), focal=800)
+    run("export-bvh", tmp_path / "result.h5", tmp_path / "cli.bvh", "--focal", 800, "--unit", "cm")
+    a, b = smplcap.bvh.read(tmp_path / "py.bvh"), smplcap.bvh.read(tmp_path / "cli.bvh")
+    assert a.num_frames == 30 and abs(a.frame_time - 1 / 24) < 1e-9
+    assert np.abs(a.positions - b.positions).max() < 1e-3
+    # Metric root motion: the world joints move as the ground truth does (cm).
+    gt = body(betas=betas.expand(30, 10), pose=poses, transl=transl).joints.numpy() * 100
+    d = a.positions - gt
+    assert np.abs(d - d[0, 0]).max() < 0.05
+    # A result object works as well as a path.
+    smplcap.bvh.write(tmp_path / "obj.bvh", r, focal=800)
+    assert smplcap.bvh.read(tmp_path / "obj.bvh").num_frames == 30
+    with pytest.raises(OSError):
+        smplcap.bvh.write(tmp_path / "none.bvh", str(tmp_path / "missing.h5"))
+
+
+def three_dir():
+    """A folder with node_modules/three (env SMPLCAP_THREE_DIR or a user cache), installing it with npm
+    when possible; None when node, npm or the package are not available."""
+    if not shutil.which("node"):
+        return None
+    d = pathlib.Path(os.environ.get("SMPLCAP_THREE_DIR", pathlib.Path.home() / ".cache" / "smplcap-three"))
+    if not (d / "node_modules" / "three" / "examples" / "jsm" / "loaders" / "BVHLoader.js").exists():
+        if not shutil.which("npm"):
+            return None
+        d.mkdir(parents=True, exist_ok=True)
+        try:
+            subprocess.run(["npm", "install", "--no-audit", "--no-fund", "--prefix", str(d), "three"],
+                           capture_output=True, timeout=120)
+        except (subprocess.TimeoutExpired, OSError):
+            return None
+    return d if (d / "node_modules" / "three" / "examples" / "jsm" / "loaders" / "BVHLoader.js").exists() else None
+
+
+def test_bvh_parses_in_threejs_bvhloader(tmp_path, body):
+    d = three_dir()
+    if d is None:
+        pytest.skip("node / npm / three.js not available: independent BVH reader check skipped")
+    poses, transl = motion(20)
+    betas = torch.randn(1, 10, generator=torch.Generator().manual_seed(3), dtype=torch.float64) * 0.5
+    path = smplcap.bvh.write(tmp_path / "m.bvh", body=body, betas=betas, poses=poses, transl=transl, fps=30)
+    script = tmp_path / "positions.mjs"
+    script.write_text((HERE / "three_bvh_positions.mjs").read_text())
+    r = subprocess.run(["node", str(script), str(d), str(path)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    ours = smplcap.bvh.read(path)
+    assert out["names"] == ours.names
+    assert out["frames"] == 20
+    assert abs(out["frame_time"] - 1 / 30) < 1e-6
+    theirs = np.array(out["positions"])
+    assert theirs.shape == ours.positions.shape
+    assert np.abs(theirs - ours.positions).max() < 1e-3  # cm; float32 in three.js
+
+
+def test_fuse_lowers_the_error(tmp_path, body):
+    T = 40
+    poses, transl = motion(T)
+    betas = torch.zeros(1, 10, dtype=torch.float64)
+    results, gts = [], []
+    for k, yaw in enumerate([0.0, 40.0]):
+        gt = smplcap.mocap.synthetic_result(body, poses, betas, transl, yaw_deg=yaw)
+        g = torch.Generator().manual_seed(100 + k)
+        noisy = smplcap.mocap.synthetic_result(body, poses, betas, transl, yaw_deg=yaw)
+        noisy.poses = gt.poses + 0.08 * torch.randn(T, 72, generator=g, dtype=torch.float64)
+        out = body(betas=noisy.betas, pose=noisy.poses)
+        noisy.joints, noisy.keypoints = out.joints, out.keypoints
+        write_result_h5(tmp_path / f"cam{k}.h5", noisy)
+        results.append(noisy)
+        gts.append(gt)
+
+    def err(j, gt):
+        j = np.asarray(j)
+        return float(np.linalg.norm((j - j[:, :1]) - (gt - gt[:, :1]), axis=-1).mean() * 1000)
+
+    run("fuse", tmp_path / "cam0.h5", tmp_path / "cam1.h5", "--weights", "0.5,0.5", "--out", tmp_path / "f.h5")
+    with h5py.File(tmp_path / "f.h5", "r") as f:
+        fused_cli = f["joints"][()]
+        assert f["theta"].shape == (T, 85)
+    fused = smplcap.fuse([str(tmp_path / "cam0.h5"), str(tmp_path / "cam1.h5")], weights=[0.5, 0.5])
+    g0 = gts[0].joints.numpy()
+    ea, eb = err(results[0].joints, g0), err(results[1].joints, gts[1].joints.numpy())
+    ef, ec = err(fused.joints, g0), err(fused_cli, g0)
+    print(f"fusion MPJPE (mm): A {ea:.2f}, B {eb:.2f}, fused {ef:.2f} (CLI {ec:.2f})")
+    assert ef < 0.85 * min(ea, eb)
+    assert abs(ef - ec) < 0.1
+
+
+def test_compare_cli_recovers_the_shift(tmp_path, body):
+    T = 150
+    poses, transl = motion(T)
+    betas = torch.zeros(1, 10, dtype=torch.float64)
+    r = smplcap.mocap.synthetic_result(body, poses, betas, transl)
+    write_result_h5(tmp_path / "result.h5", r)
+    # Reference: the ground truth with its clock 0.5 s ahead, at 60 fps, in metres.
+    rp, rt = motion(330, fps=60.0, shift=0.5)
+    ref = smplcap.bvh.write(tmp_path / "ref.bvh", body=body, betas=betas, poses=rp, transl=rt, fps=60, unit="m")
+    out = tmp_path / "cmp"
+    res = run("compare", tmp_path / "result.h5", ref, "--out", out)
+    j = json.loads((out / "comparison.json").read_text())
+    assert abs(j["time_offset_s"] - 0.5) < 0.01, res.stdout
+    ms = {m["name"]: m for m in j["measures"]}
+    assert ms["height"]["max"] < 0.1 and ms["knee_angle"]["max"] < 0.1
+    assert j["has_lsp14"] and j["mpjpe_mm"] < 2
+    assert (out / "height.png").exists() and (out / "knee_angle.png").exists()
+    d = smplcap.compare(str(tmp_path / "result.h5"), ref, measures=["knee_angle"])
+    assert abs(d["time_offset_s"] - 0.5) < 0.01 and list(d["measures"]) == ["knee_angle"]
+
+
+def test_write_motion_outputs(tmp_path, body):
+    poses, transl = motion(6)
+    r = smplcap.mocap.synthetic_result(body, poses, torch.zeros(1, 10, dtype=torch.float64), transl, width=160,
+                                       height=120, focal=250)
+    write_result_h5(tmp_path / "result.h5", r)
+    w = smplcap.write_motion_outputs(tmp_path / "result.h5", "", tmp_path / "out", max_frames=3)
+    assert pathlib.Path(w["bvh"]).exists() and pathlib.Path(w["overlay"]).stat().st_size > 1000
+    assert sorted(pathlib.Path(p).name for p in w["plots"]) == ["knee_angle.png", "trajectories.png", "wrist_height.png"]
+    assert smplcap.bvh.read(w["bvh"]).num_frames == 6

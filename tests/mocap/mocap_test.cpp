@@ -1,0 +1,279 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Motion outputs: SMPL → BVH round trip, Euler unwrapping, root motion, fusion, the paper's comparison,
+// overlays. Expectations come from the SMPL forward (lbs) against the BVH reader's own forward kinematics,
+// closed forms, and independent error statistics computed here.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <filesystem>
+
+#include "body/body_fixture.h"
+#include "smplcap/body/joint_sets.h"
+#include "smplcap/body/smpl.h"
+#include "smplcap/core/error.h"
+#include "smplcap/eval/compare.h"
+#include "smplcap/io/bvh.h"
+#include "smplcap/mocap/fuse.h"
+#include "smplcap/mocap/motion.h"
+#include "smplcap/mocap/outputs.h"
+#include "smplcap/render/overlay.h"
+#include "smplcap/render/plot.h"
+#include "smplcap/render/rasterizer.h"
+#include "test_util.h"
+
+using namespace smplcap;
+namespace fs = std::filesystem;
+
+namespace {
+const auto f64 = torch::kDouble;
+
+const body::SMPL& model() {
+  static const body::SMPL m(smplcap::testing::synthetic_model(), 10, torch::kDouble);
+  return m;
+}
+
+// BVH joint j → SMPL joint index, by name.
+std::vector<int64_t> smpl_index(const io::Bvh& b) {
+  std::vector<int64_t> idx;
+  const auto& names = body::smpl_joint_names();
+  for (const auto& j : b.joints) idx.push_back(std::find(names.begin(), names.end(), j.name) - names.begin());
+  return idx;
+}
+
+at::Tensor reorder(const at::Tensor& smpl_joints, const std::vector<int64_t>& idx) {
+  return smpl_joints.index_select(1, torch::tensor(idx, torch::kLong));
+}
+
+// A smooth analytic motion at times `t` [T] (s): right arm raising, right knee bending, a slow
+// walk forward and a turn; left leg straight. Poses [T, 72], transl [T, 3] (world, y up).
+std::pair<at::Tensor, at::Tensor> motion_at(const at::Tensor& t, double turn = 0.4) {
+  const int64_t T = t.size(0);
+  at::Tensor pose = torch::zeros({T, 24, 3}, f64), transl = torch::zeros({T, 3}, f64);
+  pose.select(1, 0).select(1, 1).copy_(turn * torch::sin(0.7 * t));                 // yaw
+  pose.select(1, 17).select(1, 2).copy_(0.3 + 0.9 * torch::sin(2.1 * t));           // right shoulder
+  pose.select(1, 19).select(1, 1).copy_(-0.4 * (1 + torch::sin(1.3 * t)));          // right elbow
+  pose.select(1, 5).select(1, 0).copy_(0.35 * (1 + torch::sin(1.7 * t + 0.5)));     // right knee
+  pose.select(1, 2).select(1, 0).copy_(-0.2 * (1 + torch::sin(1.7 * t + 0.5)));     // right hip
+  transl.select(1, 0).copy_(0.2 * torch::sin(0.5 * t));
+  transl.select(1, 1).fill_(0.9);
+  transl.select(1, 2).copy_(0.3 * t);
+  return {pose.view({T, 72}), transl};
+}
+}  // namespace
+
+TEST(BvhExport, JointPositionsEqualSmplJoints) {
+  const int64_t T = 12;
+  at::Tensor poses = smplcap::testing::random_pose(T, 0.8, 3).view({T, 72});
+  at::Tensor betas = smplcap::testing::random_betas(1, 10, 4);
+  at::Tensor transl = torch::randn({T, 3}, at::detail::createCPUGenerator(5), torch::TensorOptions().dtype(f64));
+  body::SMPLInput in;
+  in.pose = poses;
+  in.betas = betas.expand({T, 10});
+  in.transl = transl;
+  at::Tensor joints = model().forward_joints(in).joints;
+  const double size = (joints[0].amax(0) - joints[0].amin(0)).max().item<double>();
+  const std::string dir = smplcap::testing::temp_dir("bvh_export");
+  for (const auto& [order, unit] : std::vector<std::pair<std::string, std::string>>{{"ZXY", "cm"}, {"XYZ", "m"}, {"YXZ", "cm"}}) {
+    io::Bvh b = mocap::smpl_motion_to_bvh(model(), betas, poses, transl, mocap::BvhExportOptions().order(order).unit(unit));
+    const std::string path = dir + "/m_" + order + ".bvh";
+    io::write_bvh(b, path, io::BvhWriteOptions{6});
+    io::Bvh r = io::read_bvh(path);
+    ASSERT_EQ(r.joints.size(), 24u);
+    EXPECT_EQ(r.num_frames, T);
+    EXPECT_NEAR(r.frame_time, 1.0 / 30.0, 1e-9);
+    EXPECT_EQ(r.joints[1].channels[0], std::string(1, order[0]) + "rotation");
+    const double scale = unit == "cm" ? 100.0 : 1.0;
+    at::Tensor pos = io::bvh_global_positions(r) / scale;
+    const double err = (pos - reorder(joints, smpl_index(r))).abs().max().item<double>();
+    EXPECT_LT(err, 1e-4 * size) << order << " " << unit;
+  }
+  EXPECT_THROW(mocap::smpl_motion_to_bvh(model(), betas, poses, transl, mocap::BvhExportOptions().order("ZZY")), ConfigError);
+  EXPECT_THROW(mocap::smpl_motion_to_bvh(model(), betas, poses.narrow(1, 0, 70), transl), ConfigError);
+  EXPECT_THROW(mocap::smpl_motion_to_bvh(model(), betas, poses, transl, mocap::BvhExportOptions().unit("inch")), ConfigError);
+}
+
+TEST(BvhExport, EulerUnwrapKeepsRotationsAndRemovesJumps) {
+  // The root turns twice around the vertical and tumbles: principal angles jump, unwrapped must not.
+  const int64_t T = 200;
+  at::Tensor t = torch::linspace(0, 1, T, f64);
+  at::Tensor angles = torch::stack({720 * t, 60 * torch::sin(6 * t), 170 * torch::sin(3 * t)}, 1);
+  at::Tensor R = io::bvh_euler_to_matrix(angles, "ZXY");
+  at::Tensor raw = io::bvh_matrix_to_euler(R, "ZXY");
+  at::Tensor un = mocap::unwrap_euler(raw);
+  EXPECT_GT((raw.diff(1, 0)).abs().max().item<double>(), 180.0);  // the principal angles do jump
+  EXPECT_LT((un.diff(1, 0)).abs().max().item<double>(), 30.0);
+  EXPECT_LT((io::bvh_euler_to_matrix(un, "ZXY") - R).abs().max().item<double>(), 1e-9);
+}
+
+TEST(BvhExport, CaptureResultRootMotionIsMetric) {
+  const int64_t T = 40;
+  at::Tensor t = torch::arange(T, f64) / 30.0;
+  auto [poses, transl] = motion_at(t);
+  at::Tensor betas = smplcap::testing::random_betas(1, 10, 7) * 0.5;
+  mocap::MotionResult r = mocap::synthetic_capture_result(model(), poses, betas, transl,
+                                                          mocap::SyntheticCameraOptions().focal(900));
+  r.height = 1.7;
+  const std::string path = smplcap::testing::temp_dir("capture_bvh") + "/result.h5";
+  mocap::write_motion_result(path, r);
+  mocap::MotionResult back = mocap::read_motion_result(path);
+  EXPECT_TRUE(torch::allclose(back.poses, r.poses, 1e-5, 1e-5));
+  io::Bvh b = mocap::capture_result_to_bvh(model(), back, {}, mocap::RootMotionOptions().focal(900));
+  at::Tensor pos = io::bvh_global_positions(b) / 100.0;
+  body::SMPLInput in;
+  in.pose = poses;
+  in.betas = betas.expand({T, 10});
+  in.transl = transl;
+  at::Tensor gt = reorder(model().forward_joints(in).joints, smpl_index(b));
+  // Same motion up to the grounding/centring shift (float32 file: 1e-4 m).
+  at::Tensor d = pos - gt;
+  EXPECT_LT((d - d[0][0]).abs().max().item<double>(), 2e-4);
+  // Grounded: the lowest sole touches y = 0, so the lowest joint is a few cm above it.
+  const double low = pos.select(2, 1).min().item<double>();
+  EXPECT_GT(low, 0.0);
+  EXPECT_LT(low, 0.2);
+  EXPECT_THROW(mocap::read_motion_result(smplcap::testing::temp_dir("capture_bvh_missing") + "/none.h5"), IoError);
+}
+
+TEST(Fuse, RotationAverageClosedForms) {
+  // Two rotations about one axis: the chordal mean with equal weights is the half-angle rotation.
+  at::Tensor a = io::bvh_euler_to_matrix(torch::tensor({{10.0, 0.0, 0.0}}, f64), "ZXY");
+  at::Tensor b = io::bvh_euler_to_matrix(torch::tensor({{70.0, 0.0, 0.0}}, f64), "ZXY");
+  at::Tensor m = mocap::rotation_average(torch::stack({a, b}), torch::tensor({0.5, 0.5}, f64));
+  EXPECT_LT((m - io::bvh_euler_to_matrix(torch::tensor({{40.0, 0.0, 0.0}}, f64), "ZXY")).abs().max().item<double>(), 1e-12);
+  // Axis-angle averaging of ±179° rotations about z would give identity; rotation averaging gives 180°.
+  at::Tensor c = io::bvh_euler_to_matrix(torch::tensor({{179.0, 0.0, 0.0}}, f64), "ZXY");
+  at::Tensor e = io::bvh_euler_to_matrix(torch::tensor({{-179.0, 0.0, 0.0}}, f64), "ZXY");
+  at::Tensor m2 = mocap::rotation_average(torch::stack({c, e}), torch::tensor({1.0, 1.0}, f64));
+  EXPECT_LT((m2 - io::bvh_euler_to_matrix(torch::tensor({{180.0, 0.0, 0.0}}, f64), "ZXY")).abs().max().item<double>(), 1e-9);
+  EXPECT_THROW(mocap::rotation_average(torch::stack({a, b}), torch::tensor({0.5}, f64)), ConfigError);
+}
+
+TEST(Fuse, TwoNoisyCamerasBeatEachAlone) {
+  const int64_t T = 60;
+  at::Tensor t = torch::arange(T, f64) / 30.0;
+  auto [poses, transl] = motion_at(t);
+  at::Tensor betas = smplcap::testing::random_betas(1, 10, 9) * 0.5;
+  auto camA = mocap::SyntheticCameraOptions(), camB = mocap::SyntheticCameraOptions().yaw_deg(40);
+  mocap::MotionResult gtA = mocap::synthetic_capture_result(model(), poses, betas, transl, camA);
+  mocap::MotionResult gtB = mocap::synthetic_capture_result(model(), poses, betas, transl, camB);
+  auto noisy = [&](mocap::MotionResult r, uint64_t seed) {
+    auto g = at::detail::createCPUGenerator(seed);
+    r.poses = r.poses + 0.08 * torch::randn({T, 72}, g, torch::TensorOptions().dtype(f64));
+    r.betas = r.betas + 0.2 * torch::randn({T, 10}, g, torch::TensorOptions().dtype(f64));
+    body::SMPLInput in;
+    in.pose = r.poses;
+    in.betas = r.betas;
+    auto out = model().forward_joints(in);
+    r.joints = out.joints;
+    r.keypoints = out.keypoints;
+    return r;
+  };
+  mocap::MotionResult a = noisy(gtA, 11), b = noisy(gtB, 12);
+  auto err = [&](const mocap::MotionResult& r, const mocap::MotionResult& gt) {  // root-relative MPJPE, mm
+    at::Tensor p = r.joints - r.joints.narrow(1, 0, 1), g = gt.joints - gt.joints.narrow(1, 0, 1);
+    return (p - g).norm(2, -1).mean().item<double>() * 1000.0;
+  };
+  mocap::FuseReport rep;
+  mocap::MotionResult f = mocap::fuse_results(model(), {a, b}, mocap::FuseOptions().weights({0.5, 0.5}), &rep);
+  const double ea = err(a, gtA), eb = err(b, gtB), ef = err(f, gtA);
+  std::printf("fusion MPJPE (root-relative, mm): camera A %.2f, camera B %.2f, fused %.2f\n", ea, eb, ef);
+  EXPECT_LT(ef, 0.85 * std::min(ea, eb));
+  // The estimated relative rotation is the cameras' (R_A R_Bᵀ) up to the noise.
+  at::Tensor RA = mocap::synthetic_camera_rotation(camA), RB = mocap::synthetic_camera_rotation(camB);
+  EXPECT_LT((rep.relative_rotations[1] - torch::matmul(RA, RB.t())).abs().max().item<double>(), 0.05);
+  // Noise-free inputs fuse to the ground truth; given extrinsics give the same.
+  mocap::MotionResult exact = mocap::fuse_results(model(), {gtA, gtB}, mocap::FuseOptions().extrinsics(torch::stack({RA, RB})));
+  EXPECT_LT((exact.joints - gtA.joints).abs().max().item<double>(), 1e-9);
+  // Frame offsets: B starting 5 frames later fuses on the overlap.
+  mocap::MotionResult late = gtB;
+  late.poses = gtB.poses.narrow(0, 5, T - 5);
+  late.betas = gtB.betas.narrow(0, 5, T - 5);
+  late.cameras = gtB.cameras.narrow(0, 5, T - 5);
+  late.joints = late.keypoints = late.keypoints_2d = late.crop_to_image = at::Tensor();
+  late.frame_index = torch::arange(T - 5, torch::kLong);
+  mocap::FuseReport rep2;
+  mocap::MotionResult f2 = mocap::fuse_results(model(), {gtA, late}, mocap::FuseOptions().frame_offsets({0, -5}), &rep2);
+  EXPECT_EQ(rep2.first_frame, 5);
+  EXPECT_EQ(f2.num_frames(), T - 5);
+  EXPECT_LT((f2.joints - gtA.joints.narrow(0, 5, T - 5)).abs().max().item<double>(), 1e-6);
+  EXPECT_THROW(mocap::fuse_results(model(), {a}), ConfigError);
+  EXPECT_THROW(mocap::fuse_results(model(), {a, b}, mocap::FuseOptions().weights({1, -1})), ConfigError);
+}
+
+TEST(Compare, RecoversTimeShiftAndKnownError) {
+  // Ours: 30 fps, 6 s. Reference: 60 fps, its clock 0.4 s ahead, root raised by e(t) = 3 + 2 sin cm.
+  const double tau = 0.4;
+  at::Tensor t = torch::arange(180, f64) / 30.0;
+  auto [poses, transl] = motion_at(t, 0.0);
+  at::Tensor betas = smplcap::testing::random_betas(1, 10, 21) * 0.5;
+  mocap::MotionResult ours = mocap::synthetic_capture_result(model(), poses, betas, transl);
+  ours.source = "synthetic";
+  at::Tensor tr = torch::arange(400, f64) / 60.0;
+  auto [rp, rt] = motion_at(tr - tau, 0.0);
+  at::Tensor e = 0.03 + 0.02 * torch::sin(2 * M_PI * tr / 1.3);
+  rt.select(1, 1).add_(e);
+  io::Bvh ref = mocap::smpl_motion_to_bvh(model(), betas, rp, rt, mocap::BvhExportOptions().fps(60));
+  ref.source = "reference";
+  eval::Comparison c = eval::compare_to_reference(model(), ours, ref);
+  EXPECT_NEAR(c.time_offset_s, tau, 0.005);
+  EXPECT_GT(c.correlation, 0.99);
+  // Expected wrist-height deviation: e at the reference time minus the floor shift min e (the left
+  // ankle, straight leg, is always the lowest), on the frames the two share.
+  at::Tensor tq = t + tau;
+  at::Tensor keep = tq <= tr[-1];
+  at::Tensor dev = ((0.03 + 0.02 * torch::sin(2 * M_PI * tq / 1.3)) - e.min()).masked_select(keep) * 100.0;
+  ASSERT_EQ(c.frames, dev.size(0));
+  ASSERT_EQ(c.measures.size(), 2u);
+  const auto& h = c.measures[0];
+  EXPECT_EQ(h.name, "height");
+  EXPECT_NEAR(h.max, dev.max().item<double>(), 0.02);
+  EXPECT_NEAR(h.mean, dev.mean().item<double>(), 0.02);
+  EXPECT_NEAR(h.variance, dev.var(false).item<double>(), 0.02);
+  const auto& k = c.measures[1];
+  EXPECT_EQ(k.name, "knee_angle");
+  EXPECT_LT(k.max, 0.1);
+  EXPECT_TRUE(c.has_lsp14);
+  EXPECT_LT(c.mpjpe_mm, 5.0);
+  EXPECT_LT(c.pa_mpjpe_mm, 5.0);
+  EXPECT_NE(c.to_json().find("time_offset_s"), std::string::npos);
+  std::printf("%s", c.to_text().c_str());
+  const std::string dir = smplcap::testing::temp_dir("compare");
+  render::write_image(dir + "/wrist.png", render::plot_comparison(h.time, h.ours, h.reference,
+                                                                  render::PlotOptions().title("right wrist height").ylabel("cm")));
+  EXPECT_THROW(eval::compare_to_reference(model(), ours, ref, eval::CompareOptions().joint("tail")), ConfigError);
+}
+
+TEST(Overlay, SilhouetteCoversThePerspectiveRendering) {
+  // Ground truth rendered with the pinhole camera vs our overlay placed by the weak-perspective fit.
+  const int64_t T = 3;
+  at::Tensor t = torch::arange(T, f64) / 3.0;
+  auto [poses, transl] = motion_at(t);
+  at::Tensor betas = smplcap::testing::random_betas(1, 10, 31) * 0.5;
+  auto cam = mocap::SyntheticCameraOptions().width(320).height(240).focal(500);
+  mocap::MotionResult r = mocap::synthetic_capture_result(model(), poses, betas, transl, cam);
+  at::Tensor R = mocap::synthetic_camera_rotation(cam);
+  at::Tensor C = torch::tensor({0.0, cam.camera_height(), cam.distance()}, f64);
+  body::SMPLInput in;
+  in.pose = poses;
+  in.betas = betas.expand({T, 10});
+  in.transl = transl;
+  at::Tensor verts = model().forward(in).vertices;
+  at::Tensor faces = model().faces();
+  at::Tensor colors = torch::full({faces.size(0), 3}, 0.5, torch::kFloat);
+  const std::string dir = smplcap::testing::temp_dir("overlay");
+  for (int64_t k = 0; k < T; ++k) {
+    at::Tensor vc = torch::matmul(verts[k] - C, R.t());
+    render::PinholeCamera pc{500, 500, 160, 120};
+    at::Tensor gt_mask = render::render_mesh(torch::zeros({240, 320, 3}, torch::kUInt8), vc, faces, colors, pc).face_index >= 0;
+    mocap::OverlayFrame of = mocap::render_overlay_frame(model(), r, k, {});
+    const double inter = (of.mask & gt_mask).sum().item<double>(), uni = (of.mask | gt_mask).sum().item<double>();
+    std::printf("overlay frame %lld: silhouette IoU %.3f (%g px)\n", static_cast<long long>(k), inter / uni, uni);
+    EXPECT_GT(inter / uni, 0.85);
+  }
+  // The video writer: MP4 (or the MJPG fallback) with PNG frames on request.
+  const std::string out = mocap::write_overlay_video(model(), r, "", dir + "/overlay.mp4",
+                                                     mocap::OverlayOptions().png_dir(dir + "/frames"));
+  EXPECT_TRUE(fs::exists(out));
+  EXPECT_GT(fs::file_size(out), 1000u);
+  EXPECT_TRUE(fs::exists(dir + "/frames/frame_000000.png"));
+}
