@@ -66,4 +66,7 @@ PYBIND11_MODULE(_smplcap, m) {
 #ifdef SMPLCAP_HAS_EVAL
   smplcap::python::bind_eval(m);
 #endif
+#ifdef SMPLCAP_HAS_MOCAP
+  smplcap::python::bind_mocap(m);
+#endif
 }
