@@ -84,13 +84,16 @@ def test_bvh_write_read_equals_smpl_joints(tmp_path, body):
     transl = torch.randn(T, 3, generator=g, dtype=torch.float64)
     path = smplcap.bvh.write(tmp_path / "m.bvh", body=body, betas=betas, poses=poses, transl=transl, fps=25, unit="m")
     m = smplcap.bvh.read(path)
-    assert m.names == smplcap.smpl_joint_names()  # SMPL's order is already depth-first
+    names = smplcap.smpl_joint_names()
+    assert sorted(m.names) == sorted(names) and m.names[0] == "pelvis"  # depth-first order
+    idx = [names.index(n) for n in m.names]
     assert m.positions.shape == (T, 24, 3)
     assert abs(m.frame_time - 1 / 25) < 1e-9
-    joints = body(betas=betas.expand(T, 10), pose=poses, transl=transl).joints.numpy()
+    joints = body(betas=betas.expand(T, 10), pose=poses, transl=transl).joints.numpy()[:, idx]
     size = np.ptp(joints[0], axis=0).max()
     assert np.abs(m.positions - joints).max() < 1e-4 * size
-    assert list(m.parents) == list(smplcap.smpl_parents())
+    assert [m.names[p] if p >= 0 else None for p in m.parents] == \
+        [names[smplcap.smpl_parents()[i]] if i else None for i in idx]
     with pytest.raises(TypeError):
         smplcap.bvh.write(tmp_path / "x.bvh", body=body, poses=poses)
     with pytest.raises(ValueError, match="order"):
@@ -108,7 +111,9 @@ def test_capture_result_to_bvh_python_and_cli(tmp_path, body):
     assert a.num_frames == 30 and abs(a.frame_time - 1 / 24) < 1e-9
     assert np.abs(a.positions - b.positions).max() < 1e-3
     # Metric root motion: the world joints move as the ground truth does (cm).
-    gt = body(betas=betas.expand(30, 10), pose=poses, transl=transl).joints.numpy() * 100
+    names = smplcap.smpl_joint_names()
+    idx = [names.index(n) for n in a.names]
+    gt = body(betas=betas.expand(30, 10), pose=poses, transl=transl).joints.numpy()[:, idx] * 100
     d = a.positions - gt
     assert np.abs(d - d[0, 0]).max() < 0.05
     # A result object works as well as a path.
