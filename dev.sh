@@ -12,7 +12,7 @@ JOBS=${JOBS:-$(nproc)}
 PACKAGES=(
   build-essential cmake pkg-config ccache
   libtorch-dev pybind11-dev libopencv-dev libeigen3-dev libhdf5-dev libgtest-dev libbenchmark-dev
-  libmatio-dev libzip-dev zipcmp zipmerge ziptool nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libopenblas0-pthread
+  libmatio-dev libzip-dev zipcmp zipmerge ziptool nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libgloo-dev libopenblas0-pthread
   python3-dev python3-torch python3-torchvision python3-numpy python3-h5py python3-scipy python3-pytest
 )
 

@@ -12,6 +12,13 @@
 #include "smplcap/core/log.h"
 #include "smplcap/core/version.h"
 
+#ifdef SMPLCAP_HAS_TRAIN
+namespace smplcap::cli {
+/// cmd_train.cpp; `argc`/`argv` let `train --nproc N` start N copies of the same command line.
+void register_train_commands(CLI::App& app, GlobalOptions& global, int argc, char** argv);
+}  // namespace smplcap::cli
+#endif
+
 int main(int argc, char** argv) {
   CLI::App app{"smplcap: markerless motion capture from RGB video (SMPL pose and shape)"};
   app.set_version_flag("--version", smplcap::version());
@@ -36,6 +43,9 @@ int main(int argc, char** argv) {
 #endif
 #ifdef SMPLCAP_HAS_DATA
   smplcap::cli::register_data_commands(app, global);
+#endif
+#ifdef SMPLCAP_HAS_TRAIN
+  smplcap::cli::register_train_commands(app, global, argc, argv);
 #endif
   try {
     app.parse(argc, argv);

@@ -2,7 +2,7 @@
 # One library, one folder per module (see docs/architecture.md). Sources are globbed per module so a
 # new file in src/<module>/ joins the build without editing this list.
 # SMPLCAP_MODULES lets a developer build a subset while other modules are being written.
-set(SMPLCAP_MODULES core geometry body camera io nets losses data render CACHE STRING "Modules to build")
+set(SMPLCAP_MODULES core geometry body camera io nets losses data render train CACHE STRING "Modules to build")
 set(SMPLCAP_SOURCES)
 foreach(mod IN LISTS SMPLCAP_MODULES)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${mod}/*.cpp)
@@ -35,6 +35,17 @@ target_link_libraries(smplcap
 target_compile_options(smplcap PRIVATE -Wall -Wextra -Wno-unused-parameter)
 set_target_properties(smplcap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                                          EXPORT_NAME smplcap)
+# Distributed training (train/distributed.cpp): libtorch's c10d ProcessGroupGloo is exported by
+# Debian's libtorch, its header needs gloo's headers (libgloo-dev).
+if("train" IN_LIST SMPLCAP_MODULES)
+  find_path(SMPLCAP_GLOO_INCLUDE gloo/algorithm.h)
+  if(SMPLCAP_GLOO_INCLUDE)
+    set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/train/distributed.cpp PROPERTIES
+      COMPILE_DEFINITIONS "USE_C10D_GLOO;SMPLCAP_HAS_GLOO" SKIP_PRECOMPILE_HEADERS ON)
+  else()
+    message(STATUS "smplcap: gloo headers not found (libgloo-dev): training on one process only")
+  endif()
+endif()
 if(SMPLCAP_USE_PCH)
   target_precompile_headers(smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/pch.h)
 endif()

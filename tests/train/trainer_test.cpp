@@ -1,0 +1,274 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The trainer: config errors, one tiny training run (both updates, Adam → SGD, run folder), and
+// interrupted-and-resumed == uninterrupted to the bit with a fixed seed and one thread.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "smplcap/body/smpl.h"
+#include "smplcap/body/synthetic.h"
+#include "smplcap/core/error.h"
+#include "smplcap/core/log.h"
+#include "smplcap/data/readers.h"
+#include "smplcap/data/synthetic.h"
+#include "smplcap/nets/checkpoint.h"
+#include "smplcap/nets/discriminator.h"
+#include "smplcap/nets/hmr.h"
+#include "smplcap/nets/weights.h"
+#include "smplcap/train/config.h"
+#include "smplcap/train/trainer.h"
+#include "test_util.h"
+#include "train/train_fixture.h"
+
+namespace fs = std::filesystem;
+using namespace smplcap;
+using namespace smplcap::train;
+
+using smplcap::testing::sets;
+
+namespace {
+
+TrainConfig tiny_config(const std::string& run_dir) {
+  TrainConfig c;
+  c.run_dir = run_dir;
+  c.threads = 1;
+  c.seed = 7;
+  c.log_every = 1;
+  c.checkpoint_every = 2;
+  c.depth = 18;
+  c.input_size = 32;
+  c.train_sets = {{sets().h36m, "h36m", 2, ""}, {sets().lsp, "lsp", 1, ""}};
+  c.mocap_sets = {{sets().mocap, "auto", 0, ""}};
+  c.val_sets = {{sets().val, "h36m", 0, ""}};
+  c.batch_size = 4;
+  c.mocap_factor = 2;
+  c.num_workers = 0;
+  c.epochs_adam = 1;
+  c.epochs_sgd = 1;
+  c.steps_per_epoch = 2;
+  c.clip_grad_norm = 100;  // SGD at the Adam learning rates diverges on these tiny sets without it
+  return c;
+}
+
+std::vector<nlohmann::json> read_log(const std::string& run_dir) {
+  std::vector<nlohmann::json> out;
+  std::ifstream in(fs::path(run_dir) / "log.jsonl");
+  std::string line;
+  while (std::getline(in, line)) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+void expect_same_weights(torch::nn::Module& a, torch::nn::Module& b) {
+  const auto da = nets::module_state_dict(a), db = nets::module_state_dict(b);
+  ASSERT_EQ(da.size(), db.size());
+  for (const auto& [k, v] : da) {
+    ASSERT_TRUE(db.count(k)) << k;
+    EXPECT_TRUE(torch::equal(v, db.at(k))) << k << " max diff " << (v - db.at(k)).abs().max().item<double>();
+  }
+}
+
+template <typename F>
+std::string config_error(F&& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no ConfigError)";
+}
+
+}  // namespace
+
+TEST(TrainConfig, DefaultsArePapersAndYamlRoundTrips) {
+  const TrainConfig d;
+  EXPECT_EQ(d.batch_size, 64);
+  EXPECT_EQ(d.mocap_factor, 3);
+  EXPECT_EQ(d.epochs_adam, 50);
+  EXPECT_EQ(d.epochs_sgd, 10);
+  EXPECT_DOUBLE_EQ(d.lr_generator, 1e-4);
+  EXPECT_DOUBLE_EQ(d.lr_discriminator, 1e-5);
+  EXPECT_DOUBLE_EQ(d.weight_decay, 1e-4);
+  EXPECT_DOUBLE_EQ(d.weights.reproject, 60);
+  EXPECT_DOUBLE_EQ(d.weights.three_d, 60);
+  EXPECT_DOUBLE_EQ(d.weights.height, 100);
+  EXPECT_DOUBLE_EQ(d.weights.adversarial, 1);
+  const TrainConfig c = parse_config("model: {depth: 18}\ndata:\n  train: [{path: a.h5, weight: 2.5}]\n",
+                                     {"optim.lr_generator=3e-4", "data.train.0.format=h36m", "run.seed=12"});
+  EXPECT_EQ(c.depth, 18);
+  EXPECT_DOUBLE_EQ(c.lr_generator, 3e-4);
+  EXPECT_EQ(c.seed, 12u);
+  ASSERT_EQ(c.train_sets.size(), 1u);
+  EXPECT_EQ(c.train_sets[0].format, "h36m");
+  EXPECT_DOUBLE_EQ(c.train_sets[0].weight, 2.5);
+  const TrainConfig r = parse_config(config_to_yaml(c));
+  EXPECT_EQ(config_to_yaml(r), config_to_yaml(c));
+  EXPECT_DOUBLE_EQ(r.lr_generator, 3e-4);
+  EXPECT_EQ(r.train_sets[0].path, "a.h5");
+}
+
+TEST(TrainConfig, ErrorsNameTheKey) {
+  auto msg = config_error([] { parse_config("optim:\n  lr_generater: 1e-3\n"); });
+  EXPECT_NE(msg.find("optim.lr_generater"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("did you mean 'optim.lr_generator'"), std::string::npos) << msg;
+  msg = config_error([] { parse_config("", {"model.dpeth=18"}); });
+  EXPECT_NE(msg.find("did you mean 'model.depth'"), std::string::npos) << msg;
+  msg = config_error([] { parse_config("model: {depth: fifty}\n"); });
+  EXPECT_NE(msg.find("model.depth"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("integer"), std::string::npos) << msg;
+  msg = config_error([] { parse_config("model: {depth: 20}\n"); });
+  EXPECT_NE(msg.find("18, 34 or 50"), std::string::npos) << msg;
+  msg = config_error([] { parse_config("data: {train: [{path: a, wieght: 1}]}\n"); });
+  EXPECT_NE(msg.find("data.train[0].wieght"), std::string::npos) << msg;
+  msg = config_error([] { parse_config("", {"run.seed"}); });
+  EXPECT_NE(msg.find("key=value"), std::string::npos) << msg;
+  TrainConfig c;
+  c.train_sets = {{"/no/such/dataset.h5", "h36m", 0, ""}};
+  msg = config_error([&] { check_config(c); });
+  EXPECT_NE(msg.find("data.train[0].path"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("/no/such/dataset.h5"), std::string::npos) << msg;
+}
+
+TEST(Trainer, BadInputFailsBeforeWritingAnything) {
+  const std::string base = smplcap::testing::temp_dir("train_bad");
+  // An initial checkpoint of another architecture.
+  const std::string ckpt = base + "/r50.pt";
+  nets::Hmr r34(nets::HmrOptions().depth(34).input_size(32));
+  nets::save_checkpoint(ckpt, *r34);
+  TrainConfig c = tiny_config(base + "/run1");
+  c.init_checkpoint = ckpt;
+  auto msg = config_error([&] { Trainer(c).fit(); });
+  EXPECT_NE(msg.find("model.init_checkpoint"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("ResNet-34"), std::string::npos) << msg;
+  EXPECT_FALSE(fs::exists(base + "/run1"));
+  // An empty dataset (a file that reads to zero samples).
+  const std::string empty = base + "/empty_mocap.npz";
+  data::MocapSet none;
+  none.pose = torch::zeros({0, 72});
+  none.betas = torch::zeros({0, 10});
+  bool wrote = true;
+  try {
+    data::write_mocap(none, empty);
+  } catch (const Error&) {
+    wrote = false;
+  }
+  if (wrote) {
+    c = tiny_config(base + "/run2");
+    c.mocap_sets = {{empty, "auto", 0, ""}};
+    msg = config_error([&] { Trainer(c).fit(); });
+    EXPECT_NE(msg.find("data.mocap[0]"), std::string::npos) << msg;
+    EXPECT_FALSE(fs::exists(base + "/run2"));
+  }
+  // A run folder that is not empty.
+  fs::create_directories(base + "/run3");
+  std::ofstream(base + "/run3/something") << "x";
+  msg = config_error([&] { Trainer(tiny_config(base + "/run3")).fit(); });
+  EXPECT_NE(msg.find("run.dir"), std::string::npos) << msg;
+  EXPECT_FALSE(fs::exists(base + "/run3/config.yaml"));
+}
+
+TEST(Trainer, TinyRunWritesRunFolderAndSwitchesToSgd) {
+  const std::string run = smplcap::testing::temp_dir("train_tiny") + "/run";
+  Trainer trainer(tiny_config(run));
+  const TrainSummary s = trainer.fit();
+  EXPECT_EQ(s.steps, 4);
+  EXPECT_TRUE(s.finished);
+  EXPECT_EQ(trainer.phase(), "sgd");
+  for (const char* f : {"config.yaml", "log.jsonl", "curves_loss.png", "curves_val.png", "checkpoints/latest.pt",
+                        "checkpoints/best.pt", "checkpoints/step_2.pt", "checkpoints/step_4.pt"})
+    EXPECT_TRUE(fs::is_regular_file(fs::path(run) / f)) << f;
+  // The resolved config reads back to the same config.
+  const TrainConfig back = load_config(run + "/config.yaml");
+  EXPECT_EQ(config_to_yaml(back), config_to_yaml(trainer.config()));
+  const auto log = read_log(run);
+  int steps = 0, vals = 0;
+  for (const auto& j : log) {
+    if (j.contains("loss/total")) {
+      ++steps;
+      for (const char* k : {"loss/total", "loss/reproject", "loss/joints3d", "loss/smpl", "loss/adversarial",
+                            "loss/discriminator", "lr/generator", "images_per_s"}) {
+        ASSERT_TRUE(j.contains(k)) << k << " at step " << j["step"];
+        EXPECT_TRUE(std::isfinite(j[k].get<double>())) << k;
+      }
+      EXPECT_GT(j["loss/total"].get<double>(), 0);
+      EXPECT_GT(j["loss/discriminator"].get<double>(), 0);
+      EXPECT_DOUBLE_EQ(j["lr/generator"].get<double>(), 1e-4);
+      EXPECT_DOUBLE_EQ(j["lr/discriminator"].get<double>(), 1e-5);
+      EXPECT_EQ(j["phase"].get<std::string>(), j["step"].get<int64_t>() <= 2 ? "adam" : "sgd");
+    }
+    if (j.contains("val/mpjpe")) {
+      ++vals;
+      EXPECT_GT(j["val/mpjpe"].get<double>(), 0);
+      EXPECT_GT(j["val/pa_mpjpe"].get<double>(), 0);
+    }
+  }
+  EXPECT_EQ(steps, 4);
+  EXPECT_EQ(vals, 2);  // at each epoch end
+  EXPECT_TRUE(s.baseline_val.count("val/mpjpe"));
+  // The checkpoint holds both optimisers, of the final phase (SGD has momentum buffers).
+  const auto info = nets::read_checkpoint_info(run + "/checkpoints/latest.pt");
+  EXPECT_TRUE(info.has_discriminator && info.has_optimizer_g && info.has_optimizer_d);
+  EXPECT_EQ(info.meta.step, 4);
+  // evaluate() on the written checkpoint agrees with the trainer's own last validation.
+  const Metrics m = evaluate(run + "/checkpoints/latest.pt", trainer.config());
+  ASSERT_TRUE(m.count("val/mpjpe"));
+  EXPECT_NEAR(m.at("val/mpjpe"), s.last_val.at("val/mpjpe"), 1e-3);
+}
+
+TEST(Trainer, WithoutMocapSkipsTheDiscriminatorWithOneWarning) {
+  const std::string run = smplcap::testing::temp_dir("train_nomocap") + "/run";
+  TrainConfig c = tiny_config(run);
+  c.mocap_sets.clear();
+  c.val_sets.clear();
+  c.epochs_sgd = 0;
+  int warnings = 0;
+  set_log_sink([&](LogLevel l, const std::string& m) {
+    if (l == LogLevel::Warning && m.find("mocap") != std::string::npos) ++warnings;
+  });
+  Trainer t(c);
+  t.setup();
+  const auto before = nets::module_state_dict(t.discriminator());
+  std::map<std::string, at::Tensor> copy;
+  for (const auto& [k, v] : before) copy[k] = v.clone();
+  t.fit();
+  set_log_sink(nullptr);
+  EXPECT_EQ(warnings, 1);
+  for (const auto& [k, v] : nets::module_state_dict(t.discriminator())) EXPECT_TRUE(torch::equal(v, copy.at(k))) << k;
+  for (const auto& j : read_log(run))
+    if (j.contains("loss/total")) {
+      EXPECT_FALSE(j.contains("loss/discriminator"));
+      EXPECT_EQ(j["loss/adversarial"].get<double>(), 0.0);
+    }
+}
+
+TEST(Trainer, InterruptedAndResumedEqualsUninterrupted) {
+  const std::string base = smplcap::testing::temp_dir("train_resume");
+  TrainConfig c = tiny_config(base + "/full");
+  c.val_sets.clear();
+  c.epochs_adam = 2;   // 4 Adam steps, then 2 SGD steps
+  Trainer full(c);
+  full.fit();
+  // Stopped after step 5: the checkpoint at step 4 survives, step 5 is lost (as after a kill).
+  c.run_dir = base + "/cut";
+  c.stop_after = 5;
+  {
+    Trainer cut(c);
+    const auto s = cut.fit();
+    EXPECT_EQ(s.steps, 5);
+    EXPECT_FALSE(s.finished);
+  }
+  auto resumed = Trainer::resume(base + "/cut", {"run.stop_after=0"});
+  const auto s = resumed->fit();
+  EXPECT_EQ(s.steps, 6);
+  EXPECT_TRUE(s.finished);
+  EXPECT_EQ(resumed->phase(), "sgd");
+  expect_same_weights(full.generator(), resumed->generator());
+  expect_same_weights(full.discriminator(), resumed->discriminator());
+  // The log holds each step once (step 5's lost line was dropped on resume, then redone).
+  std::vector<int64_t> steps;
+  for (const auto& j : read_log(base + "/cut"))
+    if (j.contains("loss/total")) steps.push_back(j["step"].get<int64_t>());
+  EXPECT_EQ(steps, (std::vector<int64_t>{1, 2, 3, 4, 5, 6}));
+}
