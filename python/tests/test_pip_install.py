@@ -5,7 +5,9 @@
 The copy is `git clone` of the repository when the working tree is clean, else the tracked and
 untracked-but-not-ignored files as they are on disk (what a clone of the next commit would hold).
 It is placed under the build tree (so under ccache's base_dir when the checkout is) and built in
-its own `build/`, the layout of the developer build, so ccache serves the compiled objects."""
+its own `build/`, the layout of the developer build, so ccache serves the compiled objects.
+Opt-in (SMPLCAP_TEST_PIP_INSTALL=1, e.g. in CI): even with ccache it relinks and rebuilds what
+misses, which takes minutes on 2 cores."""
 import os
 import pathlib
 import shutil
@@ -31,6 +33,8 @@ def work_dir():
     shutil.rmtree(base, ignore_errors=True)
 
 
+@pytest.mark.skipif(os.environ.get("SMPLCAP_TEST_PIP_INSTALL") != "1",
+                    reason="builds the extension again in a fresh clone (minutes); set SMPLCAP_TEST_PIP_INSTALL=1")
 def test_pip_install_into_fresh_venv(work_dir):
     if shutil.which("git") is None or not (ROOT / ".git").exists():
         pytest.skip("needs git and a git checkout of smplcap")
