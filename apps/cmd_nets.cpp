@@ -15,6 +15,7 @@
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/io/hdf5.h"
+#include "smplcap/io/openpose.h"
 #include "smplcap/nets/checkpoint.h"
 #include "smplcap/nets/hmr.h"
 #include "smplcap/nets/weights.h"
@@ -31,22 +32,11 @@ int64_t depth_of(const std::string& backbone) {
   throw ConfigError(str("--backbone must be resnet18, resnet34 or resnet50, got ", backbone));
 }
 
-/// The first person's keypoints [J, 3] of an OpenPose JSON file (pose_keypoints_2d).
+/// The first person's keypoints [J, 3] of an OpenPose JSON file (io/openpose.h reads it).
 at::Tensor read_openpose_first_person(const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw FormatError(str(path, ": not JSON: ", e.what()));
-  }
-  SMPLCAP_CHECK(j.contains("people") && j["people"].is_array() && !j["people"].empty(), FormatError, path,
-                ": no people in this OpenPose file");
-  const auto& kp = j["people"][0]["pose_keypoints_2d"];
-  SMPLCAP_CHECK(kp.is_array() && kp.size() % 3 == 0 && !kp.empty(), FormatError, path,
-                ": people[0].pose_keypoints_2d must be a list of x, y, c triples");
-  std::vector<float> v;
-  for (const auto& x : kp) v.push_back(x.get<float>());
-  return torch::tensor(v).view({-1, 3});
+  auto people = io::read_openpose_file(path);
+  SMPLCAP_CHECK(people.size(0) > 0, FormatError, path, ": no people in this OpenPose file");
+  return people[0];
 }
 
 at::Tensor mat_to_tensor(const cv::Mat& img) {

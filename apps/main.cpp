@@ -12,6 +12,12 @@
 #include "smplcap/core/log.h"
 #include "smplcap/core/version.h"
 
+#ifdef SMPLCAP_HAS_VIDEO
+namespace smplcap::cli {
+void register_video_commands(CLI::App& app, GlobalOptions& global);  // cmd_video.cpp (issue 9)
+}
+#endif
+
 int main(int argc, char** argv) {
   CLI::App app{"smplcap: markerless motion capture from RGB video (SMPL pose and shape)"};
   app.set_version_flag("--version", smplcap::version());
@@ -36,6 +42,9 @@ int main(int argc, char** argv) {
 #endif
 #ifdef SMPLCAP_HAS_DATA
   smplcap::cli::register_data_commands(app, global);
+#endif
+#ifdef SMPLCAP_HAS_VIDEO
+  smplcap::cli::register_video_commands(app, global);
 #endif
   try {
     app.parse(argc, argv);

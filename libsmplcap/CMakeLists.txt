@@ -2,7 +2,7 @@
 # One library, one folder per module (see docs/architecture.md). Sources are globbed per module so a
 # new file in src/<module>/ joins the build without editing this list.
 # SMPLCAP_MODULES lets a developer build a subset while other modules are being written.
-set(SMPLCAP_MODULES core geometry body camera io nets losses data render CACHE STRING "Modules to build")
+set(SMPLCAP_MODULES core geometry body camera io nets losses data render video CACHE STRING "Modules to build")
 set(SMPLCAP_SOURCES)
 foreach(mod IN LISTS SMPLCAP_MODULES)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${mod}/*.cpp)
@@ -30,7 +30,7 @@ target_include_directories(smplcap
 # Torch is public: the API takes and returns at::Tensor.
 target_link_libraries(smplcap
   PUBLIC torch
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs Eigen3::Eigen hdf5::hdf5
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio Eigen3::Eigen hdf5::hdf5
           nlohmann_json::nlohmann_json yaml-cpp libzip::zip PkgConfig::MATIO Threads::Threads)
 target_compile_options(smplcap PRIVATE -Wall -Wextra -Wno-unused-parameter)
 set_target_properties(smplcap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

@@ -23,6 +23,8 @@ from ._smplcap import (  # noqa: F401  (networks and losses, issue 3)
 )
 from ._smplcap import render  # noqa: F401,E402  (rasteriser, overlays, image files)
 from . import data  # noqa: F401,E402  (dataset readers, preprocessing, mixed loader; issue 4)
+from . import video  # noqa: F401,E402  (video refinement, OpenPose input, capture results; issue 9)
+from .video import refine_video, VideoRefiner  # noqa: F401,E402
 
 __version__ = version()
 

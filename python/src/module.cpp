@@ -7,6 +7,12 @@
 
 namespace py = pybind11;
 
+#ifdef SMPLCAP_HAS_VIDEO
+namespace smplcap::python {
+void bind_video(py::module_& m);  // bind_video.cpp (issue 9)
+}
+#endif
+
 PYBIND11_MODULE(_smplcap, m) {
   m.doc() = "smplcap native core (libtorch); import the `smplcap` package instead of this module.";
   // torch must be imported first so its tensor type casters are registered.
@@ -62,5 +68,8 @@ PYBIND11_MODULE(_smplcap, m) {
 #endif
 #ifdef SMPLCAP_HAS_DATA
   smplcap::python::bind_data(m);
+#endif
+#ifdef SMPLCAP_HAS_VIDEO
+  smplcap::python::bind_video(m);
 #endif
 }

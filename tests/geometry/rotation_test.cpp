@@ -89,3 +89,43 @@ TEST(WeakPerspective, BothFormsMatchTheirClosedForms) {
     EXPECT_LT(max_abs(h[b], s * (X[b].narrow(1, 0, 2) + t)), 1e-14);
   }
 }
+
+// Issue 9: the conversions sit on the refinement's gradient path, so their gradients must be finite
+// everywhere, 180° included (torch::where differentiates both branches; the small-angle branch
+// divided by w = 0 there), and agree with central finite differences.
+TEST(AxisAngle, GradientFiniteAtPiAndMatchesFiniteDifferences) {
+  torch::manual_seed(7);
+  // Exactly 180° about x, y, z and an oblique axis; 0°; and generic rotations.
+  auto axis = torch::tensor({1.0, 1.0, 0.0}, torch::kDouble) / std::sqrt(2.0);
+  auto aa = torch::stack({torch::tensor({M_PI, 0.0, 0.0}, torch::kDouble), torch::tensor({0.0, M_PI, 0.0}, torch::kDouble),
+                          torch::tensor({0.0, 0.0, M_PI}, torch::kDouble), axis * M_PI,
+                          torch::zeros({3}, torch::kDouble), torch::tensor({0.3, -0.2, 0.5}, torch::kDouble),
+                          torch::tensor({1.0, 2.0, -0.5}, torch::kDouble)});
+  auto R = geometry::batch_rodrigues(aa).detach().requires_grad_(true);
+  auto out = geometry::rotation_matrix_to_axis_angle(R);
+  auto weights = torch::randn(out.sizes(), torch::kDouble);
+  (out * weights).sum().backward();
+  ASSERT_TRUE(torch::isfinite(R.grad()).all().item<bool>()) << R.grad();
+  for (auto fa : {torch::kFloat, torch::kDouble}) {  // float too: its small-angle threshold differs
+    auto Rf = geometry::batch_rodrigues(aa.to(fa)).detach().requires_grad_(true);
+    geometry::rotation_matrix_to_axis_angle(Rf).sum().backward();
+    EXPECT_TRUE(torch::isfinite(Rf.grad()).all().item<bool>());
+  }
+  // Finite differences of the whole round trip ω → R → ω at the generic rotations (away from the
+  // branch switch at π, where the axis-angle itself jumps).
+  auto w = torch::tensor({{0.3, -0.2, 0.5}, {1.0, 2.0, -0.5}, {0.0, 1e-3, 0.0}}, torch::kDouble).requires_grad_(true);
+  auto f = [&](const at::Tensor& x) { return (geometry::rotation_matrix_to_axis_angle(geometry::batch_rodrigues(x)) * 
+                                              torch::tensor({0.7, -1.3, 0.4}, torch::kDouble)).sum(); };
+  f(w).backward();
+  auto g = w.grad().clone();
+  const double h = 1e-6;
+  for (int64_t i = 0; i < w.size(0); ++i)
+    for (int64_t k = 0; k < 3; ++k) {
+      torch::NoGradGuard ng;
+      auto wp = w.detach().clone(), wm = w.detach().clone();
+      wp[i][k] += h;
+      wm[i][k] -= h;
+      const double fd = (f(wp).item<double>() - f(wm).item<double>()) / (2 * h);
+      EXPECT_NEAR(g[i][k].item<double>(), fd, 1e-6) << i << "," << k;
+    }
+}

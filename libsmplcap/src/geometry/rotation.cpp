@@ -75,8 +75,12 @@ at::Tensor rotation_matrix_to_axis_angle(const at::Tensor& rot_mats) {
   auto is_small = vnorm2 < small;
   auto vnorm = torch::where(is_small, torch::ones_like(vnorm2), vnorm2).sqrt();
   auto theta = 2 * torch::atan2(vnorm, w.unsqueeze(-1));
-  // Small angle: ω ≈ 2·v / w (first order of θ/|v| = 2/w).
-  auto scale = torch::where(is_small, 2 / w.unsqueeze(-1), theta / vnorm);
+  // Small angle: ω ≈ 2·v / w (first order of θ/|v| = 2/w). Both branches of torch::where get a
+  // gradient (the unselected one multiplied by 0), so each branch must be finite everywhere: at
+  // 180° w = 0 and 2/w would be inf, whose gradient 0·inf is NaN. Hence the safe denominator.
+  auto wu = w.unsqueeze(-1);
+  auto safe_w = torch::where(is_small, wu, torch::ones_like(wu));
+  auto scale = torch::where(is_small, 2 / safe_w, theta / vnorm);
   return v * scale;
 }
 

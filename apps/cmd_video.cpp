@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Video subcommand: capture (SPEC.md §6): video + OpenPose keypoints → refined per-frame SMPL motion.
+#include <torch/torch.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "commands.h"
+#include "smplcap/body/smpl.h"
+#include "smplcap/core/error.h"
+#include "smplcap/core/log.h"
+#include "smplcap/io/capture_result.h"
+#include "smplcap/nets/hmr.h"
+#include "smplcap/video/capture.h"
+#include "smplcap/video/plots.h"
+
+namespace fs = std::filesystem;
+
+namespace smplcap::cli {
+
+/// The seam for the outputs issue (BVH, overlay video, plots): called once result.h5 is written,
+/// with the result and the output folder. Replace the body, keep the call.
+void write_capture_outputs(const io::CaptureResult& result, const std::string& out_dir, const std::string& video,
+                           const body::SMPL& body) {
+  (void)result, (void)out_dir, (void)video, (void)body;
+}
+
+void register_video_commands(CLI::App& app, GlobalOptions& global) {
+  auto* cmd = app.add_subcommand("capture", "Video + OpenPose keypoints → refined per-frame SMPL motion (result.h5)");
+  struct Args {
+    std::string video, keypoints, checkpoint, model, out;
+    double height = std::numeric_limits<double>::quiet_NaN();
+    int64_t tpose_frame = -1, iterations = 100, window = 1000, overlap = 100, max_frames = 0, batch = 32;
+    double lr = 1e-3;
+    bool recompute_weights = false;
+    std::string projection = "eq3";
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("VIDEO", a->video, "video file or folder of frame images")->required();
+  cmd->add_option("--keypoints", a->keypoints, "OpenPose output folder (*_keypoints.json, BODY_25 or COCO-18)")->required();
+  cmd->add_option("--checkpoint", a->checkpoint, "generator checkpoint")->required();
+  cmd->add_option("--model", a->model, "SMPL model file (.pkl, .npz, .h5)")->required();
+  cmd->add_option("--out", a->out, "output folder")->required();
+  cmd->add_option("--height", a->height, "subject height in metres (enables the height term with --tpose-frame)");
+  cmd->add_option("--tpose-frame", a->tpose_frame, "frame where the subject holds a T-pose");
+  cmd->add_option("--iterations", a->iterations, "SGD iterations per window (100)");
+  cmd->add_option("--lr", a->lr, "SGD learning rate (0.001)");
+  cmd->add_option("--window", a->window, "frames per window (1000)");
+  cmd->add_option("--overlap", a->overlap, "frames shared by consecutive windows (100)");
+  cmd->add_option("--max-frames", a->max_frames, "use at most this many frames (0 = all)");
+  cmd->add_option("--batch", a->batch, "frames per encoder batch (32)");
+  cmd->add_option("--projection", a->projection, "weak perspective: eq3 (paper) or hmr");
+  cmd->add_flag("--recompute-weights", a->recompute_weights, "recompute w_t every iteration");
+  cmd->callback([a, &global]() {
+    SMPLCAP_CHECK(a->projection == "eq3" || a->projection == "hmr", ConfigError,
+                  "--projection must be eq3 or hmr, got ", a->projection);
+    SMPLCAP_CHECK(std::isnan(a->height) || a->tpose_frame >= 0, ConfigError,
+                  "--height needs --tpose-frame (the frame whose shape the height constrains)");
+    auto hmr = nets::HmrImpl::load(a->checkpoint);
+    body::SMPL body(a->model);
+    video::CaptureOptions o;
+    o.refine()
+        .height(a->height)
+        .tpose_frame(a->tpose_frame)
+        .iterations(a->iterations)
+        .lr(a->lr)
+        .window(a->window)
+        .overlap(std::min(a->overlap, a->window - 1))
+        .encode_batch(a->batch)
+        .recompute_weights(a->recompute_weights)
+        .projection(a->projection == "eq3" ? camera::WeakPerspective::Paper : camera::WeakPerspective::Hmr)
+        .progress(!global.quiet);
+    o.max_frames(a->max_frames).model_path(a->model);
+    auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
+    fs::create_directories(a->out);
+    const auto h5 = (fs::path(a->out) / "result.h5").string();
+    io::write_capture_result(h5, result);
+    const auto png = (fs::path(a->out) / "loss_curves.png").string();
+    video::write_loss_plot(png, result.loss);
+    log_info("wrote ", h5, " (", result.num_frames(), " frames) and ", png);
+    // Outputs issue: motion.bvh, overlay.mp4 and plots are written here, from result.h5's content.
+    write_capture_outputs(result, a->out, a->video, body);
+  });
+}
+
+}  // namespace smplcap::cli

@@ -1,0 +1,48 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Video refinement in the generator's latent space (SPEC.md §6, paper Section 2.2, Eq. 11–17).
+
+    import smplcap
+    hmr = smplcap.Hmr(backbone="resnet50"); smplcap.load_checkpoint_into(hmr, "generator.pt")
+    body = smplcap.SMPL("SMPL_NEUTRAL.pkl")
+    res = smplcap.refine_video(hmr, body, features=z, keypoints=kp, confidences=conf,
+                               height=1.75, tpose_frame=0)
+    res.theta, res.theta_init, res.joints, res.losses["total"]
+
+Keypoints are the 19 (LSP-14 + 5 face) in the normalised crop frame [-1, 1]; ``keypoints`` may also
+be [N, 19, 3] with the confidence as the last channel. numpy arrays and torch tensors both work;
+results are torch tensors (``.numpy()`` them as needed).
+"""
+import torch as _torch
+
+from ._smplcap import video as _C
+from ._smplcap import ConfigError as _ConfigError
+
+VideoRefiner = _C.VideoRefiner
+RefineResult = _C.RefineResult
+make_windows = _C.make_windows
+capture = _C.capture
+
+
+def refine_video(hmr, body, features=None, frames=None, keypoints=None, confidences=None, height=None,
+                 tpose_frame=None, iterations=100, **options):
+    """Refines a video's per-frame SMPL parameters (weights frozen, only Z optimised).
+
+    features: Z [N, F] from hmr.encode, or frames: [N, 3, S, S] ImageNet-normalised crops (encoded
+    once, in batches). keypoints [N, 19, 2] (+ confidences [N, 19]) or [N, 19, 3]. Other options as
+    VideoRefiner's (weight_2d=10, weight_init=100, weight_smooth=25, weight_height=25, lr=0.001,
+    window=1000, overlap=100, recompute_weights=False, device, threads, vertices, ...).
+    Returns a RefineResult.
+    """
+    if (features is None) == (frames is None):
+        raise _ConfigError("refine_video: give exactly one of features= or frames=")
+    if keypoints is None:
+        raise _ConfigError("refine_video: keypoints= is required ([N, 19, 2] with confidences=, or [N, 19, 3])")
+    kp = _torch.as_tensor(keypoints)
+    if confidences is None:
+        if kp.dim() != 3 or kp.shape[-1] != 3:
+            raise _ConfigError(f"refine_video: without confidences=, keypoints must be [N, 19, 3], got {tuple(kp.shape)}")
+        kp, confidences = kp[..., :2], kp[..., 2]
+    refiner = VideoRefiner(hmr, body, height=height, tpose_frame=tpose_frame, iterations=iterations, **options)
+    if features is not None:
+        return refiner.refine(features, kp, confidences)
+    return refiner.refine_frames(frames, kp, confidences)

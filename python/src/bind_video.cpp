@@ -1,0 +1,328 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Python bindings of smplcap::video (the latent-space video refinement, SPEC.md §6) and of the io
+// pieces it brings: OpenPose folders, person tracking, crop transforms, the capture result file.
+#include <torch/torch.h>
+
+#include <cmath>
+#include <limits>
+
+#include "bind.h"
+#include "smplcap/body/smpl.h"
+#include "smplcap/core/error.h"
+#include "smplcap/io/capture_result.h"
+#include "smplcap/io/openpose.h"
+#include "smplcap/nets/hmr.h"
+#include "smplcap/video/capture.h"
+#include "smplcap/video/refiner.h"
+
+namespace smplcap::python {
+
+namespace {
+
+c10::Device device_of(const py::handle& obj) {
+  if (py::isinstance<py::str>(obj)) return c10::Device(obj.cast<std::string>());
+  return c10::Device(py::str(obj).cast<std::string>());
+}
+
+/// Applies keyword options to RefineOptions; ConfigError naming an unknown one.
+void apply_options(video::RefineOptions& o, const py::kwargs& kw) {
+  for (const auto& item : kw) {
+    const auto k = item.first.cast<std::string>();
+    const py::handle v = item.second;
+    if (k == "weight_2d") o.weight_2d(v.cast<double>());
+    else if (k == "weight_init") o.weight_init(v.cast<double>());
+    else if (k == "weight_smooth") o.weight_smooth(v.cast<double>());
+    else if (k == "weight_height") o.weight_height(v.cast<double>());
+    else if (k == "lr") o.lr(v.cast<double>());
+    else if (k == "momentum") o.momentum(v.cast<double>());
+    else if (k == "iterations") o.iterations(v.cast<int64_t>());
+    else if (k == "window") o.window(v.cast<int64_t>());
+    else if (k == "overlap") o.overlap(v.cast<int64_t>());
+    else if (k == "recompute_weights") o.recompute_weights(v.cast<bool>());
+    else if (k == "height") o.height(v.is_none() ? std::numeric_limits<double>::quiet_NaN() : v.cast<double>());
+    else if (k == "tpose_frame") o.tpose_frame(v.is_none() ? -1 : v.cast<int64_t>());
+    else if (k == "projection") {
+      const auto p = v.cast<std::string>();
+      SMPLCAP_CHECK(p == "eq3" || p == "hmr", ConfigError, "projection must be 'eq3' or 'hmr', got '", p, "'");
+      o.projection(p == "eq3" ? camera::WeakPerspective::Paper : camera::WeakPerspective::Hmr);
+    } else if (k == "device") o.device(device_of(v));
+    else if (k == "threads") o.threads(v.cast<int64_t>());
+    else if (k == "encode_batch") o.encode_batch(v.cast<int64_t>());
+    else if (k == "vertices") o.vertices(v.cast<bool>());
+    else if (k == "shared_first_layer") o.shared_first_layer(v.cast<bool>());
+    else if (k == "progress") o.progress(v.cast<bool>());
+    else
+      throw ConfigError(str("VideoRefiner: unknown option '", k,
+                            "' (weight_2d, weight_init, weight_smooth, weight_height, lr, momentum, iterations, "
+                            "window, overlap, recompute_weights, height, tpose_frame, projection, device, threads, "
+                            "encode_batch, vertices, shared_first_layer, progress)"));
+  }
+}
+
+py::dict options_dict(const video::RefineOptions& o) {
+  py::dict d;
+  d["weight_2d"] = o.weight_2d();
+  d["weight_init"] = o.weight_init();
+  d["weight_smooth"] = o.weight_smooth();
+  d["weight_height"] = o.weight_height();
+  d["lr"] = o.lr();
+  d["momentum"] = o.momentum();
+  d["iterations"] = o.iterations();
+  d["window"] = o.window();
+  d["overlap"] = o.overlap();
+  d["recompute_weights"] = o.recompute_weights();
+  d["height"] = std::isfinite(o.height()) ? py::cast(o.height()) : py::none();
+  d["tpose_frame"] = o.tpose_frame() >= 0 ? py::cast(o.tpose_frame()) : py::none();
+  d["projection"] = o.projection() == camera::WeakPerspective::Paper ? "eq3" : "hmr";
+  d["device"] = o.device().str();
+  d["threads"] = o.threads();
+  d["encode_batch"] = o.encode_batch();
+  d["vertices"] = o.vertices();
+  d["shared_first_layer"] = o.shared_first_layer();
+  d["progress"] = o.progress();
+  return d;
+}
+
+py::object opt(const at::Tensor& t) { return t.defined() ? py::cast(t) : py::none(); }
+
+py::dict capture_to_dict(const io::CaptureResult& r) {
+  py::dict d;
+  d["theta"] = opt(r.theta);
+  d["theta_init"] = opt(r.theta_init);
+  d["poses"] = opt(r.poses);
+  d["poses_init"] = opt(r.poses_init);
+  d["betas"] = opt(r.betas);
+  d["betas_init"] = opt(r.betas_init);
+  d["cameras"] = opt(r.cameras);
+  d["cameras_init"] = opt(r.cameras_init);
+  d["joints"] = opt(r.joints);
+  d["joints_init"] = opt(r.joints_init);
+  d["keypoints"] = opt(r.keypoints);
+  d["keypoints_init"] = opt(r.keypoints_init);
+  d["keypoints_2d"] = opt(r.keypoints_2d);
+  d["keypoints_2d_init"] = opt(r.keypoints_2d_init);
+  d["detections"] = opt(r.detections);
+  d["crop_to_image"] = opt(r.crop_to_image);
+  d["frame_index"] = opt(r.frame_index);
+  py::dict loss;
+  for (const auto& [k, v] : r.loss) loss[py::str(k)] = opt(v);
+  d["loss"] = loss;
+  d["fps"] = r.fps;
+  d["image_width"] = r.image_width;
+  d["image_height"] = r.image_height;
+  d["height"] = r.height;
+  d["tpose_frame"] = r.tpose_frame;
+  d["projection"] = r.projection;
+  d["model"] = r.model;
+  d["smplcap_version"] = r.smplcap_version;
+  return d;
+}
+
+io::CaptureResult capture_from_dict(const py::dict& d) {
+  io::CaptureResult r;
+  auto t = [&](const char* k) -> at::Tensor {
+    return d.contains(k) ? to_tensor(d[k], k) : at::Tensor();
+  };
+  r.theta = t("theta");
+  r.theta_init = t("theta_init");
+  r.poses = t("poses");
+  r.poses_init = t("poses_init");
+  r.betas = t("betas");
+  r.betas_init = t("betas_init");
+  r.cameras = t("cameras");
+  r.cameras_init = t("cameras_init");
+  r.joints = t("joints");
+  r.joints_init = t("joints_init");
+  r.keypoints = t("keypoints");
+  r.keypoints_init = t("keypoints_init");
+  r.keypoints_2d = t("keypoints_2d");
+  r.keypoints_2d_init = t("keypoints_2d_init");
+  r.detections = t("detections");
+  r.crop_to_image = t("crop_to_image");
+  r.frame_index = t("frame_index");
+  if (d.contains("loss"))
+    for (const auto& item : d["loss"].cast<py::dict>())
+      r.loss[item.first.cast<std::string>()] = to_tensor(item.second, "loss");
+  if (d.contains("fps")) r.fps = d["fps"].cast<double>();
+  if (d.contains("image_width")) r.image_width = d["image_width"].cast<int64_t>();
+  if (d.contains("image_height")) r.image_height = d["image_height"].cast<int64_t>();
+  if (d.contains("height") && !d["height"].is_none()) r.height = d["height"].cast<double>();
+  if (d.contains("tpose_frame") && !d["tpose_frame"].is_none()) r.tpose_frame = d["tpose_frame"].cast<int64_t>();
+  if (d.contains("projection")) r.projection = d["projection"].cast<std::string>();
+  if (d.contains("model")) r.model = d["model"].cast<std::string>();
+  if (d.contains("smplcap_version")) r.smplcap_version = d["smplcap_version"].cast<std::string>();
+  return r;
+}
+
+}  // namespace
+
+void bind_video(py::module_& m) {
+  py::module_ v = m.def_submodule("video", "Latent-space video refinement (SPEC.md §6, paper Section 2.2)");
+
+  py::class_<video::RefineResult>(v, "RefineResult", R"doc(What VideoRefiner.refine returns (CPU float tensors).
+theta/theta_init [N,85], poses/_init [N,72], betas/_init [N,10], cameras/_init [N,3], joints/_init [N,24,3],
+keypoints/_init [N,19,3], keypoints_2d/_init [N,19,2] (normalised crop frame), vertices [N,V,3] or None,
+z/z_init [N,F], frame_weights [N] (w_t), losses: dict of [windows, iterations] per term, windows: list of
+(start, end), height_init/height_refined (f_h at the T-pose frame, NaN without one).)doc")
+      .def_property_readonly("theta", [](const video::RefineResult& r) { return opt(r.theta); })
+      .def_property_readonly("theta_init", [](const video::RefineResult& r) { return opt(r.theta_init); })
+      .def_property_readonly("poses", [](const video::RefineResult& r) { return opt(r.poses); })
+      .def_property_readonly("poses_init", [](const video::RefineResult& r) { return opt(r.poses_init); })
+      .def_property_readonly("betas", [](const video::RefineResult& r) { return opt(r.betas); })
+      .def_property_readonly("betas_init", [](const video::RefineResult& r) { return opt(r.betas_init); })
+      .def_property_readonly("cameras", [](const video::RefineResult& r) { return opt(r.cameras); })
+      .def_property_readonly("cameras_init", [](const video::RefineResult& r) { return opt(r.cameras_init); })
+      .def_property_readonly("joints", [](const video::RefineResult& r) { return opt(r.joints); })
+      .def_property_readonly("joints_init", [](const video::RefineResult& r) { return opt(r.joints_init); })
+      .def_property_readonly("keypoints", [](const video::RefineResult& r) { return opt(r.keypoints); })
+      .def_property_readonly("keypoints_init", [](const video::RefineResult& r) { return opt(r.keypoints_init); })
+      .def_property_readonly("keypoints_2d", [](const video::RefineResult& r) { return opt(r.keypoints_2d); })
+      .def_property_readonly("keypoints_2d_init", [](const video::RefineResult& r) { return opt(r.keypoints_2d_init); })
+      .def_property_readonly("vertices", [](const video::RefineResult& r) { return opt(r.vertices); })
+      .def_property_readonly("z", [](const video::RefineResult& r) { return opt(r.z); })
+      .def_property_readonly("z_init", [](const video::RefineResult& r) { return opt(r.z_init); })
+      .def_property_readonly("frame_weights", [](const video::RefineResult& r) { return opt(r.frame_weights); })
+      .def_property_readonly("losses",
+                             [](const video::RefineResult& r) {
+                               py::dict d;
+                               d["2d"] = opt(r.losses.loss_2d);
+                               d["3d_init"] = opt(r.losses.loss_3d_init);
+                               d["smooth"] = opt(r.losses.loss_smooth);
+                               d["height"] = opt(r.losses.loss_height);
+                               d["total"] = opt(r.losses.total);
+                               return d;
+                             })
+      .def_readonly("windows", &video::RefineResult::windows)
+      .def_readonly("height_init", &video::RefineResult::height_init)
+      .def_readonly("height_refined", &video::RefineResult::height_refined);
+
+  py::class_<video::VideoRefiner>(v, "VideoRefiner", R"doc(The latent-space refiner (weights frozen; only Z is optimised).
+
+VideoRefiner(hmr, body, **options); options (defaults = the paper's): weight_2d=10, weight_init=100,
+weight_smooth=25, weight_height=25, lr=0.001, momentum=0, iterations=100, window=1000, overlap=100,
+recompute_weights=False, height=None, tpose_frame=None, projection='eq3'|'hmr', device='cpu', threads=0,
+encode_batch=32, vertices=False, shared_first_layer=True, progress=True.
+refine(features [N,F], keypoints [N,19,2] (normalised crop frame), confidences [N,19]) -> RefineResult
+encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidences);  decode(z) -> Θ.)doc")
+      .def(py::init([](std::shared_ptr<nets::HmrImpl> hmr, const body::SMPL& body, const py::kwargs& kw) {
+             SMPLCAP_CHECK(hmr, ConfigError, "VideoRefiner: hmr is None");
+             video::RefineOptions o;
+             apply_options(o, kw);
+             return video::VideoRefiner(nets::Hmr(hmr), body, o);
+           }),
+           py::arg("hmr"), py::arg("body"))
+      .def_property_readonly("options", [](const video::VideoRefiner& r) { return options_dict(r.options()); })
+      .def("set_options", [](video::VideoRefiner& r, const py::kwargs& kw) { apply_options(r.options(), kw); })
+      .def(
+          "refine",
+          [](const video::VideoRefiner& r, const py::object& z, const py::object& x, const py::object& c) {
+            auto zt = to_tensor(z, "features"), xt = to_tensor(x, "keypoints"), ct = to_tensor(c, "confidences");
+            py::gil_scoped_release rel;
+            return r.refine(zt, xt, ct);
+          },
+          py::arg("features"), py::arg("keypoints"), py::arg("confidences"))
+      .def(
+          "refine_frames",
+          [](const video::VideoRefiner& r, const py::object& f, const py::object& x, const py::object& c) {
+            auto ft = to_tensor(f, "frames"), xt = to_tensor(x, "keypoints"), ct = to_tensor(c, "confidences");
+            py::gil_scoped_release rel;
+            return r.refine_frames(ft, xt, ct);
+          },
+          py::arg("frames"), py::arg("keypoints"), py::arg("confidences"))
+      .def(
+          "encode",
+          [](const video::VideoRefiner& r, const py::object& f) {
+            auto ft = to_tensor(f, "frames");
+            py::gil_scoped_release rel;
+            return r.encode(ft);
+          },
+          py::arg("frames"))
+      .def(
+          "decode", [](const video::VideoRefiner& r, const py::object& z) { return r.decode(to_tensor(z, "z")); },
+          py::arg("z"), "Z [B, F] → Θ [B, 85] on the refiner's fast path (differentiable in z only).");
+  v.def("make_windows", &video::make_windows, py::arg("n"), py::arg("window"), py::arg("overlap"));
+  v.def(
+      "capture",
+      [](const std::string& video, const std::string& openpose, std::shared_ptr<nets::HmrImpl> hmr,
+         const body::SMPL& body, int64_t max_frames, const std::string& model_path, const py::kwargs& kw) {
+        video::CaptureOptions o;
+        apply_options(o.refine(), kw);
+        o.max_frames(max_frames).model_path(model_path);
+        py::gil_scoped_release rel;
+        return capture_to_dict(video::capture(video, openpose, nets::Hmr(hmr), body, o));
+      },
+      py::arg("video"), py::arg("openpose"), py::arg("hmr"), py::arg("body"), py::arg("max_frames") = 0,
+      py::arg("model_path") = "",
+      "Video (file or image folder) + OpenPose folder → capture result dict (io.write_capture_result layout).");
+
+  // io additions (OpenPose, tracking, crops, capture result files).
+  py::module_ io = m.attr("io").cast<py::module_>();
+  io.def(
+      "read_openpose",
+      [](const std::string& folder, bool padded) -> py::object {
+        auto seq = io::read_openpose(folder);
+        if (padded) return py::cast(io::pad_people(seq.people));
+        return py::cast(seq.people);
+      },
+      py::arg("folder"), py::arg("padded") = true,
+      "Every *_keypoints.json of a folder (BODY_25 or COCO-18, mapped to the 19 keypoints) → [N, P, 19, 3]\n"
+      "(x px, y px, confidence; absent people zero), or with padded=False a list of [P_t, 19, 3].");
+  io.def(
+      "read_openpose_sequence",
+      [](const std::string& folder) {
+        auto seq = io::read_openpose(folder);
+        py::dict d;
+        d["files"] = seq.files;
+        d["frame_index"] = seq.frame_index;
+        d["people"] = seq.people;
+        d["layout"] = seq.layout;
+        return d;
+      },
+      py::arg("folder"), "read_openpose with file names, frame numbers and the layout ('body25'/'coco18').");
+  io.def("read_openpose_file", &io::read_openpose_file, py::arg("path"),
+         "One OpenPose JSON file → [P, J, 3] in its own joint order (J = 25 or 18).");
+  io.def("openpose_to_keypoints", &io::openpose_to_keypoints, py::arg("openpose"),
+         "[..., 25|18, 3] BODY_25/COCO-18 → [..., 19, 3] (head top absent: zeros).");
+  io.def(
+      "track_person",
+      [](const py::object& people, double min_confidence, double min_iou, int64_t reacquire_after) {
+        std::vector<at::Tensor> p;
+        if (THPVariable_Check(people.ptr())) {
+          auto t = THPVariable_Unpack(people.ptr());
+          for (int64_t i = 0; i < t.size(0); ++i) p.push_back(t[i]);
+        } else {
+          for (const auto& item : people) p.push_back(to_tensor(item, "people"));
+        }
+        io::TrackOptions o;
+        o.min_confidence(min_confidence).min_iou(min_iou).reacquire_after(reacquire_after);
+        std::vector<int64_t> chosen;
+        auto kp = io::track_person(p, o, &chosen);
+        return py::make_tuple(kp, chosen);
+      },
+      py::arg("people"), py::arg("min_confidence") = 0.05, py::arg("min_iou") = 0.1, py::arg("reacquire_after") = 5,
+      "Follows one person: [N, P, 19, 3] or a list of [P_t, 19, 3] → ([N, 19, 3], chosen index per frame or -1).");
+  io.def(
+      "keypoint_boxes", [](const py::object& kp, double thr) { return io::keypoint_boxes(to_tensor(kp, "keypoints"), thr); },
+      py::arg("keypoints"), py::arg("min_confidence") = 0.05, "[N, 19, 3] → boxes [N, 4] (held where missing).");
+  io.def(
+      "crop_transforms",
+      [](const py::object& boxes, double d, int64_t s) { return io::crop_transforms(to_tensor(boxes, "boxes"), d, s); },
+      py::arg("boxes"), py::arg("target_diagonal") = 150.0, py::arg("crop_size") = 224,
+      "Boxes [N, 4] → [N, 2, 3] float64 affine maps from normalised crop coordinates to image pixels.");
+  io.def(
+      "crop_to_image_points",
+      [](const py::object& p, const py::object& A) { return io::crop_to_image_points(to_tensor(p, "points"), to_tensor(A, "crop_to_image")); },
+      py::arg("points"), py::arg("crop_to_image"));
+  io.def(
+      "image_to_crop_points",
+      [](const py::object& p, const py::object& A) { return io::image_to_crop_points(to_tensor(p, "points"), to_tensor(A, "crop_to_image")); },
+      py::arg("points"), py::arg("crop_to_image"));
+  io.def(
+      "write_capture_result", [](const std::string& path, const py::dict& d) { io::write_capture_result(path, capture_from_dict(d)); },
+      py::arg("path"), py::arg("result"), "Writes a capture result dict (docs/video.md names) atomically.");
+  io.def(
+      "read_capture_result", [](const std::string& path) { return capture_to_dict(io::read_capture_result(path)); },
+      py::arg("path"), "Reads a capture result file into a dict (missing optional datasets are None).");
+}
+
+}  // namespace smplcap::python

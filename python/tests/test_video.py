@@ -1,0 +1,109 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Video refinement from Python (issue 9): refine_video on numpy and torch inputs, options, OpenPose
+input, the capture result file and `smplcap capture` end to end."""
+import json
+import math
+
+import h5py
+import numpy as np
+import pytest
+import torch
+
+import smplcap
+from test_cli import run
+
+
+@pytest.fixture(scope="module")
+def small(synthetic_model_path):
+    torch.manual_seed(0)
+    hmr = smplcap.Hmr(backbone="resnet18", input_size=64)
+    hmr.eval()
+    return hmr, smplcap.SMPL(synthetic_model_path)
+
+
+def test_refine_video_numpy_and_torch_agree_and_weights_stay(small):
+    hmr, body = small
+    rng = np.random.default_rng(0)
+    z = np.maximum(rng.normal(size=(8, 512)), 0).astype(np.float32)
+    kp = rng.uniform(-0.5, 0.5, (8, 19, 3)).astype(np.float32)
+    before = {k: v.clone() for k, v in hmr.state_dict().items()}
+    a = smplcap.refine_video(hmr, body, features=z, keypoints=kp, iterations=3, lr=0.01, progress=False)
+    b = smplcap.refine_video(hmr, body, features=torch.from_numpy(z), keypoints=torch.from_numpy(kp[..., :2]),
+                             confidences=torch.from_numpy(kp[..., 2]), iterations=3, lr=0.01, progress=False)
+    assert torch.equal(a.theta, b.theta)
+    assert a.theta.shape == (8, 85) and a.joints.shape == (8, 24, 3) and a.keypoints_2d.shape == (8, 19, 2)
+    assert set(a.losses) == {"2d", "3d_init", "smooth", "height", "total"} and a.losses["total"].shape == (1, 3)
+    assert math.isnan(a.height_init)
+    for k, v in hmr.state_dict().items():
+        assert torch.equal(v, before[k]), k
+
+
+def test_options_and_errors(small):
+    hmr, body = small
+    r = smplcap.VideoRefiner(hmr, body, iterations=7, height=1.8, tpose_frame=0)
+    assert r.options["iterations"] == 7 and r.options["height"] == 1.8 and r.options["weight_init"] == 100.0
+    with pytest.raises(smplcap.ConfigError, match="unknown option 'iteratons'"):
+        smplcap.VideoRefiner(hmr, body, iteratons=3)
+    kp = np.zeros((4, 19, 2), np.float32)
+    kp[2, 5, 0] = np.nan
+    with pytest.raises(ValueError, match="frame 2"):
+        r.refine(np.ones((4, 512), np.float32), kp, np.ones((4, 19), np.float32))
+    with pytest.raises(smplcap.ConfigError, match="exactly one"):
+        smplcap.refine_video(hmr, body, keypoints=kp)
+
+
+def test_read_openpose_shared_sequence(shared_data):
+    folder = shared_data / "openpose_body25_seq"
+    if not folder.exists():
+        pytest.skip("no shared data")
+    kp = smplcap.io.read_openpose(str(folder))
+    assert kp.shape == (4, 1, 19, 3)
+    frames = smplcap.io.read_openpose(str(folder), padded=False)
+    assert len(frames) == 4 and frames[0].shape == (1, 19, 3)
+    # Right ankle = BODY_25 joint 11, straight from the JSON.
+    first = sorted(folder.glob("*_keypoints.json"))[0]
+    raw = np.asarray(json.loads(first.read_text())["people"][0]["pose_keypoints_2d"]).reshape(25, 3)
+    np.testing.assert_allclose(kp[0, 0, 0].numpy(), raw[11], rtol=1e-6)
+    track, chosen = smplcap.io.track_person(kp)
+    assert track.shape == (4, 19, 3) and chosen == [0, 0, 0, 0]
+
+
+def test_capture_cli_end_to_end(tmp_path, synthetic_model_path):
+    ckpt = tmp_path / "gen.pt"
+    run("init-checkpoint", ckpt, "--backbone", "resnet18", "--seed", 1)
+    frames, kpdir = tmp_path / "frames", tmp_path / "kp"
+    frames.mkdir()
+    kpdir.mkdir()
+    rng = np.random.default_rng(0)
+    T = 5
+    for t in range(T):
+        smplcap.render.write_image(str(frames / f"f{t:03d}.png"), torch.from_numpy(rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)))
+        kp = np.zeros((25, 3))
+        kp[:, 0] = np.linspace(120, 200, 25) + 2 * t
+        kp[:, 1] = np.linspace(30, 210, 25)
+        kp[:, 2] = 0.8
+        if t == 2:
+            kp[:, 2] = 0  # undetected frame
+            kp[:, :2] = 0
+        (kpdir / f"v_{t:012d}_keypoints.json").write_text(json.dumps({"people": [{"pose_keypoints_2d": kp.ravel().tolist()}]}))
+    out = tmp_path / "out"
+    r = run("capture", frames, "--keypoints", kpdir, "--checkpoint", ckpt, "--model", synthetic_model_path,
+            "--height", 1.7, "--tpose-frame", 0, "--iterations", 4, "--out", out)
+    assert "refining" in r.stdout + r.stderr
+    with h5py.File(out / "result.h5", "r") as f:
+        for k in ("theta", "theta_init", "poses", "betas", "cameras", "joints", "joints_init", "keypoints",
+                  "keypoints_2d", "keypoints_2d_init", "detections", "crop_to_image", "frame_index", "loss/total"):
+            assert k in f, k
+        assert f["theta"].shape == (T, 85) and f["crop_to_image"].dtype == np.float64
+        assert list(f["frame_index"][:]) == list(range(T))
+        assert f.attrs["tpose_frame"] == 0 and f.attrs["height"] == pytest.approx(1.7)
+        assert f["loss/total"].shape == (1, 4)
+        # keypoints_2d = crop_to_image applied to the Eq. (3) projection of keypoints with cameras.
+        A, k3, cam = f["crop_to_image"][:], f["keypoints"][:], f["cameras"][:]
+        xn = cam[:, None, :1] * k3[..., :2] + cam[:, None, 1:]
+        np.testing.assert_allclose(f["keypoints_2d"][:], np.einsum("nij,npj->npi", A[:, :, :2], xn) + A[:, None, :, 2],
+                                   rtol=1e-4, atol=1e-3)
+        assert f["detections"][2].sum() == 0
+    assert (out / "loss_curves.png").stat().st_size > 1000
+    d = smplcap.io.read_capture_result(str(out / "result.h5"))
+    assert d["theta"].shape == (T, 85) and d["projection"] == "eq3"

@@ -1,0 +1,186 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// io pieces of the capture pipeline: OpenPose folders, person tracking, crop transforms, the
+// capture result file.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "smplcap/core/error.h"
+#include "smplcap/data/joints.h"
+#include "smplcap/io/capture_result.h"
+#include "smplcap/io/hdf5.h"
+#include "smplcap/io/openpose.h"
+#include "test_util.h"
+
+using namespace smplcap;
+namespace fs = std::filesystem;
+
+namespace {
+void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+/// One OpenPose person with the given joint count, every joint at (x0 + j, y0 + 2j) with conf 0.9.
+std::string person(int J, double x0, double y0, double scale = 1.0, const char* key = "pose_keypoints_2d") {
+  std::string s = std::string("{\"") + key + "\":[";
+  for (int j = 0; j < J; ++j) {
+    if (j) s += ",";
+    s += std::to_string(x0 + scale * j) + "," + std::to_string(y0 + 2 * scale * j) + ",0.9";
+  }
+  return s + "]}";
+}
+}  // namespace
+
+TEST(OpenPose, Body25MatchesTheJointTableAndCoco18MapsTheSameJoints) {
+  auto dir = smplcap::testing::temp_dir("openpose_layouts");
+  write(dir + "/a_000000000000_keypoints.json", "{\"version\":1.3,\"people\":[" + person(25, 100, 50) + "]}");
+  auto raw = io::read_openpose_file(dir + "/a_000000000000_keypoints.json");
+  ASSERT_EQ(raw.sizes(), (at::IntArrayRef{1, 25, 3}));
+  // Independent expectation: data's BODY_25 column of the joint table.
+  auto expect = data::map_joints(raw, data::joint_map("body25"));
+  EXPECT_TRUE(torch::equal(io::openpose_to_keypoints(raw), expect));
+  // COCO-18 is BODY_25 without mid-hip (8) and the feet (19..24): build it from the BODY_25 rows.
+  std::vector<int64_t> keep = {0, 1, 2, 3, 4, 5, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18};
+  auto coco = raw.index_select(1, torch::tensor(keep));
+  EXPECT_TRUE(torch::equal(io::openpose_to_keypoints(coco), expect));
+  EXPECT_EQ(expect.select(1, 13).abs().sum().item<double>(), 0.0);  // head top: no OpenPose joint
+}
+
+TEST(OpenPose, FoldersEmptyPeopleV1KeyAndErrors) {
+  auto dir = smplcap::testing::temp_dir("openpose_folder");
+  write(dir + "/v_000000000002_keypoints.json", "{\"people\":[" + person(18, 10, 10, 1, "pose_keypoints") + "]}");
+  write(dir + "/v_000000000000_keypoints.json", "{\"people\":[]}");
+  write(dir + "/v_000000000001_keypoints.json",
+        "{\"people\":[{\"pose_keypoints_2d\":[]}," + person(18, 5, 5) + "]}");
+  write(dir + "/notes.txt", "not a keypoint file");
+  auto seq = io::read_openpose(dir);
+  ASSERT_EQ(seq.people.size(), 3u);
+  EXPECT_EQ(seq.frame_index, (std::vector<int64_t>{0, 1, 2}));
+  EXPECT_EQ(seq.people[0].size(0), 0);
+  EXPECT_EQ(seq.people[1].size(0), 2);
+  EXPECT_EQ(seq.people[1][0].abs().sum().item<double>(), 0.0);  // the person without keypoints
+  EXPECT_EQ(seq.layout, "coco18");
+  auto padded = io::pad_people(seq.people);
+  EXPECT_EQ(padded.sizes(), (at::IntArrayRef{3, 2, 19, 3}));
+  // Right ankle of COCO-18 is joint 10: (10 + 10, 10 + 20).
+  EXPECT_FLOAT_EQ(padded[2][0][0][0].item<float>(), 20.0f);
+  EXPECT_FLOAT_EQ(padded[2][0][0][1].item<float>(), 30.0f);
+  write(dir + "/v_000000000003_keypoints.json", "{\"people\":[{\"pose_keypoints_2d\":[1,2,3,4]}]}");
+  try {
+    io::read_openpose(dir);
+    FAIL();
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("v_000000000003_keypoints.json"), std::string::npos) << e.what();
+  }
+  write(dir + "/v_000000000003_keypoints.json", "{\"people\": [");
+  EXPECT_THROW(io::read_openpose(dir), FormatError);
+  EXPECT_THROW(io::read_openpose(dir + "/missing"), IoError);
+}
+
+TEST(OpenPose, SharedBody25Sequence) {
+  const auto dir = smplcap::testing::shared_data("openpose_body25_seq");
+  if (!fs::exists(dir)) GTEST_SKIP() << "no shared data";
+  auto seq = io::read_openpose(dir);
+  EXPECT_EQ(seq.layout, "body25");
+  ASSERT_EQ(seq.people.size(), 4u);
+  auto kp = io::track_person(seq.people);
+  EXPECT_GT((kp.select(2, 2) > 0).sum().item<int64_t>(), 4 * 10);
+}
+
+TEST(Tracking, LargestFirstThenOverlapAndReacquire) {
+  // Person A: small box around x = 100; person B: larger, around x = 400, moving right.
+  auto make = [](double cx, double size) {
+    auto kp = torch::zeros({19, 3});
+    for (int j = 0; j < 19; ++j) {
+      kp[j][0] = cx + size * (double(j % 5) / 4.0 - 0.5);
+      kp[j][1] = 200 + size * (double(j / 5) / 3.0 - 0.5);
+      kp[j][2] = 0.8;
+    }
+    return kp;
+  };
+  std::vector<at::Tensor> people;
+  for (int t = 0; t < 12; ++t) {
+    std::vector<at::Tensor> p = {make(100, 80), make(400 + 10 * t, 200)};
+    if (t % 2) std::swap(p[0], p[1]);                     // order changes between frames
+    if (t >= 4 && t < 8) p = {make(100, 80)};             // B hidden for 4 frames
+    if (t >= 8) p = {make(100, 80), make(700, 200)};      // B reappears far away after being lost
+    people.push_back(torch::stack(p));
+  }
+  std::vector<int64_t> chosen;
+  auto kp = io::track_person(people, io::TrackOptions().reacquire_after(3), &chosen);
+  // Frames 0..3 follow B (largest first, then overlap); 4..7 only A, which does not overlap B's
+  // last box → lost (zeros); from frame 8 on (lost > 3 frames): re-acquired, the largest (B).
+  auto mean_x = [](const at::Tensor& k) { return k.select(1, 0).mean().item<double>(); };
+  for (int t = 0; t < 4; ++t) EXPECT_NEAR(mean_x(kp[t]), mean_x(make(400 + 10 * t, 200)), 1e-3) << t;
+  EXPECT_EQ(chosen[4], -1);
+  EXPECT_EQ(kp[4].abs().sum().item<double>(), 0.0);
+  EXPECT_EQ(chosen[7], -1);
+  EXPECT_NEAR(mean_x(kp[9]), mean_x(make(700, 200)), 1e-3);
+}
+
+TEST(CropTransforms, MatchTheDocumentedCropAndRoundTrip) {
+  auto kp = torch::zeros({2, 19, 3});
+  kp[0][0] = torch::tensor({100.0, 100.0, 1.0});
+  kp[0][1] = torch::tensor({130.0, 140.0, 1.0});  // box 30 × 40, diagonal 50, centre (115, 120)
+  auto boxes = io::keypoint_boxes(kp);
+  // Frame 1 has no keypoints: it holds frame 0's box.
+  EXPECT_TRUE(torch::allclose(boxes[1], boxes[0]));
+  auto A = io::crop_transforms(boxes, 150.0, 224);
+  // scale = 150/50 = 3; a normalised unit is 112 crop px = 112/3 image px.
+  EXPECT_NEAR(A[0][0][0].item<double>(), 112.0 / 3.0, 1e-9);
+  EXPECT_NEAR(A[0][0][2].item<double>(), 115.0, 1e-9);
+  EXPECT_NEAR(A[0][1][2].item<double>(), 120.0, 1e-9);
+  auto pts = torch::rand({2, 19, 2}, torch::kDouble) * 2 - 1;
+  auto img = io::crop_to_image_points(pts, A);
+  EXPECT_TRUE(torch::allclose(io::image_to_crop_points(img, A), pts, 1e-9, 1e-9));
+}
+
+TEST(CaptureResult, RoundTripWithTheInterfaceNames) {
+  const auto dir = smplcap::testing::temp_dir("capture_result");
+  const auto path = dir + "/result.h5";
+  torch::manual_seed(0);
+  io::CaptureResult r;
+  const int64_t N = 5;
+  r.theta = torch::randn({N, 85});
+  r.theta_init = torch::randn({N, 85});
+  r.poses = r.theta.narrow(1, 3, 72);
+  r.betas = r.theta.narrow(1, 75, 10);
+  r.cameras = r.theta.narrow(1, 0, 3);
+  r.joints = torch::randn({N, 24, 3});
+  r.keypoints = torch::randn({N, 19, 3});
+  r.keypoints_2d = torch::randn({N, 19, 2});
+  r.detections = torch::randn({N, 19, 3});
+  r.crop_to_image = torch::randn({N, 2, 3}, torch::kDouble);
+  r.frame_index = torch::arange(N, torch::kLong) + 10;
+  r.loss["total"] = torch::rand({2, 7});
+  r.fps = 30;
+  r.image_width = 640;
+  r.image_height = 480;
+  r.height = 1.75;
+  r.tpose_frame = 0;
+  r.model = "m.h5";
+  io::write_capture_result(path, r);
+  {
+    io::H5File h(path);  // the names of INTERFACES.md
+    for (const char* k : {"theta", "theta_init", "poses", "betas", "cameras", "joints", "keypoints", "keypoints_2d",
+                          "detections", "crop_to_image", "frame_index", "loss/total"})
+      EXPECT_TRUE(h.has(k)) << k;
+    EXPECT_FALSE(h.has("joints_init"));
+    EXPECT_TRUE(h.has_attribute("/", "smplcap_version"));
+  }
+  auto back = io::read_capture_result(path);
+  EXPECT_TRUE(torch::equal(back.theta, r.theta));
+  EXPECT_TRUE(torch::equal(back.crop_to_image, r.crop_to_image));
+  EXPECT_EQ(back.crop_to_image.scalar_type(), torch::kDouble);
+  EXPECT_TRUE(torch::equal(back.frame_index, r.frame_index));
+  EXPECT_TRUE(torch::equal(back.loss.at("total"), r.loss.at("total")));
+  EXPECT_FALSE(back.joints_init.defined());
+  EXPECT_EQ(back.image_width, 640);
+  EXPECT_DOUBLE_EQ(back.height, 1.75);
+  EXPECT_EQ(back.tpose_frame, 0);
+  EXPECT_EQ(back.projection, "eq3");
+  // Wrong shapes are refused before anything is written.
+  r.joints = torch::randn({N, 23, 3});
+  EXPECT_THROW(io::write_capture_result(dir + "/bad.h5", r), ConfigError);
+  EXPECT_FALSE(fs::exists(dir + "/bad.h5"));
+}
