@@ -19,11 +19,10 @@ namespace fs = std::filesystem;
 
 namespace smplcap::cli {
 
-/// The seam for the outputs issue (BVH, overlay video, plots): called once result.h5 is written,
-/// with the result and the output folder. Replace the body, keep the call.
-void write_capture_outputs(const io::CaptureResult& result, const std::string& out_dir, const std::string& video,
-                           const body::SMPL& body) {
-  (void)result, (void)out_dir, (void)video, (void)body;
+/// The seam for the outputs issue (BVH, overlay video, plots): called once result.h5 is written.
+/// After merging the mocap module its body is `mocap::write_motion_outputs(result_h5, video, out_dir);`.
+void write_capture_outputs(const std::string& result_h5, const std::string& video, const std::string& out_dir) {
+  (void)result_h5, (void)video, (void)out_dir;
 }
 
 void register_video_commands(CLI::App& app, GlobalOptions& global) {
@@ -80,7 +79,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
     video::write_loss_plot(png, result.loss);
     log_info("wrote ", h5, " (", result.num_frames(), " frames) and ", png);
     // Outputs issue: motion.bvh, overlay.mp4 and plots are written here, from result.h5's content.
-    write_capture_outputs(result, a->out, a->video, body);
+    write_capture_outputs(h5, a->video, a->out);
   });
 }
 
