@@ -18,6 +18,11 @@ namespace smplcap::cli {
 void register_train_commands(CLI::App& app, GlobalOptions& global, int argc, char** argv);
 }  // namespace smplcap::cli
 #endif
+#ifdef SMPLCAP_HAS_VIDEO
+namespace smplcap::cli {
+void register_video_commands(CLI::App& app, GlobalOptions& global);  // cmd_video.cpp (issue 9)
+}
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app{"smplcap: markerless motion capture from RGB video (SMPL pose and shape)"};
@@ -50,6 +55,9 @@ int main(int argc, char** argv) {
 #endif
 #ifdef SMPLCAP_HAS_TRAIN
   smplcap::cli::register_train_commands(app, global, argc, argv);
+#endif
+#ifdef SMPLCAP_HAS_VIDEO
+  smplcap::cli::register_video_commands(app, global);
 #endif
   try {
     app.parse(argc, argv);

@@ -2,7 +2,7 @@
 # One library, one folder per module (see docs/architecture.md). Sources are globbed per module so a
 # new file in src/<module>/ joins the build without editing this list.
 # SMPLCAP_MODULES lists the module folders (a plain variable; apps, python and tests follow it).
-set(SMPLCAP_MODULES core geometry body camera io nets losses data render eval mocap train)
+set(SMPLCAP_MODULES core geometry body camera io nets losses data render eval mocap train video)
 set(SMPLCAP_MODULES ${SMPLCAP_MODULES} PARENT_SCOPE)  # apps/, python/ and tests/ glob by module too
 set(SMPLCAP_SOURCES)
 foreach(mod IN LISTS SMPLCAP_MODULES)

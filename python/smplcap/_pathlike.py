@@ -4,7 +4,8 @@
 The extension's functions take `std::string` paths. Instead of a second signature per function,
 each native function, static method and constructor is wrapped once at import so that any
 argument that is an `os.PathLike` is passed as `os.fspath(arg)`; other arguments pass unchanged
-(an `os.PathLike` is never a valid non-path argument, so the rule is exact).
+(an `os.PathLike` is never a valid non-path argument, so the rule is exact). The same wrapper
+passes the torch.nn.Module faces (smplcap.SMPL, Hmr, Discriminator) as the native objects they hold.
 """
 from __future__ import annotations
 
@@ -16,19 +17,33 @@ from typing import Any, Callable
 _BUILTIN = (types.BuiltinFunctionType, types.BuiltinMethodType)
 
 
+def _special(a) -> bool:
+    # Paths, and the torch.nn.Module faces of smplcap.SMPL / Hmr / Discriminator (python/smplcap/_modules.py),
+    # which every native function receives as the native object they wrap.
+    return isinstance(a, os.PathLike) or (not isinstance(a, type) and hasattr(type(a), "_native_object"))
+
+
 def _needs(args, kwargs) -> bool:
     for a in args:
-        if isinstance(a, os.PathLike):
+        if _special(a):
             return True
     for a in kwargs.values():
-        if isinstance(a, os.PathLike):
+        if _special(a):
             return True
     return False
 
 
+def _one(a):
+    if isinstance(a, os.PathLike):
+        return os.fspath(a)
+    if not isinstance(a, type) and hasattr(type(a), "_native_object"):
+        return a._native_object()
+    return a
+
+
 def _convert(args, kwargs):
-    args = tuple(os.fspath(a) if isinstance(a, os.PathLike) else a for a in args)
-    kwargs = {k: (os.fspath(v) if isinstance(v, os.PathLike) else v) for k, v in kwargs.items()}
+    args = tuple(_one(a) for a in args)
+    kwargs = {k: _one(v) for k, v in kwargs.items()}
     return args, kwargs
 
 
