@@ -26,6 +26,7 @@ def test_refine_video_numpy_and_torch_agree_and_weights_stay(small):
     rng = np.random.default_rng(0)
     z = np.maximum(rng.normal(size=(8, 512)), 0).astype(np.float32)
     kp = rng.uniform(-0.5, 0.5, (8, 19, 3)).astype(np.float32)
+    kp[..., 2] += 0.5  # confidences in [0, 1]
     before = {k: v.clone() for k, v in hmr.state_dict().items()}
     a = smplcap.refine_video(hmr, body, features=z, keypoints=kp, iterations=3, lr=0.01, progress=False)
     b = smplcap.refine_video(hmr, body, features=torch.from_numpy(z), keypoints=torch.from_numpy(kp[..., :2]),
