@@ -11,6 +11,7 @@
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/io/capture_result.h"
+#include "smplcap/mocap/outputs.h"
 #include "smplcap/nets/hmr.h"
 #include "smplcap/video/capture.h"
 #include "smplcap/video/plots.h"
@@ -19,20 +20,25 @@ namespace fs = std::filesystem;
 
 namespace smplcap::cli {
 
-/// The seam for the outputs issue (BVH, overlay video, plots): called once result.h5 is written.
-/// After merging the mocap module its body is `mocap::write_motion_outputs(result_h5, video, out_dir);`.
-void write_capture_outputs(const std::string& result_h5, const std::string& video, const std::string& out_dir) {
-  (void)result_h5, (void)video, (void)out_dir;
+/// The motion-capture outputs (issue 10), written from result.h5's content once it is on disk:
+/// motion.bvh, overlay.mp4 and the plots (mocap::write_motion_outputs).
+void write_capture_outputs(const std::string& result_h5, const std::string& video, const std::string& out_dir,
+                           const std::string& model, bool overlay) {
+  mocap::MotionOutputOptions o;
+  o.model(model).write_overlay(overlay);
+  auto written = mocap::write_motion_outputs(result_h5, video, out_dir, o);
+  log_info("wrote ", written.bvh, overlay ? " and " + written.overlay : std::string(), " and ", written.plots.size(),
+           " plots");
 }
 
 void register_video_commands(CLI::App& app, GlobalOptions& global) {
-  auto* cmd = app.add_subcommand("capture", "Video + OpenPose keypoints → refined per-frame SMPL motion (result.h5)");
+  auto* cmd = app.add_subcommand("capture", "Video + OpenPose keypoints → refined per-frame SMPL motion (result.h5, motion.bvh, overlay.mp4, plots)");
   struct Args {
     std::string video, keypoints, checkpoint, model, out;
     double height = std::numeric_limits<double>::quiet_NaN();
     int64_t tpose_frame = -1, iterations = 100, window = 1000, overlap = 100, max_frames = 0, batch = 32;
     double lr = 1e-3;
-    bool recompute_weights = false;
+    bool recompute_weights = false, no_overlay = false;
     std::string projection = "eq3";
   };
   auto a = std::make_shared<Args>();
@@ -51,6 +57,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--batch", a->batch, "frames per encoder batch (32)");
   cmd->add_option("--projection", a->projection, "weak perspective: eq3 (paper) or hmr");
   cmd->add_flag("--recompute-weights", a->recompute_weights, "recompute w_t every iteration");
+  cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, &global]() {
     SMPLCAP_CHECK(a->projection == "eq3" || a->projection == "hmr", ConfigError,
                   "--projection must be eq3 or hmr, got ", a->projection);
@@ -78,8 +85,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
     const auto png = (fs::path(a->out) / "loss_curves.png").string();
     video::write_loss_plot(png, result.loss);
     log_info("wrote ", h5, " (", result.num_frames(), " frames) and ", png);
-    // Outputs issue: motion.bvh, overlay.mp4 and plots are written here, from result.h5's content.
-    write_capture_outputs(h5, a->video, a->out);
+    write_capture_outputs(h5, a->video, a->out, a->model, !a->no_overlay);
   });
 }
 

@@ -108,3 +108,9 @@ def test_capture_cli_end_to_end(tmp_path, synthetic_model_path):
     assert (out / "loss_curves.png").stat().st_size > 1000
     d = smplcap.io.read_capture_result(str(out / "result.h5"))
     assert d["theta"].shape == (T, 85) and d["projection"] == "eq3"
+    # The motion-capture outputs (issue 10) come from the same command.
+    for name in ("motion.bvh", "trajectories.png", "wrist_height.png", "knee_angle.png"):
+        assert (out / name).stat().st_size > 100, name
+    assert (out / "overlay.mp4").exists() or (out / "overlay.avi").exists()
+    b = smplcap.bvh.read(out / "motion.bvh")
+    assert len(b.names) == 24 and b.positions.shape[0] == T
