@@ -78,4 +78,7 @@ PYBIND11_MODULE(_smplcap, m) {
 #ifdef SMPLCAP_HAS_VIDEO
   smplcap::python::bind_video(m);
 #endif
+#ifdef SMPLCAP_HAS_TRAIN
+  smplcap::python::bind_train(m);
+#endif
 }

@@ -22,6 +22,7 @@
 #include "smplcap/core/log.h"
 #include "smplcap/data/loader.h"
 #include "smplcap/data/readers.h"
+#include "smplcap/eval/metrics.h"
 #include "smplcap/geometry/procrustes.h"
 #include "smplcap/losses/losses.h"
 #include "smplcap/nets/checkpoint.h"
@@ -119,32 +120,37 @@ void accumulate(ValAccum& acc, const at::Tensor& kp3d_pred, const at::Tensor& ca
                 camera::WeakPerspective projection) {
   const auto pred = kp3d_pred.narrow(1, 0, kLspJoints).to(torch::kCPU, torch::kDouble);
   const auto gt3 = kp3d_gt.narrow(1, 0, kLspJoints).to(torch::kCPU, torch::kDouble);
-  const auto h3 = has_3d.to(torch::kCPU);
-  for (int64_t b = 0; b < pred.size(0); ++b) {
-    if (!h3[b].item<bool>()) continue;
-    const auto vis = gt3[b].select(1, 3) > 0;
-    if (vis.sum().item<int64_t>() < 4) continue;
-    const auto p = pred[b].index({vis});                   // [V, 3]
-    const auto g = gt3[b].narrow(1, 0, 3).index({vis});    // [V, 3]
-    // MPJPE after aligning both at the pelvis (mid-hip of LSP-14, SPEC.md §5 decision).
-    const auto pp = pred[b].narrow(0, 2, 2).mean(0), gp = gt3[b].narrow(0, 2, 2).narrow(1, 0, 3).mean(0);
-    acc.mpjpe.push_back(((p - pp) - (g - gp)).norm(2, -1).mean().item<double>() * 1000.0);
-    const auto al = geometry::procrustes_align(p, g).aligned.reshape({-1, 3});
-    acc.pa_mpjpe.push_back((al - g).norm(2, -1).mean().item<double>() * 1000.0);
+  const auto h3 = has_3d.to(torch::kCPU).to(torch::kBool);
+  const auto push = [](std::vector<double>& v, const at::Tensor& t) {
+    for (int64_t i = 0; i < t.size(0); ++i) v.push_back(t[i].item<double>());
+  };
+  // 3D samples with at least 4 labelled joints: MPJPE after aligning both at the mid-hip of LSP-14
+  // (SPEC.md §5 decision) and PA-MPJPE, labelled joints only (smplcap::eval).
+  const auto vis3 = gt3.select(2, 3) > 0;  // [B, 14]
+  const auto use3 = h3.logical_and(vis3.sum(1) >= 4).nonzero().squeeze(1);
+  if (use3.numel() > 0) {
+    const auto p = pred.index_select(0, use3), g = gt3.index_select(0, use3).narrow(2, 0, 3);
+    const auto m = vis3.index_select(0, use3).to(torch::kDouble);
+    push(acc.mpjpe, eval::mpjpe(p, g, eval::MetricOptions().root_joints(eval::kLspMidHip).mask(m)) * 1000.0);
+    push(acc.pa_mpjpe, eval::pa_mpjpe(p, g, eval::MetricOptions().mask(m)) * 1000.0);
   }
+  // PCKh@0.5 on 2D-only samples whose neck and head top are labelled.
   const auto proj = camera::weak_perspective_project(kp3d_pred.narrow(1, 0, kLspJoints), cam, projection)
                         .to(torch::kCPU, torch::kDouble);
   const auto gt2 = kp2d_gt.narrow(1, 0, kLspJoints).to(torch::kCPU, torch::kDouble);
-  const auto h2 = has_2d.to(torch::kCPU);
-  for (int64_t b = 0; b < proj.size(0); ++b) {
-    if (!h2[b].item<bool>() || h3[b].item<bool>()) continue;  // PCK on 2D-only samples
-    const auto v = gt2[b].select(1, 2) > 0;
-    if (!v[kNeck].item<bool>() || !v[kHeadTop].item<bool>()) continue;
-    const double head = (gt2[b][kHeadTop].narrow(0, 0, 2) - gt2[b][kNeck].narrow(0, 0, 2)).norm().item<double>();
-    if (head <= 0) continue;
-    const auto d = (proj[b] - gt2[b].narrow(1, 0, 2)).norm(2, -1).index({v});
-    acc.pck.push_back((d < 0.5 * head).to(torch::kDouble).mean().item<double>());
-  }
+  const auto h2 = has_2d.to(torch::kCPU).to(torch::kBool);
+  const auto vis2 = gt2.select(2, 2) > 0;  // [B, 14]
+  const auto xy = gt2.narrow(2, 0, 2);
+  const auto head = eval::lsp_head_size(xy);
+  const auto use2 = h2.logical_and(h3.logical_not())
+                        .logical_and(vis2.select(1, kNeck))
+                        .logical_and(vis2.select(1, kHeadTop))
+                        .logical_and(head > 0)
+                        .nonzero()
+                        .squeeze(1);
+  if (use2.numel() > 0)
+    push(acc.pck, eval::pck(proj.index_select(0, use2), xy.index_select(0, use2),
+                            vis2.index_select(0, use2).to(torch::kDouble), 0.5, head.index_select(0, use2)));
 }
 
 Metrics finish(const ValAccum& acc) {
