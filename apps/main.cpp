@@ -31,12 +31,8 @@ int main(int argc, char** argv) {
     if (global.quiet) smplcap::set_log_level(smplcap::LogLevel::Warning);
   });
   smplcap::cli::register_body_commands(app, global);
-#ifdef SMPLCAP_HAS_NETS
   smplcap::cli::register_nets_commands(app, global);
-#endif
-#ifdef SMPLCAP_HAS_DATA
   smplcap::cli::register_data_commands(app, global);
-#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -6,21 +6,14 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
 find_library(TORCH_PYTHON_LIBRARY torch_python PATHS "${TORCH_INSTALL_PREFIX}/lib" REQUIRED)
 
-# bind_<module>.cpp joins when <module> is built (SMPLCAP_MODULES); module.cpp sees SMPLCAP_HAS_<MODULE>.
-file(GLOB _bind_all CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-set(_bind_src)
+# One bind_<module>.cpp per module, globbed (a new file joins without editing this list).
+file(GLOB _bind_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# Deprecated: SMPLCAP_HAS_<MODULE> stays defined for every module only so code written against the
+# old subset builds still compiles. Do not use it in new code.
 set(_bind_defs)
-foreach(f IN LISTS _bind_all)
-  get_filename_component(_n ${f} NAME_WE)
-  if(_n MATCHES "^bind_(.+)$")
-    set(_mod ${CMAKE_MATCH_1})
-    if(NOT _mod IN_LIST SMPLCAP_MODULES AND NOT _mod STREQUAL "geometry")
-      continue()
-    endif()
-    string(TOUPPER ${_mod} _MOD)
-    list(APPEND _bind_defs SMPLCAP_HAS_${_MOD})
-  endif()
-  list(APPEND _bind_src ${f})
+foreach(_m IN LISTS SMPLCAP_MODULE_NAMES)
+  string(TOUPPER ${_m} _MOD)
+  list(APPEND _bind_defs SMPLCAP_HAS_${_MOD})
 endforeach()
 pybind11_add_module(_smplcap MODULE ${_bind_src})
 target_compile_definitions(_smplcap PRIVATE ${_bind_defs})

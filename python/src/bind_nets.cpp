@@ -73,6 +73,7 @@ py::dict prediction_to_dict(const Prediction& p) {
   put("crops", p.crops);
   put("crop_center", p.crop_center);
   put("crop_scale", p.crop_scale);
+  put("crop_to_image", p.crop_to_image);
   return d;
 }
 
@@ -182,12 +183,10 @@ decode(z) → Θ [B, 85] in HMR's order [s, tx, ty | global_orient | body_pose |
 3xHxW RGB tensors in [0, 1]; boxes: [x0, y0, x1, y1] per image, or keypoints: [J, 2|3] per image (pixels).
 With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image pixels), vertices.)doc")
       .def("crop", [](const HmrImpl& h, const at::Tensor& image, const at::Tensor& box) {
-             at::Tensor c;
-             double s = 0;
              PersonHint p;
              p.box = box;
-             auto crop = h.crop_image(image, p, c, s);
-             return py::make_tuple(crop, c, s);
+             auto crop = h.crop_image(image, p);
+             return py::make_tuple(crop.image, crop.center, crop.scale);
            }, py::arg("image"), py::arg("box"), "The network input for one image and box: (crop [3,S,S], centre [2], scale).")
       .def("load_encoder_weights", &HmrImpl::load_encoder_weights, py::arg("path"))
       .def("save",

@@ -51,16 +51,8 @@ PYBIND11_MODULE(_smplcap, m) {
   smplcap::python::bind_io(m);
   smplcap::python::bind_camera(m);
   smplcap::python::bind_body(m);
-#ifdef SMPLCAP_HAS_NETS
   smplcap::python::bind_nets(m);
-#endif
-#ifdef SMPLCAP_HAS_LOSSES
   smplcap::python::bind_losses(m);
-#endif
-#ifdef SMPLCAP_HAS_RENDER
   smplcap::python::bind_render(m);
-#endif
-#ifdef SMPLCAP_HAS_DATA
   smplcap::python::bind_data(m);
-#endif
 }

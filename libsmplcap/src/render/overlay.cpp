@@ -27,15 +27,6 @@ void check_image(const at::Tensor& image, const char* fn) {
 
 }  // namespace
 
-const std::vector<std::array<int, 2>>& lsp_bones() {
-  // LSP order: 0 R ankle, 1 R knee, 2 R hip, 3 L hip, 4 L knee, 5 L ankle, 6 R wrist, 7 R elbow,
-  // 8 R shoulder, 9 L shoulder, 10 L elbow, 11 L wrist, 12 neck, 13 head top.
-  static const std::vector<std::array<int, 2>> b = {{0, 1}, {1, 2}, {3, 4}, {4, 5}, {6, 7},  {7, 8},   {9, 10},
-                                                    {10, 11}, {2, 3}, {8, 9}, {2, 8}, {3, 9}, {8, 12}, {9, 12},
-                                                    {12, 13}};
-  return b;
-}
-
 at::Tensor draw_keypoints(const at::Tensor& image, const at::Tensor& keypoints, const KeypointStyle& style) {
   check_image(image, "draw_keypoints");
   SMPLCAP_CHECK(keypoints.dim() == 2 && (keypoints.size(1) == 2 || keypoints.size(1) == 3), ConfigError,

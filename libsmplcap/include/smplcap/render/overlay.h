@@ -17,12 +17,13 @@
 #include <array>
 #include <string>
 
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/render/rasterizer.h"
 
 namespace smplcap::render {
 
-/// LSP-14 bones as keypoint index pairs (right leg, left leg, arms, hips/shoulders, neck-head).
-const std::vector<std::array<int, 2>>& lsp_bones();
+/// LSP-14 bones as keypoint index pairs (the table lives in body/joint_sets.h).
+using body::lsp_bones;
 
 struct KeypointStyle {
   std::array<double, 3> point_color{0, 255, 0};
