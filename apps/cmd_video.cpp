@@ -37,7 +37,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
     std::string video, keypoints, checkpoint, model, out;
     double height = std::numeric_limits<double>::quiet_NaN();
     int64_t tpose_frame = -1, iterations = 100, window = 1000, overlap = 100, max_frames = 0, batch = 32;
-    double lr = 1e-3;
+    double lr = 1e-3, fps = 0.0;
     bool recompute_weights = false, no_overlay = false;
     std::string projection = "eq3";
   };
@@ -57,6 +57,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--batch", a->batch, "frames per encoder batch (32)");
   cmd->add_option("--projection", a->projection, "weak perspective: eq3 (paper) or hmr");
   cmd->add_flag("--recompute-weights", a->recompute_weights, "recompute w_t every iteration");
+  cmd->add_option("--fps", a->fps, "frame rate of the input (default: the video's; 30 for an image folder)");
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, &global]() {
     SMPLCAP_CHECK(a->projection == "eq3" || a->projection == "hmr", ConfigError,
@@ -79,6 +80,12 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .progress(!global.quiet);
     o.max_frames(a->max_frames).model_path(a->model);
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
+    if (a->fps > 0) {
+      result.fps = a->fps;
+    } else if (!(result.fps > 0)) {
+      result.fps = 30.0;  // an image folder has no frame rate: motion.bvh's frame time needs one
+      log_warning("capture: ", a->video, " has no frame rate; using 30 fps (set it with --fps)");
+    }
     fs::create_directories(a->out);
     const auto h5 = (fs::path(a->out) / "result.h5").string();
     io::write_capture_result(h5, result);

@@ -40,9 +40,15 @@ if(SMPLCAP_INSTALL)
 endif()
 
 if(SMPLCAP_BUILD_PYTHON)
+  # SMPLCAP_BIN: the folder of the `smplcap` CLI (the CLI tests skip without it).
+  if(TARGET smplcap_cli)
+    set(_smplcap_bin $<TARGET_FILE_DIR:smplcap_cli>)
+  else()
+    set(_smplcap_bin ${PROJECT_BINARY_DIR}/bin)
+  endif()
   add_test(NAME pytest
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
-            SMPLCAP_SHARED_DATA=${SMPLCAP_SHARED_DATA} SMPLCAP_BIN=$<TARGET_FILE_DIR:smplcap>
+            SMPLCAP_SHARED_DATA=${SMPLCAP_SHARED_DATA} SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
   set_tests_properties(pytest PROPERTIES LABELS python TIMEOUT 1800)
 endif()
