@@ -12,20 +12,11 @@ import pytest
 import torch
 
 import smplcap
+from cli_util import cli, run  # noqa: E402
 
 
-def cli():
-    d = os.environ.get("SMPLCAP_BIN")
-    p = pathlib.Path(d) / "smplcap" if d else pathlib.Path(smplcap.__file__).resolve().parents[2] / "bin" / "smplcap"
-    if not p.exists():
-        pytest.skip(f"smplcap CLI not built ({p})")
-    return str(p)
 
 
-def run(*args):
-    r = subprocess.run([cli(), "--threads", "2", *map(str, args)], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, f"smplcap {' '.join(map(str, args))} failed:\n{r.stdout}\n{r.stderr}"
-    return r
 
 
 def test_body_demo_writes_mesh_joints_and_picture(tmp_path):

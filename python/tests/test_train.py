@@ -10,14 +10,9 @@ import subprocess
 import pytest
 
 import smplcap
+from cli_util import cli  # noqa: E402
 
 
-def cli():
-    d = os.environ.get("SMPLCAP_BIN")
-    p = pathlib.Path(d) / "smplcap" if d else pathlib.Path(smplcap.__file__).resolve().parents[2] / "bin" / "smplcap"
-    if not p.exists():
-        pytest.skip(f"smplcap CLI not built ({p})")
-    return str(p)
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 import smplcap
-from test_cli import run
+from cli_util import run
 
 
 @pytest.fixture(scope="module")
