@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
 # smplcap developer entry point (see README.md):
-#   ./dev.sh demo    install what is missing, build (Release), run the main job on the embedded default
+#   ./dev.sh demo    install what is missing, build (Release) only the CLI it runs, run the main job on the embedded default
 #   ./dev.sh test    install what is missing, build, run every test (GoogleTest via ctest, and pytest)
 #   ./dev.sh deps | build | bench
 set -euo pipefail
@@ -11,7 +11,7 @@ JOBS=${JOBS:-$(nproc)}
 
 PACKAGES=(
   build-essential cmake pkg-config ccache
-  libtorch-dev pybind11-dev libopencv-dev libeigen3-dev libhdf5-dev libgtest-dev libbenchmark-dev
+  libtorch-dev pybind11-dev libopencv-dev libhdf5-dev libgtest-dev libbenchmark-dev
   libmatio-dev libzip-dev zipcmp zipmerge ziptool nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libgloo-dev libopenblas0-pthread
   python3-dev python3-torch python3-torchvision python3-numpy python3-h5py python3-scipy python3-pytest
   python3-nbclient python3-nbformat python3-ipykernel python3-venv python3-setuptools python3-wheel git
@@ -32,9 +32,12 @@ deps() {
 
 build() {
   # ccache and precompiled headers: these options let ccache reuse PCH-using objects.
+  # Arguments: targets to build (default: all).
   export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
   cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
-  cmake --build "$BUILD_DIR" -j "$JOBS"
+  local targets=()
+  for t in "$@"; do targets+=(--target "$t"); done
+  cmake --build "$BUILD_DIR" -j "$JOBS" "${targets[@]}"
 }
 
 demo() {
@@ -49,9 +52,9 @@ run_tests() {
 case "${1:-}" in
   deps) deps ;;
   build) deps && build ;;
-  demo) deps && build && demo "${2:-demo_out}" ;;
+  demo) deps && build smplcap_cli && demo "${2:-demo_out}" ;;
   test) deps && build && run_tests ;;
-  bench) deps && build && "$BUILD_DIR/bin/bench_body" --benchmark_counters_tabular=true &&
+  bench) deps && build bench_body _smplcap && "$BUILD_DIR/bin/bench_body" --benchmark_counters_tabular=true &&
          PYTHONPATH="$BUILD_DIR/python" /usr/bin/python3 bench/bench_body_baseline.py ;;
   *) echo "usage: ./dev.sh demo|test|deps|build|bench" >&2; exit 2 ;;
 esac

@@ -1,26 +1,9 @@
 # SPDX-License-Identifier: BSD-3-Clause
 find_package(CLI11 CONFIG REQUIRED)
-# One file per subcommand group (cmd_<group>.cpp), each exposing register_<group>_commands().
-# cmd_<module>.cpp joins when <module> is built (SMPLCAP_MODULES); main.cpp sees SMPLCAP_HAS_<MODULE>.
-file(GLOB _cli_all CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-set(_cli_src)
-set(_cli_defs)
-foreach(f IN LISTS _cli_all)
-  get_filename_component(_n ${f} NAME_WE)
-  if(_n MATCHES "^cmd_(.+)$")
-    if(NOT CMAKE_MATCH_1 IN_LIST SMPLCAP_MODULES)
-      continue()
-    endif()
-  endif()
-  list(APPEND _cli_src ${f})
-endforeach()
-# Every built module is visible to the commands (body-demo draws with render, when it is built).
-foreach(_m IN LISTS SMPLCAP_MODULES)
-  string(TOUPPER ${_m} _MOD)
-  list(APPEND _cli_defs SMPLCAP_HAS_${_MOD})
-endforeach()
+# One file per subcommand group (cmd_<group>.cpp, each exposing register_<group>_commands()); a new
+# file joins without editing this list.
+file(GLOB _cli_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(smplcap_cli ${_cli_src})
-target_compile_definitions(smplcap_cli PRIVATE ${_cli_defs})
 set_target_properties(smplcap_cli PROPERTIES OUTPUT_NAME smplcap RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 target_link_libraries(smplcap_cli PRIVATE smplcap::smplcap CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
 if(SMPLCAP_USE_PCH)

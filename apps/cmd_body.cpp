@@ -14,9 +14,7 @@
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/io/mesh.h"
-#ifdef SMPLCAP_HAS_RENDER
 #include "smplcap/render/overlay.h"
-#endif
 
 namespace fs = std::filesystem;
 
@@ -111,14 +109,12 @@ void register_body_commands(CLI::App& app, GlobalOptions& global) {
            << j[i][1].item<double>() << ", " << j[i][2].item<double>() << "]";
       js << "\n  }\n}\n";
       write_file_atomically((fs::path(*out) / "posed_joints.json").string(), js.str());
-#ifdef SMPLCAP_HAS_RENDER
       // A picture of the posed body next to the rest pose (RGB from the rasteriser → BGR file).
       auto view = [&](const at::Tensor& v) {
         return render::render_body_view(v, smpl.faces(), smpl.lbs_weights(), 512).flip(2);
       };
       render::write_image((fs::path(*out) / "posed.png").string(),
                           torch::cat({view(rest.vertices[0]), view(res.vertices[0])}, 1));
-#endif
       log_info("posed body: ", smpl.num_vertices(), " vertices, height ", h, " m; wrote ", *out,
                "/{rest.obj, posed.obj, posed_joints.json, posed.png}");
     });

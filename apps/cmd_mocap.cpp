@@ -7,7 +7,7 @@
 #include "commands.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
-#include "smplcap/eval/compare.h"
+#include "smplcap/mocap/compare.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
@@ -100,10 +100,10 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
       mocap::MotionResult r = mocap::read_motion_result(a->result);
       body::SMPL model = mocap::load_result_model(r, a->model);
       io::Bvh ref = io::read_bvh(a->reference);
-      eval::CompareOptions o;
+      mocap::CompareOptions o;
       o.joint(a->joint).max_offset_s(a->max_offset).reference_unit(a->ref_unit).root(mocap::RootMotionOptions().focal(a->focal));
       if (!a->measures.empty()) o.measures(a->measures);
-      eval::Comparison c = eval::compare_to_reference(model, r, ref, o);
+      mocap::Comparison c = mocap::compare_to_reference(model, r, ref, o);
       std::cout << c.to_text();
       if (!a->out.empty()) {
         std::filesystem::create_directories(a->out);

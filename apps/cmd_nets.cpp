@@ -4,9 +4,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "commands.h"
 #include "smplcap/body/smpl.h"
@@ -14,10 +11,11 @@
 #include "smplcap/render/overlay.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
-#include "smplcap/io/hdf5.h"
+#include "smplcap/io/image.h"
 #include "smplcap/io/openpose.h"
 #include "smplcap/nets/checkpoint.h"
 #include "smplcap/nets/hmr.h"
+#include "smplcap/nets/prediction_io.h"
 #include "smplcap/nets/weights.h"
 
 namespace fs = std::filesystem;
@@ -39,13 +37,6 @@ at::Tensor read_openpose_first_person(const std::string& path) {
   return people[0];
 }
 
-at::Tensor mat_to_tensor(const cv::Mat& img) {
-  cv::Mat bgr;
-  if (img.channels() == 1) cv::cvtColor(img, bgr, cv::COLOR_GRAY2BGR);
-  else if (img.channels() == 4) cv::cvtColor(img, bgr, cv::COLOR_BGRA2BGR);
-  else bgr = img;
-  return torch::from_blob(bgr.data, {bgr.rows, bgr.cols, 3}, {int64_t(bgr.step[0]), 3, 1}, torch::kUInt8).clone();
-}
 
 }  // namespace
 
@@ -101,50 +92,18 @@ void register_nets_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_flag("--vertices", a->vertices, "also write the mesh vertices");
     cmd->add_option("--out", a->out, "output folder")->required();
     cmd->callback([a]() {
-      cv::Mat img = cv::imread(a->image, cv::IMREAD_COLOR);
-      SMPLCAP_CHECK(!img.empty(), IoError, "cannot read image ", a->image);
-      auto image = mat_to_tensor(img);
+      // io::read_image gives RGB; predict() and the keypoint drawing take OpenCV's BGR order.
+      const at::Tensor image = io::read_image(a->image).flip({2}).contiguous();
       nets::PersonHint hint;
       if (!a->keypoints.empty()) hint = nets::PersonHint::from_keypoints(read_openpose_first_person(a->keypoints));
       else if (a->box.size() == 4) hint = nets::PersonHint::from_box(a->box[0], a->box[1], a->box[2], a->box[3]);
-      else hint = nets::PersonHint::from_box(0, 0, img.cols, img.rows);
+      else hint = nets::PersonHint::from_box(0, 0, double(image.size(1)), double(image.size(0)));
       auto hmr = nets::HmrImpl::load(a->checkpoint);
       body::SMPL smpl(a->model);
       auto p = hmr->predict({image}, {hint}, &smpl, a->vertices);
-      fs::create_directories(a->out);
-      const auto stem = fs::path(a->image).stem().string();
-      const auto base = (fs::path(a->out) / stem).string();
-      // JSON
-      auto vec = [](const at::Tensor& t) {
-        auto c = t.contiguous().to(torch::kDouble);
-        return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
-      };
-      nlohmann::json j = {{"image", a->image},
-                          {"theta", vec(p.theta[0])},
-                          {"cam", vec(p.cam[0])},
-                          {"pose", vec(p.pose[0])},
-                          {"betas", vec(p.betas[0])},
-                          {"joints", vec(p.joints[0])},
-                          {"keypoints3d", vec(p.keypoints3d[0])},
-                          {"keypoints2d", vec(p.keypoints2d[0])},
-                          {"crop_center", vec(p.crop_center[0])},
-                          {"crop_scale", p.crop_scale[0].item<double>()},
-                          {"theta_layout", "s tx ty | global_orient 3 | body_pose 69 | betas 10"}};
-      write_file_atomically(base + "_smpl.json", j.dump(2));
-      // HDF5
-      io::H5File::create_atomic(base + "_smpl.h5", [&](io::H5File& f) {
-        f.write("theta", p.theta);
-        f.write("cam", p.cam);
-        f.write("pose", p.pose);
-        f.write("betas", p.betas);
-        f.write("joints", p.joints);
-        f.write("keypoints3d", p.keypoints3d);
-        f.write("keypoints2d", p.keypoints2d);
-        f.write("crop_center", p.crop_center);
-        f.write("crop_scale", p.crop_scale);
-        if (p.vertices.defined()) f.write("vertices", p.vertices);
-      });
-      // Overlay: projected keypoints (green) and LSP-14 bones (BGR, as OpenCV read the image).
+      const auto base = (fs::path(a->out) / fs::path(a->image).stem()).string();
+      nets::write_prediction(p, 0, base, a->image);
+      // Overlay: projected keypoints (green) and LSP-14 bones, drawn on the BGR image.
       render::write_image(base + "_overlay.png", render::draw_keypoints(image, p.keypoints2d[0]));
       log_info("wrote ", base, "_smpl.json, _smpl.h5, _overlay.png");
     });

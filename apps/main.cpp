@@ -12,17 +12,13 @@
 #include "smplcap/core/log.h"
 #include "smplcap/core/version.h"
 
-#ifdef SMPLCAP_HAS_TRAIN
 namespace smplcap::cli {
 /// cmd_train.cpp; `argc`/`argv` let `train --nproc N` start N copies of the same command line.
 void register_train_commands(CLI::App& app, GlobalOptions& global, int argc, char** argv);
 }  // namespace smplcap::cli
-#endif
-#ifdef SMPLCAP_HAS_VIDEO
 namespace smplcap::cli {
 void register_video_commands(CLI::App& app, GlobalOptions& global);  // cmd_video.cpp (issue 9)
 }
-#endif
 
 int main(int argc, char** argv) {
   CLI::App app{"smplcap: markerless motion capture from RGB video (SMPL pose and shape)"};
@@ -44,21 +40,11 @@ int main(int argc, char** argv) {
     if (global.quiet) smplcap::set_log_level(smplcap::LogLevel::Warning);
   });
   smplcap::cli::register_body_commands(app, global);
-#ifdef SMPLCAP_HAS_NETS
   smplcap::cli::register_nets_commands(app, global);
-#endif
-#ifdef SMPLCAP_HAS_DATA
   smplcap::cli::register_data_commands(app, global);
-#endif
-#ifdef SMPLCAP_HAS_MOCAP
   smplcap::cli::register_mocap_commands(app, global);
-#endif
-#ifdef SMPLCAP_HAS_TRAIN
   smplcap::cli::register_train_commands(app, global, argc, argv);
-#endif
-#ifdef SMPLCAP_HAS_VIDEO
   smplcap::cli::register_video_commands(app, global);
-#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

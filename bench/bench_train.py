@@ -4,7 +4,11 @@ runs) against a plain-PyTorch training step of the same networks, batch and thre
 same process and session.
 
     PYTHONPATH=build/python /usr/bin/python3 bench/bench_train.py --depth 50 --size 224 --batch 64 \
-        --data data/synthetic [--steps 4] [--threads 2]
+        --data data/synthetic [--steps 4] [--threads 2] [--ranks 2 --bin build/bin]
+
+With --ranks N (data parallel on this machine, the global batch split over N ranks, cores / N
+threads each): smplcap runs `smplcap train --nproc N` (c10d/Gloo), the plain-PyTorch step runs
+under torch.nn.parallel.DistributedDataParallel on Gloo, N processes from torch.multiprocessing.
 
 The smplcap number is batch / median step time over the steps after the first (each step: the
 generator update on Eq. 1 with the SMPL-based losses, then the discriminator update on Eq. 10;
@@ -71,11 +75,15 @@ class Discriminator(nn.Module):
         return torch.sigmoid(torch.cat([joint, pose, shape], 1))
 
 
-def plain_pytorch(depth, size, batch, steps):
+def plain_pytorch(depth, size, batch, steps, ddp=False):
     enc = getattr(torchvision.models, f"resnet{depth}")()
     enc.fc = nn.Identity()
     reg = Regressor(2048 if depth == 50 else 512)
     disc = Discriminator()
+    if ddp:
+        enc = nn.parallel.DistributedDataParallel(enc)
+        reg = nn.parallel.DistributedDataParallel(reg)
+        disc = nn.parallel.DistributedDataParallel(disc)
     og = torch.optim.Adam(list(enc.parameters()) + list(reg.parameters()), lr=1e-4, weight_decay=1e-4)
     od = torch.optim.Adam(disc.parameters(), lr=1e-5, weight_decay=1e-4)
     x = torch.randn(batch, 3, size, size)
@@ -97,8 +105,29 @@ def plain_pytorch(depth, size, batch, steps):
     return times
 
 
-def smplcap_trainer(depth, size, batch, steps, data, threads):
-    import smplcap
+def _pytorch_rank(rank, world, port, depth, size, batch, steps, threads, out):
+    import torch.distributed as dist
+    torch.set_num_threads(threads)
+    torch.manual_seed(rank)
+    dist.init_process_group("gloo", init_method=f"tcp://127.0.0.1:{port}", rank=rank, world_size=world)
+    times = plain_pytorch(depth, size, batch // world, steps, ddp=True)
+    if rank == 0:
+        with open(out, "w") as f:
+            json.dump(times, f)
+    dist.destroy_process_group()
+
+
+def plain_pytorch_ranks(depth, size, batch, steps, threads, ranks):
+    import torch.multiprocessing as mp
+    out = tempfile.mkdtemp(prefix="bench_train_pt_") + "/times.json"
+    port = 29000 + os.getpid() % 1000
+    mp.spawn(_pytorch_rank, args=(ranks, port, depth, size, batch, steps, max(1, threads // ranks), out),
+             nprocs=ranks, join=True)
+    with open(out) as f:
+        return json.load(f)
+
+
+def smplcap_trainer(depth, size, batch, steps, data, threads, ranks=1, bin_dir="build/bin"):
     run = tempfile.mkdtemp(prefix="bench_train_") + "/run"
     cfg = {
         "run": {"dir": run, "threads": threads, "log_every": 1000, "checkpoint_every": 0},
@@ -108,7 +137,17 @@ def smplcap_trainer(depth, size, batch, steps, data, threads):
                  "batch_size": batch, "mocap_factor": 3, "num_workers": 1},
         "optim": {"epochs_adam": 1, "epochs_sgd": 0, "steps_per_epoch": steps},
     }
-    smplcap.train(cfg)
+    if ranks > 1:
+        import subprocess
+        cfg["run"]["threads"] = max(1, threads // ranks)
+        path = os.path.join(os.path.dirname(run), "config.yaml")
+        with open(path, "w") as f:
+            json.dump(cfg, f)  # JSON is YAML
+        subprocess.run([os.path.join(bin_dir, "smplcap"), "-q", "train", "--config", path, "--nproc", str(ranks)],
+                       check=True)
+    else:
+        import smplcap
+        smplcap.train(cfg)
     with open(os.path.join(run, "log.jsonl")) as f:
         rows = [json.loads(line) for line in f]
     return [r["step_s"] for r in rows if "step_s" in r]
@@ -123,17 +162,22 @@ def main():
     ap.add_argument("--threads", type=int, default=os.cpu_count())
     ap.add_argument("--data", default="data/synthetic")
     ap.add_argument("--only", choices=["smplcap", "pytorch"], default=None)
+    ap.add_argument("--ranks", type=int, default=1, help="data-parallel processes (global batch split)")
+    ap.add_argument("--bin", default="build/bin", help="folder of the smplcap CLI (for --ranks > 1)")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     torch.manual_seed(0)
     res = {}
     if a.only != "pytorch":
-        t = smplcap_trainer(a.depth, a.size, a.batch, a.steps, a.data, a.threads)
+        t = smplcap_trainer(a.depth, a.size, a.batch, a.steps, a.data, a.threads, a.ranks, a.bin)
         res["smplcap"] = a.batch / statistics.median(t[1:] if len(t) > 1 else t)
     if a.only != "smplcap":
-        t = plain_pytorch(a.depth, a.size, a.batch, a.steps)
+        if a.ranks > 1:
+            t = plain_pytorch_ranks(a.depth, a.size, a.batch, a.steps, a.threads, a.ranks)
+        else:
+            t = plain_pytorch(a.depth, a.size, a.batch, a.steps)
         res["pytorch"] = a.batch / statistics.median(t[1:] if len(t) > 1 else t)
-    line = f"ResNet-{a.depth} @ {a.size}, batch {a.batch}, {a.threads} threads:"
+    line = f"ResNet-{a.depth} @ {a.size}, batch {a.batch}, {a.ranks} rank(s), {a.threads} threads in all:"
     for k, v in res.items():
         line += f" {k} {v:.2f} img/s"
     if len(res) == 2:

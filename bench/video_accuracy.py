@@ -77,14 +77,16 @@ def main():
     work = tempfile.mkdtemp(prefix="video_acc_")
     model = smplcap.make_synthetic_model(os.path.join(work, "m.h5"))
     body = smplcap.SMPL(model)
-    hmr = smplcap.Hmr(backbone="resnet50")
+    hmr = smplcap.Hmr(depth=50)
     hmr.eval()
     with torch.no_grad():
-        hmr.named_parameters()["regressor.fc3.weight"].mul_(20.0)
+        dict(hmr.named_parameters())["regressor.fc3.weight"].mul_(20.0)
     variants = {"refined": {}, "no 2d": {"weight_2d": 0.0}, "no 3d_init": {"weight_init": 0.0},
-                "no smooth": {"weight_smooth": 0.0}, "no height": {"height": None, "tpose_frame": None}}
-    rows = {k: [] for k in ["single"] + list(variants)}
-    heights = []
+                "no smooth": {"weight_smooth": 0.0}, "no height": {"height": None, "tpose_frame": None},
+                # The height term pulling f_h to a given height 5 cm off the body's own.
+                "height +5cm": {"height_offset": 0.05}}
+    rows = {k: [] for k in ["single"] + list(variants) if k != "height +5cm"}
+    heights, heights5 = [], []
     for s in range(args.sequences):
         d = os.path.join(work, f"seq{s}")
         subprocess.run([args.bin, "-q", "make-synthetic-data", "--format", "video", "--model", "synthetic",
@@ -132,6 +134,9 @@ def main():
             for name, opts in variants.items():
                 o = dict(iterations=args.iterations, lr=args.lr, height=height, tpose_frame=0, progress=False)
                 o.update(opts)
+                given = height + o.pop("height_offset", 0.0)
+                if o["height"] is not None:
+                    o["height"] = given
                 res = smplcap.refine_video(hmr, body, features=z, keypoints=x, confidences=conf, **o)
                 if name == "refined":
                     rows["single"].append((mpjpe(res.keypoints_init, kp3), accel(res.keypoints_init, kp3)))
@@ -139,6 +144,9 @@ def main():
                     fit = float((res.theta_init - (theta_gt + noise)).abs().mean())
                     print(f"seq {s} cam {c}: z fit |Θ - Θ_noisy| mean {fit:.4f}; loss {float(res.losses['total'][0, 0]):.4g}"
                           f" -> {float(res.losses['total'][0, -1]):.4g}")
+                if name == "height +5cm":
+                    heights5.append((abs(res.height_init - given), abs(res.height_refined - given)))
+                    continue
                 rows[name].append((mpjpe(res.keypoints, kp3), accel(res.keypoints, kp3)))
     single = np.mean(rows["single"], 0)
     print(f"\n{'variant':<12} {'MPJPE mm':>9} {'accel':>8} {'MPJPE vs single':>16} {'accel vs single':>16} {'MPJPE vs full':>14}")
@@ -150,6 +158,9 @@ def main():
     h = np.array(heights)
     print(f"\nheight error at the T-pose frame: before {100 * h[:, 0].mean():.2f} cm (max {100 * h[:, 0].max():.2f}),"
           f" after {100 * h[:, 1].mean():.2f} cm (max {100 * h[:, 1].max():.2f})")
+    h = np.array(heights5)
+    print(f"given height 5 cm above the true one: |f_h - given| before {100 * h[:, 0].mean():.2f} cm"
+          f" (max {100 * h[:, 0].max():.2f}), after {100 * h[:, 1].mean():.2f} cm (max {100 * h[:, 1].max():.2f})")
 
 
 if __name__ == "__main__":

@@ -2,7 +2,6 @@
 # Every third-party dependency is found here, once, so the package config can re-find the same set.
 find_package(Torch REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
-find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json REQUIRED)
 find_package(yaml-cpp REQUIRED)

@@ -1,14 +1,16 @@
 # SPDX-License-Identifier: BSD-3-Clause
-# One library, one folder per module (see docs/architecture.md). Sources are globbed per module so a
-# new file in src/<module>/ joins the build without editing this list.
-# SMPLCAP_MODULES lists the module folders (a plain variable; apps, python and tests follow it).
-set(SMPLCAP_MODULES core geometry body camera io nets losses data render eval mocap train video)
-set(SMPLCAP_MODULES ${SMPLCAP_MODULES} PARENT_SCOPE)  # apps/, python/ and tests/ glob by module too
-set(SMPLCAP_SOURCES)
-foreach(mod IN LISTS SMPLCAP_MODULES)
-  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${mod}/*.cpp)
-  list(APPEND SMPLCAP_SOURCES ${_src})
+# One library, one folder per module (see docs/architecture.md). Sources are globbed: a new file in
+# src/<module>/, or a new module folder src/<module>/, joins the build without editing this file.
+file(GLOB SMPLCAP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
+# The module names (folders of src/), for the apps and the Python extension.
+set(SMPLCAP_MODULE_NAMES)
+foreach(f IN LISTS SMPLCAP_SOURCES)
+  get_filename_component(_dir ${f} DIRECTORY)
+  get_filename_component(_mod ${_dir} NAME)
+  list(APPEND SMPLCAP_MODULE_NAMES ${_mod})
 endforeach()
+list(REMOVE_DUPLICATES SMPLCAP_MODULE_NAMES)
+set(SMPLCAP_MODULE_NAMES ${SMPLCAP_MODULE_NAMES} PARENT_SCOPE)
 
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/core/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/smplcap/core/version_config.h @ONLY)
@@ -31,14 +33,14 @@ target_include_directories(smplcap
 # Torch is public: the API takes and returns at::Tensor.
 target_link_libraries(smplcap
   PUBLIC torch
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio Eigen3::Eigen hdf5::hdf5
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs hdf5::hdf5
           nlohmann_json::nlohmann_json yaml-cpp libzip::zip PkgConfig::MATIO Threads::Threads)
 target_compile_options(smplcap PRIVATE -Wall -Wextra -Wno-unused-parameter)
 set_target_properties(smplcap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                                          EXPORT_NAME smplcap)
 # Distributed training (train/distributed.cpp): libtorch's c10d ProcessGroupGloo is exported by
 # Debian's libtorch, its header needs gloo's headers (libgloo-dev).
-if("train" IN_LIST SMPLCAP_MODULES)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/train/distributed.cpp)
   find_path(SMPLCAP_GLOO_INCLUDE gloo/algorithm.h)
   if(SMPLCAP_GLOO_INCLUDE)
     set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/train/distributed.cpp PROPERTIES
@@ -49,6 +51,10 @@ if("train" IN_LIST SMPLCAP_MODULES)
 endif()
 if(SMPLCAP_USE_PCH)
   target_precompile_headers(smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/pch.h)
+  # Units that include no torch header: loading the torch PCH would cost them ~14 s of CPU each
+  # against ~1 s without it (docs/build.md).
+  set_source_files_properties(src/core/log.cpp src/core/progress.cpp src/core/version.cpp src/io/zip.cpp
+                              PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
 
 if(SMPLCAP_INSTALL)

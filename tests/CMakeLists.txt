@@ -2,9 +2,17 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One test executable per module folder: tests/<module>/*_test.cpp → test_<module>.
-# SMPLCAP_TEST_DATA points at the repository's shared sample data (../shared/data) when present.
-get_filename_component(SMPLCAP_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+# One test executable per folder: tests/<module>/*_test.cpp → test_<module> (a new folder needs no edit here).
+# Sample files: tests/samples (shipped; SOURCES.md there gives origin, commit and licence of each).
+# Files whose licence keeps them out of the project are looked for in SMPLCAP_EXTERNAL_DATA
+# (default: ../shared/data beside the checkout); the tests that need them skip when it lacks them.
+set(SMPLCAP_SAMPLES "${CMAKE_CURRENT_SOURCE_DIR}/samples")
+if(DEFINED ENV{SMPLCAP_EXTERNAL_DATA})
+  set(_ext_default "$ENV{SMPLCAP_EXTERNAL_DATA}")
+else()
+  get_filename_component(_ext_default "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+endif()
+set(SMPLCAP_EXTERNAL_DATA "${_ext_default}" CACHE PATH "Folder with sample files that are not shipped (LSP, OpenPose)")
 function(smplcap_add_test_module mod)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${mod}/*_test.cpp)
   if(NOT _src)
@@ -14,18 +22,40 @@ function(smplcap_add_test_module mod)
   target_link_libraries(test_${mod} PRIVATE smplcap::smplcap GTest::gtest
                         opencv_core opencv_imgproc opencv_imgcodecs hdf5::hdf5 nlohmann_json::nlohmann_json)
   target_include_directories(test_${mod} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libsmplcap/src)
+  # The tests' own code is glue around the library (built optimised, where the work runs): compile
+  # it without optimisation, which costs less build time than -O3 (see docs/build.md).
+  target_compile_options(test_${mod} PRIVATE -O0)
   target_compile_definitions(test_${mod} PRIVATE
-    SMPLCAP_SHARED_DATA="${SMPLCAP_SHARED_DATA}"
-    SMPLCAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp_${mod}")
+    SMPLCAP_SAMPLES="${SMPLCAP_SAMPLES}"
+    SMPLCAP_EXTERNAL_DATA="${SMPLCAP_EXTERNAL_DATA}"
+    SMPLCAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   if(SMPLCAP_USE_PCH)
-    target_precompile_headers(test_${mod} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/test_pch.h)
+    # One precompiled header (torch + gtest) for every test executable: the first module's target
+    # builds it, the others reuse it (each PCH of torch/torch.h costs tens of CPU seconds).
+    get_property(_owner GLOBAL PROPERTY SMPLCAP_TEST_PCH_OWNER)
+    target_compile_options(test_${mod} PRIVATE -Winvalid-pch)
+    if(_owner)
+      target_precompile_headers(test_${mod} REUSE_FROM ${_owner})
+    else()
+      target_precompile_headers(test_${mod} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/test_pch.h)
+      set_property(GLOBAL PROPERTY SMPLCAP_TEST_PCH_OWNER test_${mod})
+    endif()
   endif()
   gtest_discover_tests(test_${mod} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${mod})
 endfunction()
 
-foreach(mod IN LISTS SMPLCAP_MODULES)
-  smplcap_add_test_module(${mod})
+file(GLOB _test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(_d IN LISTS _test_dirs)
+  if(IS_DIRECTORY ${_d})
+    get_filename_component(_mod ${_d} NAME)
+    smplcap_add_test_module(${_mod})
+  endif()
 endforeach()
+
+# docs/architecture.md's module-dependency block matches the #includes (tools/module_deps.py --write).
+add_test(NAME module_deps_current
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/module_deps.py --check ${PROJECT_SOURCE_DIR}/docs/architecture.md)
+set_tests_properties(module_deps_current PROPERTIES LABELS docs)
 
 # Downstream use: configure, build and run a tiny project that does find_package(smplcap) against
 # an install of this build tree.
@@ -48,7 +78,7 @@ if(SMPLCAP_BUILD_PYTHON)
   endif()
   add_test(NAME pytest
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
-            SMPLCAP_SHARED_DATA=${SMPLCAP_SHARED_DATA} SMPLCAP_BIN=${_smplcap_bin}
+            SMPLCAP_SAMPLES=${SMPLCAP_SAMPLES} SMPLCAP_EXTERNAL_DATA=${SMPLCAP_EXTERNAL_DATA} SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
   set_tests_properties(pytest PROPERTIES LABELS python TIMEOUT 1800)
 endif()

@@ -31,7 +31,7 @@ from ._smplcap import (  # noqa: E402
 from ._smplcap import (  # noqa: E402  (networks and losses, issue 3)
     losses,
     theta_cam, theta_pose, theta_global_orient, theta_body_pose, theta_betas, make_theta, rot6d_to_rotmat,
-    load_mean_theta, read_state_dict, save_state_dict, THETA_DIM, CHECKPOINT_VERSION,
+    load_mean_theta, read_state_dict, save_state_dict, write_prediction, THETA_DIM, CHECKPOINT_VERSION,
 )
 from ._modules import (  # noqa: E402  (torch.nn.Module faces, issue 11)
     Hmr, Discriminator, SMPL, Prediction, CropResult, CheckpointInfo,
@@ -58,7 +58,7 @@ __all__ = [
     "Hmr", "Discriminator", "Prediction", "CropResult", "CheckpointInfo",
     "save_checkpoint", "load_checkpoint", "load_checkpoint_into",
     "theta_cam", "theta_pose", "theta_global_orient", "theta_body_pose", "theta_betas", "make_theta",
-    "rot6d_to_rotmat", "load_mean_theta", "read_state_dict", "save_state_dict", "THETA_DIM",
+    "rot6d_to_rotmat", "load_mean_theta", "read_state_dict", "save_state_dict", "write_prediction", "THETA_DIM",
     "CHECKPOINT_VERSION", "__version__",
 ]
 

@@ -132,11 +132,12 @@ class Prediction:
     betas [B, 10]; with a body model: joints [B, 24, 3], keypoints3d [B, 19, 3], keypoints_crop
     [B, 19, 2] (crop coordinates in [-1, 1]), keypoints2d [B, 19, 2] (image pixels), vertices
     [B, N, 3] (when asked for); crops [B, 3, S, S] the network input; crop_center [B, 2] (pixels);
-    crop_scale [B] (image -> crop). Fields not computed are None.
+    crop_scale [B] (image -> crop); crop_to_image [B, 2, 3] float64, normalised crop coordinates ->
+    image pixels (x = M[:, :2] n + M[:, 2]). Fields not computed are None.
     """
 
     __slots__ = ("theta", "cam", "pose", "betas", "joints", "keypoints3d", "keypoints_crop", "keypoints2d",
-                 "vertices", "crops", "crop_center", "crop_scale")
+                 "vertices", "crops", "crop_center", "crop_scale", "crop_to_image")
 
     def __init__(self, **fields: Optional[Tensor]):
         for k in self.__slots__:

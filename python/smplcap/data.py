@@ -45,7 +45,7 @@ class _ImageDataset(_Dataset):
     _format = "auto"
 
     def __init__(self, root, *, augment=False, crop_size=224, seed=0, check_images=False, skip_bad=False,
-                 image_root="", imagenet_normalize=False, **reader_kwargs):
+                 image_root="", imagenet_normalize=True, **reader_kwargs):
         path = _os.fspath(root)
         if path.endswith(".npz"):
             self.annotations = _C.read_spin_npz(path, check_images, skip_bad, image_root,

@@ -79,16 +79,15 @@ py::dict batch_dict(const Batch& b) {
   return d;
 }
 
-CropOptions crop_options(int crop_size, bool augment, double scale_min, double scale_max, double translate_max,
-                         double flip_probability, bool imagenet_normalize) {
-  CropOptions o;
-  o.crop_size = crop_size;
+SampleOptions sample_options(int crop_size, bool augment, double scale_min, double scale_max, double translate_max,
+                             double flip_probability, bool imagenet_normalize) {
+  SampleOptions o;
+  o.crop.crop_size(crop_size).imagenet_normalize(imagenet_normalize);
   o.augment = augment;
   o.scale_min = scale_min;
   o.scale_max = scale_max;
   o.translate_max = translate_max;
   o.flip_probability = flip_probability;
-  o.imagenet_normalize = imagenet_normalize;
   return o;
 }
 
@@ -215,7 +214,7 @@ void bind_data(py::module_& parent) {
   m.def("load_sample",
         [](const Annotations& a, int64_t i, int crop_size, bool augment, double smin, double smax, double tmax,
            double flip_p, bool imagenet, uint64_t seed, int64_t epoch) {
-          CropOptions o = crop_options(crop_size, augment, smin, smax, tmax, flip_p, imagenet);
+          SampleOptions o = sample_options(crop_size, augment, smin, smax, tmax, flip_p, imagenet);
           std::seed_seq seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32), static_cast<uint32_t>(i),
                             static_cast<uint32_t>(epoch)};
           std::mt19937_64 rng(seq);
@@ -228,18 +227,18 @@ void bind_data(py::module_& parent) {
         },
         py::arg("ann"), py::arg("i"), py::arg("crop_size") = 224, py::arg("augment") = false,
         py::arg("scale_min") = 0.8, py::arg("scale_max") = 1.25, py::arg("translate_max") = 20.0,
-        py::arg("flip_probability") = 0.5, py::arg("imagenet_normalize") = false, py::arg("seed") = 0,
+        py::arg("flip_probability") = 0.5, py::arg("imagenet_normalize") = true, py::arg("seed") = 0,
         py::arg("epoch") = 0,
         "Reads and preprocesses sample i (crop of SPEC.md §5, augmentation drawn from (seed, i, epoch)).");
   m.def("preprocess",
         [](const py::object& image, const Annotations& a, int64_t i, int crop_size, double scale, double tx, double ty,
-           bool flip) {
-          CropOptions o;
-          o.crop_size = crop_size;
+           bool flip, bool imagenet) {
+          SampleOptions o;
+          o.crop.crop_size(crop_size).imagenet_normalize(imagenet);
           return sample_dict(preprocess(to_tensor(image, "image"), a.at(i), o, AugmentParams{scale, tx, ty, flip}));
         },
         py::arg("image"), py::arg("ann"), py::arg("i"), py::arg("crop_size") = 224, py::arg("scale") = 1.0,
-        py::arg("tx") = 0.0, py::arg("ty") = 0.0, py::arg("flip") = false,
+        py::arg("tx") = 0.0, py::arg("ty") = 0.0, py::arg("flip") = false, py::arg("imagenet_normalize") = true,
         "Crops an [H,W,3] uint8 RGB image for sample i of `ann` with the given augmentation.");
 
   py::class_<MixedLoader>(m, "MixedLoader", "Batches mixed from several datasets plus mocap samples; threaded.")
@@ -252,8 +251,8 @@ void bind_data(py::module_& parent) {
              o.num_workers = num_workers;
              o.prefetch = prefetch;
              o.seed = seed;
-             o.crop.crop_size = crop_size;
-             o.crop.augment = augment;
+             o.sample.crop.crop_size(crop_size);
+             o.sample.augment = augment;
              o.skip_bad = skip_bad;
              return std::make_unique<MixedLoader>(std::move(ds), std::move(w), std::move(mocap), o);
            }),

@@ -6,6 +6,7 @@
 #include "smplcap/core/error.h"
 #include "smplcap/io/array_dict.h"
 #include "smplcap/io/bvh.h"
+#include "smplcap/io/image.h"
 #include "smplcap/io/npy.h"
 #include "smplcap/io/pickle.h"
 
@@ -153,6 +154,12 @@ io::Bvh bvh_from_dict(const py::dict& d) {
 
 void bind_io(py::module_& m) {
   py::module_ io = m.def_submodule("io", "Model and array files: .pkl (restricted unpickler), .npz, .h5");
+  io.def("read_image", &io::read_image, py::arg("path"),
+         "Image file (PNG, JPEG, BMP, TIFF, WebP) → [H, W, 3] uint8 RGB (grey/RGBA converted).");
+  io.def(
+      "write_image", [](const std::string& path, py::object image) { io::write_image(path, to_tensor(image, "image")); },
+      py::arg("path"), py::arg("image"),
+      "Writes [H, W, 3] uint8 RGB or [H, W] grey (tensor or numpy); format by extension; atomic.");
   io.def("read_array_dict", &io::read_array_dict, py::arg("path"),
          "Reads the numeric arrays of a model file (.pkl, .npz, .h5/.hdf5) as a dict of CPU tensors.\n"
          "Chumpy objects are unwrapped to their `x`; scipy sparse matrices densified to float64; "

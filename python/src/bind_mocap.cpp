@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // smplcap.mocap (+ eval comparison, render plots): motion outputs (mocap/motion.h, fuse.h, outputs.h,
-// eval/compare.h, render/plot.h). The friendly wrappers smplcap.bvh / smplcap.fuse live in Python.
+// mocap/compare.h, render/plot.h). The friendly wrappers smplcap.bvh / smplcap.fuse live in Python.
 #include <torch/torch.h>
 
 #include "bind.h"
 #include "smplcap/core/error.h"
-#include "smplcap/eval/compare.h"
+#include "smplcap/mocap/compare.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
@@ -183,10 +183,10 @@ void bind_mocap(py::module_& parent) {
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
                                                            : body.cast<body::SMPL>();
-        eval::CompareOptions o;
+        mocap::CompareOptions o;
         o.joint(joint).max_offset_s(max_offset).reference_unit(ref_unit).root(mocap::RootMotionOptions().focal(focal));
         if (!measures.empty()) o.measures(measures);
-        eval::Comparison c = eval::compare_to_reference(model, r, io::read_bvh(reference), o);
+        mocap::Comparison c = mocap::compare_to_reference(model, r, io::read_bvh(reference), o);
         py::dict d;
         d["time_offset_s"] = c.time_offset_s;
         d["correlation"] = c.correlation;

@@ -14,6 +14,7 @@
 #include "smplcap/nets/checkpoint.h"
 #include "smplcap/nets/discriminator.h"
 #include "smplcap/nets/hmr.h"
+#include "smplcap/nets/prediction_io.h"
 #include "smplcap/nets/theta.h"
 #include "smplcap/nets/weights.h"
 
@@ -89,6 +90,7 @@ py::dict prediction_to_dict(const Prediction& p) {
   put("crops", p.crops);
   put("crop_center", p.crop_center);
   put("crop_scale", p.crop_scale);
+  put("crop_to_image", p.crop_to_image);
   return d;
 }
 
@@ -120,6 +122,23 @@ std::vector<at::Tensor> as_tensor_list(const py::object& obj, const char* name) 
 
 void bind_nets(py::module_& m) {
   m.attr("THETA_DIM") = kThetaDim;
+  m.def(
+      "write_prediction",
+      [](py::object pred, const std::string& base, int64_t index, const std::string& image) {
+        // Hmr.predict's result (smplcap.Prediction, or anything with its attributes / keys).
+        auto get = [&](const char* k) -> at::Tensor {
+          py::object v = py::hasattr(pred, k) ? pred.attr(k) : py::object(pred[py::str(k)]);
+          return v.is_none() ? at::Tensor() : to_tensor(v, k);
+        };
+        Prediction p;
+        p.theta = get("theta"), p.cam = get("cam"), p.pose = get("pose"), p.betas = get("betas");
+        p.joints = get("joints"), p.keypoints3d = get("keypoints3d"), p.keypoints2d = get("keypoints2d");
+        p.vertices = get("vertices"), p.crop_center = get("crop_center"), p.crop_scale = get("crop_scale");
+        p.crop_to_image = get("crop_to_image");
+        write_prediction(p, index, base, image);
+      },
+      py::arg("prediction"), py::arg("base"), py::arg("index") = 0, py::arg("image") = "",
+      "Writes sample `index` of Hmr.predict's result to <base>_smpl.json and <base>_smpl.h5 (atomically).");
   m.def("theta_cam", &theta_cam, py::arg("theta"), "Θ [B, 85] → camera [B, 3] = s, tx, ty (a view).");
   m.def("theta_pose", &theta_pose, py::arg("theta"), "Θ [B, 85] → pose [B, 72] (a view).");
   m.def("theta_global_orient", &theta_global_orient, py::arg("theta"), "Θ [B, 85] → [B, 3] (a view).");
@@ -198,12 +217,10 @@ decode(z) → Θ [B, 85] in HMR's order [s, tx, ty | global_orient | body_pose |
 3xHxW RGB tensors in [0, 1]; boxes: [x0, y0, x1, y1] per image, or keypoints: [J, 2|3] per image (pixels).
 With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image pixels), vertices.)doc")
       .def("crop", [](const HmrImpl& h, const at::Tensor& image, const at::Tensor& box) {
-             at::Tensor c;
-             double s = 0;
              PersonHint p;
              p.box = box;
-             auto crop = h.crop_image(image, p, c, s);
-             return py::make_tuple(crop, c, s);
+             auto crop = h.crop_image(image, p);
+             return py::make_tuple(crop.image, crop.center, crop.scale);
            }, py::arg("image"), py::arg("box"), "The network input for one image and box: (crop [3,S,S], centre [2], scale).")
       .def("load_encoder_weights", &HmrImpl::load_encoder_weights, py::arg("path"))
       .def("save",

@@ -7,11 +7,9 @@
 
 namespace py = pybind11;
 
-#ifdef SMPLCAP_HAS_VIDEO
 namespace smplcap::python {
 void bind_video(py::module_& m);  // bind_video.cpp (issue 9)
 }
-#endif
 
 PYBIND11_MODULE(_smplcap, m) {
   m.doc() = "smplcap native core (libtorch); import the `smplcap` package instead of this module.";
@@ -57,28 +55,12 @@ PYBIND11_MODULE(_smplcap, m) {
   smplcap::python::bind_io(m);
   smplcap::python::bind_camera(m);
   smplcap::python::bind_body(m);
-#ifdef SMPLCAP_HAS_NETS
   smplcap::python::bind_nets(m);
-#endif
-#ifdef SMPLCAP_HAS_LOSSES
   smplcap::python::bind_losses(m);
-#endif
-#ifdef SMPLCAP_HAS_RENDER
   smplcap::python::bind_render(m);
-#endif
-#ifdef SMPLCAP_HAS_DATA
   smplcap::python::bind_data(m);
-#endif
-#ifdef SMPLCAP_HAS_EVAL
   smplcap::python::bind_eval(m);
-#endif
-#ifdef SMPLCAP_HAS_MOCAP
   smplcap::python::bind_mocap(m);
-#endif
-#ifdef SMPLCAP_HAS_VIDEO
   smplcap::python::bind_video(m);
-#endif
-#ifdef SMPLCAP_HAS_TRAIN
   smplcap::python::bind_train(m);
-#endif
 }

@@ -13,9 +13,33 @@ def synthetic_model_path(tmp_path_factory):
     return smplcap.make_synthetic_model(str(d / "synthetic.h5"))
 
 
+_REPO = pathlib.Path(__file__).resolve().parents[2]
+# Shipped sample files (tests/samples/SOURCES.md gives origin, commit and licence of each).
+SAMPLES = pathlib.Path(os.environ.get("SMPLCAP_SAMPLES", str(_REPO / "tests" / "samples")))
+# Files whose licence keeps them out of the project: looked for here (default ../shared/data beside
+# the checkout).
+EXTERNAL_DATA = pathlib.Path(os.environ.get("SMPLCAP_EXTERNAL_DATA", str(_REPO.parent / "shared" / "data")))
+_NOT_SHIPPED = {
+    "lsp_ext": "LSP-extended is research-only and its source repository has no licence",
+    "openpose_body25_seq": "its source repository has no licence",
+}
+
+
+def sample_file(rel):
+    """Path of sample file `rel` (tests/samples, else SMPLCAP_EXTERNAL_DATA); skips the test with a
+    message naming the file and why it is missing."""
+    for base in (SAMPLES, EXTERNAL_DATA):
+        p = base / rel
+        if p.exists():
+            return str(p)
+    why = _NOT_SHIPPED.get(rel.split("/")[0])
+    if why:
+        pytest.skip(f"sample file {rel} not found: {why}, so it is not shipped in tests/samples; "
+                    f"set SMPLCAP_EXTERNAL_DATA to a folder holding it")
+    pytest.skip(f"sample file {rel} missing from {SAMPLES}")
+
+
 @pytest.fixture(scope="session")
 def shared_data():
-    """Path of ../shared/data (the real sample files)."""
-    p = os.environ.get("SMPLCAP_SHARED_DATA",
-                       str(pathlib.Path(__file__).resolve().parents[3] / "shared" / "data"))
-    return pathlib.Path(p)
+    """sample_file as a fixture: shared_data("coco/test_coco.json") → path (or the test skips)."""
+    return sample_file

@@ -9,16 +9,12 @@ import numpy as np
 import pytest
 import torch
 
+from conftest import sample_file
 import smplcap.data as D
-
-SHARED = os.environ.get("SMPLCAP_SHARED_DATA", os.path.join(os.path.dirname(__file__), "../../../shared/data"))
 
 
 def shared(rel):
-    p = os.path.join(SHARED, rel)
-    if not os.path.exists(p):
-        pytest.skip(f"sample file {rel} not available")
-    return p
+    return sample_file(rel)
 
 
 def test_lsp_ext_matches_scipy():

@@ -9,17 +9,13 @@ import numpy as np
 import pytest
 import torch
 
-_io = pytest.importorskip("smplcap._smplcap").io
+from conftest import sample_file
 
-DATA = os.environ.get("SMPLCAP_SHARED_DATA",
-                      os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data"))
+_io = pytest.importorskip("smplcap._smplcap").io
 
 
 def _data(rel):
-    p = os.path.join(DATA, rel)
-    if not os.path.exists(p):
-        pytest.skip("no shared data: " + rel)
-    return p
+    return sample_file(rel)
 
 
 def _install_fake_chumpy():

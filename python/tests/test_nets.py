@@ -118,3 +118,41 @@ def test_predict_boxes_and_keypoints():
     assert out["crop_center"][0].tolist() == pytest.approx([100.0, 120.0])
     with pytest.raises(ValueError):
         hmr.predict([img])
+
+
+def test_write_prediction_files_hold_the_prediction(tmp_path, synthetic_model_path):
+    import json
+    import h5py
+    hmr = Hmr(depth=18)
+    body = smplcap.SMPL(synthetic_model_path)
+    img = np.random.default_rng(0).integers(0, 255, (120, 160, 3), dtype=np.uint8)
+    out = hmr.predict([img, img], boxes=[[10, 10, 100, 110], [20, 5, 150, 115]], smpl=body)
+    base = tmp_path / "sub" / "frame"
+    smplcap.write_prediction(out, base, index=1, image="frame.png")
+    with h5py.File(f"{base}_smpl.h5", "r") as f:
+        for k in ("theta", "cam", "pose", "betas", "joints", "keypoints3d", "keypoints2d", "crop_center",
+                  "crop_to_image"):
+            np.testing.assert_allclose(f[k][0], getattr(out, k)[1].numpy(), rtol=1e-6, atol=1e-6, err_msg=k)
+        assert f.attrs["image"] == "frame.png"
+    j = json.loads(open(f"{base}_smpl.json").read())
+    np.testing.assert_allclose(j["theta"], out.theta[1].numpy(), rtol=1e-6, atol=1e-6)
+    assert j["image"] == "frame.png" and len(j["keypoints2d"]) == 19 * 2
+    with pytest.raises(smplcap.ConfigError, match="out of range"):
+        smplcap.write_prediction(out, tmp_path / "x", index=2)
+    with pytest.raises(smplcap.ConfigError, match="body-model"):
+        smplcap.write_prediction(hmr.predict([img], boxes=[[10, 10, 100, 110]]), tmp_path / "y")
+
+
+def test_io_image_files_are_rgb(tmp_path):
+    rgb = np.zeros((6, 8, 3), np.uint8)
+    rgb[..., 0] = 200  # red
+    rgb[2, 3] = (1, 2, 3)
+    smplcap.io.write_image(tmp_path / "a.png", rgb)
+    # An independent decoder (torchvision, RGB [3, H, W]) sees the same pixels.
+    tv = torchvision.io.read_image(str(tmp_path / "a.png"))
+    np.testing.assert_array_equal(tv.permute(1, 2, 0).numpy(), rgb)
+    np.testing.assert_array_equal(smplcap.io.read_image(tmp_path / "a.png").numpy(), rgb)
+    # render.read_image keeps its BGR order.
+    np.testing.assert_array_equal(smplcap.render.read_image(tmp_path / "a.png").numpy(), rgb[..., ::-1])
+    with pytest.raises(smplcap.IoError, match="none.png"):
+        smplcap.io.read_image(tmp_path / "none.png")

@@ -3,6 +3,7 @@
 input, the capture result file and `smplcap capture` end to end."""
 import json
 import math
+import pathlib
 
 import h5py
 import numpy as np
@@ -54,9 +55,7 @@ def test_options_and_errors(small):
 
 
 def test_read_openpose_shared_sequence(shared_data):
-    folder = shared_data / "openpose_body25_seq"
-    if not folder.exists():
-        pytest.skip("no shared data")
+    folder = pathlib.Path(shared_data("openpose_body25_seq"))  # skips with the reason when absent
     kp = smplcap.io.read_openpose(str(folder))
     assert kp.shape == (4, 1, 19, 3)
     frames = smplcap.io.read_openpose(str(folder), padded=False)

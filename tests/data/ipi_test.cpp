@@ -197,8 +197,8 @@ TEST(Ipi, MissingJointsAndBadSubjectFilesAreNamed) {
   } catch (const FormatError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("motion.bvh"), std::string::npos) << m;
-    EXPECT_NE(m.find("R ankle (accepted: RAnkle, RightAnkle, RFoot, RightFoot)"), std::string::npos) << m;
-    EXPECT_NE(m.find("Head top (accepted: HeadTop"), std::string::npos) << m;
+    EXPECT_NE(m.find("right_ankle (accepted: RAnkle, RightAnkle, RFoot, RightFoot)"), std::string::npos) << m;
+    EXPECT_NE(m.find("head_top (accepted: HeadTop"), std::string::npos) << m;
     EXPECT_NE(m.find("Joints in the file: Hips, Spine"), std::string::npos) << m;
   }
   // subject.json without height_m, with a bad K, or missing.

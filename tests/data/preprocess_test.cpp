@@ -56,7 +56,8 @@ std::pair<double, double> centroid(const at::Tensor& img, double u, double v, in
 TEST(Preprocess, DrawnKeypointLandsOnItsLabel) {
   const int W = 480, H = 400;
   Annotation ann = random_annotation(W, H, 3);
-  CropOptions opt;
+  SampleOptions opt;
+  opt.crop.imagenet_normalize(false);  // the centroid weighs raw intensities
   std::vector<AugmentParams> augs = {{}, {1.2, 0, 0, false}, {0.85, 13, -7, false}, {1, 0, 0, true}, {1.1, -11, 15, true}};
   int checked = 0;
   for (const auto& aug : augs) {
@@ -69,7 +70,7 @@ TEST(Preprocess, DrawnKeypointLandsOnItsLabel) {
       const int k = aug.flip ? perm[s] : s;
       at::Tensor px = out.transform.from_normalized(out.keypoints2d[k]);
       double u = px[0].item<double>(), v = px[1].item<double>();
-      if (u < 10 || v < 10 || u > opt.crop_size - 11 || v > opt.crop_size - 11) continue;  // blob clipped
+      if (u < 10 || v < 10 || u > opt.crop.crop_size() - 11 || v > opt.crop.crop_size() - 11) continue;  // blob clipped
       auto [gx, gy] = centroid(out.image, u, v, 9);
       EXPECT_NEAR(gx, u, 0.35) << "keypoint " << s << " flip " << aug.flip << " scale " << aug.scale;
       EXPECT_NEAR(gy, v, 0.35) << "keypoint " << s << " flip " << aug.flip << " scale " << aug.scale;
@@ -81,7 +82,7 @@ TEST(Preprocess, DrawnKeypointLandsOnItsLabel) {
 
 TEST(Preprocess, BoxDiagonalAndFlipOfLabels) {
   Annotation ann = random_annotation(640, 480, 5);
-  CropOptions opt;
+  SampleOptions opt;
   Sample s = preprocess(torch::zeros({480, 640, 3}, torch::kUInt8), ann, opt);
   at::Tensor px = s.transform.from_normalized(s.keypoints2d);
   at::Tensor vis = s.keypoints2d.select(1, 2) > 0;
@@ -102,7 +103,7 @@ TEST(Preprocess, BoxDiagonalAndFlipOfLabels) {
 }
 
 TEST(Preprocess, AugmentRanges) {
-  CropOptions opt;
+  SampleOptions opt;
   opt.augment = true;
   std::mt19937_64 rng(1);
   int flips = 0;

@@ -25,6 +25,16 @@ TEST(Joints, MapsAndFlip) {
   // Flip permutation is an involution.
   const auto& p = flip_permutation();
   for (int i = 0; i < kNumKeypoints; ++i) EXPECT_EQ(p[p[i]], i);
+  // Independently of the tables: a flip swaps "left_" and "right_" in the one spelling of the names.
+  auto mirror = [](std::string n) {
+    if (n.rfind("left_", 0) == 0) return "right_" + n.substr(5);
+    if (n.rfind("right_", 0) == 0) return "left_" + n.substr(6);
+    return n;
+  };
+  for (auto [names, perm] : {std::make_pair(&body::keypoint_names(), &body::keypoint_flip_permutation()),
+                             std::make_pair(&body::smpl_joint_names(), &body::smpl_flip_permutation())})
+    for (size_t i = 0; i < names->size(); ++i)
+      EXPECT_EQ((*names)[static_cast<size_t>((*perm)[i])], mirror((*names)[i])) << (*names)[i];
   at::Tensor pose = torch::randn({2, 72});
   EXPECT_TRUE(torch::allclose(flip_smpl_pose(flip_smpl_pose(pose)), pose));
   at::Tensor kp = torch::rand({19, 3}) * 100;
@@ -36,6 +46,7 @@ TEST(Joints, MapsAndFlip) {
 }
 
 TEST(Readers, LspExtendedRealFile) {
+  SMPLCAP_REQUIRE_SAMPLE("lsp_ext/joints.mat");
   auto ann = read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat"));
   ASSERT_EQ(ann.size(), 10000);
   EXPECT_EQ(ann.dataset, "lsp_ext");
@@ -56,6 +67,7 @@ TEST(Readers, LspExtendedRealFile) {
 }
 
 TEST(Readers, LspRoundTripBothPolarities) {
+  SMPLCAP_REQUIRE_SAMPLE("lsp_ext/joints.mat");
   auto src = read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat")).select(torch::arange(50));
   std::string dir = smplcap::testing::temp_dir("lsp_rt");
   for (bool ext : {false, true}) {
@@ -69,6 +81,7 @@ TEST(Readers, LspRoundTripBothPolarities) {
 }
 
 TEST(Readers, MissingImagesNameFileAndSample) {
+  SMPLCAP_REQUIRE_SAMPLE("lsp_ext/joints.mat");
   ReaderOptions opt;
   opt.check_images = true;
   try {

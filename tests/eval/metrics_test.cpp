@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <limits>
 
 #include "smplcap/core/error.h"
 #include "smplcap/eval/metrics.h"
@@ -62,6 +63,26 @@ TEST(Eval, PaMpjpeAgreesWithGeometryProcrustesAndHonoursTheMask) {
   mask.select(1, 13).zero_();
   auto sub = ev::pa_mpjpe(pred.slice(1, 0, 13), gt.slice(1, 0, 13));
   EXPECT_TRUE(torch::allclose(ev::pa_mpjpe(pred, bad, ev::MetricOptions().mask(mask)), sub, 1e-10, 1e-12));
+}
+
+TEST(Eval, PaMpjpeOfANonFiniteSampleIsNaNAndLeavesTheOthers) {
+  // A diverged network (NaN predictions) must not fail the whole batch in the SVD: that sample's
+  // error is NaN, like mpjpe's, the others are what they are alone; a NaN at a masked-out joint
+  // changes nothing.
+  torch::manual_seed(3);
+  auto gt = torch::randn({3, 14, 3}, torch::kFloat64);
+  auto pred = gt + 0.1 * torch::randn({3, 14, 3}, torch::kFloat64);
+  const auto alone = ev::pa_mpjpe(pred, gt);
+  auto bad = pred.clone();
+  bad[1][4][0] = std::numeric_limits<double>::quiet_NaN();
+  bad[2][13][1] = std::numeric_limits<double>::infinity();
+  auto mask = torch::ones({3, 14}, torch::kFloat64);
+  mask[2][13] = 0;
+  const auto e = ev::pa_mpjpe(bad, gt, ev::MetricOptions().mask(mask));
+  EXPECT_NEAR(e[0].item<double>(), alone[0].item<double>(), 1e-12);
+  EXPECT_TRUE(std::isnan(e[1].item<double>()));
+  EXPECT_NEAR(e[2].item<double>(), ev::pa_mpjpe(pred[2].slice(0, 0, 13), gt[2].slice(0, 0, 13)).item<double>(), 1e-10);
+  EXPECT_TRUE(std::isnan(ev::mpjpe(bad, gt)[1].item<double>()));
 }
 
 TEST(Eval, PckCountsJointsWithinTheHeadFraction) {

@@ -112,3 +112,22 @@ TEST(Hdf5, ErrorsAndAtomicity) {
     }
   }
 }
+
+TEST(Hdf5, CharCodeNamesAndFixedLengthStrings) {
+  // pose-hg-train's converter stores image names as [N, L] float arrays of character codes.
+  const std::string p = smplcap::testing::temp_dir("hdf5_codes") + "/a.h5";
+  const std::string a = "im01.jpg", b = "x.png";
+  auto codes = torch::zeros({2, 10}, torch::kDouble);
+  for (size_t i = 0; i < a.size(); ++i) codes[0][int64_t(i)] = double(a[i]);
+  for (size_t i = 0; i < b.size(); ++i) codes[1][int64_t(i)] = double(b[i]);
+  H5File::create_atomic(p, [&](H5File& f) {
+    f.write("imgname", codes);
+    f.write_strings("fixed", {"ab", "abcdef"}, {}, 13);
+    f.write("center", torch::tensor({966.0, 410.5}, torch::kDouble));
+  });
+  H5File f(p);
+  EXPECT_EQ(f.read_strings("imgname"), (std::vector<std::string>{a, b}));
+  EXPECT_TRUE(f.is_string("fixed"));
+  EXPECT_EQ(f.read_strings("fixed"), (std::vector<std::string>{"ab", "abcdef"}));
+  EXPECT_THROW(f.read_strings("center"), FormatError);  // numbers that are not character codes
+}

@@ -11,7 +11,7 @@
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/smpl.h"
 #include "smplcap/core/error.h"
-#include "smplcap/eval/compare.h"
+#include "smplcap/mocap/compare.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
@@ -214,7 +214,7 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   rt.select(1, 1).add_(e);
   io::Bvh ref = mocap::smpl_motion_to_bvh(model(), betas, rp, rt, mocap::BvhExportOptions().fps(60));
   ref.source = "reference";
-  eval::Comparison c = eval::compare_to_reference(model(), ours, ref);
+  mocap::Comparison c = mocap::compare_to_reference(model(), ours, ref);
   EXPECT_NEAR(c.time_offset_s, tau, 0.005);
   EXPECT_GT(c.correlation, 0.99);
   // Expected wrist-height deviation: e at the reference time minus the floor shift min e (the left
@@ -240,7 +240,7 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   const std::string dir = smplcap::testing::temp_dir("compare");
   render::write_image(dir + "/wrist.png", render::plot_comparison(h.time, h.ours, h.reference,
                                                                   render::PlotOptions().title("right wrist height").ylabel("cm")));
-  EXPECT_THROW(eval::compare_to_reference(model(), ours, ref, eval::CompareOptions().joint("tail")), ConfigError);
+  EXPECT_THROW(mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions().joint("tail")), ConfigError);
 }
 
 TEST(Overlay, SilhouetteCoversThePerspectiveRendering) {

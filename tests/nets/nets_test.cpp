@@ -235,13 +235,15 @@ TEST(Hmr, PredictCropsAndMapsBack) {
   auto image = torch::randint(0, 255, {300, 400, 3}, torch::kUInt8);
   auto kps = torch::tensor({{100.0, 50.0, 1.0}, {200.0, 250.0, 1.0}, {0.0, 0.0, 0.0}});
   auto hint = PersonHint::from_keypoints(kps);
-  at::Tensor center;
-  double scale = 0;
-  auto crop = hmr->crop_image(image, hint, center, scale);
-  EXPECT_EQ(crop.sizes(), (std::vector<int64_t>{3, 224, 224}));
-  EXPECT_NEAR(scale, 150.0 / std::hypot(100.0, 200.0), 1e-9);
-  EXPECT_NEAR(center[0].item<double>(), 150.0, 1e-9);
-  EXPECT_NEAR(center[1].item<double>(), 150.0, 1e-9);
+  auto crop = hmr->crop_image(image, hint);
+  EXPECT_EQ(crop.image.sizes(), (std::vector<int64_t>{3, 224, 224}));
+  EXPECT_NEAR(crop.scale, 150.0 / std::hypot(100.0, 200.0), 1e-9);
+  EXPECT_NEAR(crop.center[0].item<double>(), 150.0, 1e-9);
+  EXPECT_NEAR(crop.center[1].item<double>(), 150.0, 1e-9);
+  // The box centre is the crop's centre, (S − 1)/2 in crop pixels (camera/crop.h).
+  auto c = crop.transform.image_to_crop(torch::tensor({{150.0, 150.0}}, torch::kDouble));
+  EXPECT_NEAR(c[0][0].item<double>(), 111.5, 1e-9);
+  EXPECT_NEAR(c[0][1].item<double>(), 111.5, 1e-9);
   auto p = hmr->predict({image}, {PersonHint::from_box(100, 50, 200, 250)});
   EXPECT_EQ(p.theta.sizes(), (std::vector<int64_t>{1, 85}));
   EXPECT_EQ(p.betas.sizes(), (std::vector<int64_t>{1, 10}));

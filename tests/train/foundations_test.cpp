@@ -9,7 +9,7 @@
 
 #include "smplcap/body/smpl.h"
 #include "smplcap/body/synthetic.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/loader.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/losses/losses.h"
@@ -76,11 +76,11 @@ TEST(Foundations, FlippedPoseGivesMirroredBodyOnSymmetricModel) {
   const auto pose = (torch::rand({3, 72}, torch::kDouble) - 0.5) * 0.8;
   body::SMPLInput a, b;
   a.pose = pose;
-  b.pose = data::flip_smpl_pose(pose);
+  b.pose = body::flip_smpl_pose(pose);
   const auto oa = smpl.forward(a), ob = smpl.forward(b);
   const auto mirror = torch::tensor({-1.0, 1.0, 1.0}, torch::kDouble);
   // Joints: joint i of the flipped pose is the mirror image of joint perm[i] of the original.
-  const auto& perm = data::smpl_flip_permutation();
+  const auto& perm = body::smpl_flip_permutation();
   std::vector<int64_t> pj(perm.begin(), perm.end());
   const auto ja = (oa.joints * mirror).index_select(1, torch::tensor(pj));
   EXPECT_TRUE(torch::allclose(ob.joints, ja, 1e-9, 1e-9)) << (ob.joints - ja).abs().max();
@@ -104,7 +104,7 @@ TEST(Foundations, MixedLoaderSharesAndMocapRows) {
   o.mocap_factor = 2;
   o.num_workers = 0;
   o.seed = 11;
-  o.crop.crop_size = 16;
+  o.sample.crop.crop_size(16);
   data::MixedLoader loader({data::read_annotations(s.h36m, "h36m"), data::read_annotations(s.lsp, "lsp")}, {1, 3},
                            {data::read_mocap(s.mocap)}, o);
   const auto file = data::read_mocap(s.mocap);

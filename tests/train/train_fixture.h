@@ -12,6 +12,8 @@
 #include "smplcap/body/synthetic.h"
 #include "smplcap/data/synthetic.h"
 
+#include "test_util.h"
+
 namespace smplcap::testing {
 
 // Tiny synthetic sets, written once per build tree (atomically: several test processes may race).
@@ -21,11 +23,11 @@ struct Sets {
 
 inline const Sets& sets() {
   static Sets s = [] {
-    const std::filesystem::path root = std::filesystem::path(SMPLCAP_TEST_TMP) / "synthetic_sets";
+    const std::filesystem::path root = smplcap::testing::test_tmp_root() / "synthetic_sets";
     Sets out{(root / "h36m" / "h36m_train.h5").string(), (root / "val" / "h36m_train.h5").string(),
              (root / "lsp" / "joints.mat").string(), (root / "mocap" / "mocap.npz").string()};
     if (std::filesystem::exists(root / "done")) return out;
-    const std::filesystem::path tmp = std::filesystem::path(SMPLCAP_TEST_TMP) / ("synthetic_sets.tmp" + std::to_string(::getpid()));
+    const std::filesystem::path tmp = smplcap::testing::test_tmp_root() / ("synthetic_sets.tmp" + std::to_string(::getpid()));
     std::filesystem::remove_all(tmp);
     body::SMPL model(body::make_synthetic_model());
     const auto make = [&](const char* fmt, const char* sub, int64_t n, uint64_t seed) {

@@ -8,7 +8,7 @@
 #include <fstream>
 
 #include "smplcap/core/error.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/io/capture_result.h"
 #include "smplcap/io/hdf5.h"
 #include "smplcap/io/openpose.h"
@@ -37,7 +37,7 @@ TEST(OpenPose, Body25MatchesTheJointTableAndCoco18MapsTheSameJoints) {
   auto raw = io::read_openpose_file(dir + "/a_000000000000_keypoints.json");
   ASSERT_EQ(raw.sizes(), (at::IntArrayRef{1, 25, 3}));
   // Independent expectation: data's BODY_25 column of the joint table.
-  auto expect = data::map_joints(raw, data::joint_map("body25"));
+  auto expect = body::map_joints(raw, body::joint_map("body25"));
   EXPECT_TRUE(torch::equal(io::openpose_to_keypoints(raw), expect));
   // COCO-18 is BODY_25 without mid-hip (8) and the feet (19..24): build it from the BODY_25 rows.
   std::vector<int64_t> keep = {0, 1, 2, 3, 4, 5, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18};

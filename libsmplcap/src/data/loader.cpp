@@ -75,7 +75,7 @@ struct MixedLoader::Impl {
 
   Batch make(int64_t b) const {
     const LoaderOptions& o = options;
-    const int B = o.batch_size, S = o.crop.crop_size;
+    const int B = o.batch_size, S = static_cast<int>(o.sample.crop.crop_size());
     // One generator per batch, seeded from (seed, b): the result does not depend on which worker
     // runs it or in what order batches finish.
     std::seed_seq seq{static_cast<uint32_t>(o.seed), static_cast<uint32_t>(o.seed >> 32), static_cast<uint32_t>(b),
@@ -102,7 +102,7 @@ struct MixedLoader::Impl {
         const int d = pick(rng);
         const Annotations& ds = datasets[static_cast<size_t>(d)];
         const int64_t i = std::uniform_int_distribution<int64_t>(0, ds.size() - 1)(rng);
-        const AugmentParams aug = sample_augment(o.crop, rng);
+        const AugmentParams aug = sample_augment(o.sample, rng);
         Annotation ann = ds.at(i);
         cv::Mat rgb;
         try {
@@ -112,8 +112,8 @@ struct MixedLoader::Impl {
           log_warning(e.what(), " (skipped)");
           continue;
         }
-        const CropTransform t = crop_transform(ann, o.crop, aug);
-        detail::warp_to_chw(rgb, t, o.crop, out.images[j].data_ptr<float>());
+        const CropTransform t = crop_transform(ann, o.sample.crop, aug);
+        detail::warp_to_chw(rgb, t, o.sample.crop, out.images[j].data_ptr<float>());
         detail::transform_labels(ann, t, out.keypoints2d[j].data_ptr<float>(), out.keypoints3d[j].data_ptr<float>(),
                                  out.pose[j].data_ptr<float>());
         out.betas[j].copy_(ann.betas);

@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// LSP / LSP-extended `joints.mat` through libmatio (FORMATS.md §1).
-#include <matio.h>
+// LSP / LSP-extended `joints.mat` through io/mat.h (FORMATS.md §1).
 #include <torch/torch.h>
 
 #include <cstdio>
@@ -11,6 +10,7 @@
 #include "smplcap/core/fs.h"
 #include "smplcap/data/joints.h"
 #include "smplcap/data/readers.h"
+#include "smplcap/io/mat.h"
 
 namespace fs = std::filesystem;
 
@@ -18,72 +18,44 @@ namespace smplcap::data {
 
 Annotations read_lsp(const std::string& path, const ReaderOptions& options) {
   const std::string file = detail::resolve_file(path, {"joints.mat"}, "LSP");
-  mat_t* mat = Mat_Open(file.c_str(), MAT_ACC_RDONLY);
-  SMPLCAP_CHECK(mat, IoError, "cannot open MAT file ", file);
-  matvar_t* var = Mat_VarRead(mat, "joints");
-  Mat_Close(mat);
-  SMPLCAP_CHECK(var, FormatError, file, ": no variable 'joints'");
-  std::unique_ptr<matvar_t, void (*)(matvar_t*)> guard(var, Mat_VarFree);
-  SMPLCAP_CHECK(var->rank == 3 || var->rank == 2, FormatError, file, ": 'joints' must be 3-D, has rank ", var->rank);
-  SMPLCAP_CHECK(var->class_type == MAT_C_DOUBLE || var->class_type == MAT_C_SINGLE, FormatError, file,
-                ": 'joints' must be a double or single matrix");
-  const size_t d0 = var->dims[0], d1 = var->dims[1], n = var->rank == 3 ? var->dims[2] : 1;
+  const io::MatVariable var = io::read_mat_variable(file, "joints");
+  const io::MatValue joints = var.value();
+  const std::vector<int64_t> d = joints.dims();
+  SMPLCAP_CHECK(joints.is_numeric() && (d.size() == 3 || d.size() == 2), FormatError, file,
+                ": 'joints' must be a 3-D numeric array");
+  const int64_t d0 = d[0], d1 = d[1], n = d.size() == 3 ? d[2] : 1;
   // LSP is 3x14xN with flag 0 = visible; LSP-extended is 14x3xN with flag 1 = visible (HMR
   // lsp_to_tfrecords.py). The layout tells the two apart, not the sample count.
   const bool extended = (d0 == 14 && d1 == 3);
   SMPLCAP_CHECK(extended || (d0 == 3 && d1 == 14), FormatError, file, ": 'joints' is ", d0, "x", d1, "x", n,
                 ", expected 3x14xN (LSP) or 14x3xN (LSP-extended)");
-  auto value = [&](size_t idx) -> double {
-    return var->class_type == MAT_C_DOUBLE ? static_cast<const double*>(var->data)[idx]
-                                           : static_cast<const float*>(var->data)[idx];
-  };
-  Annotations ann = Annotations::zeros(static_cast<int64_t>(n));
+  // array() reverses MATLAB's dims: [N, 14, 3] for LSP, [N, 3, 14] for LSP-extended.
+  at::Tensor a = joints.array().reshape({n, d1, d0});
+  if (extended) a = a.transpose(1, 2);
+  at::Tensor vis = a.select(2, 2) > 0.5;
+  if (!extended) vis = vis.logical_not();  // LSP: 1 = occluded
+  Annotations ann = Annotations::zeros(n);
   ann.dataset = extended ? "lsp_ext" : "lsp";
   ann.source = file;
   ann.image_root = fs::path(file).parent_path().string();
-  auto kp = ann.keypoints2d.accessor<float, 3>();
+  ann.keypoints2d.narrow(1, 0, 14).copy_(torch::cat({a.narrow(2, 0, 2), vis.unsqueeze(-1).to(torch::kDouble)}, 2));
   char name[32];
-  for (size_t i = 0; i < n; ++i) {
-    for (size_t j = 0; j < 14; ++j) {
-      for (size_t c = 0; c < 3; ++c) {
-        // Column-major: element (a,b,k) sits at a + d0*(b + d1*k).
-        size_t idx = extended ? j + d0 * (c + d1 * i) : c + d0 * (j + d1 * i);
-        double v = value(idx);
-        if (c == 2) v = extended ? (v > 0.5 ? 1 : 0) : (v > 0.5 ? 0 : 1);
-        kp[static_cast<int64_t>(i)][static_cast<int64_t>(j)][static_cast<int64_t>(c)] = static_cast<float>(v);
-      }
-    }
-    std::snprintf(name, sizeof(name), extended ? "images/im%05zu.jpg" : "images/im%04zu.jpg", i + 1);
-    ann.image_paths[i] = name;
+  for (int64_t i = 0; i < n; ++i) {
+    std::snprintf(name, sizeof(name), extended ? "images/im%05lld.jpg" : "images/im%04lld.jpg",
+                  static_cast<long long>(i + 1));
+    ann.image_paths[static_cast<size_t>(i)] = name;
   }
   ann.has_2d.fill_(true);
   return detail::finish(std::move(ann), options);
 }
 
 void write_lsp(const Annotations& ann, const std::string& path, bool extended) {
-  const int64_t n = ann.size();
-  at::Tensor kp = ann.keypoints2d.to(torch::kDouble).contiguous();
-  auto a = kp.accessor<double, 3>();
-  std::vector<double> data(static_cast<size_t>(n) * 14 * 3);
-  size_t d0 = extended ? 14 : 3, d1 = extended ? 3 : 14;
-  for (int64_t i = 0; i < n; ++i)
-    for (int64_t j = 0; j < 14; ++j)
-      for (int64_t c = 0; c < 3; ++c) {
-        double v = a[i][j][c];
-        if (c == 2) v = extended ? (v > 0.5 ? 1 : 0) : (v > 0.5 ? 0 : 1);
-        size_t idx = extended ? j + d0 * (c + d1 * i) : c + d0 * (j + d1 * i);
-        data[idx] = v;
-      }
-  write_atomically(path, [&](const std::string& tmp) {
-    mat_t* mat = Mat_CreateVer(tmp.c_str(), nullptr, MAT_FT_MAT5);
-    SMPLCAP_CHECK(mat, IoError, "cannot create MAT file ", tmp);
-    size_t dims[3] = {d0, d1, static_cast<size_t>(n)};
-    matvar_t* var = Mat_VarCreate("joints", MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, data.data(), MAT_F_DONT_COPY_DATA);
-    int rc = var ? Mat_VarWrite(mat, var, MAT_COMPRESSION_ZLIB) : 1;
-    if (var) Mat_VarFree(var);
-    Mat_Close(mat);
-    SMPLCAP_CHECK(rc == 0, IoError, "cannot write 'joints' to ", path);
-  });
+  at::Tensor kp = ann.keypoints2d.narrow(1, 0, 14).to(torch::kDouble);  // [N, 14, 3]
+  at::Tensor flag = kp.select(2, 2) > 0.5;
+  if (!extended) flag = flag.logical_not();
+  at::Tensor a = torch::cat({kp.narrow(2, 0, 2), flag.unsqueeze(-1).to(torch::kDouble)}, 2);
+  // [N, 14, 3] is written as 3x14xN (LSP); LSP-extended's 14x3xN is [N, 3, 14].
+  io::write_mat_array(path, "joints", extended ? a.transpose(1, 2) : a);
 }
 
 }  // namespace smplcap::data

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // MPI-INF-3DHP training `annot.mat` (FORMATS.md §5): per camera cells of (N, 56) 2D and (N, 84)
-// 3D values (28 joints, mm), read through libmatio; intrinsics from `camera.calibration`.
-#include <matio.h>
+// 3D values (28 joints, mm), read through io/mat.h (libmatio); intrinsics from `camera.calibration`.
 #include <torch/torch.h>
 
 #include <charconv>
@@ -14,6 +13,7 @@
 #include "smplcap/core/fs.h"
 #include "smplcap/data/joints.h"
 #include "smplcap/data/readers.h"
+#include "smplcap/io/mat.h"
 
 namespace fs = std::filesystem;
 
@@ -21,14 +21,9 @@ namespace smplcap::data {
 
 namespace {
 // An (N, C) real matrix as a float64 [N, C] tensor (MATLAB stores it column-major).
-at::Tensor mat_matrix(const matvar_t* v, const std::string& file, const std::string& what) {
-  SMPLCAP_CHECK(v && v->rank == 2 && (v->class_type == MAT_C_DOUBLE || v->class_type == MAT_C_SINGLE), FormatError,
-                file, ": ", what, " is not a real matrix");
-  const int64_t r = static_cast<int64_t>(v->dims[0]), c = static_cast<int64_t>(v->dims[1]);
-  at::Tensor t = v->class_type == MAT_C_DOUBLE
-                     ? torch::from_blob(v->data, {c, r}, torch::kDouble).clone()
-                     : torch::from_blob(v->data, {c, r}, torch::kFloat).to(torch::kDouble);
-  return t.t().contiguous();
+at::Tensor mat_matrix(const io::MatValue& v, const std::string& file, const std::string& what) {
+  SMPLCAP_CHECK(v.is_numeric() && v.dims().size() == 2, FormatError, file, ": ", what, " is not a real matrix");
+  return v.array().t().contiguous();  // array() is [C, N]
 }
 
 bool parse_number(const std::string& token, double* v) {
@@ -95,15 +90,11 @@ Annotations read_mpi_inf_3dhp(const std::string& path, const ReaderOptions& opti
                               bool require_calibration) {
   const std::string file = detail::resolve_file(path, {"annot.mat"}, "MPI-INF-3DHP");
   SMPLCAP_CHECK(frame_step >= 1, ConfigError, "frame_step must be >= 1, got ", frame_step);
-  mat_t* mat = Mat_Open(file.c_str(), MAT_ACC_RDONLY);
-  SMPLCAP_CHECK(mat, IoError, "cannot open MAT file ", file);
-  matvar_t* a2 = Mat_VarRead(mat, "annot2");
-  matvar_t* a3 = Mat_VarRead(mat, "annot3");
-  Mat_Close(mat);
-  std::unique_ptr<matvar_t, void (*)(matvar_t*)> g2(a2, Mat_VarFree), g3(a3, Mat_VarFree);
-  SMPLCAP_CHECK(a2 && a2->class_type == MAT_C_CELL, FormatError, file, ": no cell array 'annot2'");
-  SMPLCAP_CHECK(a3 && a3->class_type == MAT_C_CELL, FormatError, file, ": no cell array 'annot3'");
-  const int ncam = static_cast<int>(a2->dims[0] * a2->dims[1]);
+  const io::MatVariable v2 = io::read_mat_variable(file, "annot2"), v3 = io::read_mat_variable(file, "annot3");
+  const io::MatValue a2 = v2.value(), a3 = v3.value();
+  SMPLCAP_CHECK(a2.is_cell(), FormatError, file, ": 'annot2' is not a cell array");
+  SMPLCAP_CHECK(a3.is_cell(), FormatError, file, ": 'annot3' is not a cell array");
+  const int ncam = static_cast<int>(a2.numel());
   std::vector<at::Tensor> kp2, kp3;
   std::vector<std::string> names;
   const fs::path root = fs::path(file).parent_path();
@@ -127,8 +118,8 @@ Annotations read_mpi_inf_3dhp(const std::string& path, const ReaderOptions& opti
   }
   std::vector<int> sample_camera;
   for (int cam = 0; cam < ncam; ++cam) {
-    at::Tensor p2 = mat_matrix(Mat_VarGetCell(a2, cam), file, str("annot2{", cam + 1, "}"));
-    at::Tensor p3 = mat_matrix(Mat_VarGetCell(a3, cam), file, str("annot3{", cam + 1, "}"));
+    at::Tensor p2 = mat_matrix(a2.cell(cam), file, str("annot2{", cam + 1, "}"));
+    at::Tensor p3 = mat_matrix(a3.cell(cam), file, str("annot3{", cam + 1, "}"));
     SMPLCAP_CHECK(p2.size(1) == 56 && p3.size(1) == 84 && p2.size(0) == p3.size(0), FormatError, file,
                   ": camera ", cam, ": annot2/annot3 have shapes ", p2.sizes(), " / ", p3.sizes(),
                   ", expected [N, 56] / [N, 84]");

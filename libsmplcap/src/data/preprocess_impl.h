@@ -12,9 +12,9 @@ namespace smplcap::data::detail {
 
 /// crop_transform on a raw [nkp, stride] keypoint array (x, y, vis, ...).
 CropTransform crop_transform_raw(const float* kp, int stride, int nkp, const double center[2], double scale,
-                                 const CropOptions& o, const AugmentParams& aug);
-/// Warps `rgb` (CV_8UC3) by t into `out` [3, S, S] float32.
-void warp_to_chw(const cv::Mat& rgb, const CropTransform& t, const CropOptions& o, float* out);
+                                 const camera::CropOptions& o, const AugmentParams& aug);
+/// Crops `rgb` (CV_8UC3, RGB) through t into `out` [3, S, S] float32 (camera::crop_image_rgb8).
+void warp_to_chw(const cv::Mat& rgb, const CropTransform& t, const camera::CropOptions& o, float* out);
 /// Transforms the labels of `ann` into kp2d [19,3] (normalised), kp3d [19,4], pose [72].
 void transform_labels(const Annotation& ann, const CropTransform& t, float* kp2d, float* kp3d, float* pose);
 /// cv::imread as RGB; IoError naming `path` and `what`.

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // SPIN-style preprocessed sets (.npz), the HMR/SPIN-style Human3.6M HDF5 layout, mocap parameter
 // sets, and format dispatch (FORMATS.md §4).
-#include <matio.h>
 #include <torch/torch.h>
 
 #include <filesystem>
@@ -10,6 +9,8 @@
 
 #include "reader_util.h"
 #include "smplcap/core/error.h"
+#include "smplcap/io/hdf5.h"
+#include "smplcap/io/mat.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/data/joints.h"
 #include "smplcap/data/readers.h"
@@ -161,13 +162,13 @@ void write_spin_npz(const Annotations& ann, const std::string& path) {
 Annotations read_h36m(const std::string& path, const ReaderOptions& options) {
   if (file_extension(path) == ".npz") return read_spin_npz(path, options, "h36m");
   const std::string file = detail::resolve_file(path, {"annot/train.h5", "annot/valid.h5", "h36m_train.h5"}, "H36M");
-  detail::H5Reader h5(file);
+  io::H5File h5(file);
   std::vector<std::string> names = h5.read_strings("imgname");
   std::map<std::string, at::Tensor> t;
   for (const char* key : {"center", "scale", "part", "S", "pose", "shape", "has_smpl", "height"})
-    if (h5.has(key)) t[key] = h5.read(key);
+    if (h5.has(key)) t[key] = h5.read(key).to(torch::kDouble);
   if (h5.has("visible") && t.count("part") && t["part"].size(-1) == 2)
-    t["part"] = torch::cat({t["part"], h5.read("visible").unsqueeze(-1)}, -1);
+    t["part"] = torch::cat({t["part"], h5.read("visible").to(torch::kDouble).unsqueeze(-1)}, -1);
   std::string dataset = dataset_from_stem(file);
   if (dataset == fs::path(file).stem().string()) dataset = "h36m";
   return from_spin_arrays(t, names, file, dataset, options);
@@ -176,18 +177,18 @@ Annotations read_h36m(const std::string& path, const ReaderOptions& options) {
 void write_h36m_h5(const Annotations& ann, const std::string& path) {
   at::Tensor part, S;
   std::tie(part, S) = to_spin24(ann);
-  write_atomically(path, [&](const std::string& tmp) {
-    detail::H5Writer w(tmp);
-    w.write_strings("imgname", ann.image_paths);
-    w.write("center", ann.center);
-    w.write("scale", ann.scale);
-    w.write("part", part);
-    w.write("S", S);
-    w.write("pose", ann.pose);
-    w.write("shape", ann.betas);
-    w.write("has_smpl", ann.has_smpl);
-    if (ann.has_height.any().item<bool>()) w.write("height", ann.height);
-    w.close();
+  // float64 arrays and fixed-length names, as SPIN's h5 files have them.
+  io::H5File::create_atomic(path, [&](io::H5File& w) {
+    const auto f64 = [](const at::Tensor& x) { return x.to(torch::kDouble); };
+    w.write_strings("imgname", ann.image_paths, {}, 1);
+    w.write("center", f64(ann.center));
+    w.write("scale", f64(ann.scale));
+    w.write("part", f64(part));
+    w.write("S", f64(S));
+    w.write("pose", f64(ann.pose));
+    w.write("shape", f64(ann.betas));
+    w.write("has_smpl", f64(ann.has_smpl));
+    if (ann.has_height.any().item<bool>()) w.write("height", f64(ann.height));
   });
 }
 
@@ -199,9 +200,9 @@ MocapSet read_mocap(const std::string& path) {
     for (auto& [k, v] : io::read_npz(path))
       if (!v.is_string()) t[k] = v.tensor.to(torch::kDouble);
   } else {
-    detail::H5Reader h5(path);
+    io::H5File h5(path);
     for (const char* key : {"poses", "pose", "betas", "shape"})
-      if (h5.has(key)) t[key] = h5.read(key);
+      if (h5.has(key)) t[key] = h5.read(key).to(torch::kDouble);
   }
   MocapSet set;
   set.source = path;
@@ -233,11 +234,9 @@ void write_mocap(const MocapSet& set, const std::string& path) {
                                                          {"shape", set.betas.to(torch::kDouble)}});
     return;
   }
-  write_atomically(path, [&](const std::string& tmp) {
-    detail::H5Writer w(tmp);
-    w.write("pose", set.pose);
-    w.write("shape", set.betas);
-    w.close();
+  io::H5File::create_atomic(path, [&](io::H5File& w) {
+    w.write("pose", set.pose.to(torch::kDouble));
+    w.write("shape", set.betas.to(torch::kDouble));
   });
 }
 
@@ -265,22 +264,16 @@ Annotations read_annotations(const std::string& path, const std::string& format,
     } else if (ext == ".npz") {
       f = "spin";
     } else if (ext == ".h5" || ext == ".hdf5") {
-      detail::H5Reader h5(file);
+      io::H5File h5(file);
       f = h5.has("visible") && !h5.has("S") ? "mpii" : "h36m";
     } else if (ext == ".mat") {
-      mat_t* mat = Mat_Open(file.c_str(), MAT_ACC_RDONLY);
-      SMPLCAP_CHECK(mat, IoError, "cannot open MAT file ", file);
       f = "";
-      matvar_t* v;
-      while ((v = Mat_VarReadNextInfo(mat)) != nullptr) {
-        std::string name = v->name ? v->name : "";
-        Mat_VarFree(v);
+      for (const std::string& name : io::mat_variable_names(file)) {
         if (name == "joints") f = "lsp";
         if (name == "RELEASE") f = "mpii_mat";
         if (name == "annot2") f = "3dhp";
         if (!f.empty()) break;
       }
-      Mat_Close(mat);
       SMPLCAP_CHECK(!f.empty(), FormatError, file, ": no 'joints', 'RELEASE' or 'annot2' variable");
     } else {
       throw FormatError(str(path, ": cannot tell the dataset format (expected .mat, .json, .h5 or .npz)"));

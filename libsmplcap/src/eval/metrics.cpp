@@ -70,6 +70,15 @@ at::Tensor pa_mpjpe(const at::Tensor& pred, const at::Tensor& gt, const MetricOp
   // Weighted Umeyama: minimise Σ_j w_j ‖s·R·x_j + t − y_j‖² with det R = +1. Computed in float64
   // so near-degenerate poses do not lose the rotation to rounding.
   auto Xd = X.to(at::kDouble), Yd = Y.to(at::kDouble), wd = w.to(at::kDouble);
+  // A sample with a non-finite joint (that counts) gets NaN, as mpjpe would give it, instead of
+  // failing the whole batch in the SVD; joints outside the mask do not matter.
+  const auto counts = (wd > 0).unsqueeze(-1);
+  Xd = at::where(counts, Xd, at::zeros_like(Xd));
+  Yd = at::where(counts, Yd, at::zeros_like(Yd));
+  const auto finite = at::isfinite(Xd).all(-1).all(-1).logical_and(at::isfinite(Yd).all(-1).all(-1));  // [B]
+  const auto fin3 = finite.view({-1, 1, 1});
+  Xd = at::where(fin3, Xd, at::zeros_like(Xd));
+  Yd = at::where(fin3, Yd, at::zeros_like(Yd));
   auto wsum = wd.sum(1, true).clamp_min(std::numeric_limits<double>::min());  // [B, 1]
   auto wn = (wd / wsum).unsqueeze(-1);                                           // [B, J, 1]
   auto mu_x = (Xd * wn).sum(1, true), mu_y = (Yd * wn).sum(1, true);
@@ -84,8 +93,9 @@ at::Tensor pa_mpjpe(const at::Tensor& pred, const at::Tensor& gt, const MetricOp
   auto R = at::matmul(at::matmul(U, D), Vh);
   auto s = (S * at::diagonal(D, 0, -2, -1)).sum(-1) / var_x;
   auto aligned = s.view({-1, 1, 1}) * at::matmul(Xc, R.transpose(1, 2)) + mu_y;
-  auto err = masked_mean((aligned - Yd).norm(2, -1), wd).to(X.scalar_type());
-  return unbatch(err, unb);
+  auto err = masked_mean((aligned - Yd).norm(2, -1), wd);
+  err = at::where(finite, err, at::full_like(err, std::numeric_limits<double>::quiet_NaN()));
+  return unbatch(err.to(X.scalar_type()), unb);
 }
 
 at::Tensor lsp_head_size(const at::Tensor& gt) {

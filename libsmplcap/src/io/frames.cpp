@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "io/image_cv.h"
 #include "smplcap/core/error.h"
 
 namespace fs = std::filesystem;
@@ -47,8 +48,7 @@ FrameReader::FrameReader(const std::string& path) : impl_(std::make_unique<Impl>
     std::sort(impl_->images.begin(), impl_->images.end());
     SMPLCAP_CHECK(!impl_->images.empty(), IoError, path, ": no .png/.jpg/.bmp images in this folder");
     impl_->count = int64_t(impl_->images.size());
-    cv::Mat first = cv::imread(impl_->images[0], cv::IMREAD_COLOR);
-    SMPLCAP_CHECK(!first.empty(), IoError, impl_->images[0], ": cannot read this image");
+    cv::Mat first = detail::read_image_mat(impl_->images[0], /*rgb=*/false);
     impl_->width = first.cols;
     impl_->height = first.rows;
     return;
@@ -70,8 +70,7 @@ bool FrameReader::next(at::Tensor& frame) {
   if (!impl_->images.empty()) {
     if (impl_->pos >= int64_t(impl_->images.size())) return false;
     const auto& f = impl_->images[size_t(impl_->pos)];
-    img = cv::imread(f, cv::IMREAD_COLOR);
-    SMPLCAP_CHECK(!img.empty(), IoError, f, ": cannot read this image");
+    img = detail::read_image_mat(f, /*rgb=*/false);
   } else {
     if (!impl_->cap.read(img) || img.empty()) return false;
   }

@@ -314,7 +314,28 @@ std::vector<std::string> H5File::read_strings(const std::string& p) const {
   Hid d = open_dataset(id_, p, w, has(p));
   Hid t(H5Dget_type(d.get()), H5Tclose);
   Hid s(H5Dget_space(d.get()), H5Sclose);
-  SMPLCAP_CHECK(H5Tget_class(t.get()) == H5T_STRING, FormatError, w, ": not a string dataset");
+  const H5T_class_t cls = H5Tget_class(t.get());
+  if (cls == H5T_FLOAT || cls == H5T_INTEGER) {
+    // pose-hg-train's convert_annot.py stores names as [N, L] arrays of character codes, 0-padded.
+    at::Tensor codes = read(p).to(at::kDouble);
+    SMPLCAP_CHECK(codes.dim() == 1 || codes.dim() == 2, FormatError, w,
+                  ": numeric dataset read as strings must be [N, L] character codes, has ", codes.sizes());
+    if (codes.dim() == 1) codes = codes.unsqueeze(0);
+    codes = codes.contiguous();
+    SMPLCAP_CHECK(codes.numel() == 0 || ((codes == codes.round()).all().item<bool>() && codes.min().item<double>() >= 0 &&
+                                         codes.max().item<double>() <= 255),
+                  FormatError, w, ": holds numbers, not strings or character codes (integers 0..255)");
+    const double* c = codes.data_ptr<double>();
+    std::vector<std::string> out;
+    for (int64_t i = 0; i < codes.size(0); ++i) {
+      std::string str_i;
+      for (int64_t j = 0; j < codes.size(1) && c[i * codes.size(1) + j] > 0; ++j)
+        str_i.push_back(static_cast<char>(c[i * codes.size(1) + j]));
+      out.push_back(std::move(str_i));
+    }
+    return out;
+  }
+  SMPLCAP_CHECK(cls == H5T_STRING, FormatError, w, ": holds neither strings nor character codes");
   hssize_t n = H5Sget_simple_extent_npoints(s.get());
   SMPLCAP_CHECK(n >= 0, FormatError, w, ": bad dataspace");
   if (n == 0) return {};
@@ -365,7 +386,8 @@ void H5File::write(const std::string& p, const at::Tensor& tensor, int gzip) {
                   ": write failed (disk full?)");
 }
 
-void H5File::write_strings(const std::string& p, const std::vector<std::string>& strings, std::vector<int64_t> shape) {
+void H5File::write_strings(const std::string& p, const std::vector<std::string>& strings, std::vector<int64_t> shape,
+                           size_t fixed_length) {
   const std::string w = where(p);
   SMPLCAP_CHECK(id_ >= 0 && writable_, IoError, path_, ": not open for writing");
   if (shape.empty()) shape = {static_cast<int64_t>(strings.size())};
@@ -378,6 +400,22 @@ void H5File::write_strings(const std::string& p, const std::vector<std::string>&
   std::vector<hsize_t> dims(shape.begin(), shape.end());
   Hid space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   Hid type(H5Tcopy(H5T_C_S1), H5Tclose);
+  if (fixed_length > 0) {
+    // Fixed-length, null-padded (as h5py writes numpy 'S' arrays and pose-hg-train's files have).
+    size_t len = fixed_length;
+    for (const auto& x : strings) len = std::max(len, x.size());
+    std::vector<char> buf(strings.size() * len, '\0');
+    for (size_t i = 0; i < strings.size(); ++i) std::copy(strings[i].begin(), strings[i].end(), buf.begin() + long(i * len));
+    H5Tset_size(type.get(), len);
+    H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
+    Hid lcpl = make_lcpl();
+    Hid d(H5Dcreate2(id_, n.c_str(), type.get(), space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+    SMPLCAP_CHECK(d.ok(), IoError, w, ": cannot create the dataset");
+    if (!buf.empty())
+      SMPLCAP_CHECK(H5Dwrite(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) >= 0, IoError, w,
+                    ": write failed (disk full?)");
+    return;
+  }
   H5Tset_size(type.get(), H5T_VARIABLE);
   H5Tset_cset(type.get(), H5T_CSET_UTF8);
   Hid lcpl = make_lcpl();

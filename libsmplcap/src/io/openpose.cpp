@@ -8,8 +8,10 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 
+#include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 
@@ -211,16 +213,22 @@ at::Tensor keypoint_boxes(const at::Tensor& kp, double thr) {
 at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal, int64_t crop_size) {
   SMPLCAP_CHECK(boxes.dim() == 2 && boxes.size(1) == 4, ConfigError, "crop_transforms: boxes must be [N, 4], got ",
                 boxes.sizes());
-  auto b = boxes.to(torch::kDouble);
-  auto x0 = b.select(1, 0), y0 = b.select(1, 1), x1 = b.select(1, 2), y1 = b.select(1, 3);
-  auto d = torch::hypot(x1 - x0, y1 - y0).clamp_min(1e-6);
-  auto scale = target_diagonal / d;       // image → crop
-  auto half = (crop_size / 2.0) / scale;  // normalised unit → image pixels
-  auto A = torch::zeros({b.size(0), 2, 3}, torch::kDouble);
-  A.select(1, 0).select(1, 0).copy_(half);
-  A.select(1, 1).select(1, 1).copy_(half);
-  A.select(1, 0).select(1, 2).copy_(0.5 * (x0 + x1));
-  A.select(1, 1).select(1, 2).copy_(0.5 * (y0 + y1));
+  // The one crop of camera/crop.h (the same that predict() and training use), per frame.
+  const auto b = boxes.to(torch::kCPU, torch::kDouble).contiguous();
+  const double* p = b.data_ptr<double>();
+  const auto options = camera::CropOptions().crop_size(crop_size).box_diagonal(target_diagonal);
+  auto A = torch::empty({b.size(0), 2, 3}, torch::kDouble);
+  double* a = A.data_ptr<double>();
+  for (int64_t t = 0; t < b.size(0); ++t, p += 4, a += 6) {
+    const double d = std::max(std::hypot(p[2] - p[0], p[3] - p[1]), 1e-6);
+    if (!std::isfinite(d) || !std::isfinite(p[0] + p[1])) {  // no box (keypoint_boxes' NaN rows)
+      std::fill(a, a + 6, std::numeric_limits<double>::quiet_NaN());
+      continue;
+    }
+    const auto M = camera::crop_transform(0.5 * (p[0] + p[2]), 0.5 * (p[1] + p[3]), d, options)
+                       .normalized_to_image_matrix();
+    std::copy(M.begin(), M.end(), a);
+  }
   return A;
 }
 

@@ -4,9 +4,9 @@
 
 #include <torch/torch.h>
 
+#include "smplcap/camera/theta.h"
 #include "smplcap/core/error.h"
 #include "smplcap/geometry/rotation.h"
-#include "smplcap/nets/theta.h"
 
 namespace smplcap::losses {
 
@@ -105,8 +105,8 @@ LossTerms HmrLoss::operator()(const at::Tensor& theta, const LossTargets& t, con
   out.reproject = out.joints3d = out.smpl = out.height = out.adversarial = zero;
 
   body::SMPLInput in;
-  in.pose = nets::theta_pose(theta).to(smpl_.dtype());
-  in.betas = nets::theta_betas(theta).to(smpl_.dtype());
+  in.pose = camera::theta_pose(theta).to(smpl_.dtype());
+  in.betas = camera::theta_betas(theta).to(smpl_.dtype());
   const bool need_body = t.keypoints2d.defined() || t.joints3d.defined();
   body::SMPLOutput body;
   if (need_body) body = smpl_.forward_joints(in);
@@ -120,7 +120,7 @@ LossTerms HmrLoss::operator()(const at::Tensor& theta, const LossTargets& t, con
                                                  : (t.visibility.defined() ? t.visibility : torch::ones({B, J}));
     auto kp = body.keypoints.to(theta.scalar_type());
     SMPLCAP_CHECK(kp.size(1) >= J, ConfigError, "targets.keypoints2d has ", J, " points, the model gives ", kp.size(1));
-    auto proj = camera::weak_perspective_project(kp.narrow(1, 0, J), nets::theta_cam(theta), options_.projection);
+    auto proj = camera::weak_perspective_project(kp.narrow(1, 0, J), camera::theta_cam(theta), options_.projection);
     auto per = reprojection(proj, gt.to(proj.scalar_type()), vis.to(proj.device()));
     out.reproject = masked_mean(per, (vis.reshape({B, -1}) > 0).any(1));
   }
@@ -129,7 +129,7 @@ LossTerms HmrLoss::operator()(const at::Tensor& theta, const LossTargets& t, con
     out.joints3d = masked_mean(per, t.has_3d);
   }
   if (t.pose.defined() && t.betas.defined() && t.has_smpl.defined()) {
-    auto per = smpl_params(nets::theta_pose(theta), nets::theta_betas(theta), t.pose, t.betas);
+    auto per = smpl_params(camera::theta_pose(theta), camera::theta_betas(theta), t.pose, t.betas);
     out.smpl = masked_mean(per, t.has_smpl);
   }
   if (t.height.defined() && t.has_height.defined()) {

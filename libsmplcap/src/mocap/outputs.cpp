@@ -13,7 +13,7 @@
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/core/progress.h"
-#include "smplcap/eval/compare.h"
+#include "smplcap/mocap/compare.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/render/overlay.h"
 #include "smplcap/render/plot.h"
@@ -247,10 +247,10 @@ MotionOutputs write_motion_outputs(const std::string& result_h5, const std::stri
     const double floor = std::min(lsp.select(1, 0).select(1, 1).min().item<double>(),
                                   lsp.select(1, 5).select(1, 1).min().item<double>());
     save("wrist_height.png",
-         render::plot_curves(t, {eval::joint_height_cm(lsp, "right_wrist", floor), eval::joint_height_cm(lsp, "left_wrist", floor)},
+         render::plot_curves(t, {joint_height_cm(lsp, "right_wrist", floor), joint_height_cm(lsp, "left_wrist", floor)},
                              {"right wrist", "left wrist"},
                              render::PlotOptions().title("wrist height above the lowest ankle").ylabel("cm")));
-    save("knee_angle.png", render::plot_curves(t, {eval::knee_angle_deg(lsp, true), eval::knee_angle_deg(lsp, false)},
+    save("knee_angle.png", render::plot_curves(t, {knee_angle_deg(lsp, true), knee_angle_deg(lsp, false)},
                                                {"right knee", "left knee"},
                                                render::PlotOptions().title("knee angle (0 = straight)").ylabel("deg")));
   }

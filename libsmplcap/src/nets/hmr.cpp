@@ -77,63 +77,46 @@ at::Tensor HmrImpl::forward(const at::Tensor& images) { return decode(encode(ima
 
 // --- inference -----------------------------------------------------------------------------------
 
-namespace {
-/// Float RGB [3, H, W] in [0, 1] from uint8 BGR [H, W, 3] or float [3, H, W].
-at::Tensor to_rgb_float(const at::Tensor& image) {
+
+Crop HmrImpl::crop_image(const at::Tensor& image_in, const PersonHint& hint, const CropOptions& crop) const {
+  // uint8 BGR [H, W, 3] → uint8 RGB (the training path's pixels); float [3, H, W] RGB as it is.
+  at::Tensor image = image_in;
   if (image.scalar_type() == torch::kUInt8) {
     SMPLCAP_CHECK(image.dim() == 3 && image.size(2) == 3, ConfigError,
                   "uint8 images must be [H, W, 3] BGR, got ", image.sizes());
-    return image.flip({2}).permute({2, 0, 1}).to(torch::kFloat).div_(255.0);
+    image = image.cpu().flip({2}).contiguous();
+  } else {
+    SMPLCAP_CHECK(image.dim() == 3 && image.size(0) == 3, ConfigError,
+                  "float images must be [3, H, W] RGB in [0, 1], got ", image.sizes());
   }
-  SMPLCAP_CHECK(image.dim() == 3 && image.size(0) == 3, ConfigError,
-                "float images must be [3, H, W] RGB in [0, 1], got ", image.sizes());
-  return image.to(torch::kFloat);
-}
-}  // namespace
-
-at::Tensor HmrImpl::crop_image(const at::Tensor& image_in, const PersonHint& hint, at::Tensor& center,
-                               double& scale, const CropOptions& crop) const {
-  auto image = to_rgb_float(image_in.cpu());
-  const auto H = image.size(1), W = image.size(2);
-  double x0, y0, x1, y1;
+  camera::Box box;
   if (hint.box.defined()) {
-    auto b = hint.box.to(torch::kDouble).reshape({-1});
+    auto b = hint.box.to(torch::kCPU, torch::kDouble).reshape({-1});
     SMPLCAP_CHECK(b.numel() == 4, ConfigError, "a person box is [x0, y0, x1, y1], got ", hint.box.sizes());
-    x0 = b[0].item<double>(), y0 = b[1].item<double>(), x1 = b[2].item<double>(), y1 = b[3].item<double>();
+    box = {b[0].item<double>(), b[1].item<double>(), b[2].item<double>(), b[3].item<double>()};
   } else {
     SMPLCAP_CHECK(hint.keypoints.defined() && hint.keypoints.dim() == 2 && hint.keypoints.size(1) >= 2,
                   ConfigError, "predict() needs a box [4] or keypoints [J, 2|3] per image");
-    auto k = hint.keypoints.to(torch::kDouble);
-    auto xy = k.narrow(1, 0, 2);
-    auto valid = (xy.abs().sum(1) > 0);
-    if (k.size(1) >= 3) valid = valid & (k.select(1, 2) > 0);
-    auto pts = xy.index({valid});
-    SMPLCAP_CHECK(pts.size(0) >= 2, ConfigError, "predict() needs at least 2 visible keypoints, got ",
-                  pts.size(0));
-    auto lo = std::get<0>(pts.min(0)), hi = std::get<0>(pts.max(0));
-    x0 = lo[0].item<double>(), y0 = lo[1].item<double>(), x1 = hi[0].item<double>(), y1 = hi[1].item<double>();
+    auto kb = camera::keypoint_box(hint.keypoints);
+    SMPLCAP_CHECK(kb.has_value(), ConfigError,
+                  "predict() needs at least 2 visible keypoints (confidence > 0, not at (0, 0)) spanning a box");
+    box = *kb;
   }
-  const double diag = std::hypot(x1 - x0, y1 - y0);
-  SMPLCAP_CHECK(diag > 1e-6, ConfigError, "the person box is empty");
   // SPEC.md §5: scale so the box diagonal is 150 px, crop S × S around the box centre, aspect kept.
-  scale = crop.target_diagonal() / diag;
-  const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
-  center = torch::tensor({cx, cy}, torch::kDouble);
-  const auto S = crop.crop_size();
-  // Continuous pixel coordinates (pixel i covers [i, i+1)): crop u = (x − cx)·scale + S/2.
-  auto u = torch::arange(S, torch::kDouble) + 0.5;
-  auto gx = ((u - S / 2.0) / scale + cx) / double(W) * 2.0 - 1.0;
-  auto gy = ((u - S / 2.0) / scale + cy) / double(H) * 2.0 - 1.0;
-  auto grid = torch::stack({gx.view({1, S}).expand({S, S}), gy.view({S, 1}).expand({S, S})}, -1)
-                  .unsqueeze(0)
-                  .to(torch::kFloat);
-  namespace F = torch::nn::functional;
-  auto out = F::grid_sample(image.unsqueeze(0), grid,
-                            F::GridSampleFuncOptions().mode(torch::kBilinear).padding_mode(torch::kZeros).align_corners(false))
-                 .squeeze(0);
-  auto mean = torch::tensor({kImagenetMean[0], kImagenetMean[1], kImagenetMean[2]}).view({3, 1, 1});
-  auto std = torch::tensor({kImagenetStd[0], kImagenetStd[1], kImagenetStd[2]}).view({3, 1, 1});
-  return (out - mean) / std;
+  Crop out;
+  out.transform = camera::crop_transform_for_box(box, crop);
+  out.image = camera::crop_image(image, out.transform, crop);
+  out.center = torch::tensor({0.5 * (box.x0 + box.x1), 0.5 * (box.y0 + box.y1)}, torch::kDouble);
+  out.scale = out.transform.A[4];
+  return out;
+}
+
+at::Tensor HmrImpl::crop_image(const at::Tensor& image, const PersonHint& hint, at::Tensor& center, double& scale,
+                               const CropOptions& crop) const {
+  Crop c = crop_image(image, hint, crop);
+  center = c.center;
+  scale = c.scale;
+  return c.image;
 }
 
 Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::vector<PersonHint>& hints,
@@ -149,13 +132,16 @@ Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::ve
   try {
     std::vector<at::Tensor> crops, centers;
     std::vector<double> scales;
+    at::Tensor to_image = torch::empty({static_cast<int64_t>(images.size()), 2, 3}, torch::kDouble);
     for (size_t i = 0; i < images.size(); ++i) {
-      at::Tensor c;
-      double s = 1;
-      crops.push_back(crop_image(images[i], hints[i], c, s, crop));
-      centers.push_back(c);
-      scales.push_back(s);
+      Crop c = crop_image(images[i], hints[i], crop);
+      crops.push_back(c.image);
+      centers.push_back(c.center);
+      scales.push_back(c.scale);
+      const auto M = c.transform.normalized_to_image_matrix();
+      for (int k = 0; k < 6; ++k) to_image[static_cast<int64_t>(i)][k / 3][k % 3] = M[static_cast<size_t>(k)];
     }
+    p.crop_to_image = to_image;
     c10::InferenceMode guard;
     const auto& w = encoder->conv1->weight;
     p.crops = torch::stack(crops).to(w.device(), w.scalar_type());
@@ -177,9 +163,9 @@ Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::ve
       p.keypoints3d = out.keypoints.to(torch::kCPU, torch::kFloat);
       if (vertices) p.vertices = out.vertices.to(torch::kCPU, torch::kFloat);
       p.keypoints_crop = camera::weak_perspective_project(p.keypoints3d, p.cam, options.projection());
-      // normalised crop [−1, 1] → crop pixels u = (n + 1)·S/2 → image x = (u − S/2)/scale + centre
-      const double half = crop.crop_size() / 2.0;
-      p.keypoints2d = p.keypoints_crop * half / p.crop_scale.view({-1, 1, 1}) + p.crop_center.unsqueeze(1);
+      // normalised crop [−1, 1] → image pixels through each crop's map (camera/crop.h).
+      auto M = p.crop_to_image.to(torch::kFloat);
+      p.keypoints2d = torch::matmul(p.keypoints_crop, M.narrow(2, 0, 2).transpose(1, 2)) + M.select(2, 2).unsqueeze(1);
     }
   } catch (...) {
     train(was_training);

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The iterative error-feedback regressor (SPEC.md §3), the discriminators (SPEC.md §4) and Θ's
-// helpers and mean parameters.
+// mean parameters (Θ's layout: camera/theta.h).
 #include "smplcap/nets/regressor.h"
 
 #include <torch/torch.h>
@@ -10,19 +10,14 @@
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/geometry/rotation.h"
+#include "smplcap/io/hdf5.h"
 #include "smplcap/io/npy.h"
 #include "smplcap/nets/discriminator.h"
 #include "smplcap/nets/theta.h"
-#if __has_include("smplcap/io/hdf5.h")
-#include "smplcap/io/hdf5.h"
-#define SMPLCAP_NETS_HAVE_H5 1
-#endif
 
 namespace smplcap::nets {
 
 namespace nn = torch::nn;
-
-// --- Θ views -------------------------------------------------------------------------------------
 
 namespace {
 void check_theta(const at::Tensor& t) {
@@ -30,23 +25,6 @@ void check_theta(const at::Tensor& t) {
                 t.sizes());
 }
 }  // namespace
-
-at::Tensor theta_cam(const at::Tensor& t) { check_theta(t); return t.narrow(1, kCamOffset, kCamDim); }
-at::Tensor theta_pose(const at::Tensor& t) { check_theta(t); return t.narrow(1, kPoseOffset, kPoseDim); }
-at::Tensor theta_global_orient(const at::Tensor& t) { check_theta(t); return t.narrow(1, kPoseOffset, 3); }
-at::Tensor theta_body_pose(const at::Tensor& t) {
-  check_theta(t);
-  return t.narrow(1, kBodyPoseOffset, kBodyPoseDim);
-}
-at::Tensor theta_betas(const at::Tensor& t) { check_theta(t); return t.narrow(1, kBetasOffset, kBetasDim); }
-
-at::Tensor make_theta(const at::Tensor& cam, const at::Tensor& pose, const at::Tensor& betas) {
-  SMPLCAP_CHECK(cam.dim() == 2 && cam.size(1) == 3 && pose.dim() == 2 && pose.size(1) == 72 &&
-                    betas.dim() == 2 && betas.size(1) == 10,
-                ConfigError, "make_theta wants cam [B,3], pose [B,72], betas [B,10]; got ", cam.sizes(),
-                ", ", pose.sizes(), ", ", betas.sizes());
-  return torch::cat({cam, pose, betas}, 1);
-}
 
 at::Tensor rot6d_to_rotmat(const at::Tensor& x) {
   SMPLCAP_CHECK(x.size(-1) == 6, ConfigError, "6D rotations must end in 6, got ", x.sizes());
@@ -99,7 +77,6 @@ at::Tensor load_mean_theta(const std::string& path) {
     return theta;
   }
   if (ext == ".h5" || ext == ".hdf5") {
-#ifdef SMPLCAP_NETS_HAVE_H5
     io::H5File file(path);
     auto pose = flat(file.read("pose"), "pose");
     auto shape = flat(file.read("shape"), "shape");
@@ -109,9 +86,6 @@ at::Tensor load_mean_theta(const std::string& path) {
     theta.narrow(0, kPoseOffset + 3, kBodyPoseDim).copy_(pose.narrow(0, 3, kBodyPoseDim));
     theta.narrow(0, kBetasOffset, kBetasDim).copy_(shape);
     return theta;
-#else
-    throw ConfigError(str(path, ": this build has no HDF5 reader"));
-#endif
   }
   throw ConfigError(str(path, ": mean parameters must be .npz (SPIN) or .h5 (HMR)"));
 }

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "smplcap/core/error.h"
+#include "smplcap/io/image.h"
 #include "smplcap/core/fs.h"
 
 namespace smplcap::render {
@@ -26,15 +27,6 @@ void check_image(const at::Tensor& image, const char* fn) {
 }
 
 }  // namespace
-
-const std::vector<std::array<int, 2>>& lsp_bones() {
-  // LSP order: 0 R ankle, 1 R knee, 2 R hip, 3 L hip, 4 L knee, 5 L ankle, 6 R wrist, 7 R elbow,
-  // 8 R shoulder, 9 L shoulder, 10 L elbow, 11 L wrist, 12 neck, 13 head top.
-  static const std::vector<std::array<int, 2>> b = {{0, 1}, {1, 2}, {3, 4}, {4, 5}, {6, 7},  {7, 8},   {9, 10},
-                                                    {10, 11}, {2, 3}, {8, 9}, {2, 8}, {3, 9}, {8, 12}, {9, 12},
-                                                    {12, 13}};
-  return b;
-}
 
 at::Tensor draw_keypoints(const at::Tensor& image, const at::Tensor& keypoints, const KeypointStyle& style) {
   check_image(image, "draw_keypoints");
@@ -84,22 +76,11 @@ at::Tensor render_body_view(const at::Tensor& vertices, const at::Tensor& faces,
   return render_mesh(bg, cam_pts, faces.to(torch::kCPU), colors, cam).image;
 }
 
-at::Tensor read_image(const std::string& path) {
-  cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
-  SMPLCAP_CHECK(!img.empty(), IoError, path, ": cannot read the image (missing, unreadable or not an image)");
-  return torch::from_blob(img.data, {img.rows, img.cols, 3}, {int64_t(img.step[0]), 3, 1}, torch::kUInt8).clone();
-}
+at::Tensor read_image(const std::string& path) { return io::read_image(path).flip({2}).contiguous(); }
 
 void write_image(const std::string& path, const at::Tensor& image) {
   check_image(image, "write_image");
-  const auto ext = file_extension(path);
-  SMPLCAP_CHECK(ext == ".png" || ext == ".jpg" || ext == ".jpeg", ConfigError, path,
-                ": unknown image extension; expected .png, .jpg or .jpeg");
-  auto c = image.to(torch::kCPU).contiguous();
-  cv::Mat m = as_mat(c);
-  std::vector<uchar> buf;
-  SMPLCAP_CHECK(cv::imencode(ext, m, buf), IoError, path, ": cannot encode the image");
-  write_file_atomically(path, std::string(buf.begin(), buf.end()));
+  io::write_image(path, image.to(torch::kCPU).flip({2}));
 }
 
 }  // namespace smplcap::render

@@ -101,11 +101,11 @@ nets::HmrOptions hmr_options(const TrainConfig& c) {
       .encoder_weights(c.encoder_weights);
 }
 
-data::CropOptions crop_options(const TrainConfig& c, bool augment) {
-  data::CropOptions o;
-  o.crop_size = static_cast<int>(c.input_size);
+// The one crop of camera/crop.h (the same that predict() and capture use), plus augmentation.
+data::SampleOptions sample_options(const TrainConfig& c, bool augment) {
+  data::SampleOptions o;
+  o.crop.crop_size(c.input_size).imagenet_normalize(c.imagenet_normalize);
   o.augment = augment;
-  o.imagenet_normalize = c.imagenet_normalize;
   return o;
 }
 
@@ -177,7 +177,7 @@ template <typename Predict>
 Metrics run_validation(const std::vector<data::Annotations>& sets, const TrainConfig& c, const body::SMPL& smpl,
                        c10::Device device, Predict&& predict) {
   ValAccum acc;
-  const data::CropOptions crop = crop_options(c, false);
+  const data::SampleOptions crop = sample_options(c, false);
   std::mt19937_64 rng(0);
   const int64_t B = std::max<int64_t>(1, c.batch_size / c.world_size);
   int64_t budget = c.val_max_samples > 0 ? c.val_max_samples : INT64_MAX;
@@ -433,6 +433,13 @@ void Trainer::setup() {
       std::lock_guard<std::mutex> lock(gen.mutex());
       gen.set_state(hex_decode(state["rng_cpu"].get<std::string>()));
     }
+    // The accelerator's generator drives dropout there; restored on the same kind of device.
+    if (state.contains("rng_device") && s.device.type() != c10::kCPU &&
+        state.value("rng_device_type", std::string()) == s.device.str()) {
+      auto gen = at::globalContext().defaultGenerator(s.device);
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      gen.set_state(hex_decode(state["rng_device"].get<std::string>()));
+    }
   }
 
   // Data parallel: join the group, start every rank from rank 0's weights (and state).
@@ -455,7 +462,7 @@ void Trainer::setup() {
   lopt.mocap_factor = static_cast<int>(c.mocap_factor);
   lopt.num_workers = static_cast<int>(c.num_workers);
   lopt.seed = c.seed;
-  lopt.crop = crop_options(c, c.augment);
+  lopt.sample = sample_options(c, c.augment);
   lopt.skip_bad = c.skip_bad;
   s.loader = std::make_unique<data::MixedLoader>(std::move(train_sets), weights, std::move(mocap), lopt);
   if (s.step > 0) s.loader->reset(s.step);
@@ -653,6 +660,12 @@ void Trainer::save_checkpoint(const std::string& extra_name) {
     auto gen = at::detail::getDefaultCPUGenerator();
     std::lock_guard<std::mutex> lock(gen.mutex());
     state["rng_cpu"] = hex_encode(gen.get_state());
+  }
+  if (s.device.type() != c10::kCPU) {  // e.g. CUDA: dropout draws from the device's generator
+    auto gen = at::globalContext().defaultGenerator(s.device);
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    state["rng_device"] = hex_encode(gen.get_state());
+    state["rng_device_type"] = s.device.str();
   }
   state["config"] = config_to_yaml(s.config);
   nets::CheckpointMeta meta;

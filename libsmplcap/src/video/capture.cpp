@@ -65,7 +65,7 @@ io::CaptureResult capture(const std::string& video, const std::string& openpose_
   const int64_t S = hmr->options.input_size();
   auto A = io::crop_transforms(boxes, o.target_diagonal(), S);
   nets::CropOptions crop;
-  crop.target_diagonal(o.target_diagonal()).crop_size(S);
+  crop.box_diagonal(o.target_diagonal()).crop_size(S);
 
   // Encode every frame once, in batches, while reading the video (SPEC.md §6).
   const bool was_training = hmr->is_training();
@@ -88,12 +88,10 @@ io::CaptureResult capture(const std::string& video, const std::string& openpose_
     for (int64_t t = 0; t < N; ++t) {
       SMPLCAP_CHECK(frames.next(img), IoError, video, ": ended after ", t, " frames, expected ", N);
       width = img.size(1), height = img.size(0);
-      at::Tensor center;
-      double scale = 1;
       auto b = boxes[t];
       batch.push_back(hmr->crop_image(img, nets::PersonHint::from_box(b[0].item<double>(), b[1].item<double>(),
                                                                        b[2].item<double>(), b[3].item<double>()),
-                                      center, scale, crop));
+                                      crop).image);
       if (int64_t(batch.size()) == bs) flush();
     }
     flush();

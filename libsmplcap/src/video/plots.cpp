@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "io/image_cv.h"
 #include "smplcap/core/error.h"
 
 namespace smplcap::video {
@@ -63,11 +64,7 @@ void write_loss_plot(const std::string& path, const std::map<std::string, at::Te
     }
     cv::polylines(img, pts, false, cv::Scalar(180, 80, 20), 2, cv::LINE_AA);
   }
-  const auto tmp = path + ".tmp.png";
-  SMPLCAP_CHECK(cv::imwrite(tmp, img), IoError, path, ": cannot write the PNG");
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  SMPLCAP_CHECK(!ec, IoError, path, ": cannot rename the temporary file: ", ec.message());
+  io::detail::write_image_mat(path, img);
 }
 
 }  // namespace smplcap::video

@@ -1,8 +1,39 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// \file
-/// Joint sets and their names: SMPL-24, LSP-14 + 5 face points ("cocoplus", 19), and the fallback
-/// mapping used when a model file has no `cocoplus_regressor` (docs/body_model.md).
+/// Joint sets and their names: the one table of them in smplcap (data, render and Python use it).
+/// SMPL-24, the 19 training keypoints LSP-14 + 5 face points ("cocoplus"), flip permutations, the
+/// LSP-14 bones, the fallback mapping used when a model file has no `cocoplus_regressor`
+/// (docs/body_model.md), and every dataset's joints mapped to the 19 keypoints:
+///
+/// | idx | name           | LSP | MPII-16 | COCO-17 | SPIN-24 | 3DHP-28 | 3DHP-17 | H36M-17 | BODY_25 |
+/// |----:|----------------|----:|--------:|--------:|--------:|--------:|--------:|--------:|--------:|
+/// |   0 | right_ankle    |   0 |       0 |      16 |       0 |      25 |      10 |       3 |      11 |
+/// |   1 | right_knee     |   1 |       1 |      14 |       1 |      24 |       9 |       2 |      10 |
+/// |   2 | right_hip      |   2 |       2 |      12 |       2 |      23 |       8 |       1 |       9 |
+/// |   3 | left_hip       |   3 |       3 |      11 |       3 |      18 |      11 |       4 |      12 |
+/// |   4 | left_knee      |   4 |       4 |      13 |       4 |      19 |      12 |       5 |      13 |
+/// |   5 | left_ankle     |   5 |       5 |      15 |       5 |      20 |      13 |       6 |      14 |
+/// |   6 | right_wrist    |   6 |      10 |      10 |       6 |      16 |       4 |      16 |       4 |
+/// |   7 | right_elbow    |   7 |      11 |       8 |       7 |      15 |       3 |      15 |       3 |
+/// |   8 | right_shoulder |   8 |      12 |       6 |       8 |      14 |       2 |      14 |       2 |
+/// |   9 | left_shoulder  |   9 |      13 |       5 |       9 |       9 |       5 |      11 |       5 |
+/// |  10 | left_elbow     |  10 |      14 |       7 |      10 |      10 |       6 |      12 |       6 |
+/// |  11 | left_wrist     |  11 |      15 |       9 |      11 |      11 |       7 |      13 |       7 |
+/// |  12 | neck           |  12 |       8 |       – |      12 |       5 |       1 |       8 |       1 |
+/// |  13 | head_top       |  13 |       9 |       – |      13 |       7 |       0 |      10 |       – |
+/// |  14 | nose           |   – |       – |       0 |      19 |       – |       – |       – |       0 |
+/// |  15 | left_eye       |   – |       – |       1 |      20 |       – |       – |       – |      16 |
+/// |  16 | right_eye      |   – |       – |       2 |      21 |       – |       – |       – |      15 |
+/// |  17 | left_ear       |   – |       – |       3 |      22 |       – |       – |       – |      18 |
+/// |  18 | right_ear      |   – |       – |       4 |      23 |       – |       – |       – |      17 |
+///
+/// "–" = the dataset has no such joint: it becomes (0, 0[, 0]) with visibility 0. Sources:
+/// FORMATS.md §1–5, §7 (HMR's convert_coco2universal, HMR's MPII ids, SPIN's J24, the 3DHP
+/// `all_joint_names`, the VideoPose3D H36M-17 order, OpenPose BODY_25). H36M-17: neck = thorax (8)
+/// and head top = head (10), which is what HMR's h36m17→LSP map does.
 #pragma once
+
+#include <ATen/core/Tensor.h>
 
 #include <array>
 #include <cstdint>
@@ -14,17 +45,49 @@ namespace smplcap::body {
 inline constexpr int kNumSmplJoints = 24;
 inline constexpr int kNumLsp = 14;
 inline constexpr int kNumKeypoints = 19;  ///< LSP-14 then nose, left eye, right eye, left ear, right ear
+inline constexpr int kNumLspJoints = kNumLsp;  ///< the first 14 keypoints
 
 /// SMPL joint names (smplx SMPL_JOINT_NAMES order).
 const std::vector<std::string>& smpl_joint_names();
 /// SMPL's kinematic tree: parents[0] = −1.
 const std::vector<int64_t>& smpl_parents();
-/// Names of the 19 keypoints (LSP-14 + 5 face), in order.
+/// Names of the 19 keypoints (LSP-14 + 5 face), in order, snake_case ("right_ankle", ...,
+/// "head_top", ..., "right_ear"): the one spelling used everywhere.
 const std::vector<std::string>& keypoint_names();
-/// Left/right swap permutation of the 19 keypoints (for horizontal flips).
+/// Left/right swap permutation of the 19 keypoints (for horizontal flips): after mirroring an
+/// image, keypoint i of the flipped sample is keypoint p[i] of the original.
 const std::vector<int64_t>& keypoint_flip_permutation();
-/// Left/right swap permutation of the 24 SMPL joints (SPIN's pose flip).
+/// Left/right swap permutation of the 24 SMPL joints (SPIN constants.SMPL_POSE_FLIP_PERM).
 const std::vector<int64_t>& smpl_flip_permutation();
+/// LSP-14 bones as keypoint index pairs (right leg, left leg, arms, hips/shoulders, neck-head).
+const std::vector<std::array<int, 2>>& lsp_bones();
+
+/// A source joint set and, for each of the 19 keypoints, its index in that set (-1 = missing).
+struct JointMap {
+  std::string name;                      ///< "lsp", "mpii", "coco", "spin24", "3dhp28", ...
+  int num_source_joints = 0;             ///< J of the source set
+  std::array<int, kNumKeypoints> index;  ///< source index per keypoint, -1 when absent
+};
+
+/// The table above, one entry per source set: "lsp", "mpii", "coco", "spin24", "3dhp28",
+/// "3dhp17", "h36m17", "body25". ConfigError for an unknown name.
+const JointMap& joint_map(const std::string& name);
+/// Names of every map in the table.
+std::vector<std::string> joint_map_names();
+
+/// Maps `source` [..., J, C] to [..., 19, C] through `map`; missing keypoints are all zeros
+/// (so their visibility/confidence channel, if any, is 0). ConfigError when J != the map's J.
+at::Tensor map_joints(const at::Tensor& source, const JointMap& map);
+
+/// Mirrors keypoints of a sample horizontally: `kp` [..., 19, C] (C ≥ 1; channel 0 is x) is
+/// permuted with keypoint_flip_permutation() and x ← `width` − 1 − x for pixel coordinates (pass
+/// width = 0 to negate x instead, for normalised or 3D coordinates). Rows with every channel 0
+/// (missing) stay all zero.
+at::Tensor flip_keypoints(const at::Tensor& kp, double width);
+
+/// Mirrors SMPL axis-angle pose parameters [..., 72] for a horizontally flipped image: joints
+/// permuted with smpl_flip_permutation() and the y and z components negated (SPIN flip_pose).
+at::Tensor flip_smpl_pose(const at::Tensor& pose);
 
 /// Fallback keypoints for files without `cocoplus_regressor`: each keypoint is either an SMPL
 /// joint (`joint` ≥ 0) or a mesh vertex (`vertex` ≥ 0, SMPL topology ids: head top 411, nose 332,

@@ -31,8 +31,9 @@ struct LoaderOptions {
   int num_workers = 2;     ///< worker threads (0 = load on the calling thread)
   int prefetch = 4;        ///< batches prepared ahead, at most
   uint64_t seed = 0;
-  CropOptions crop = [] {
-    CropOptions c;
+  /// Crop (camera::CropOptions, ImageNet-normalised by default) and augmentation (on).
+  SampleOptions sample = [] {
+    SampleOptions c;
     c.augment = true;
     return c;
   }();

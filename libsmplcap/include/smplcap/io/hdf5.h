@@ -61,15 +61,18 @@ class H5File {
   /// Reads a numeric dataset of any rank. float32/float64/float16 → float32/float64, intN/uint8
   /// → matching torch dtype, uint16 → int32, uint32/uint64 → int64, bool enums → uint8. C order.
   at::Tensor read(const std::string& path) const;
-  /// Reads a string dataset (fixed-length null- or space-padded, or variable-length), C order.
+  /// Reads a string dataset (fixed-length null- or space-padded, or variable-length), C order;
+  /// also a numeric [N, L] array of character codes, 0-padded (pose-hg-train's MPII/H36M files).
   std::vector<std::string> read_strings(const std::string& path) const;
 
   /// Writes a tensor (moved to CPU, contiguous) as a dataset, creating intermediate groups;
   /// replaces an existing dataset. `gzip` 1..9 enables chunked deflate compression (0: none).
   void write(const std::string& path, const at::Tensor& tensor, int gzip = 0);
-  /// Writes variable-length UTF-8 strings as a dataset of `shape` (default: 1-D of strings.size()).
+  /// Writes strings as a dataset of `shape` (default: 1-D of strings.size()): variable-length
+  /// UTF-8, or with `fixed_length` > 0 fixed-length null-padded of max(fixed_length, longest)
+  /// bytes (numpy 'S' arrays, as the dataset tools write them).
   void write_strings(const std::string& path, const std::vector<std::string>& strings,
-                     std::vector<int64_t> shape = {});
+                     std::vector<int64_t> shape = {}, size_t fixed_length = 0);
 
   /// Attribute names of a group or dataset.
   std::vector<std::string> attribute_names(const std::string& path = "/") const;

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "smplcap/body/smpl.h"
+#include "smplcap/camera/crop.h"
 #include "smplcap/camera/projection.h"
 #include "smplcap/nets/regressor.h"
 #include "smplcap/nets/resnet.h"
@@ -64,10 +65,16 @@ struct PersonHint {
   static PersonHint from_keypoints(const at::Tensor& keypoints);
 };
 
-/// Crop settings of predict() (SPEC.md §5 preprocessing).
-struct CropOptions {
-  TORCH_ARG(double, target_diagonal) = 150.0;  ///< the box diagonal is scaled to this many pixels
-  TORCH_ARG(int64_t, crop_size) = 224;         ///< square crop, centred on the box centre
+/// Crop settings of predict(): the one crop of camera/crop.h (SPEC.md §5 preprocessing), the same
+/// that training uses (data::SampleOptions::crop).
+using CropOptions = camera::CropOptions;
+
+/// The network input for one image and where it came from (crop_image()).
+struct Crop {
+  at::Tensor image;                 ///< [3, S, S] float32 RGB, ImageNet-normalised (per the options)
+  camera::CropTransform transform;  ///< image pixels → crop pixels
+  at::Tensor center;                ///< [2] float64 box centre in image pixels
+  double scale = 1;                 ///< image → crop scale factor
 };
 
 /// Everything predict() returns, batched over the images.
@@ -84,6 +91,7 @@ struct Prediction {
   at::Tensor crops;           ///< [B, 3, S, S] the network input (ImageNet-normalised)
   at::Tensor crop_center;     ///< [B, 2] box centre in image pixels
   at::Tensor crop_scale;      ///< [B] image → crop scale factor
+  at::Tensor crop_to_image;   ///< [B, 2, 3] float64 normalised crop → image pixels: x = M[:, :2]·n + M[:, 2]
 };
 
 class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
@@ -101,17 +109,22 @@ class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
   /// decode(encode(images)).theta: [B, 3, S, S] → [B, 85].
   at::Tensor forward(const at::Tensor& images);
 
-  /// Single-image inference (SPEC.md §5). `images`: each either uint8 [H, W, 3] in BGR order (an
-  /// OpenCV image; see nets/opencv.h) or float [3, H, W] RGB in [0, 1]. One hint per image.
+  /// Single-image inference (SPEC.md §5). `images`: each either uint8 [H, W, 3] in BGR order (as
+  /// OpenCV's cv::imread gives it) or float [3, H, W] RGB in [0, 1]. One hint per image.
   /// Runs in eval mode without autograd; the module's train/eval state is restored after.
   Prediction predict(const std::vector<at::Tensor>& images, const std::vector<PersonHint>& hints,
                      const body::SMPL* smpl = nullptr, bool vertices = false,
                      const CropOptions& crop = {});
 
-  /// Builds the network input for one image: returns the crop [3, S, S] (ImageNet-normalised),
-  /// and sets `center` [2] and `scale` (image → crop).
-  at::Tensor crop_image(const at::Tensor& image, const PersonHint& hint, at::Tensor& center, double& scale,
-                        const CropOptions& crop = {}) const;
+  /// Builds the network input for one image (same input forms as predict()): the person box of
+  /// `hint` through camera::crop_transform_for_box and camera::crop_image, exactly the crop the
+  /// training samples get (data/preprocess) for the same keypoints.
+  Crop crop_image(const at::Tensor& image, const PersonHint& hint, const CropOptions& crop = {}) const;
+  /// Deprecated out-parameter form of crop_image(): returns the crop, sets `center` [2] and `scale`.
+  [[deprecated("use the overload returning Crop")]] at::Tensor crop_image(const at::Tensor& image,
+                                                                         const PersonHint& hint, at::Tensor& center,
+                                                                         double& scale,
+                                                                         const CropOptions& crop = {}) const;
 
   /// Loads a torchvision state dict into the encoder (see nets/weights.h).
   void load_encoder_weights(const std::string& path);
@@ -130,8 +143,8 @@ class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
 };
 TORCH_MODULE(Hmr);
 
-/// ImageNet normalisation constants (RGB) used by torchvision.
-constexpr float kImagenetMean[3] = {0.485f, 0.456f, 0.406f};
-constexpr float kImagenetStd[3] = {0.229f, 0.224f, 0.225f};
+/// ImageNet normalisation constants (RGB) used by torchvision (defined in camera/crop.h).
+using camera::kImagenetMean;
+using camera::kImagenetStd;
 
 }  // namespace smplcap::nets

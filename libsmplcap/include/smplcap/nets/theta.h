@@ -1,11 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// \file
-/// Θ, the generator's 85 outputs (SPEC.md §2 **decision**: HMR's order), and its mean values.
-///
-///   Θ = [ s, tx, ty | global_orient (3, axis-angle) | body_pose (69 = 23 × 3) | betas (10) ]
-///         0  1   2    3..5                            6..74                      75..84
-///
-/// The views below are slices (no copy) of a [B, 85] tensor; autograd flows through them.
+/// Θ's mean values and SPIN's 6D rotations. Θ's layout (kThetaDim, theta_cam, make_theta, ...)
+/// lives in camera/theta.h, beside the projection; the names below forward to it and are
+/// deprecated in `nets` (use smplcap::camera::...).
 #pragma once
 
 #include <ATen/core/Tensor.h>
@@ -13,26 +10,26 @@
 #include <cstdint>
 #include <string>
 
+#include "smplcap/camera/theta.h"
+
 namespace smplcap::nets {
 
-constexpr int64_t kThetaDim = 85;
-constexpr int64_t kCamOffset = 0, kCamDim = 3;
-constexpr int64_t kPoseOffset = 3, kPoseDim = 72;  ///< global_orient + body_pose
-constexpr int64_t kBodyPoseOffset = 6, kBodyPoseDim = 69;
-constexpr int64_t kBetasOffset = 75, kBetasDim = 10;
-
-/// theta [B, 85] → camera [B, 3] = [s, tx, ty].
-at::Tensor theta_cam(const at::Tensor& theta);
-/// theta [B, 85] → full pose [B, 72] (global orientation first).
-at::Tensor theta_pose(const at::Tensor& theta);
-/// theta [B, 85] → global orientation [B, 3].
-at::Tensor theta_global_orient(const at::Tensor& theta);
-/// theta [B, 85] → body pose [B, 69].
-at::Tensor theta_body_pose(const at::Tensor& theta);
-/// theta [B, 85] → betas [B, 10].
-at::Tensor theta_betas(const at::Tensor& theta);
-/// Concatenates cam [B, 3], pose [B, 72] and betas [B, 10] into Θ [B, 85].
-at::Tensor make_theta(const at::Tensor& cam, const at::Tensor& pose, const at::Tensor& betas);
+// Deprecated forwards of camera/theta.h (kept so code written against nets:: still builds).
+using camera::kBetasDim;
+using camera::kBetasOffset;
+using camera::kBodyPoseDim;
+using camera::kBodyPoseOffset;
+using camera::kCamDim;
+using camera::kCamOffset;
+using camera::kPoseDim;
+using camera::kPoseOffset;
+using camera::kThetaDim;
+using camera::make_theta;
+using camera::theta_betas;
+using camera::theta_body_pose;
+using camera::theta_cam;
+using camera::theta_global_orient;
+using camera::theta_pose;
 
 /// SPIN's 6D rotation representation (first two columns of R) → rotation matrices:
 /// x [..., 6] (read as [..., 3, 2]) → [..., 3, 3] via Gram–Schmidt.

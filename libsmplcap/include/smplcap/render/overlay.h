@@ -17,12 +17,13 @@
 #include <array>
 #include <string>
 
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/render/rasterizer.h"
 
 namespace smplcap::render {
 
-/// LSP-14 bones as keypoint index pairs (right leg, left leg, arms, hips/shoulders, neck-head).
-const std::vector<std::array<int, 2>>& lsp_bones();
+/// LSP-14 bones as keypoint index pairs (the table lives in body/joint_sets.h).
+using body::lsp_bones;
 
 struct KeypointStyle {
   std::array<double, 3> point_color{0, 255, 0};
@@ -44,10 +45,11 @@ at::Tensor draw_keypoints(const at::Tensor& image, const at::Tensor& keypoints, 
 at::Tensor render_body_view(const at::Tensor& vertices, const at::Tensor& faces, const at::Tensor& weights,
                             int size = 512, int background = 255);
 
-/// Reads an image file as [H, W, 3] uint8 BGR (grey and alpha images converted). IoError naming
-/// the file when it cannot be read.
+/// io::read_image with the channels in OpenCV's BGR order, the order the drawing functions here
+/// use: [H, W, 3] uint8 BGR. Kept for compatibility; new code uses io::read_image (RGB).
 at::Tensor read_image(const std::string& path);
-/// Writes [H, W, 3] uint8 (BGR) as PNG or JPEG by extension, atomically.
+/// io::write_image for a BGR image [H, W, 3] uint8 (atomic; format by extension). Kept for
+/// compatibility; new code uses io::write_image (RGB).
 void write_image(const std::string& path, const at::Tensor& image);
 
 }  // namespace smplcap::render

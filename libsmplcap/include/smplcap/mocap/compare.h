@@ -17,7 +17,7 @@
 ///
 /// Example:
 /// \code
-///   auto cmp = smplcap::eval::compare_to_reference(body, smplcap::mocap::read_motion_result("r.h5"),
+///   auto cmp = smplcap::mocap::compare_to_reference(body, smplcap::mocap::read_motion_result("r.h5"),
 ///                                                 smplcap::io::read_bvh("ipi.bvh"));
 ///   std::cout << cmp.to_text();
 /// \endcode
@@ -34,7 +34,7 @@
 #include "smplcap/io/bvh.h"
 #include "smplcap/mocap/motion.h"
 
-namespace smplcap::eval {
+namespace smplcap::mocap {
 
 struct CompareOptions {
   /// Joint whose height is measured (an LSP keypoint name: right_wrist, left_wrist, right_ankle, ...).
@@ -104,4 +104,4 @@ at::Tensor knee_angle_deg(const at::Tensor& lsp, bool right = true);
 std::pair<double, double> estimate_time_offset(const at::Tensor& t_ours, const at::Tensor& ours, const at::Tensor& t_ref,
                                                const at::Tensor& reference, double max_offset);
 
-}  // namespace smplcap::eval
+}  // namespace smplcap::mocap

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include "smplcap/eval/compare.h"
+#include "smplcap/mocap/compare.h"
 
 #include <nlohmann/json.hpp>
 #include <torch/torch.h>
@@ -14,7 +14,7 @@
 #include "smplcap/data/bvh_keypoints.h"
 #include "smplcap/geometry/procrustes.h"
 
-namespace smplcap::eval {
+namespace smplcap::mocap {
 
 namespace {
 const auto f64 = torch::kDouble;
@@ -278,4 +278,4 @@ std::string Comparison::to_json(bool series) const {
   return j.dump(2);
 }
 
-}  // namespace smplcap::eval
+}  // namespace smplcap::mocap

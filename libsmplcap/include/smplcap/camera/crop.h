@@ -1,0 +1,121 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// The person crop (SPEC.md §5), the one crop that training (data/preprocess, data/loader) and
+/// inference (nets::HmrImpl::predict) share: image pixels ⇄ crop pixels ⇄ normalised crop
+/// coordinates, and the network input built from an image.
+///
+/// **Pixel convention** (everywhere in smplcap): pixel (row i, column j) has its centre at
+/// (x, y) = (j, i) and covers [j − ½, j + ½] × [i − ½, i + ½] (OpenCV's convention, and the one
+/// annotation files use). The same holds in the crop: crop pixel (i, j) is at (u, v) = (j, i).
+/// **Normalised crop coordinates** map the crop's outer edges [−½, S − ½] to [−1, 1]:
+/// x_n = (2u + 1)/S − 1 (torch grid_sample's `align_corners=False`). These are the coordinates
+/// the weak-perspective camera of Eq. (3) predicts (camera/projection.h).
+///
+/// **Geometry**: the box (of the visible keypoints, or a person box) is scaled so that its
+/// diagonal is `box_diagonal` px, with one uniform scale f (aspect ratio kept), and its centre
+/// (cx, cy) goes to the crop's centre: u = f·(x − cx) + (S − 1)/2, v = f·(y − cy) + (S − 1)/2.
+/// A jitter (training augmentation) multiplies f, shifts by (tx, ty) crop pixels and mirrors
+/// (u ← S − 1 − u). The whole chain is one affine map, applied the same way to pixels and labels.
+///
+/// Example:
+/// \code
+///   smplcap::camera::CropOptions opt;                          // 224 px, 150 px diagonal, ImageNet
+///   auto box = smplcap::camera::keypoint_box(keypoints);         // [x0, y0, x1, y1] of visible points
+///   auto t = smplcap::camera::crop_transform_for_box(*box, opt);
+///   at::Tensor input = smplcap::camera::crop_image(image_rgb, t, opt);  // [3, 224, 224] float32
+///   at::Tensor px = t.normalized_to_image(projected);            // network output → image pixels
+/// \endcode
+#pragma once
+
+#include <ATen/core/Tensor.h>
+#include <torch/arg.h>
+
+#include <array>
+#include <cstdint>
+#include <optional>
+
+namespace smplcap::camera {
+
+/// The crop's size, scale and pixel normalisation: the one options struct of the crop, used by
+/// data (training) and nets (predict).
+struct CropOptions {
+  /// S: the square crop's side in pixels (the network input size).
+  TORCH_ARG(int64_t, crop_size) = 224;
+  /// The box diagonal after scaling, in crop pixels (150 in SPEC.md §5).
+  TORCH_ARG(double, box_diagonal) = 150.0;
+  /// Subtract the ImageNet mean and divide by its std per channel, as the ResNet encoder expects
+  /// (else RGB in [0, 1]).
+  TORCH_ARG(bool, imagenet_normalize) = true;
+};
+
+/// ImageNet normalisation constants (RGB) used by torchvision.
+constexpr float kImagenetMean[3] = {0.485f, 0.456f, 0.406f};
+constexpr float kImagenetStd[3] = {0.229f, 0.224f, 0.225f};
+
+/// One draw of the training augmentation (identity by default).
+struct CropJitter {
+  double scale = 1;       ///< multiplies the box-diagonal scale f
+  double tx = 0, ty = 0;  ///< shift in crop pixels
+  bool flip = false;      ///< mirror horizontally (u ← S − 1 − u)
+};
+
+/// The affine map from image pixels to crop pixels, u = A·[x, y, 1], and the conversions around
+/// it. Point tensors are [..., C ≥ 2] (x, y first; channels past 2 are copied unchanged).
+struct CropTransform {
+  std::array<double, 6> A{1, 0, 0, 0, 1, 0};  ///< row-major [a00 a01 a02; a10 a11 a12]
+  int64_t crop_size = 224;
+  bool flipped = false;
+
+  /// Image pixels → crop pixels.
+  at::Tensor image_to_crop(const at::Tensor& points) const;
+  /// Crop pixels → image pixels.
+  at::Tensor crop_to_image(const at::Tensor& points) const;
+  /// Crop pixels → normalised [−1, 1].
+  at::Tensor crop_to_normalized(const at::Tensor& crop_points) const;
+  /// Normalised [−1, 1] → crop pixels.
+  at::Tensor normalized_to_crop(const at::Tensor& normalized) const;
+  /// Image pixels → normalised crop coordinates.
+  at::Tensor image_to_normalized(const at::Tensor& points) const;
+  /// Normalised crop coordinates → image pixels (e.g. projected keypoints back onto the image).
+  at::Tensor normalized_to_image(const at::Tensor& normalized) const;
+  /// The map normalised → image pixels as a 2×3 matrix, row-major: x_img = M[:, :2]·x_n + M[:, 2]
+  /// (the `crop_to_image` of capture results).
+  std::array<double, 6> normalized_to_image_matrix() const;
+
+  /// Older names, kept for the data API: apply = image_to_crop, invert = crop_to_image,
+  /// to_normalized = crop_to_normalized, from_normalized = normalized_to_crop.
+  at::Tensor apply(const at::Tensor& points) const { return image_to_crop(points); }
+  at::Tensor invert(const at::Tensor& points) const { return crop_to_image(points); }
+  at::Tensor to_normalized(const at::Tensor& p) const { return crop_to_normalized(p); }
+  at::Tensor from_normalized(const at::Tensor& n) const { return normalized_to_crop(n); }
+};
+
+/// An axis-aligned box in image pixels.
+struct Box {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+/// The box of the usable keypoints of `keypoints` [K, 2] or [K, ≥3] (x, y[, confidence]): a point
+/// counts when its confidence is > 0 (with a third channel) and it is not exactly (0, 0) (the
+/// "missing" marker). Empty when fewer than two points count or the box is a single point.
+std::optional<Box> keypoint_box(const at::Tensor& keypoints);
+/// The same on a raw row-major array of `count` points of `stride` floats (x, y, confidence, ...).
+std::optional<Box> keypoint_box(const float* keypoints, int64_t count, int64_t stride);
+
+/// The crop around centre (cx, cy) whose `diagonal` (image px) is scaled to options.box_diagonal,
+/// then `jitter` applied (see the file comment for the formula).
+CropTransform crop_transform(double cx, double cy, double diagonal, const CropOptions& options,
+                             const CropJitter& jitter = {});
+/// crop_transform for a box: centre and diagonal of `box`. ConfigError when the box is empty.
+CropTransform crop_transform_for_box(const Box& box, const CropOptions& options, const CropJitter& jitter = {});
+
+/// Builds the network input: samples `image` through `t` (bilinear between pixel centres, zero
+/// outside the image) into [3, S, S] float32 RGB in [0, 1], ImageNet-normalised when
+/// options.imagenet_normalize. `image`: uint8 [H, W, 3] RGB (values / 255), or float [3, H, W] RGB
+/// in [0, 1]; CPU or not (computed on the CPU, returned on the CPU).
+at::Tensor crop_image(const at::Tensor& image, const CropTransform& t, const CropOptions& options);
+/// crop_image on a raw uint8 RGB image (rows `row_stride` bytes apart) into `out` [3, S, S].
+void crop_image_rgb8(const uint8_t* rgb, int64_t height, int64_t width, int64_t row_stride, const CropTransform& t,
+                     const CropOptions& options, float* out);
+
+}  // namespace smplcap::camera

@@ -1,0 +1,19 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// io/image.h on OpenCV matrices, for the library's own units that already work on cv::Mat (the
+// data loader's crops, plots, overlays): the same decoder, checks and atomic writes.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <string>
+
+namespace smplcap::io::detail {
+
+/// Reads `path` as an 8-bit 3-channel matrix, RGB when `rgb` (else OpenCV's BGR). `what`
+/// prefixes the error message (e.g. "lsp: sample 12").
+cv::Mat read_image_mat(const std::string& path, bool rgb, const std::string& what = "");
+/// Writes an 8-bit 1- or 3-channel matrix (3 channels in BGR, OpenCV's order) to `path`, format
+/// by extension, atomically.
+void write_image_mat(const std::string& path, const cv::Mat& bgr_or_grey);
+
+}  // namespace smplcap::io::detail

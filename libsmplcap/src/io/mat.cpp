@@ -1,0 +1,178 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// MATLAB .mat files through libmatio (the only unit that includes matio.h).
+#include "smplcap/io/mat.h"
+
+#include <matio.h>
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <filesystem>
+
+#include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
+
+namespace smplcap::io {
+
+namespace {
+
+const matvar_t* mv(const void* p) { return static_cast<const matvar_t*>(p); }
+
+bool numeric_class(matio_classes c) {
+  switch (c) {
+    case MAT_C_DOUBLE: case MAT_C_SINGLE: case MAT_C_INT8: case MAT_C_UINT8: case MAT_C_INT16:
+    case MAT_C_UINT16: case MAT_C_INT32: case MAT_C_UINT32: case MAT_C_INT64: case MAT_C_UINT64:
+      return true;
+    default:
+      return false;
+  }
+}
+
+// Element i of a numeric matvar as a double (the class says how the data is stored).
+double element(const matvar_t* v, size_t i) {
+  const void* d = v->data;
+  switch (v->class_type) {
+    case MAT_C_DOUBLE: return static_cast<const double*>(d)[i];
+    case MAT_C_SINGLE: return static_cast<const float*>(d)[i];
+    case MAT_C_INT8: return static_cast<const int8_t*>(d)[i];
+    case MAT_C_UINT8: return static_cast<const uint8_t*>(d)[i];
+    case MAT_C_INT16: return static_cast<const int16_t*>(d)[i];
+    case MAT_C_UINT16: return static_cast<const uint16_t*>(d)[i];
+    case MAT_C_INT32: return static_cast<const int32_t*>(d)[i];
+    case MAT_C_UINT32: return static_cast<const uint32_t*>(d)[i];
+    case MAT_C_INT64: return static_cast<double>(static_cast<const int64_t*>(d)[i]);
+    case MAT_C_UINT64: return static_cast<double>(static_cast<const uint64_t*>(d)[i]);
+    default: return NAN;
+  }
+}
+
+mat_t* open_mat(const std::string& path) {
+  std::error_code ec;
+  SMPLCAP_CHECK(std::filesystem::is_regular_file(path, ec), IoError, path, ": no such file");
+  mat_t* mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
+  SMPLCAP_CHECK(mat, IoError, path, ": cannot open as a MAT file");
+  return mat;
+}
+
+}  // namespace
+
+bool MatValue::is_numeric() const { return var_ && numeric_class(mv(var_)->class_type); }
+bool MatValue::is_char() const { return var_ && mv(var_)->class_type == MAT_C_CHAR; }
+bool MatValue::is_struct() const { return var_ && mv(var_)->class_type == MAT_C_STRUCT; }
+bool MatValue::is_cell() const { return var_ && mv(var_)->class_type == MAT_C_CELL; }
+
+std::vector<int64_t> MatValue::dims() const {
+  if (!var_) return {};
+  const matvar_t* v = mv(var_);
+  std::vector<int64_t> d;
+  for (int i = 0; i < v->rank; ++i) d.push_back(static_cast<int64_t>(v->dims[i]));
+  return d;
+}
+
+int64_t MatValue::numel() const {
+  if (!var_) return 0;
+  int64_t n = 1;
+  for (int64_t d : dims()) n *= d;
+  return n;
+}
+
+at::Tensor MatValue::array() const {
+  SMPLCAP_CHECK(is_numeric(), FormatError, where_, ": expected a numeric array",
+                var_ ? "" : " (missing)");
+  const matvar_t* v = mv(var_);
+  std::vector<int64_t> shape = dims();
+  std::reverse(shape.begin(), shape.end());
+  at::Tensor t = torch::empty(shape, torch::kDouble);
+  const int64_t n = t.numel();
+  SMPLCAP_CHECK(n == 0 || (v->data && v->nbytes >= static_cast<size_t>(n) * v->data_size), FormatError, where_,
+                ": array data is missing or truncated");
+  double* out = t.data_ptr<double>();
+  // MATLAB's column-major order read as row-major with the dimensions reversed: no permutation.
+  for (int64_t i = 0; i < n; ++i) out[i] = element(v, static_cast<size_t>(i));
+  return t;
+}
+
+double MatValue::scalar(double fallback) const {
+  if (!var_) return fallback;
+  const matvar_t* v = mv(var_);
+  if (!v->data || v->nbytes == 0) return fallback;
+  if (v->class_type == MAT_C_CHAR) {
+    const int c = v->data_size == 1 ? static_cast<const char*>(v->data)[0] : static_cast<const uint16_t*>(v->data)[0];
+    return c >= '0' && c <= '9' ? c - '0' : fallback;
+  }
+  if (!numeric_class(v->class_type)) return fallback;
+  return element(v, 0);
+}
+
+std::string MatValue::string() const {
+  if (!is_char()) return "";
+  const matvar_t* v = mv(var_);
+  if (!v->data) return "";
+  const size_t n = v->nbytes / std::max<size_t>(1, v->data_size);
+  std::string s;
+  for (size_t i = 0; i < n; ++i)
+    s.push_back(v->data_size == 1 ? static_cast<const char*>(v->data)[i]
+                                  : static_cast<char>(static_cast<const uint16_t*>(v->data)[i]));
+  return s;
+}
+
+MatValue MatValue::field(const std::string& name, int64_t index) const {
+  if (!is_struct() || index < 0 || index >= numel()) return {};
+  matvar_t* f = Mat_VarGetStructFieldByName(const_cast<matvar_t*>(mv(var_)), name.c_str(), static_cast<size_t>(index));
+  if (!f) return {};
+  return MatValue(f, str(where_, ".", name, index > 0 ? str("(", index + 1, ")") : std::string()));
+}
+
+MatValue MatValue::cell(int64_t index) const {
+  if (!is_cell() || index < 0 || index >= numel()) return {};
+  matvar_t* c = Mat_VarGetCell(const_cast<matvar_t*>(mv(var_)), static_cast<int>(index));
+  if (!c) return {};
+  return MatValue(c, str(where_, "{", index + 1, "}"));
+}
+
+MatValue MatVariable::value() const {
+  return var_ ? MatValue(var_.get(), str(file_, ": '", name_, "'")) : MatValue();
+}
+
+std::vector<std::string> mat_variable_names(const std::string& path) {
+  mat_t* mat = open_mat(path);
+  std::vector<std::string> names;
+  matvar_t* v;
+  while ((v = Mat_VarReadNextInfo(mat)) != nullptr) {
+    if (v->name) names.emplace_back(v->name);
+    Mat_VarFree(v);
+  }
+  Mat_Close(mat);
+  return names;
+}
+
+MatVariable read_mat_variable(const std::string& path, const std::string& name) {
+  mat_t* mat = open_mat(path);
+  matvar_t* v = Mat_VarRead(mat, name.c_str());
+  Mat_Close(mat);
+  SMPLCAP_CHECK(v, FormatError, path, ": no variable '", name, "'");
+  MatVariable out;
+  out.var_ = std::shared_ptr<void>(v, [](void* p) { Mat_VarFree(static_cast<matvar_t*>(p)); });
+  out.file_ = path;
+  out.name_ = name;
+  return out;
+}
+
+void write_mat_array(const std::string& path, const std::string& name, const at::Tensor& array) {
+  SMPLCAP_CHECK(array.defined() && array.dim() >= 1, ConfigError, path, ": '", name, "' must be a defined array");
+  // Row-major with reversed dimensions is MATLAB's column-major layout of the original dims.
+  at::Tensor d = array.detach().to(torch::kCPU, torch::kDouble).contiguous();
+  std::vector<size_t> dims(d.sizes().rbegin(), d.sizes().rend());
+  if (dims.size() == 1) dims.push_back(1);
+  write_atomically(path, [&](const std::string& tmp) {
+    mat_t* mat = Mat_CreateVer(tmp.c_str(), nullptr, MAT_FT_MAT5);
+    SMPLCAP_CHECK(mat, IoError, tmp, ": cannot create a MAT file");
+    matvar_t* var = Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, static_cast<int>(dims.size()), dims.data(),
+                                  d.data_ptr<double>(), MAT_F_DONT_COPY_DATA);
+    const int rc = var ? Mat_VarWrite(mat, var, MAT_COMPRESSION_ZLIB) : 1;
+    if (var) Mat_VarFree(var);
+    Mat_Close(mat);
+    SMPLCAP_CHECK(rc == 0, IoError, path, ": cannot write '", name, "'");
+  });
+}
+
+}  // namespace smplcap::io

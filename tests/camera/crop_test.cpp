@@ -1,0 +1,125 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The one crop (camera/crop.h): its pixel convention against closed forms, and the training path
+// (data::preprocess) and inference (nets::HmrImpl::predict) seeing the same pixels.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "smplcap/camera/crop.h"
+#include "smplcap/core/error.h"
+#include "smplcap/data/preprocess.h"
+#include "smplcap/nets/hmr.h"
+
+using namespace smplcap;
+
+namespace {
+// A plane image I_c(x, y) = 0.5·x + 0.25·y + 20·c (pixel centres at integers), stored as float in
+// [0, 1] after / 255: bilinear interpolation reproduces a plane exactly inside the image.
+at::Tensor plane_image(int64_t H, int64_t W) {
+  auto x = torch::arange(W, torch::kDouble).view({1, 1, W});
+  auto y = torch::arange(H, torch::kDouble).view({1, H, 1});
+  auto c = torch::arange(3, torch::kDouble).view({3, 1, 1});
+  return ((0.5 * x + 0.25 * y + 20 * c) / 255.0).to(torch::kFloat);
+}
+}  // namespace
+
+TEST(Crop, PixelConventionClosedForm) {
+  camera::CropOptions opt;
+  opt.crop_size(64).box_diagonal(50).imagenet_normalize(false);
+  // Box (100, 80)–(130, 120): centre (115, 100), diagonal 50 → f = 1.
+  camera::Box box{100, 80, 130, 120};
+  auto t = camera::crop_transform_for_box(box, opt);
+  EXPECT_DOUBLE_EQ(t.A[0], 1.0);
+  // Box centre → crop centre (S − 1)/2 = 31.5; normalised 0.
+  auto c = t.image_to_crop(torch::tensor({{115.0, 100.0}}, torch::kDouble));
+  EXPECT_NEAR(c[0][0].item<double>(), 31.5, 1e-12);
+  EXPECT_NEAR(t.image_to_normalized(torch::tensor({{115.0, 100.0}}, torch::kDouble)).abs().max().item<double>(), 0,
+              1e-12);
+  // The crop's outer edges −½ and S − ½ are ±1.
+  auto e = t.crop_to_normalized(torch::tensor({{-0.5, 63.5}}, torch::kDouble));
+  EXPECT_NEAR(e[0][0].item<double>(), -1, 1e-12);
+  EXPECT_NEAR(e[0][1].item<double>(), 1, 1e-12);
+  // normalized_to_image and its matrix agree, and invert image_to_normalized.
+  auto pts = torch::tensor({{101.25, 83.5}, {129.0, 117.75}, {0.0, 0.0}}, torch::kDouble);
+  auto n = t.image_to_normalized(pts);
+  EXPECT_TRUE(torch::allclose(t.normalized_to_image(n), pts, 0, 1e-9));
+  const auto M = t.normalized_to_image_matrix();
+  auto x = n.select(1, 0) * M[0] + n.select(1, 1) * M[1] + M[2];
+  EXPECT_TRUE(torch::allclose(x, pts.select(1, 0), 0, 1e-9));
+  // Crop pixel (i, j) samples image (x, y) = (j − 31.5)/f + 115, (i − 31.5)/f + 100: on a plane
+  // image the crop equals the plane at those points.
+  auto img = plane_image(200, 240);
+  auto out = camera::crop_image(img, t, opt);
+  ASSERT_EQ(out.sizes(), (std::vector<int64_t>{3, 64, 64}));
+  for (int64_t i : {0, 7, 40, 63})
+    for (int64_t j : {0, 13, 31, 63})
+      for (int64_t ch = 0; ch < 3; ++ch) {
+        const double xi = j - 31.5 + 115, yi = i - 31.5 + 100;
+        EXPECT_NEAR(out[ch][i][j].item<float>(), (0.5 * xi + 0.25 * yi + 20 * ch) / 255.0, 1e-5);
+      }
+  // Flipped: crop column j shows what column S − 1 − j showed.
+  camera::CropJitter flip;
+  flip.flip = true;
+  auto f = camera::crop_image(img, camera::crop_transform_for_box(box, opt, flip), opt);
+  EXPECT_TRUE(torch::allclose(f, out.flip({2}), 0, 1e-6));
+  // Outside the image: zeros (before normalisation).
+  auto far = camera::crop_transform(-500, -500, 50, opt);
+  EXPECT_EQ(camera::crop_image(img, far, opt).abs().max().item<float>(), 0);
+  // ImageNet normalisation: (v − mean)/std per channel.
+  auto norm = camera::crop_image(img, t, camera::CropOptions(opt).imagenet_normalize(true));
+  for (int ch = 0; ch < 3; ++ch)
+    EXPECT_TRUE(torch::allclose(norm[ch], (out[ch] - camera::kImagenetMean[ch]) / camera::kImagenetStd[ch], 1e-5,
+                                1e-5));
+  // uint8 HWC RGB and float CHW give the same crop for the same pixels.
+  auto u8 = (torch::rand({50, 60, 3}) * 255).round().to(torch::kUInt8);
+  auto asf = u8.permute({2, 0, 1}).to(torch::kFloat) / 255;
+  auto t2 = camera::crop_transform(30, 25, 40, opt);
+  EXPECT_TRUE(torch::allclose(camera::crop_image(u8, t2, opt), camera::crop_image(asf, t2, opt), 1e-6, 1e-6));
+}
+
+TEST(Crop, KeypointBoxIgnoresMissingPoints) {
+  auto kp = torch::tensor({{10.0, 20.0, 1.0}, {0.0, 0.0, 1.0}, {50.0, 5.0, 0.9}, {400.0, 400.0, 0.0}});
+  auto b = camera::keypoint_box(kp);
+  ASSERT_TRUE(b.has_value());
+  EXPECT_EQ(b->x0, 10);
+  EXPECT_EQ(b->y0, 5);
+  EXPECT_EQ(b->x1, 50);
+  EXPECT_EQ(b->y1, 20);
+  EXPECT_FALSE(camera::keypoint_box(kp.narrow(0, 0, 2)).has_value());
+  EXPECT_THROW(camera::crop_transform(0, 0, 0, camera::CropOptions()), ConfigError);
+}
+
+TEST(Crop, TrainingAndPredictSeeTheSamePixels) {
+  torch::manual_seed(7);
+  const int64_t H = 240, W = 320;
+  auto rgb = (torch::rand({H, W, 3}) * 255).round().to(torch::kUInt8);
+  data::Annotation ann;
+  ann.keypoints2d = torch::zeros({19, 3});
+  ann.keypoints2d.select(1, 0).copy_(torch::rand({19}) * 180 + 60);
+  ann.keypoints2d.select(1, 1).copy_(torch::rand({19}) * 140 + 40);
+  ann.keypoints2d.select(1, 2).fill_(1);
+  ann.keypoints2d[4].zero_();  // a missing keypoint
+  ann.keypoints3d = torch::zeros({19, 4});
+  ann.pose = torch::zeros({72});
+  ann.betas = torch::zeros({10});
+  ann.has_2d = true;
+  // Training path, no augmentation, default options (224 px, ImageNet-normalised).
+  data::Sample s = data::preprocess(rgb, ann, data::SampleOptions());
+  // Inference: predict takes uint8 BGR (as cv::imread gives it) and the same keypoints.
+  nets::Hmr hmr(nets::HmrOptions().depth(18));
+  auto p = hmr->predict({rgb.flip({2}).contiguous()}, {nets::PersonHint::from_keypoints(ann.keypoints2d)});
+  ASSERT_EQ(p.crops.sizes(), (std::vector<int64_t>{1, 3, 224, 224}));
+  EXPECT_TRUE(torch::equal(p.crops[0], s.image));
+  EXPECT_GT(s.image.abs().sum().item<double>(), 0);
+  // The same map: the training labels (normalised) go back to the annotated pixels through
+  // predict's crop_to_image.
+  auto M = p.crop_to_image[0];
+  auto n = s.keypoints2d.narrow(1, 0, 2).to(torch::kDouble);
+  auto back = torch::matmul(n, M.narrow(1, 0, 2).t()) + M.select(1, 2);
+  auto vis = ann.keypoints2d.select(1, 2) > 0;
+  EXPECT_TRUE(torch::allclose(back.index({vis}), ann.keypoints2d.narrow(1, 0, 2).to(torch::kDouble).index({vis}),
+                              0, 1e-3));
+  // And through the deprecated data alias of the transform.
+  EXPECT_TRUE(torch::allclose(s.transform.normalized_to_image(n).index({vis}), back.index({vis}), 0, 1e-9));
+}

@@ -1,0 +1,74 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// io/image.h: RGB order checked against OpenCV's own decoder (BGR), lossless round trips, grey
+// input, errors that name the file, and atomic writes.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "smplcap/core/error.h"
+#include "smplcap/io/image.h"
+#include "test_util.h"
+
+using namespace smplcap;
+
+namespace {
+at::Tensor pattern(int h, int w) {  // distinct R, G, B per pixel
+  auto t = torch::empty({h, w, 3}, torch::kUInt8);
+  auto a = t.accessor<uint8_t, 3>();
+  for (int i = 0; i < h; ++i)
+    for (int j = 0; j < w; ++j) a[i][j][0] = uint8_t(10 * i), a[i][j][1] = uint8_t(7 * j), a[i][j][2] = uint8_t(200 - i - j);
+  return t;
+}
+}  // namespace
+
+TEST(Image, RgbRoundTripAndOpenCvSeesBgr) {
+  const std::string dir = smplcap::testing::temp_dir("image_rgb");
+  const auto img = pattern(9, 13);
+  for (const char* ext : {".png", ".bmp", ".tif"}) {  // lossless formats
+    const std::string p = dir + "/a" + ext;
+    io::write_image(p, img);
+    EXPECT_TRUE(torch::equal(io::read_image(p), img)) << ext;
+    // An independent decoder: OpenCV's imread gives BGR, so channel 0 there is our channel 2.
+    cv::Mat bgr = cv::imread(p, cv::IMREAD_COLOR);
+    ASSERT_FALSE(bgr.empty());
+    EXPECT_EQ(bgr.at<cv::Vec3b>(4, 5)[0], img[4][5][2].item<uint8_t>()) << ext;
+    EXPECT_EQ(bgr.at<cv::Vec3b>(4, 5)[2], img[4][5][0].item<uint8_t>()) << ext;
+  }
+  // Grey writes one channel; reading gives it three times.
+  const auto grey = img.select(2, 1).contiguous();
+  io::write_image(dir + "/g.png", grey);
+  const auto back = io::read_image(dir + "/g.png");
+  EXPECT_EQ(back.sizes(), (std::vector<int64_t>{9, 13, 3}));
+  for (int c = 0; c < 3; ++c) EXPECT_TRUE(torch::equal(back.select(2, c), grey)) << c;
+  // A non-contiguous view is written as its values.
+  io::write_image(dir + "/t.png", img.transpose(0, 1));
+  EXPECT_TRUE(torch::equal(io::read_image(dir + "/t.png"), img.transpose(0, 1).contiguous()));
+}
+
+TEST(Image, ErrorsNameTheFileAndLeaveNothingHalfWritten) {
+  const std::string dir = smplcap::testing::temp_dir("image_errors");
+  auto expect_msg = [](auto&& fn, const std::string& part) {
+    try {
+      fn();
+      ADD_FAILURE() << "no error, expected one mentioning " << part;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+    }
+  };
+  expect_msg([&] { io::read_image(dir + "/none.png"); }, "none.png");
+  { std::ofstream(dir + "/junk.png") << "not a png"; }
+  EXPECT_THROW(io::read_image(dir + "/junk.png"), IoError);
+  expect_msg([&] { io::write_image(dir + "/a.gif", pattern(2, 2)); }, "unknown image extension");
+  expect_msg([&] { io::write_image(dir + "/a.png", torch::zeros({2, 2, 3})); }, "uint8");
+  expect_msg([&] { io::write_image(dir + "/a.png", torch::zeros({2, 2, 4}, torch::kUInt8)); }, "[H, W, 3]");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/a.png"));
+  // A failed write leaves the previous file as it was.
+  io::write_image(dir + "/keep.png", pattern(3, 3));
+  EXPECT_THROW(io::write_image(dir + "/keep.png", torch::zeros({3, 3})), ConfigError);
+  EXPECT_TRUE(torch::equal(io::read_image(dir + "/keep.png"), pattern(3, 3)));
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << "leftover " << e.path();
+}
