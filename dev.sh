@@ -12,7 +12,7 @@ JOBS=${JOBS:-$(nproc)}
 PACKAGES=(
   build-essential cmake pkg-config ccache
   libtorch-dev pybind11-dev libopencv-dev libhdf5-dev libgtest-dev libbenchmark-dev
-  libmatio-dev libzip-dev zipcmp zipmerge ziptool nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libgloo-dev libopenblas0-pthread
+  libmatio-dev libzip-dev zipcmp zipmerge ziptool nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libgloo-dev libopenblas0-openmp
   python3-dev python3-torch python3-torchvision python3-numpy python3-h5py python3-scipy python3-pytest
   python3-nbclient python3-nbformat python3-ipykernel python3-venv python3-setuptools python3-wheel git
 )
@@ -22,12 +22,34 @@ deps() {
   for p in "${PACKAGES[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
-  if [ ${#missing[@]} -eq 0 ]; then return 0; fi
+  if [ ${#missing[@]} -eq 0 ]; then select_blas; return 0; fi
   echo "dev.sh: installing ${missing[*]}"
   local sudo=""
   [ "$(id -u)" -ne 0 ] && sudo="sudo"
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  select_blas
+}
+
+# Debian's OpenMP build of OpenBLAS shares libtorch's OpenMP thread pool. With the pthread build
+# (Debian's default when both are installed) OpenBLAS's spinning worker threads slowed the work
+# that alternates matrix products and OpenMP loops -- the video refinement 3.7x, SMPL's forward
+# 2x when interleaved with other torch calls (docs/benchmarks.md). This points the system's
+# libblas.so.3 / liblapack.so.3 / libopenblas.so.0 alternatives at the OpenMP build, so the CLI,
+# C++ apps and Python all get it. SMPLCAP_KEEP_BLAS=1 leaves the system's choice alone.
+select_blas() {
+  [ "${SMPLCAP_KEEP_BLAS:-0}" = 1 ] && return 0
+  local ma sudo="" d a
+  ma=$(gcc -print-multiarch 2>/dev/null || true)
+  ma=${ma:-x86_64-linux-gnu}
+  d=/usr/lib/$ma/openblas-openmp
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  for a in libblas.so.3 liblapack.so.3 libopenblas.so.0; do
+    [ -e "$d/$a" ] || continue
+    [ "$(readlink -f "/etc/alternatives/$a-$ma" 2>/dev/null)" = "$(readlink -f "$d/$a")" ] && continue
+    echo "dev.sh: using $d/$a as $a (update-alternatives; set SMPLCAP_KEEP_BLAS=1 to keep yours)"
+    $sudo update-alternatives --set "$a-$ma" "$d/$a" >/dev/null
+  done
 }
 
 build() {

@@ -23,7 +23,7 @@ body() {  # $1 = LD_PRELOAD value, $2 = benchmark filter
   env LD_PRELOAD="$1" SMPLCAP_CACHING_ALLOCATOR=0 "$B/bin/bench_body" --benchmark_filter="$2" \
     --benchmark_min_time=1 2>/dev/null | grep -E '^BM_' | sed 's/^/  /'
 }
-echo "== glibc malloc";       nets "";    body "" 'BM_FullForward(Backward)?/(64|1024)$'
-echo "== caching allocator";  nets "" --caching-allocator; body "" 'BM_FullForward(Backward)?_Caching/(64|1024)$'
-echo "== jemalloc ($JE)";     nets "$JE"; body "$JE" 'BM_FullForward(Backward)?/(64|1024)$'
-echo "== tcmalloc ($TC)";     nets "$TC"; body "$TC" 'BM_FullForward(Backward)?/(64|1024)$'
+echo "== glibc malloc";       nets "";    body "" 'BM_FullForward(Backward)?/(64|1024)/'
+echo "== caching allocator";  nets "" --caching-allocator; body "" 'BM_FullForward(Backward)?_Caching/(64|1024)/'
+echo "== jemalloc ($JE)";     nets "$JE"; body "$JE" 'BM_FullForward(Backward)?/(64|1024)/'
+echo "== tcmalloc ($TC)";     nets "$TC"; body "$TC" 'BM_FullForward(Backward)?/(64|1024)/'

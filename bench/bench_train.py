@@ -120,6 +120,9 @@ def _pytorch_rank(rank, world, port, depth, size, batch, steps, threads, out):
 def plain_pytorch_ranks(depth, size, batch, steps, threads, ranks):
     import torch.multiprocessing as mp
     out = tempfile.mkdtemp(prefix="bench_train_pt_") + "/times.json"
+    # Each rank's BLAS/OpenMP pools sized like its intra-op threads (read when torch loads in the
+    # spawned interpreter), so N ranks do not run N x cores threads.
+    os.environ["OMP_NUM_THREADS"] = os.environ["OPENBLAS_NUM_THREADS"] = str(max(1, threads // ranks))
     port = 29000 + os.getpid() % 1000
     mp.spawn(_pytorch_rank, args=(ranks, port, depth, size, batch, steps, max(1, threads // ranks), out),
              nprocs=ranks, join=True)

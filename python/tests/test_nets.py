@@ -156,3 +156,53 @@ def test_io_image_files_are_rgb(tmp_path):
     np.testing.assert_array_equal(smplcap.render.read_image(tmp_path / "a.png").numpy(), rgb[..., ::-1])
     with pytest.raises(smplcap.IoError, match="none.png"):
         smplcap.io.read_image(tmp_path / "none.png")
+
+
+def _rodrigues_plain(aa):
+    """Axis-angle [N, 3] -> rotation matrices [N, 3, 3] (Rodrigues' formula, written out here)."""
+    theta = aa.norm(dim=1, keepdim=True)
+    k = aa / theta.clamp_min(1e-12)
+    kx, ky, kz = k[:, 0], k[:, 1], k[:, 2]
+    zero = torch.zeros_like(kx)
+    K = torch.stack([zero, -kz, ky, kz, zero, -kx, -ky, kx, zero], 1).view(-1, 3, 3)
+    s, c = torch.sin(theta).view(-1, 1, 1), torch.cos(theta).view(-1, 1, 1)
+    return torch.eye(3, dtype=aa.dtype).expand_as(K) + s * K + (1 - c) * (K @ K)
+
+
+def test_regressor_and_discriminators_match_plain_pytorch():
+    # The same weights through a plain-PyTorch computation of SPEC section 4 (HMR's layout): the
+    # 3-iteration error-feedback regressor from the mean Θ, and the K + 2 discriminators.
+    torch.manual_seed(4)
+    hmr = Hmr(depth=18, input_size=64).eval()
+    p = dict(hmr.named_parameters())
+    mean = dict(hmr.named_buffers())["regressor.mean_theta"]
+    lin = torch.nn.functional.linear
+    z = torch.randn(5, 512)
+    theta = mean.expand(5, 85)
+    thetas = []
+    for _ in range(3):
+        h = torch.relu(lin(torch.cat([z, theta], 1), p["regressor.fc1.weight"], p["regressor.fc1.bias"]))
+        h = torch.relu(lin(h, p["regressor.fc2.weight"], p["regressor.fc2.bias"]))
+        theta = theta + lin(h, p["regressor.fc3.weight"], p["regressor.fc3.bias"])
+        thetas.append(theta)
+    with torch.no_grad():
+        ours = hmr.decode(z, all_iterations=True)
+    for a, b in zip(ours, thetas):
+        torch.testing.assert_close(a, b.detach(), rtol=1e-5, atol=1e-5)
+
+    disc = Discriminator()
+    q = dict(disc.named_parameters())
+    th = torch.randn(5, 85) * 0.5
+    R = _rodrigues_plain(th[:, 6:75].reshape(-1, 3)).view(5, 23, 9)
+    f = torch.relu(lin(torch.relu(lin(R, q["joint_fc1.weight"], q["joint_fc1.bias"])), q["joint_fc2.weight"],
+                       q["joint_fc2.bias"]))                                       # [5, 23, 32]
+    joint = (f * q["joint_heads.weight"]).sum(-1) + q["joint_heads.bias"]           # one unit per joint
+    allj = torch.relu(lin(f.reshape(5, -1), q["pose_fc1.weight"], q["pose_fc1.bias"]))
+    allj = lin(torch.relu(lin(allj, q["pose_fc2.weight"], q["pose_fc2.bias"])), q["pose_out.weight"], q["pose_out.bias"])
+    shp = torch.relu(lin(th[:, 75:], q["shape_fc1.weight"], q["shape_fc1.bias"]))
+    shp = lin(torch.relu(lin(shp, q["shape_fc2.weight"], q["shape_fc2.bias"])), q["shape_out.weight"], q["shape_out.bias"])
+    expect = torch.sigmoid(torch.cat([joint, allj, shp], 1))
+    with torch.no_grad():
+        torch.testing.assert_close(disc.forward_theta(th), expect.detach(), rtol=1e-5, atol=1e-5)
+    # Not vacuous: the outputs differ between samples and from 0.5.
+    assert expect.std(0).min() > 1e-4 and (expect - 0.5).abs().max() > 1e-3

@@ -184,6 +184,18 @@ TEST(VideoRefiner, WindowsJoinWithoutASeam) {
     }
   EXPECT_GT(vmax_ref, 0.0);
   EXPECT_LE(vmax_join, vmax_ref * 1.1) << "joins " << vmax_join << ", one-window maximum " << vmax_ref;
+  // Within the windowed result: relative to the motion's own speed (the one-window result), the
+  // joints move no faster across the joins than anywhere else in the sequence. (The raw speed is
+  // not comparable: this motion is faster in the middle, where the joins are.) Measured when
+  // written: 1.053 across the joins (the cross-fade of Z through the non-linear decoder), 1.002
+  // elsewhere.
+  double rmax_join = 0, rmax_else = 0;
+  for (int64_t t = 0; t < n - 1; ++t) {
+    const double r = v[t].item<double>() / std::max(v_ref[t].item<double>(), 1e-9);
+    (join[size_t(t)] ? rmax_join : rmax_else) = std::max(join[size_t(t)] ? rmax_join : rmax_else, r);
+  }
+  EXPECT_GT(rmax_else, 0.0);
+  EXPECT_LE(rmax_join, 1.1 * rmax_else) << "speed / one-window speed: joins " << rmax_join << ", elsewhere " << rmax_else;
   EXPECT_LT(max_abs(res.joints, ref.joints), 0.05);
 }
 
