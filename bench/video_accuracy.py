@@ -71,6 +71,8 @@ def main():
     ap.add_argument("--iterations", type=int, default=100)
     ap.add_argument("--lr", type=float, default=1e-3)
     ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--weight-height", type=float, default=25.0,
+                    help="height term weight (25 = the paper's, with heights in metres)")
     args = ap.parse_args()
     smplcap.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -132,7 +134,8 @@ def main():
             base = smplcap.VideoRefiner(hmr, body, progress=False)
             z = fit_z(base, theta_gt + noise, args.fit_steps, s * 10 + c)
             for name, opts in variants.items():
-                o = dict(iterations=args.iterations, lr=args.lr, height=height, tpose_frame=0, progress=False)
+                o = dict(iterations=args.iterations, lr=args.lr, height=height, tpose_frame=0, progress=False,
+                         weight_height=args.weight_height)
                 o.update(opts)
                 given = height + o.pop("height_offset", 0.0)
                 if o["height"] is not None:

@@ -31,6 +31,7 @@ def refine_video(hmr, body, features=None, frames=None, keypoints=None, confiden
     once, in batches). keypoints [N, 19, 2] (+ confidences [N, 19]) or [N, 19, 3]. Other options as
     VideoRefiner's (weight_2d=10, weight_init=100, weight_smooth=25, weight_height=25, lr=0.001,
     window=1000, overlap=100, recompute_weights=False, device, threads, vertices, ...).
+    height is in metres; the height term weighs the difference in centimetres, squared.
     Returns a RefineResult.
     """
     if (features is None) == (frames is None):

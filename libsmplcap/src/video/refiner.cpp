@@ -262,8 +262,11 @@ RefineResult VideoRefiner::refine(const at::Tensor& z_in, const at::Tensor& keyp
       // Eq. (15): 3D keypoints smooth in time.
       auto lsmooth = n > 1 ? (dec.keypoints.narrow(0, 1, n - 1) - dec.keypoints.narrow(0, 0, n - 1)).pow(2).sum()
                            : torch::zeros({}, z.options());
-      // Eq. (16): height of the T-pose frame's shape.
-      auto lh = tpose >= 0 ? (body.height(dec.betas.narrow(0, tpose, 1)) - o.height()).pow(2).sum()
+      // Eq. (16): height of the T-pose frame's shape. **decision**: the difference in centimetres
+      // (heights are given in metres). In m² the paper's weight 25 made the term ~1e4 times weaker
+      // than the 2D term and it moved f_h by < 0.1 mm; in cm² it brings f_h within 0.2 cm of the
+      // given height (bench/video_accuracy.py, docs/video.md).
+      auto lh = tpose >= 0 ? (100.0 * (body.height(dec.betas.narrow(0, tpose, 1)) - o.height())).pow(2).sum()
                            : torch::zeros({}, z.options());
       auto total = o.weight_2d() * l2d + o.weight_init() * linit + o.weight_smooth() * lsmooth;
       if (tpose >= 0) total = total + o.weight_height() * lh;

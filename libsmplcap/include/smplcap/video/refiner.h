@@ -52,7 +52,7 @@ struct RefineOptions {
   TORCH_ARG(double, weight_2d) = 10.0;      ///< w_2d of Eq. (17)
   TORCH_ARG(double, weight_init) = 100.0;   ///< w_init (loss_3d_init)
   TORCH_ARG(double, weight_smooth) = 25.0;  ///< w_smooth
-  TORCH_ARG(double, weight_height) = 25.0;  ///< w_h (only when height and tpose_frame are given)
+  TORCH_ARG(double, weight_height) = 25.0;  ///< w_h (only when height and tpose_frame are given); on (Δh in cm)²
   TORCH_ARG(double, lr) = 1e-3;             ///< SGD learning rate
   TORCH_ARG(double, momentum) = 0.0;        ///< SGD momentum (the paper: plain SGD)
   TORCH_ARG(int64_t, iterations) = 100;     ///< optimisation iterations per window
