@@ -121,6 +121,12 @@ SMPLCAP_ENCODE_BENCH(BM_Encode_FusedNCHW);
 SMPLCAP_ENCODE_BENCH(BM_Encode_Fused);
 SMPLCAP_ENCODE_BENCH(BM_Encode_Fused_Caching);
 SMPLCAP_ENCODE_BENCH(BM_Hmr_Forward);
+void BM_Hmr_Forward_Caching(benchmark::State& state) {
+  set_caching_allocator(true);
+  BM_Hmr_Forward(state);
+  set_caching_allocator(false);
+}
+SMPLCAP_ENCODE_BENCH(BM_Hmr_Forward_Caching);
 
 /// One adversarial training step at batch 8 (+ 3 × 8 mocap samples): generator forward (train mode),
 /// L = ‖Θ − Θ*‖² stand-in for the supervised terms + L_G (Eq. 9), backward, Adam; then the
@@ -162,4 +168,14 @@ BENCHMARK(BM_TrainStep_Caching)->Arg(8)->Unit(benchmark::kMillisecond)->UseRealT
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// Benchmarks without "_Caching" in their name run with libtorch's plain allocator, whatever ran
+// before them: decided here, so that building the first model does not turn the caching allocator
+// on (the library's default) for the benchmarks that happen to run before a "_Caching" one.
+int main(int argc, char** argv) {
+  set_caching_allocator(false);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
