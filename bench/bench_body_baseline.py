@@ -77,6 +77,18 @@ def lbs(betas, pose, v_template, shapedirs, posedirs, J_regressor, parents, lbs_
     return verts, J_transformed
 
 
+def smplx_arrays(path):
+    """The arrays of an smplcap .h5 model in the form lbs() takes: v_template, shapedirs, posedirs
+    [207, 3N], J_regressor, parents (root -1), weights; float32."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        a = {k: torch.from_numpy(np.asarray(f[k])) for k in f.keys() if f[k].dtype.kind in "fiub"}
+    parents = a["kintree_table"][0].long()
+    parents[0] = -1
+    return (a["v_template"].float(), a["shapedirs"].float(), a["posedirs"].float().reshape(-1, 207).T.contiguous(),
+            a["J_regressor"].float(), parents, a["weights"].float())
+
+
 def timeit(fn, min_time=1.0, min_iters=3):
     fn()  # warm-up
     n, start = 0, time.perf_counter()
@@ -101,16 +113,7 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         path = smplcap.make_synthetic_model(os.path.join(d, "m.h5"))
         body = smplcap.SMPL(path)
-        import h5py
-        with h5py.File(path, "r") as f:
-            a = {k: torch.from_numpy(np.asarray(f[k])) for k in f.keys() if f[k].dtype.kind in "fiub"}
-    v_template = a["v_template"].float()
-    shapedirs = a["shapedirs"].float()
-    posedirs = a["posedirs"].float().reshape(-1, 207).T.contiguous()
-    J_regressor = a["J_regressor"].float()
-    weights = a["weights"].float()
-    parents = a["kintree_table"][0].long()
-    parents[0] = -1
+        v_template, shapedirs, posedirs, J_regressor, parents, weights = smplx_arrays(path)
     print(f"threads={args.threads} model N={v_template.shape[0]} caching_allocator={args.caching_allocator}")
     # "native" calls the extension's SMPL directly, without the torch.nn.Module wrapper (issue 11):
     # the difference is the wrapper's per-call cost.

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_body_baseline import lbs  # noqa: E402  (plain-PyTorch smplx lbs)
+from bench_body_baseline import lbs, smplx_arrays  # noqa: E402  (plain-PyTorch smplx lbs)
 
 import smplcap  # noqa: E402
 
@@ -73,13 +73,7 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         path = smplcap.make_synthetic_model(os.path.join(d, "m.h5"))
         body = smplcap.SMPL(path)
-        import h5py
-        with h5py.File(path, "r") as f:
-            m = {k: torch.from_numpy(np.asarray(f[k])) for k in f.keys() if f[k].dtype.kind in "fiub"}
-    parents = m["kintree_table"][0].long()
-    parents[0] = -1
-    smplx_args = (m["v_template"].float(), m["shapedirs"].float(), m["posedirs"].float().reshape(-1, 207).T.contiguous(),
-                  m["J_regressor"].float(), parents, m["weights"].float())
+        smplx_args = smplx_arrays(path)
     betas, pose = torch.randn(1, 10), torch.randn(1, 72) * 0.5
 
     def smplx_call():

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Readers against the real sample files in ../shared/data and synthetic round trips.
+// Readers against the real sample files (tests/samples; LSP-ext from SMPLCAP_EXTERNAL_DATA, else
+// the test skips naming the file) and synthetic round trips.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// BVH: the three real files in ../shared/data/bvh, round trips, forward kinematics against
+// BVH: the three real files in tests/samples/bvh, round trips, forward kinematics against
 // closed-form positions, and the errors of malformed files.
 #include "smplcap/io/bvh.h"
 

@@ -13,8 +13,8 @@ using namespace smplcap;
 using namespace smplcap::io;
 
 TEST(Hdf5, ReadsMpiiValid) {
+  SMPLCAP_REQUIRE_SAMPLE("mpii/valid.h5");
   std::string p = smplcap::testing::shared_data("mpii/valid.h5");
-  if (!std::filesystem::exists(p)) GTEST_SKIP() << "no shared data";
   H5File f(p);
   EXPECT_TRUE(f.has("imgname"));
   EXPECT_TRUE(f.is_string("imgname"));

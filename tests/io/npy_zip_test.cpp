@@ -161,8 +161,8 @@ TEST(Npz, RoundTripStoredAndCompressed) {
 }
 
 TEST(Npz, RealSmplMeanParams) {
+  SMPLCAP_REQUIRE_SAMPLE("smpl_mean/smpl_mean_params.npz");
   std::string p = smplcap::testing::shared_data("smpl_mean/smpl_mean_params.npz");
-  if (!std::filesystem::exists(p)) GTEST_SKIP() << "no shared data";
   auto m = read_npz(p);
   ASSERT_TRUE(m.count("pose") && m.count("shape") && m.count("cam"));
   EXPECT_EQ(m["pose"].shape, (std::vector<int64_t>{144}));
@@ -172,8 +172,8 @@ TEST(Npz, RealSmplMeanParams) {
 }
 
 TEST(Npz, RealH36m) {
+  SMPLCAP_REQUIRE_SAMPLE("h36m/test_h36m.npz");
   std::string p = smplcap::testing::shared_data("h36m/test_h36m.npz");
-  if (!std::filesystem::exists(p)) GTEST_SKIP() << "no shared data";
   auto m = read_npz(p);
   EXPECT_EQ(m["part"].shape, (std::vector<int64_t>{4, 24, 3}));
   EXPECT_EQ(m["pose"].tensor.sizes(), (std::vector<int64_t>{4, 72}));

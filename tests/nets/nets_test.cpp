@@ -148,8 +148,8 @@ TEST(Regressor, ThetaViews) {
 }
 
 TEST(Regressor, SpinMeanParams) {
+  SMPLCAP_REQUIRE_SAMPLE("smpl_mean/smpl_mean_params.npz");
   const auto path = smplcap::testing::shared_data("smpl_mean/smpl_mean_params.npz");
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path;
   auto theta = load_mean_theta(path);
   auto arrays = io::read_npz(path);
   EXPECT_EQ(theta.numel(), 85);

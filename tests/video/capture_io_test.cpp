@@ -78,8 +78,8 @@ TEST(OpenPose, FoldersEmptyPeopleV1KeyAndErrors) {
 }
 
 TEST(OpenPose, SharedBody25Sequence) {
+  SMPLCAP_REQUIRE_SAMPLE("openpose_body25_seq");
   const auto dir = smplcap::testing::shared_data("openpose_body25_seq");
-  if (!fs::exists(dir)) GTEST_SKIP() << "no shared data";
   auto seq = io::read_openpose(dir);
   EXPECT_EQ(seq.layout, "body25");
   ASSERT_EQ(seq.people.size(), 4u);
