@@ -10,25 +10,51 @@ BUILD_DIR=${SMPLCAP_BUILD_DIR:-build}
 JOBS=${JOBS:-$(nproc)}
 
 PACKAGES=(
-  build-essential cmake pkg-config ccache
+  build-essential cmake ninja-build pkg-config ccache
   libtorch-dev pybind11-dev libopencv-dev libhdf5-dev libgtest-dev libbenchmark-dev
   libmatio-dev libzip-dev zipcmp zipmerge ziptool nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libgloo-dev libopenblas0-openmp
-  python3-dev python3-torch python3-torchvision python3-numpy python3-h5py python3-scipy python3-pytest
-  python3-nbclient python3-nbformat python3-ipykernel python3-venv python3-setuptools python3-wheel git
+  python3-dev python3-torch python3-torchvision python3-numpy python3-h5py python3-scipy python3-pytest python3-yaml
+  python3-nbclient python3-nbformat python3-ipykernel python3-venv python3-setuptools python3-wheel python3-mypy git
+  nodejs
 )
+# npm: Debian's `npm` package, unless the installed nodejs brings its own (NodeSource's does).
+NPM_DIR=${SMPLCAP_NPM_DIR:-$HOME/.cache/smplcap/npm}
+# JavaScript references the tests compare with, pinned (installed once into $NPM_DIR).
+NPM_PACKAGES=(three@0.187.0)
 
 deps() {
   local missing=()
   for p in "${PACKAGES[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
-  if [ ${#missing[@]} -eq 0 ]; then select_blas; return 0; fi
-  echo "dev.sh: installing ${missing[*]}"
+  if [ ${#missing[@]} -ne 0 ]; then
+    echo "dev.sh: installing ${missing[*]}"
+    apt_install "${missing[@]}"
+  fi
+  command -v npm >/dev/null || { echo "dev.sh: installing npm"; apt_install npm; }
+  select_blas
+  npm_deps
+}
+
+apt_install() {
   local sudo=""
   [ "$(id -u)" -ne 0 ] && sudo="sudo"
   $sudo apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-  select_blas
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "$@" >/dev/null
+}
+
+# The pinned npm packages, into $NPM_DIR (npm's own cache keeps the downloads): only those missing.
+npm_deps() {
+  local want=() p name
+  for p in "${NPM_PACKAGES[@]}"; do
+    name=${p%@*}
+    [ "$(node -p "try{require('$NPM_DIR/node_modules/$name/package.json').version}catch(e){''}" 2>/dev/null)" = "${p##*@}" ] ||
+      want+=("$p")
+  done
+  [ ${#want[@]} -eq 0 ] && return 0
+  echo "dev.sh: npm install ${want[*]} into $NPM_DIR"
+  mkdir -p "$NPM_DIR"
+  npm install --no-audit --no-fund --loglevel=error --prefix "$NPM_DIR" "${want[@]}" >/dev/null
 }
 
 # Debian's OpenMP build of OpenBLAS shares libtorch's OpenMP thread pool. With the pthread build
@@ -56,7 +82,12 @@ build() {
   # ccache and precompiled headers: these options let ccache reuse PCH-using objects.
   # Arguments: targets to build (default: all).
   export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
-  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  # Ninja: the Makefile generator rewrote every unit's flags (and so rebuilt every precompiled
+  # header) whenever a source file was added; Ninja tracks each unit's real dependencies.
+  # A build folder already configured with another generator keeps it.
+  local gen=()
+  if [ ! -f "$BUILD_DIR/CMakeCache.txt" ] && command -v ninja >/dev/null; then gen=(-G Ninja); fi
+  cmake -S . -B "$BUILD_DIR" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
   local targets=()
   for t in "$@"; do targets+=(--target "$t"); done
   cmake --build "$BUILD_DIR" -j "$JOBS" "${targets[@]}"
@@ -68,7 +99,7 @@ demo() {
 }
 
 run_tests() {
-  ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" --timeout 1800
+  SMPLCAP_NPM_DIR=$NPM_DIR ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" --timeout 1800
 }
 
 case "${1:-}" in

@@ -30,6 +30,13 @@ void register_data_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--width", opts->width, "image width (px)")->capture_default_str();
     cmd->add_option("--height", opts->height, "image height (px)")->capture_default_str();
     cmd->add_option("--focal", opts->focal, "focal length (px)")->capture_default_str();
+    cmd->add_option("--keypoint-noise", opts->keypoint_noise,
+                    "video: Gaussian noise (px) on the OpenPose keypoints written beside the frames")
+        ->capture_default_str();
+    cmd->add_option("--keypoint-drop", opts->keypoint_drop, "video: fraction of the visible keypoints dropped")
+        ->capture_default_str();
+    cmd->add_option("--keypoint-swap", opts->keypoint_swap, "video: fraction of the frames with left/right swapped")
+        ->capture_default_str();
     cmd->callback([opts, model, out]() {
       body::SMPL smpl = (*model == "synthetic" || *model == "SMPL" || model->empty())
                             ? body::SMPL(body::make_synthetic_model())

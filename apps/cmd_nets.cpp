@@ -23,13 +23,6 @@ namespace fs = std::filesystem;
 namespace smplcap::cli {
 namespace {
 
-int64_t depth_of(const std::string& backbone) {
-  if (backbone == "resnet18") return 18;
-  if (backbone == "resnet34") return 34;
-  if (backbone == "resnet50") return 50;
-  throw ConfigError(str("--backbone must be resnet18, resnet34 or resnet50, got ", backbone));
-}
-
 /// The first person's keypoints [J, 3] of an OpenPose JSON file (io/openpose.h reads it).
 at::Tensor read_openpose_first_person(const std::string& path) {
   auto people = io::read_openpose_file(path);
@@ -45,13 +38,14 @@ void register_nets_commands(CLI::App& app, GlobalOptions& global) {
     auto* cmd = app.add_subcommand("import-weights",
                                    "Convert a torchvision ResNet state dict (.pth) into the library's format (.npz or .pt)");
     auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>();
-    auto backbone = std::make_shared<std::string>("resnet50");
+    auto depth = std::make_shared<int64_t>(50);
     cmd->add_option("IN", *in, "torchvision .pth (torch.save zip of an OrderedDict)")->required();
     cmd->add_option("OUT", *out, "output state dict (.npz, or a torch archive for any other extension)")->required();
-    cmd->add_option("--backbone", *backbone, "check the weights against this encoder (resnet18/34/50)");
-    cmd->callback([in, out, backbone]() {
+    cmd->add_option("--depth", *depth, "check the weights against this encoder's ResNet depth")
+        ->check(CLI::IsMember({18, 34, 50}));
+    cmd->callback([in, out, depth]() {
       auto sd = nets::read_state_dict(*in);
-      nets::ResNet net(nets::ResNetOptions().depth(depth_of(*backbone)));
+      nets::ResNet net(nets::ResNetOptions().depth(*depth));
       const auto n = nets::load_state_dict(*net, sd, /*strict=*/true, {"fc."}, *in);
       nets::save_state_dict(*out, nets::module_state_dict(*net));
       log_info("imported ", n, " tensors from ", *in, " -> ", *out);
@@ -60,17 +54,20 @@ void register_nets_commands(CLI::App& app, GlobalOptions& global) {
   {
     auto* cmd = app.add_subcommand("init-checkpoint", "Write a checkpoint of a freshly initialised generator");
     auto out = std::make_shared<std::string>();
-    auto backbone = std::make_shared<std::string>("resnet50");
+    auto depth = std::make_shared<int64_t>(50);
     auto weights = std::make_shared<std::string>(), mean = std::make_shared<std::string>();
     auto seed = std::make_shared<int64_t>(0);
     cmd->add_option("OUT", *out, "checkpoint file")->required();
-    cmd->add_option("--backbone", *backbone, "resnet18, resnet34 or resnet50");
+    auto input_size = std::make_shared<int64_t>(224);
+    cmd->add_option("--depth", *depth, "the encoder's ResNet depth")->check(CLI::IsMember({18, 34, 50}));
+    cmd->add_option("--input-size", *input_size, "the square crop side the network takes (px)")
+        ->check(CLI::Range(int64_t(32), int64_t(4096)));
     cmd->add_option("--encoder-weights", *weights, "torchvision state dict for the encoder");
     cmd->add_option("--mean-params", *mean, "smpl_mean_params.npz or neutral_smpl_mean_params.h5");
     cmd->add_option("--seed", *seed, "random seed");
     cmd->callback([=]() {
       torch::manual_seed(uint64_t(*seed));
-      nets::Hmr hmr(nets::HmrOptions().depth(depth_of(*backbone)).encoder_weights(*weights).mean_params(*mean));
+      nets::Hmr hmr(nets::HmrOptions().depth(*depth).input_size(*input_size).encoder_weights(*weights).mean_params(*mean));
       nets::Discriminator disc;
       nets::save_checkpoint(*out, *hmr, disc.get());
       log_info("wrote ", *out);

@@ -1,9 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Training subcommands: train, evaluate (smplcap::train).
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cstdlib>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -12,52 +10,10 @@
 #include "commands.h"
 #include "smplcap/core/error.h"
 #include "smplcap/train/config.h"
+#include "smplcap/train/launch.h"
 #include "smplcap/train/trainer.h"
 
 namespace smplcap::cli {
-
-namespace {
-// `--nproc N`: starts N copies of this command as ranks 0..N-1 on this machine (torchrun's
-// environment: RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT) and waits for them. Each rank gets an
-// equal share of the cores unless --threads or run.threads says otherwise.
-int launch_local_ranks(int nproc, int argc, char** argv, bool threads_given) {
-  std::vector<std::string> args(argv, argv + argc);
-  if (!threads_given) {
-    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-    args.push_back("--set");
-    args.push_back("run.threads=" + std::to_string(std::max(1u, cores / static_cast<unsigned>(nproc))));
-  }
-  std::vector<char*> cargs;
-  for (auto& a : args) cargs.push_back(a.data());
-  cargs.push_back(nullptr);
-  std::vector<pid_t> pids;
-  for (int r = 0; r < nproc; ++r) {
-    const pid_t pid = fork();
-    SMPLCAP_CHECK(pid >= 0, Error, "train --nproc: cannot start rank ", r);
-    if (pid == 0) {
-      setenv("RANK", std::to_string(r).c_str(), 1);
-      setenv("WORLD_SIZE", std::to_string(nproc).c_str(), 1);
-      setenv("LOCAL_RANK", std::to_string(r).c_str(), 1);
-      setenv("MASTER_ADDR", std::getenv("MASTER_ADDR") ? std::getenv("MASTER_ADDR") : "127.0.0.1", 1);
-      if (!std::getenv("MASTER_PORT")) setenv("MASTER_PORT", "29500", 1);
-      execv("/proc/self/exe", cargs.data());
-      std::perror("smplcap train --nproc: exec");
-      _exit(127);
-    }
-    pids.push_back(pid);
-  }
-  int failed = 0;
-  for (size_t r = 0; r < pids.size(); ++r) {
-    int status = 0;
-    waitpid(pids[r], &status, 0);
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      std::cerr << "smplcap train: rank " << r << " failed (status " << status << ")" << std::endl;
-      failed = 1;
-    }
-  }
-  return failed;
-}
-}  // namespace
 
 void register_train_commands(CLI::App& app, GlobalOptions& global, int argc, char** argv) {
   {
@@ -78,7 +34,8 @@ void register_train_commands(CLI::App& app, GlobalOptions& global, int argc, cha
         if (resume->empty()) (void)train::load_config(*config, *sets);
         bool threads_given = global.threads != 0;
         for (const auto& s : *sets) threads_given = threads_given || s.rfind("run.threads=", 0) == 0;
-        SMPLCAP_CHECK(launch_local_ranks(*nproc, argc, argv, threads_given) == 0, Error, "train: a rank failed");
+        SMPLCAP_CHECK(train::launch_local_ranks(*nproc, std::vector<std::string>(argv, argv + argc), !threads_given) == 0,
+                      Error, "train: a rank failed");
         return;
       }
       std::vector<std::string> overrides = *sets;

@@ -53,7 +53,7 @@ if(SMPLCAP_USE_PCH)
   target_precompile_headers(smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/pch.h)
   # Units that include no torch header: loading the torch PCH would cost them ~14 s of CPU each
   # against ~1 s without it (docs/build.md).
-  set_source_files_properties(src/core/log.cpp src/core/progress.cpp src/core/version.cpp src/io/zip.cpp
+  set_source_files_properties(src/core/log.cpp src/core/progress.cpp src/core/version.cpp src/io/zip.cpp src/train/launch.cpp
                               PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
 

@@ -25,10 +25,18 @@ function(smplcap_add_test_module mod)
   # The tests' own code is glue around the library (built optimised, where the work runs): compile
   # it without optimisation, which costs less build time than -O3 (see docs/build.md).
   target_compile_options(test_${mod} PRIVATE -O0)
+  # SMPLCAP_CLI: the `smplcap` program, for the tests that run it as a process (crash tests).
+  if(TARGET smplcap_cli)
+    set(_cli "$<TARGET_FILE:smplcap_cli>")
+    add_dependencies(test_${mod} smplcap_cli)
+  else()
+    set(_cli "")
+  endif()
   target_compile_definitions(test_${mod} PRIVATE
     SMPLCAP_SAMPLES="${SMPLCAP_SAMPLES}"
     SMPLCAP_EXTERNAL_DATA="${SMPLCAP_EXTERNAL_DATA}"
-    SMPLCAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+    SMPLCAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+    SMPLCAP_CLI="${_cli}")
   if(SMPLCAP_USE_PCH)
     # One precompiled header (torch + gtest) for every test executable: the first module's target
     # builds it, the others reuse it (each PCH of torch/torch.h costs tens of CPU seconds).
@@ -79,6 +87,6 @@ if(SMPLCAP_BUILD_PYTHON)
   add_test(NAME pytest
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
             SMPLCAP_SAMPLES=${SMPLCAP_SAMPLES} SMPLCAP_EXTERNAL_DATA=${SMPLCAP_EXTERNAL_DATA} SMPLCAP_BIN=${_smplcap_bin}
-            /usr/bin/python3 -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+            /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
   set_tests_properties(pytest PROPERTIES LABELS python TIMEOUT 1800)
 endif()

@@ -51,15 +51,33 @@ inline std::string why_not_shipped(const std::string& rel) {
   return "";
 }
 
+/// Whether skips are failures: `.ci/run` sets SMPLCAP_NO_SKIP=1, so a test that CI is expected to
+/// run cannot vanish by skipping (a missing package, a fixture that failed to build). The one
+/// skip it allows is a sample file whose licence keeps it out of the project (why_not_shipped).
+inline bool skips_fail() {
+  const char* v = std::getenv("SMPLCAP_NO_SKIP");
+  return v && std::string(v) == "1";
+}
+
 }  // namespace smplcap::testing
 
+/// Skips the current test with `reason`, or fails it under SMPLCAP_NO_SKIP=1 (skips_fail()).
+#define SMPLCAP_SKIP(reason)                                                                         \
+  do {                                                                                               \
+    if (smplcap::testing::skips_fail()) FAIL() << "would skip under SMPLCAP_NO_SKIP=1: " << reason; \
+    GTEST_SKIP() << reason;                                                                          \
+  } while (0)
+
 /// Skips the current test (with a message naming the file and why it is missing) when the sample
-/// file `rel` is in neither tests/samples nor SMPLCAP_EXTERNAL_DATA.
+/// file `rel` is in neither tests/samples nor SMPLCAP_EXTERNAL_DATA. Under SMPLCAP_NO_SKIP=1 only
+/// a file that is not shipped for its licence may be missing; any other is a failure.
 #define SMPLCAP_REQUIRE_SAMPLE(rel)                                                                     \
   do {                                                                                                  \
     const std::string smplcap_sample_ = smplcap::testing::shared_data(rel);                             \
     if (!std::filesystem::exists(smplcap_sample_)) {                                                    \
       const std::string why_ = smplcap::testing::why_not_shipped(rel);                                  \
+      if (why_.empty() && smplcap::testing::skips_fail())                                               \
+        FAIL() << "sample file " << (rel) << " missing from tests/samples (looked for " << smplcap_sample_ << ")"; \
       GTEST_SKIP() << "sample file " << (rel) << " not found (looked for " << smplcap_sample_ << "): " \
                    << (why_.empty() ? std::string("missing from tests/samples") : why_ + ", so it is not shipped in tests/samples; set SMPLCAP_EXTERNAL_DATA to a folder holding it"); \
     }                                                                                                   \

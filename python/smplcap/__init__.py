@@ -35,7 +35,7 @@ from ._smplcap import (  # noqa: E402  (networks and losses, issue 3)
 )
 from ._modules import (  # noqa: E402  (torch.nn.Module faces, issue 11)
     Hmr, Discriminator, SMPL, Prediction, CropResult, CheckpointInfo,
-    save_checkpoint, load_checkpoint, load_checkpoint_into,
+    save_checkpoint, load_checkpoint,
 )
 from ._smplcap import render  # noqa: E402  (rasteriser, overlays, image files)
 from ._smplcap import eval  # noqa: E402  (MPJPE, PA-MPJPE, PCK, acceleration error)
@@ -56,7 +56,7 @@ __all__ = [
     "SMPL", "SMPLOutput", "convert_model", "make_synthetic_model", "smpl_joint_names", "keypoint_names",
     "smpl_parents", "geometry", "camera", "lbs", "io", "losses", "render", "eval", "data", "mocap", "bvh", "fuse", "compare", "write_motion_outputs", "video", "refine_video", "VideoRefiner", "train", "evaluate", "resolve_config",
     "Hmr", "Discriminator", "Prediction", "CropResult", "CheckpointInfo",
-    "save_checkpoint", "load_checkpoint", "load_checkpoint_into",
+    "save_checkpoint", "load_checkpoint",
     "theta_cam", "theta_pose", "theta_global_orient", "theta_body_pose", "theta_betas", "make_theta",
     "rot6d_to_rotmat", "load_mean_theta", "read_state_dict", "save_state_dict", "write_prediction", "THETA_DIM",
     "CHECKPOINT_VERSION", "__version__",

@@ -19,7 +19,6 @@
 from __future__ import annotations
 
 import os
-import warnings
 from typing import Any, Dict, Iterator, List, NamedTuple, Optional, Sequence, Tuple, Union
 
 import torch
@@ -30,19 +29,29 @@ from . import _smplcap as _C
 PathLike = Union[str, "os.PathLike[str]"]
 
 __all__ = ["Hmr", "Discriminator", "SMPL", "Prediction", "CropResult", "CheckpointInfo",
-           "save_checkpoint", "load_checkpoint", "load_checkpoint_into"]
+           "save_checkpoint", "load_checkpoint"]
 
 
 def _fspath(p: Optional[PathLike]) -> Optional[str]:
     return None if p is None else os.fspath(p)
 
 
-def _deprecated(old: str, new: str) -> None:
-    warnings.warn(f"smplcap: {old} is deprecated, use {new}", DeprecationWarning, stacklevel=3)
-
-
 class _Node(nn.Module):
-    """A container mirroring one C++ submodule (holds parameters/buffers under their names)."""
+    """A container mirroring one C++ submodule (holds parameters/buffers under their names).
+
+    It prints as the C++ module it mirrors (`Conv2d(3, 64, kernel_size=[7, 7], ...)`, `Bottleneck`),
+    so `print(hmr)` shows the network's real structure, as torchvision's repr does."""
+
+    def __init__(self, type_name: str = "Module", extra: str = ""):
+        super().__init__()
+        self._type_name = type_name
+        self._extra = extra
+
+    def _get_name(self) -> str:
+        return self._type_name
+
+    def extra_repr(self) -> str:
+        return self._extra
 
     def forward(self, *args, **kwargs):  # pragma: no cover - never called
         raise RuntimeError("smplcap: this submodule mirrors a C++ one and has no forward of its own")
@@ -64,6 +73,9 @@ class _NativeModule(nn.Module):
         self._native = native
         self._param_names: List[str] = []
         self._buffer_names: List[str] = []
+        for name, type_name, extra in native._module_tree():
+            owner, leaf = self._owner(name)
+            owner.add_module(leaf, _Node(type_name, extra))
         for name, t in native._named_parameters_ordered():
             owner, leaf = self._owner(name)
             owner.register_parameter(leaf, _as_parameter(t))
@@ -180,41 +192,29 @@ class CheckpointInfo:
         return f"CheckpointInfo(version={self.version}, epoch={self.epoch}, step={self.step})"
 
 
-_DEPTHS = {"resnet18": 18, "resnet34": 34, "resnet50": 50}
-
-
 class Hmr(_NativeModule):
     """The HMR-style generator: ResNet encoder -> 3-iteration regressor (a torch.nn.Module).
 
     Hmr(depth=50, encoder_weights=None, mean_params=None, input_size=224, iterations=3)
 
-    depth: ResNet depth of the encoder, 18, 34 or 50 (C++ HmrOptions::depth; the old keyword
-      `backbone="resnet50"` still works and is deprecated).
+    depth: ResNet depth of the encoder, 18, 34 or 50 (C++ HmrOptions::depth).
     encoder_weights: a torchvision state dict file (.pth as torch.save writes it, or .npz).
     mean_params: SPIN's smpl_mean_params.npz or HMR's .h5; None = s=0.9, global rotation pi about x.
+    input_size: the square crop side S in pixels; predict() and crop_image() crop at this size.
 
-    forward(x): x [B, 3, S, S] float RGB normalised with the ImageNet mean/std -> Theta [B, 85] in
-    HMR's order [s, tx, ty | global_orient 3 | body_pose 69 | betas 10].
+    forward(x): x [B, 3, S, S] float RGB normalised with the ImageNet mean/std, of the network's
+    dtype and device -> Theta [B, 85] in HMR's order [s, tx, ty | global_orient 3 | body_pose 69 |
+    betas 10].
     """
 
-    def __init__(self, depth: Union[int, str] = 50, encoder_weights: Optional[PathLike] = None,
+    def __init__(self, depth: int = 50, encoder_weights: Optional[PathLike] = None,
                  mean_params: Optional[PathLike] = None, input_size: int = 224, iterations: int = 3,
-                 fused_inference: bool = True, *, backbone: Optional[str] = None, _native: Any = None):
+                 fused_inference: bool = True, *, _native: Any = None):
         if _native is None:
-            if backbone is not None:
-                _deprecated("Hmr(backbone=...)", "Hmr(depth=18|34|50)")
-                depth = backbone
-            elif isinstance(depth, str):
-                _deprecated(f"Hmr('{depth}')", "Hmr(depth=18|34|50)")
-            if isinstance(depth, str):
-                if depth not in _DEPTHS:
-                    raise _C.ConfigError(f"depth must be 18, 34 or 50 (or 'resnet18', 'resnet34', 'resnet50'), "
-                                         f"got '{depth}'")
-                depth = _DEPTHS[depth]
-            if depth not in (18, 34, 50):
-                raise _C.ConfigError(f"depth must be 18, 34 or 50, got {depth!r}")
-            _native = _C.Hmr(f"resnet{depth}", _fspath(encoder_weights), _fspath(mean_params),
-                             input_size, iterations, fused_inference)
+            if isinstance(depth, bool) or not isinstance(depth, int) or depth not in (18, 34, 50):
+                raise _C.ConfigError(f"Hmr(depth=...): the ResNet depth is 18, 34 or 50, got {depth!r}")
+            _native = _C.Hmr(depth, _fspath(encoder_weights), _fspath(mean_params), input_size, iterations,
+                             fused_inference)
         super().__init__(_native)
 
     @classmethod
@@ -223,15 +223,16 @@ class Hmr(_NativeModule):
 
     @classmethod
     def load(cls, checkpoint: PathLike) -> "Hmr":
-        """Creates an Hmr from a checkpoint file (see save_checkpoint)."""
+        """Creates an Hmr from a checkpoint file (see save_checkpoint); its options (depth,
+        input_size, ...) are the checkpoint's."""
         return cls(_native=_C.Hmr.load(os.fspath(checkpoint)))
 
     def forward(self, x: Tensor) -> Tensor:
-        """x [B, 3, S, S] (ImageNet-normalised RGB) -> Theta [B, 85]."""
+        """x [B, 3, S, S] (ImageNet-normalised float RGB) -> Theta [B, 85]."""
         return self._native.forward(x)
 
     def encode(self, x: Tensor) -> Tensor:
-        """x [B, 3, H, W] (ImageNet-normalised RGB) -> Z [B, F] (F = 2048 for depth 50, 512 for 18/34).
+        """x [B, 3, H, W] (ImageNet-normalised float RGB) -> Z [B, F] (F = 2048 for depth 50, 512 for 18/34).
 
         In eval mode under torch.no_grad(), runs the batch-norm-folded channels-last encoder."""
         return self._native.encode(x)
@@ -243,35 +244,34 @@ class Hmr(_NativeModule):
 
     def predict(self, images, boxes=None, keypoints=None, smpl: Optional["SMPL"] = None,
                 vertices: bool = False) -> Prediction:
-        """Single-image inference (SPEC section 5).
+        """Single-image inference (SPEC section 5), cropping at the network's input_size.
 
         images: a list of uint8 HxWx3 BGR arrays (OpenCV) or float 3xHxW RGB tensors in [0, 1];
-        boxes: [x0, y0, x1, y1] per image, or keypoints: [J, 2|3] per image (pixels).
+        boxes: [x0, y0, x1, y1] per image, or keypoints: [J, 2|3] per image (image pixels).
         With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (pixels), vertices.
         """
         d = self._native.predict(images, boxes, keypoints, smpl, vertices)
         return Prediction(**d)
 
     def crop_image(self, image: Tensor, box) -> CropResult:
-        """The network input for one image and box [4] = x0, y0, x1, y1 (pixels):
-        CropResult(image [3, S, S], center [2], scale)."""
-        crop, center, scale = self._native.crop(image, torch.as_tensor(box))
+        """The network input for one image and box [4] = x0, y0, x1, y1 (image pixels):
+        CropResult(image [3, S, S] with S = input_size, center [2] (pixels), scale (image -> crop))."""
+        crop, center, scale = self._native.crop_image(image, torch.as_tensor(box))
         return CropResult(crop, center, scale)
-
-    def crop(self, image: Tensor, box) -> CropResult:
-        """Deprecated alias of crop_image."""
-        _deprecated("Hmr.crop", "Hmr.crop_image")
-        return self.crop_image(image, box)
 
     def load_encoder_weights(self, path: PathLike) -> None:
         """Loads a torchvision ResNet state dict (.pth / .npz) into the encoder."""
         self._native.load_encoder_weights(os.fspath(path))
 
-    def save(self, path: PathLike, discriminator: Optional["Discriminator"] = None, epoch: int = 0,
-             step: int = 0) -> None:
-        """Deprecated alias of smplcap.save_checkpoint(path, hmr, discriminator, epoch, step)."""
-        _deprecated("Hmr.save", "smplcap.save_checkpoint")
-        save_checkpoint(path, self, discriminator, epoch=epoch, step=step)
+    @property
+    def depth(self) -> int:
+        """The encoder's ResNet depth (18, 34 or 50)."""
+        return self._native.depth
+
+    @property
+    def input_size(self) -> int:
+        """S, the square crop side the network takes (pixels)."""
+        return self._native.input_size
 
     @property
     def feature_dim(self) -> int:
@@ -288,7 +288,7 @@ class Hmr(_NativeModule):
         return self._native.mean_theta
 
     def extra_repr(self) -> str:
-        return repr(self._native)
+        return f"depth={self.depth}, input_size={self.input_size}, iterations={self._native.iterations}"
 
 
 class Discriminator(_NativeModule):
@@ -318,27 +318,21 @@ class Discriminator(_NativeModule):
         return self._native.num_outputs
 
     def extra_repr(self) -> str:
-        return repr(self._native)
+        return self._native._options_repr()
 
 
 def save_checkpoint(path: PathLike, hmr: Hmr, discriminator: Optional[Discriminator] = None, *,
                     epoch: int = 0, step: int = 0) -> None:
     """Writes a checkpoint (generator, optional discriminator, options, format version) atomically
     (C++ smplcap::nets::save_checkpoint)."""
-    hmr._native.save(os.fspath(path), discriminator, epoch, step)
+    _C._save_checkpoint(os.fspath(path), hmr, discriminator, epoch, step)
 
 
 def load_checkpoint(path: PathLike, hmr: Hmr, discriminator: Optional[Discriminator] = None) -> CheckpointInfo:
     """Loads a checkpoint into existing networks (shapes checked, FormatError naming the key);
     returns its metadata (C++ smplcap::nets::load_checkpoint)."""
-    d = _C.load_checkpoint_into(os.fspath(path), hmr, discriminator)
+    d = _C._load_checkpoint(os.fspath(path), hmr, discriminator)
     return CheckpointInfo(d["version"], d["epoch"], d["step"])
-
-
-def load_checkpoint_into(path: PathLike, hmr: Hmr, discriminator: Optional[Discriminator] = None) -> CheckpointInfo:
-    """Deprecated alias of load_checkpoint."""
-    _deprecated("load_checkpoint_into", "load_checkpoint")
-    return load_checkpoint(path, hmr, discriminator)
 
 
 _DTYPES = {"float32": torch.float32, "float": torch.float32, "torch.float32": torch.float32,
@@ -362,7 +356,8 @@ class SMPL(nn.Module):
 
     Buffers (smplx's names and layouts): v_template [N, 3], shapedirs [N, 3, S], posedirs [P, 3N],
     J_regressor [J, N], lbs_weights [N, J], faces [F, 3] int64, keypoint_regressor [19, N].
-    `.to(device/dtype)` moves them; the native model is rebuilt from them when any changes.
+    `.to(device/dtype)` moves them; the native model is rebuilt from them when any changes. They
+    are non-persistent buffers: the model file is their source, so they stay out of state_dict().
     Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are zeros.
     """
 
@@ -378,8 +373,10 @@ class SMPL(nn.Module):
         self._source = native.source
         self._parents = list(native.parents)
         self._kp_from_file = native.has_keypoint_regressor_from_file
+        # Not persistent: the model file is their source (SMPL.source), so an SMPL inside a user's
+        # module does not add ~20 MB of constant arrays to every state_dict / checkpoint.
         for name in self._BUFFERS:
-            self.register_buffer(name, getattr(native, name))
+            self.register_buffer(name, getattr(native, name), persistent=False)
         self._key = self._buffer_key()
 
     def __deepcopy__(self, memo):
@@ -388,7 +385,7 @@ class SMPL(nn.Module):
         other._native, other._source, other._parents = self._native, self._source, list(self._parents)
         other._kp_from_file = self._kp_from_file
         for name in self._BUFFERS:
-            other.register_buffer(name, self._buffers[name].clone())
+            other.register_buffer(name, self._buffers[name].clone(), persistent=False)
         other._key = None  # built from its own buffers on first use
         other.train(self.training)
         return other

@@ -12,6 +12,8 @@ The skeleton is SMPL's 24 joints (names as ``smplcap.smpl_joint_names()``), OFFS
 rest joints, the root's position channels the posed pelvis, every joint's local rotation as Euler
 angles in ``order`` (unwrapped across frames), in ``unit`` ("cm" or "m").
 """
+import os as _os
+
 import numpy as _np
 
 from ._smplcap import io as _io
@@ -60,7 +62,15 @@ def write(path, result=None, *, body=None, betas=None, poses=None, transl=None, 
     0 = max(image width, height)); or SMPL motion given directly: ``body`` (SMPL), ``betas`` [1|T, 10],
     ``poses`` [T, 72], ``transl`` [T, 3] (metres, optional), ``fps``. Tensors or numpy arrays.
     """
-    path = str(path)
+    if not isinstance(path, (str, _os.PathLike)):
+        hint = " (did you swap the arguments? bvh.write(path, result))" if isinstance(result, (str, _os.PathLike)) else ""
+        raise TypeError(f"smplcap.bvh.write: the first argument is the .bvh file to write, got a "
+                        f"{type(path).__name__}{hint}")
+    path = _os.fspath(path)
+    if isinstance(result, (str, _os.PathLike)) and _os.fspath(result).lower().endswith(".bvh"):
+        raise TypeError(f"smplcap.bvh.write: result is the capture result to export (result.h5 or a "
+                        f"MotionResult), got the BVH path {_os.fspath(result)!r}; the file to write comes first: "
+                        f"bvh.write('motion.bvh', result)")
     if result is not None:
         if poses is not None or betas is not None or transl is not None:
             raise TypeError("smplcap.bvh.write: give either a capture result or body/betas/poses/transl, not both")

@@ -23,31 +23,51 @@ def _text(config):
     raise TypeError(f"config must be a path or a dict, got {type(config).__name__}")
 
 
+def _overrides(overrides):
+    """``overrides`` as the list of "key=value" strings the C++ side takes (a dict works too)."""
+    if isinstance(overrides, (str, bytes)):
+        raise TypeError(f"overrides is a list of 'key=value' strings (as the CLI's --set), got the single string "
+                        f"{overrides!r}: pass overrides=[{overrides!r}] (or a dict {{'key': value}})")
+    if isinstance(overrides, dict):
+        return [f"{k}={_json.dumps(v) if not isinstance(v, str) else v}" for k, v in overrides.items()]
+    out = list(overrides)
+    for o in out:
+        if not isinstance(o, str):
+            raise TypeError(f"overrides holds 'key=value' strings, got {type(o).__name__} {o!r}")
+    return out
+
+
 def resolve_config(config, overrides=()):
     """The resolved config (every key) as YAML text; ConfigError naming the key on any problem."""
     text, source = _text(config)
     if text is None:
         with open(source, encoding="utf-8") as f:
             text = f.read()
-    return _smplcap.train.resolve_config(text, list(overrides), source)
+    return _smplcap.train.resolve_config(text, _overrides(overrides), source)
 
 
-def train(config, overrides=(), resume=None):
+def train(config=None, overrides=(), resume=None):
     """Runs the trainer. ``config``: a YAML path or a dict of sections (run, model, data, optim,
-    loss, dist); ``overrides``: ["key=value", ...] as ``--set``; ``resume``: a run folder to continue
-    (then ``config`` may be None). Returns a dict: run_dir, steps, epoch, finished, images_per_s,
-    last_train, last_val, baseline_val."""
+    loss, dist); ``overrides``: ["key=value", ...] as the CLI's ``--set`` (or a dict); ``resume``: a
+    run folder to continue (then ``config`` is not needed: the folder's config.yaml is used).
+    Returns a dict: run_dir, steps, epoch, finished, images_per_s, last_train, last_val,
+    baseline_val."""
     if resume is not None:
-        return _smplcap.train.resume(_os.fspath(resume), list(overrides))
+        if config is not None:
+            raise TypeError("smplcap.train: give a config for a new run or resume=RUN_DIR to continue one, not both "
+                            "(a resumed run reads RUN_DIR/config.yaml; change keys with overrides=)")
+        return _smplcap.train.resume(_os.fspath(resume), _overrides(overrides))
+    if config is None:
+        raise TypeError("smplcap.train: needs a config (a YAML path or a dict) or resume=RUN_DIR")
     text, source = _text(config)
     if text is None:
-        return _smplcap.train.train_file(source, list(overrides))
-    return _smplcap.train.train_text(text, list(overrides), source)
+        return _smplcap.train.train_file(source, _overrides(overrides))
+    return _smplcap.train.train_text(text, _overrides(overrides), source)
 
 
 def evaluate(checkpoint, config, overrides=()):
     """MPJPE / PA-MPJPE (mm) and PCK@0.5 of a checkpoint on the config's data.val sets (or data.train)."""
     text, source = _text(config)
     if text is None:
-        return _smplcap.train.evaluate_file(_os.fspath(checkpoint), source, list(overrides))
-    return _smplcap.train.evaluate_text(_os.fspath(checkpoint), text, list(overrides))
+        return _smplcap.train.evaluate_file(_os.fspath(checkpoint), source, _overrides(overrides))
+    return _smplcap.train.evaluate_text(_os.fspath(checkpoint), text, _overrides(overrides))

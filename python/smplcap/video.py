@@ -2,18 +2,20 @@
 """Video refinement in the generator's latent space (SPEC.md §6, paper Section 2.2, Eq. 11–17).
 
     import smplcap
-    hmr = smplcap.Hmr(backbone="resnet50"); smplcap.load_checkpoint_into(hmr, "generator.pt")
+    hmr = smplcap.Hmr.load("runs/x/checkpoints/best.pt").eval()
     body = smplcap.SMPL("SMPL_NEUTRAL.pkl")
     res = smplcap.refine_video(hmr, body, features=z, keypoints=kp, confidences=conf,
                                height=1.75, tpose_frame=0)
     res.theta, res.theta_init, res.joints, res.losses["total"]
 
-Keypoints are the 19 (LSP-14 + 5 face) in the normalised crop frame [-1, 1]; ``keypoints`` may also
-be [N, 19, 3] with the confidence as the last channel. numpy arrays and torch tensors both work;
-results are torch tensors (``.numpy()`` them as needed).
+Keypoints are the 19 (LSP-14 + 5 face) in the normalised crop frame [-1, 1], or image pixels
+with ``crop_to_image=`` (refine_video's docstring); ``keypoints`` may also be [N, 19, 3] with the
+confidence as the last channel. numpy arrays and torch tensors both work; results are torch tensors
+(``.numpy()`` them as needed). docs/video.md has the whole recipe from frames to a BVH.
 """
 import torch as _torch
 
+from ._smplcap import io as _io
 from ._smplcap import video as _C
 from ._smplcap import ConfigError as _ConfigError
 
@@ -24,15 +26,24 @@ capture = _C.capture
 
 
 def refine_video(hmr, body, features=None, frames=None, keypoints=None, confidences=None, height=None,
-                 tpose_frame=None, iterations=100, **options):
+                 tpose_frame=None, iterations=100, crop_to_image=None, **options):
     """Refines a video's per-frame SMPL parameters (weights frozen, only Z optimised).
 
-    features: Z [N, F] from hmr.encode, or frames: [N, 3, S, S] ImageNet-normalised crops (encoded
-    once, in batches). keypoints [N, 19, 2] (+ confidences [N, 19]) or [N, 19, 3]. Other options as
-    VideoRefiner's (weight_2d=10, weight_init=100, weight_smooth=25, weight_height=25, lr=0.001,
-    window=1000, overlap=100, recompute_weights=False, device, threads, vertices, ...).
-    height is in metres; the height term weighs the difference in centimetres, squared.
-    Returns a RefineResult.
+    features: Z [N, F] from hmr.encode(crops), or frames: [N, 3, S, S] ImageNet-normalised crops
+    (encoded here once, in batches, in eval mode under no_grad). The two give the same result when
+    features = hmr.encode(frames) with the network in eval mode under torch.no_grad().
+    keypoints: [N, 19, 2] with confidences [N, 19], or [N, 19, 3] (x, y, confidence). Units: the
+    **normalised crop frame** of each frame's crop (HMR's convention: the crop spans [-1, 1], the
+    coordinates Eq. 3 predicts); or, with crop_to_image [N, 2, 3] (what io.crop_transforms
+    returns for the boxes the crops were cut from), **image pixels**, mapped into the crop frame
+    here. Detected keypoints far outside [-1, 1] are refused (ConfigError naming the frame): pixels
+    passed without crop_to_image. Undetected joints: confidence 0.
+    height: the subject's height in metres (with tpose_frame, the frame of the T-pose); the height
+    term weighs the difference in centimetres, squared.
+    Other options as VideoRefiner's (weight_2d=10, weight_init=100, weight_smooth=25,
+    weight_height=25, lr=0.001, window=1000, overlap=100, recompute_weights=False, device, threads,
+    vertices, ...). Returns a RefineResult (its keypoints_2d are in the normalised crop frame;
+    io.crop_to_image_points(res.keypoints_2d, crop_to_image) gives pixels).
     """
     if (features is None) == (frames is None):
         raise _ConfigError("refine_video: give exactly one of features= or frames=")
@@ -43,6 +54,12 @@ def refine_video(hmr, body, features=None, frames=None, keypoints=None, confiden
         if kp.dim() != 3 or kp.shape[-1] != 3:
             raise _ConfigError(f"refine_video: without confidences=, keypoints must be [N, 19, 3], got {tuple(kp.shape)}")
         kp, confidences = kp[..., :2], kp[..., 2]
+    if crop_to_image is not None:
+        A = _torch.as_tensor(crop_to_image)
+        if A.dim() != 3 or A.shape[1:] != (2, 3) or A.shape[0] != kp.shape[0]:
+            raise _ConfigError(f"refine_video: crop_to_image must be [N, 2, 3] with N = {kp.shape[0]} (the keypoints' "
+                               f"frames), got {tuple(A.shape)}")
+        kp = _io.image_to_crop_points(kp.to(_torch.float64), A.to(_torch.float64)).to(_torch.float32)
     refiner = VideoRefiner(hmr, body, height=height, tpose_frame=tpose_frame, iterations=iterations, **options)
     if features is not None:
         return refiner.refine(features, kp, confidences)

@@ -7,6 +7,7 @@
 #include "smplcap/data/loader.h"
 #include "smplcap/data/preprocess.h"
 #include "smplcap/data/readers.h"
+#include "smplcap/data/synthetic.h"
 
 namespace smplcap::python {
 
@@ -115,6 +116,31 @@ void bind_data(py::module_& parent) {
   m.def("map_joints", [](const py::object& src, const std::string& name) {
           return map_joints(to_tensor(src, "source"), joint_map(name));
         }, py::arg("source"), py::arg("name"), "[..., J, C] → [..., 19, C] through the named joint map.");
+  m.def("unmap_joints", [](const py::object& kp, const std::string& name) {
+          return body::unmap_joints(to_tensor(kp, "keypoints"), joint_map(name));
+        }, py::arg("keypoints"), py::arg("name"),
+        "[..., 19, C] → [..., J, C] in the named set's order (map_joints' inverse; unmapped joints zero).");
+  m.def(
+      "make_synthetic_data",
+      [](const py::object& model, const std::string& out_dir, const std::string& format, int64_t count, int sequences,
+         uint64_t seed, int width, int height, double focal, double keypoint_noise, double keypoint_drop,
+         double keypoint_swap) {
+        SyntheticDataOptions o;
+        o.format = format, o.count = count, o.sequences = sequences, o.seed = seed;
+        o.width = width, o.height = height, o.focal = focal;
+        o.keypoint_noise = keypoint_noise, o.keypoint_drop = keypoint_drop, o.keypoint_swap = keypoint_swap;
+        const body::SMPL& smpl = unwrap_native(model).cast<const body::SMPL&>();
+        py::gil_scoped_release nogil;
+        return make_synthetic_data(smpl, out_dir, o);
+      },
+      py::arg("model"), py::arg("out_dir"), py::arg("format") = "lsp", py::arg("count") = 100, py::arg("sequences") = 2,
+      py::arg("seed") = 0, py::arg("width") = 320, py::arg("height") = 320, py::arg("focal") = 600.0,
+      py::arg("keypoint_noise") = 0.0, py::arg("keypoint_drop") = 0.0, py::arg("keypoint_swap") = 0.0,
+      R"doc(Renders a synthetic set in a real dataset's format (the CLI's make-synthetic-data) with `model` (an
+smplcap.SMPL) and returns the label file the readers take. format: lsp, lsp_ext, mpii, coco, h36m, mocap,
+video or ipi; count: samples (frames per camera for video and ipi). video also writes OpenPose JSON per camera
+(openpose_cam<c>/), with keypoint_noise (px), keypoint_drop (fraction of joints) and keypoint_swap (fraction
+of frames with left/right swapped) to imitate a detector.)doc");
   m.def("flip_smpl_pose", [](const py::object& p) { return flip_smpl_pose(to_tensor(p, "pose")); }, py::arg("pose"),
         "Mirrors SMPL axis-angle poses [..., 72] for a horizontally flipped image.");
 

@@ -2,12 +2,16 @@
 // smplcap.io: model files (.pkl via the restricted unpickler, .npz, .h5), npz/pickle helpers, BVH.
 #include <torch/torch.h>
 
+#include <torch/csrc/autograd/python_variable.h>
+
 #include "bind.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
 #include "smplcap/io/array_dict.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/io/image.h"
 #include "smplcap/io/npy.h"
+#include "smplcap/io/openpose.h"
 #include "smplcap/io/pickle.h"
 
 namespace smplcap::python {
@@ -207,6 +211,31 @@ void bind_io(py::module_& m) {
       "tensors (or lists of str); chumpy/sparse objects become dicts with '__class__', 'args', 'state' "
       "(sparse: also 'dense').");
 
+  io.def(
+      "write_openpose",
+      [](const std::string& folder, const py::object& people, const std::string& stem, int64_t first_frame) {
+        // [N, P, J, 3] or a list of [P_t, J, 3]; J = 19 (the library's keypoints, written as BODY_25
+        // through body's joint table; head top has no BODY_25 joint) or OpenPose's own 25 / 18.
+        std::vector<at::Tensor> frames;
+        if (THPVariable_Check(people.ptr())) {
+          auto t = THPVariable_Unpack(people.ptr());
+          SMPLCAP_CHECK(t.dim() == 4, ConfigError, "write_openpose: people is [N, P, J, 3] or a list of [P, J, 3], got ",
+                        t.sizes());
+          for (int64_t i = 0; i < t.size(0); ++i) frames.push_back(t[i]);
+        } else {
+          for (const auto& item : people) frames.push_back(to_tensor(item, "people"));
+        }
+        for (auto& f : frames)
+          if (f.dim() == 3 && f.size(1) == body::kNumKeypoints) f = body::unmap_joints(f, body::joint_map("body25"));
+        py::gil_scoped_release release;
+        return io::write_openpose(folder, frames, stem, first_frame);
+      },
+      py::arg("folder"), py::arg("people"), py::arg("stem") = "frame", py::arg("first_frame") = 0,
+      "Writes OpenPose JSON files that read_openpose reads back, one <stem>_<12-digit frame>_keypoints.json per\n"
+      "frame (atomically): people [N, P, J, 3] or a list of [P_t, J, 3] (x px, y px, confidence), J = 19 (the\n"
+      "library's keypoints, written as BODY_25), 25 (BODY_25) or 18 (COCO-18). Returns the file paths.");
+  io.def("write_openpose_file", &io::write_openpose_file, py::arg("path"), py::arg("people"),
+         "One OpenPose JSON file from people [P, 25|18, 3] in OpenPose's own order (atomic).");
   io.def(
       "read_bvh",
       [](const std::string& path) {

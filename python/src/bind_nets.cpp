@@ -5,6 +5,8 @@
 #include <torch/torch.h>
 
 #include <optional>
+#include <sstream>
+#include <tuple>
 
 #include <torch/csrc/autograd/python_variable.h>
 
@@ -23,11 +25,21 @@ namespace smplcap::python {
 namespace {
 using namespace smplcap::nets;
 
-int64_t depth_from_backbone(const std::string& name) {
-  if (name == "resnet18") return 18;
-  if (name == "resnet34") return 34;
-  if (name == "resnet50") return 50;
-  throw ConfigError(str("backbone must be 'resnet18', 'resnet34' or 'resnet50', got '", name, "'"));
+/// "smplcap::nets::BottleneckImpl" / "torch::nn::Conv2d(3, 64, ...)" → ("Bottleneck", "") /
+/// ("Conv2d", "3, 64, ..."): how a C++ module prints, in torchvision's repr form.
+std::pair<std::string, std::string> python_module_repr(const torch::nn::Module& m) {
+  std::ostringstream os;
+  m.pretty_print(os);
+  std::string text = os.str(), args;
+  const auto open = text.find('(');
+  if (open != std::string::npos && text.back() == ')') {
+    args = text.substr(open + 1, text.size() - open - 2);
+    text = text.substr(0, open);
+  }
+  const auto colon = text.rfind("::");
+  if (colon != std::string::npos) text = text.substr(colon + 2);
+  if (text.size() > 4 && text.compare(text.size() - 4, 4, "Impl") == 0) text.resize(text.size() - 4);
+  return {text, args};
 }
 
 template <typename M>
@@ -54,6 +66,17 @@ void bind_module_common(py::class_<M, std::shared_ptr<M>>& c) {
              return v;
            },
            "(name, tensor) pairs of the buffers in registration order.")
+      .def("_module_tree",
+           [](M& m) {
+             std::vector<std::tuple<std::string, std::string, std::string>> v;
+             for (const auto& item : m.named_modules("", /*include_self=*/false)) {
+               auto [type, args] = python_module_repr(*item.value());
+               v.emplace_back(item.key(), type, args);
+             }
+             return v;
+           },
+           "(dotted name, type name, arguments) of every submodule in registration order (the torch.nn.Module "
+           "wrapper prints these).")
       .def("_clone", [](const M& m) { return std::dynamic_pointer_cast<M>(m.clone()); },
            "A deep copy (torch::nn::Cloneable::clone).")
       .def("state_dict", [](M& m) { return module_state_dict(m); },
@@ -155,21 +178,21 @@ void bind_nets(py::module_& m) {
 
   py::class_<HmrImpl, std::shared_ptr<HmrImpl>> hmr(m, "Hmr", R"doc(The HMR-style generator: ResNet encoder → 3-iteration regressor.
 
-Hmr(backbone="resnet50", encoder_weights=None, mean_params=None, input_size=224, iterations=3)
+Hmr(depth=50, encoder_weights=None, mean_params=None, input_size=224, iterations=3, fused_inference=True)
   encoder_weights: a torchvision state dict file (.pth as torch.save writes it, or .npz).
   mean_params: SPIN's smpl_mean_params.npz or HMR's .h5; None = s=0.9, global rotation π about x.
 encode(x): x [B,3,H,W] float RGB normalised with the ImageNet mean/std → Z [B, 2048].
 decode(z) → Θ [B, 85] in HMR's order [s, tx, ty | global_orient | body_pose | betas].)doc");
-  hmr.def(py::init([](const std::string& backbone, py::object encoder_weights, py::object mean_params,
+  hmr.def(py::init([](int64_t depth, py::object encoder_weights, py::object mean_params,
                       int64_t input_size, int64_t iterations, bool fused_inference) {
             HmrOptions o;
-            o.depth(depth_from_backbone(backbone)).input_size(input_size).iterations(iterations).fused_inference(fused_inference);
+            o.depth(depth).input_size(input_size).iterations(iterations).fused_inference(fused_inference);
             if (!encoder_weights.is_none()) o.encoder_weights(py::str(encoder_weights));
             if (!mean_params.is_none()) o.mean_params(py::str(mean_params));
             py::gil_scoped_release nogil;
             return std::make_shared<HmrImpl>(o);
           }),
-          py::arg("backbone") = "resnet50", py::arg("encoder_weights") = py::none(), py::arg("mean_params") = py::none(),
+          py::arg("depth") = 50, py::arg("encoder_weights") = py::none(), py::arg("mean_params") = py::none(),
           py::arg("input_size") = 224, py::arg("iterations") = 3, py::arg("fused_inference") = true)
       .def_static("load", [](const std::string& path) { return HmrImpl::load(path); }, py::arg("checkpoint"),
                   "Creates an Hmr from a checkpoint file.")
@@ -216,28 +239,23 @@ decode(z) → Θ [B, 85] in HMR's order [s, tx, ty | global_orient | body_pose |
           R"doc(Single-image inference (SPEC §5). images: a list of uint8 HxWx3 BGR arrays (OpenCV) or float
 3xHxW RGB tensors in [0, 1]; boxes: [x0, y0, x1, y1] per image, or keypoints: [J, 2|3] per image (pixels).
 With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image pixels), vertices.)doc")
-      .def("crop", [](const HmrImpl& h, const at::Tensor& image, const at::Tensor& box) {
+      .def("crop_image", [](const HmrImpl& h, const at::Tensor& image, const at::Tensor& box) {
              PersonHint p;
              p.box = box;
              auto crop = h.crop_image(image, p);
              return py::make_tuple(crop.image, crop.center, crop.scale);
-           }, py::arg("image"), py::arg("box"), "The network input for one image and box: (crop [3,S,S], centre [2], scale).")
+           }, py::arg("image"), py::arg("box"),
+           "The network input for one image and box [4] (image pixels), at the network's input size: "
+           "(crop [3,S,S], centre [2], scale).")
       .def("load_encoder_weights", &HmrImpl::load_encoder_weights, py::arg("path"))
-      .def("save",
-           [](const HmrImpl& h, const std::string& path, py::object disc, int64_t epoch, int64_t step) {
-             auto d = unwrap_native(disc).cast<std::shared_ptr<DiscriminatorImpl>>();
-             CheckpointMeta meta;
-             meta.epoch = epoch;
-             meta.step = step;
-             save_checkpoint(path, h, d.get(), nullptr, nullptr, meta);
-           },
-           py::arg("path"), py::arg("discriminator") = py::none(), py::arg("epoch") = 0, py::arg("step") = 0,
-           "Writes a checkpoint (generator, optional discriminator, options, format version), atomically.")
+      .def_property_readonly("depth", [](const HmrImpl& h) { return h.options.depth(); })
+      .def_property_readonly("input_size", [](const HmrImpl& h) { return h.options.input_size(); })
+      .def_property_readonly("iterations", [](const HmrImpl& h) { return h.options.iterations(); })
       .def_property_readonly("feature_dim", [](const HmrImpl& h) { return h.encoder->feature_dim(); })
       .def_property_readonly("flops_per_image", [](const HmrImpl& h) { return h.encoder->flops_per_image(); })
       .def_property_readonly("mean_theta", [](const HmrImpl& h) { return h.regressor->mean_theta; })
       .def("__repr__", [](const HmrImpl& h) {
-        return str("Hmr(backbone=resnet", h.options.depth(), ", input_size=", h.options.input_size(),
+        return str("Hmr(depth=", h.options.depth(), ", input_size=", h.options.input_size(),
                    ", iterations=", h.options.iterations(), ", training=", h.is_training() ? "True" : "False", ")");
       });
   bind_module_common(hmr);
@@ -255,12 +273,27 @@ With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image
       .def("__call__", &DiscriminatorImpl::forward, py::arg("body_pose"), py::arg("betas"))
       .def("forward_theta", &DiscriminatorImpl::forward_theta, py::arg("theta"), "Θ [B, 85] → [B, 25].")
       .def_property_readonly("num_outputs", &DiscriminatorImpl::num_outputs)
+      .def("_options_repr", [](const DiscriminatorImpl& d) {
+        return str("num_joints=", d.options.num_joints(), ", num_betas=", d.options.num_betas(),
+                   ", sigmoid=", d.options.sigmoid() ? "True" : "False");
+      })
       .def("__repr__", [](const DiscriminatorImpl& d) {
         return str("Discriminator(num_joints=", d.options.num_joints(), ", sigmoid=", d.options.sigmoid() ? "True" : "False", ")");
       });
   bind_module_common(disc);
 
-  m.def("load_checkpoint_into",
+  m.def("_save_checkpoint",
+        [](const std::string& path, py::object hmr, py::object disc, int64_t epoch, int64_t step) {
+          const auto& h = unwrap_native(hmr).cast<const HmrImpl&>();
+          auto d = unwrap_native(disc).cast<std::shared_ptr<DiscriminatorImpl>>();
+          CheckpointMeta meta;
+          meta.epoch = epoch;
+          meta.step = step;
+          save_checkpoint(path, h, d.get(), nullptr, nullptr, meta);
+        },
+        py::arg("path"), py::arg("hmr"), py::arg("discriminator") = py::none(), py::arg("epoch") = 0,
+        py::arg("step") = 0, "smplcap.save_checkpoint's native half (nets::save_checkpoint).");
+  m.def("_load_checkpoint",
         [](const std::string& path, py::object hmr, py::object disc) {
           auto& h = unwrap_native(hmr).cast<HmrImpl&>();
           auto d = unwrap_native(disc).cast<std::shared_ptr<DiscriminatorImpl>>();
@@ -272,7 +305,7 @@ With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image
           return out;
         },
         py::arg("path"), py::arg("hmr"), py::arg("discriminator") = py::none(),
-        "Loads a checkpoint into existing networks (shapes checked); returns its metadata.");
+        "smplcap.load_checkpoint's native half: loads into existing networks (shapes checked).");
   m.attr("CHECKPOINT_VERSION") = kCheckpointVersion;
 }
 

@@ -43,3 +43,35 @@ def sample_file(rel):
 def shared_data():
     """sample_file as a fixture: shared_data("coco/test_coco.json") → path (or the test skips)."""
     return sample_file
+
+
+# Under SMPLCAP_NO_SKIP=1 (.ci/run sets it) a skip is a failure, so a test CI is expected to run
+# cannot vanish: a missing package, a CLI that was not built, a fixture that did not install. The
+# skips that stay allowed say why in their reason: a sample file whose licence keeps it out of the
+# project, and the opt-in pip-install test.
+_ALLOWED_SKIPS = ("so it is not shipped in tests/samples", "SMPLCAP_TEST_PIP_INSTALL")
+
+
+def _skip_reason(rep):
+    lr = rep.longrepr
+    return str(lr[2]) if isinstance(lr, tuple) and len(lr) == 3 else str(lr)
+
+
+def _fail_forbidden_skip(rep):
+    if rep.skipped and os.environ.get("SMPLCAP_NO_SKIP") == "1" and not hasattr(rep, "wasxfail"):
+        reason = _skip_reason(rep)
+        if not any(a in reason for a in _ALLOWED_SKIPS):
+            rep.outcome = "failed"
+            rep.longrepr = f"skipped under SMPLCAP_NO_SKIP=1 (CI expects this test to run): {reason}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    _fail_forbidden_skip(outcome.get_result())
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector):
+    outcome = yield
+    _fail_forbidden_skip(outcome.get_result())

@@ -33,9 +33,11 @@ def test_body_demo_writes_mesh_joints_and_picture(tmp_path):
         assert (half[:8, :8] == 255).all()
 
 
-def test_predict_writes_parameters_and_overlay(tmp_path, synthetic_model_path):
+@pytest.mark.parametrize("size", [224, 128])
+def test_predict_writes_parameters_and_overlay(tmp_path, synthetic_model_path, size):
+    # 128: the small config's input size; predict crops at the checkpoint's own size.
     ckpt = tmp_path / "gen.pt"
-    run("init-checkpoint", ckpt, "--backbone", "resnet18", "--seed", 3)
+    run("init-checkpoint", ckpt, "--depth", 18, "--input-size", size, "--seed", 3)
     rng = np.random.default_rng(0)
     image = rng.integers(0, 255, (300, 400, 3), dtype=np.uint8)
     smplcap.render.write_image(str(tmp_path / "frame.png"), torch.from_numpy(image))
@@ -61,7 +63,7 @@ def test_predict_writes_parameters_and_overlay(tmp_path, synthetic_model_path):
     np.testing.assert_allclose(center, [200.0, 160.0], atol=1e-3)
     assert scale == pytest.approx(150.0 / np.hypot(100.0, 240.0), rel=1e-5)
     # Eq. (3) in the normalised crop, then crop pixels back to the original image.
-    expect = (cam[0] * k3[:, :2] + cam[1:]) * 112.0 / scale + center
+    expect = (cam[0] * k3[:, :2] + cam[1:]) * (size / 2) / scale + center
     np.testing.assert_allclose(k2, expect, rtol=1e-4, atol=1e-2)
     np.testing.assert_allclose(np.asarray(j["keypoints2d"]).reshape(-1, 2), k2, atol=1e-4)
     overlay = smplcap.render.read_image(str(out / "frame_overlay.png")).numpy()

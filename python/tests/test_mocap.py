@@ -113,27 +113,19 @@ def test_capture_result_to_bvh_python_and_cli(tmp_path, body):
 
 
 def three_dir():
-    """A folder with node_modules/three (env SMPLCAP_THREE_DIR or a user cache), installing it with npm
-    when possible; None when node, npm or the package are not available."""
+    """The folder holding node_modules/three: ./dev.sh deps installs the pinned version there
+    (SMPLCAP_NPM_DIR, default ~/.cache/smplcap/npm). None when node or the package is missing."""
     if not shutil.which("node"):
         return None
-    d = pathlib.Path(os.environ.get("SMPLCAP_THREE_DIR", pathlib.Path.home() / ".cache" / "smplcap-three"))
-    if not (d / "node_modules" / "three" / "examples" / "jsm" / "loaders" / "BVHLoader.js").exists():
-        if not shutil.which("npm"):
-            return None
-        d.mkdir(parents=True, exist_ok=True)
-        try:
-            subprocess.run(["npm", "install", "--no-audit", "--no-fund", "--prefix", str(d), "three"],
-                           capture_output=True, timeout=120)
-        except (subprocess.TimeoutExpired, OSError):
-            return None
+    d = pathlib.Path(os.environ.get("SMPLCAP_NPM_DIR", pathlib.Path.home() / ".cache" / "smplcap" / "npm"))
     return d if (d / "node_modules" / "three" / "examples" / "jsm" / "loaders" / "BVHLoader.js").exists() else None
 
 
 def test_bvh_parses_in_threejs_bvhloader(tmp_path, body):
     d = three_dir()
     if d is None:
-        pytest.skip("node / npm / three.js not available: independent BVH reader check skipped")
+        pytest.skip("node or three.js missing (./dev.sh deps installs nodejs and the pinned three into "
+                    "SMPLCAP_NPM_DIR): the independent BVH reader check did not run")
     poses, transl = motion(20)
     betas = torch.randn(1, 10, generator=torch.Generator().manual_seed(3), dtype=torch.float64) * 0.5
     path = smplcap.bvh.write(tmp_path / "m.bvh", body=body, betas=betas, poses=poses, transl=transl, fps=30)

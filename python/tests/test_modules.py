@@ -140,22 +140,55 @@ def test_path_like_arguments(tmp_path):
         smplcap.SMPL(tmp_path / "missing.h5")
 
 
-def test_deprecated_aliases(tmp_path):
-    with pytest.warns(DeprecationWarning, match="depth"):
-        hmr = smplcap.Hmr(backbone="resnet18", input_size=64)
-    assert hmr.feature_dim == 512
-    with pytest.warns(DeprecationWarning, match="save_checkpoint"):
-        hmr.save(str(tmp_path / "c.pt"))
-    with pytest.warns(DeprecationWarning, match="load_checkpoint"):
-        info = smplcap.load_checkpoint_into(str(tmp_path / "c.pt"), hmr)
-    assert info["epoch"] == 0  # the old dict-style access still works
+def test_no_compatibility_shims_and_crop_at_the_input_size(tmp_path):
+    # 0.1 has one name per idea: the old spellings are gone, not deprecated.
+    with pytest.raises(TypeError, match="backbone"):
+        smplcap.Hmr(backbone="resnet18")
+    with pytest.raises(smplcap.ConfigError, match="18, 34 or 50"):
+        smplcap.Hmr("resnet18")
+    hmr = smplcap.Hmr(depth=18, input_size=64)
+    assert not hasattr(hmr, "save") and not hasattr(hmr, "crop") and not hasattr(smplcap, "load_checkpoint_into")
+    smplcap.save_checkpoint(tmp_path / "c.pt", hmr)
+    loaded = smplcap.Hmr.load(tmp_path / "c.pt")
+    assert (loaded.depth, loaded.input_size) == (18, 64)
     img = torch.rand(3, 100, 80)
-    with pytest.warns(DeprecationWarning, match="crop_image"):
-        old = hmr.crop(img, [10, 10, 60, 90])
-    new = hmr.crop_image(img, [10, 10, 60, 90])
-    crop, center, scale = old  # a NamedTuple: unpacks as the old tuple did
-    assert torch.equal(crop, new.image) and torch.equal(center, new.center) and scale == new.scale
-    assert new.center.tolist() == pytest.approx([35.0, 50.0])
+    crop = loaded.crop_image(img, [10, 10, 60, 90])
+    assert crop.image.shape == (3, 64, 64)  # the network's input size, not the 224 px default
+    image, center, scale = crop  # a NamedTuple
+    assert center.tolist() == pytest.approx([35.0, 50.0])
+    p = loaded.predict([img], boxes=[[10, 10, 60, 90]])
+    assert p.crops.shape == (1, 3, 64, 64) and p.theta.shape == (1, 85)
+
+
+def test_errors_name_the_argument_and_dtypes():
+    hmr = smplcap.Hmr(depth=18, input_size=64).eval()
+    with pytest.raises(smplcap.ConfigError, match=r"images argument is float64 but the network's weights are float32"):
+        hmr(torch.zeros(1, 3, 64, 64, dtype=torch.float64))
+    with pytest.raises(smplcap.ConfigError, match=r"images argument is uint8.*predict\(\) or crop_image\(\)"):
+        hmr.encode(torch.zeros(1, 3, 64, 64, dtype=torch.uint8))
+    with pytest.raises(smplcap.ConfigError, match=r"\[B, 3, S, S\]"):
+        hmr(torch.zeros(3, 64, 64))
+
+
+def test_print_shows_the_network_and_smpl_keeps_out_of_state_dict(synthetic_model_path):
+    text = repr(smplcap.Hmr(depth=18, input_size=64))
+    assert "_Node" not in text
+    assert "(encoder): ResNet" in text and "(conv1): Conv2d(3, 64" in text and "(layer1): Sequential" in text
+    assert "(regressor): Regressor" in text and "depth=18, input_size=64" in text
+    # Every registered module appears, as in torchvision's repr: one line per C++ submodule.
+    native = smplcap.Hmr(depth=18, input_size=64)._native_object()
+    assert text.count("\n") >= len(native._module_tree())
+
+    class UserNet(torch.nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.body = smplcap.SMPL(synthetic_model_path)
+            self.head = torch.nn.Linear(3, 1)
+
+    net = UserNet()
+    assert set(net.state_dict()) == {"head.weight", "head.bias"}
+    net.load_state_dict(UserNet().state_dict())  # the model's arrays come from its file, not the dict
+    assert net.body.v_template.shape[1] == 3
 
 
 def test_import_thread_default():

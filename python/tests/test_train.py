@@ -8,6 +8,7 @@ import pathlib
 import subprocess
 
 import pytest
+import torch
 
 import smplcap
 from cli_util import cli  # noqa: E402
@@ -107,6 +108,68 @@ def test_two_ranks_match_one_rank(sets, tmp_path):
     assert logs[1][0]["loss/total"] != logs[1][2]["loss/total"]
     # Only rank 0 wrote: one log line per step.
     assert [x["step"] for x in logs[2]] == [1, 2, 3]
+    # The weights after 3 steps equal the one-rank run's (rel 1e-5): an all-reduce that summed
+    # instead of averaging would double every update. (Rank 1 holds the same weights by
+    # construction -- broadcast start, identical averaged updates -- and writes nothing to compare.)
+    one = smplcap.Hmr.load(tmp_path / "run1" / "checkpoints" / "latest.pt").state_dict()
+    two = smplcap.Hmr.load(tmp_path / "run2" / "checkpoints" / "latest.pt").state_dict()
+    assert one.keys() == two.keys() and len(one) > 100
+    for k, v in one.items():
+        assert torch.allclose(two[k], v, rtol=1e-5, atol=1e-7), k
+
+
+def _listening(pids):
+    """Local addresses of the TCP sockets the processes `pids` listen on (/proc/net/tcp{,6})."""
+    inodes = set()
+    for pid in pids:
+        try:
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                link = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if link.startswith("socket:["):
+                    inodes.add(link[8:-1])
+        except OSError:
+            pass
+    addrs = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(table) as f:
+            for line in f.readlines()[1:]:
+                cols = line.split()
+                if cols[3] == "0A" and cols[9] in inodes:  # 0A = LISTEN
+                    addrs.add(cols[1])
+    return addrs
+
+
+def _children(pid):
+    out = []
+    try:
+        for tid in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{tid}/children") as f:
+                out += [int(c) for c in f.read().split()]
+    except OSError:
+        pass
+    return out
+
+
+def test_local_ranks_listen_on_loopback_only(sets, tmp_path):
+    # `--nproc 2` on one machine: no socket bound to every interface (the TCP store did that).
+    cfg = tiny(sets, tmp_path / "run", epochs_adam=0, epochs_sgd=1, steps_per_epoch=12)
+    path = tmp_path / "cfg.json"
+    path.write_text(json.dumps(cfg))
+    env = dict(os.environ, MASTER_PORT=str(21000 + os.getpid() % 20000))
+    p = subprocess.Popen([cli(), "train", "--config", str(path), "--nproc", "2", "--set", "run.threads=1"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    seen = set()
+    import time
+    while p.poll() is None:
+        seen |= _listening(_children(p.pid))
+        time.sleep(0.02)
+    out, err = p.communicate()
+    if "no distributed support" in err:
+        pytest.skip("built without gloo (libgloo-dev)")
+    assert p.returncode == 0, err
+    loopback = {a for a in seen if a.startswith("0100007F:") or a.startswith("00000000000000000000000001000000:")}
+    assert seen, "no listening socket seen: Gloo's pairs listen while the ranks connect"
+    assert seen == loopback, f"ranks listened beyond the loopback device: {sorted(seen - loopback)}"
 
 
 def test_shipped_configs_parse():

@@ -17,7 +17,7 @@ from cli_util import run
 @pytest.fixture(scope="module")
 def small(synthetic_model_path):
     torch.manual_seed(0)
-    hmr = smplcap.Hmr(backbone="resnet18", input_size=64)
+    hmr = smplcap.Hmr(depth=18, input_size=64)
     hmr.eval()
     return hmr, smplcap.SMPL(synthetic_model_path)
 
@@ -70,7 +70,7 @@ def test_read_openpose_shared_sequence(shared_data):
 
 def test_capture_cli_end_to_end(tmp_path, synthetic_model_path):
     ckpt = tmp_path / "gen.pt"
-    run("init-checkpoint", ckpt, "--backbone", "resnet18", "--seed", 1)
+    run("init-checkpoint", ckpt, "--depth", 18, "--seed", 1)
     frames, kpdir = tmp_path / "frames", tmp_path / "kp"
     frames.mkdir()
     kpdir.mkdir()

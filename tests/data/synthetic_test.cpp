@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "smplcap/body/synthetic.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/data/synthetic.h"
 #include "smplcap/io/npy.h"
+#include "smplcap/io/openpose.h"
 #include "test_util.h"
 
 using namespace smplcap;
@@ -78,4 +80,70 @@ TEST(Synthetic, VideoHasTPoseFirstAndTwoCameras) {
   EXPECT_EQ(arrays.at("pose").tensor[0].narrow(0, 3, 69).abs().sum().item<double>(), 0);
   EXPECT_TRUE(fs::exists(dir + "/cam0/frame_000000.jpg"));
   EXPECT_TRUE(fs::exists(dir + "/cam1/frame_000003.jpg"));
+}
+
+TEST(Synthetic, VideoWritesOpenPoseThatTheReaderTakesBack) {
+  // Clean: the OpenPose files are the ground-truth 2D labels (head top: no BODY_25 joint).
+  std::string dir = smplcap::testing::temp_dir("synthetic_video_openpose");
+  auto o = small("video");
+  o.count = 5;
+  std::string gt = make_synthetic_data(model(), dir + "/clean", o);
+  const at::Tensor labels = io::read_npz(gt).at("keypoints2d").tensor.to(torch::kFloat);  // [2, 5, 19, 3]
+  for (int c = 0; c < 2; ++c) {
+    io::OpenPoseSequence seq = io::read_openpose(dir + "/clean/openpose_cam" + std::to_string(c));
+    ASSERT_EQ(seq.people.size(), 5u);
+    EXPECT_EQ(seq.layout, "body25");
+    for (int64_t t = 0; t < 5; ++t) {
+      EXPECT_EQ(seq.frame_index[static_cast<size_t>(t)], t);
+      ASSERT_EQ(seq.people[static_cast<size_t>(t)].size(0), 1);
+      const at::Tensor got = seq.people[static_cast<size_t>(t)][0], want = labels[c][t];
+      const at::Tensor vis = want.select(1, 2) > 0;
+      vis[13] = false;  // head top
+      EXPECT_TRUE(torch::allclose(got.index({vis}).narrow(1, 0, 2), want.index({vis}).narrow(1, 0, 2), 0, 1e-3));
+      EXPECT_TRUE(torch::allclose(got.index({vis}).select(1, 2), torch::full({vis.sum().item<int64_t>()}, 0.9f)));
+      EXPECT_EQ(got[13][2].item<float>(), 0.0f);
+    }
+  }
+  // Detector-like: the same frames, keypoints moved by about the noise, some dropped, some frames swapped.
+  o.count = 40;
+  o.keypoint_noise = 2.0;
+  o.keypoint_drop = 0.1;
+  o.keypoint_swap = 0.1;
+  std::string gt2 = make_synthetic_data(model(), dir + "/noisy", o);
+  const at::Tensor ref = io::read_npz(gt2).at("keypoints2d").tensor.to(torch::kFloat)[0];  // camera 0 [40, 19, 3]
+  io::OpenPoseSequence seq = io::read_openpose(dir + "/noisy/openpose_cam0");
+  int64_t visible = 0, dropped = 0, swapped = 0;
+  double err2 = 0;
+  int64_t n_err = 0;
+  for (int64_t t = 0; t < 40; ++t) {
+    const at::Tensor got = seq.people[static_cast<size_t>(t)][0];
+    // A swapped frame has its right wrist where the left one is (x differs by the body's width).
+    const bool swap = (got[6][2].item<float>() > 0 && ref[t][11][2].item<float>() > 0 &&
+                       (got[6].narrow(0, 0, 2) - ref[t][11].narrow(0, 0, 2)).norm().item<double>() < 10 &&
+                       (ref[t][6].narrow(0, 0, 2) - ref[t][11].narrow(0, 0, 2)).norm().item<double>() > 30);
+    swapped += swap;
+    for (int j = 0; j < 13; ++j) {
+      if (ref[t][j][2].item<float>() <= 0) continue;
+      ++visible;
+      if (got[j][2].item<float>() == 0) {
+        ++dropped;
+        continue;
+      }
+      const double e2 = (got[j].narrow(0, 0, 2) - ref[t][j].narrow(0, 0, 2)).pow(2).sum().item<double>();
+      if (!swap && e2 < 15.0 * 15.0) {  // (a swapped joint the heuristic above missed is tens of px off)
+        err2 += e2;
+        ++n_err;
+      }
+    }
+  }
+  ASSERT_GT(visible, 300);
+  const double drop_rate = double(dropped) / double(visible);
+  EXPECT_GT(drop_rate, 0.04);
+  EXPECT_LT(drop_rate, 0.2);
+  EXPECT_GE(swapped, 1);
+  EXPECT_LE(swapped, 12);
+  // Per-axis standard deviation of the noise: sqrt(E[dx² + dy²] / 2) ≈ 2 px.
+  const double sigma = std::sqrt(err2 / double(n_err) / 2);
+  EXPECT_GT(sigma, 1.5);
+  EXPECT_LT(sigma, 2.6);
 }

@@ -215,15 +215,27 @@ TEST(Npz, TruncatedAndCorruptedArchives) {
       write_file_atomically(dir + "/cut.npz", full.substr(0, cut));
       EXPECT_THROW(read_npz(dir + "/cut.npz"), FormatError) << cut;
     }
-    // Flip bytes inside the data: CRC or npy checks catch it, never a crash.
+    // Flip bytes anywhere: either a FormatError (CRC, zip structure or npy header checks) or,
+    // where the byte does not matter (a time stamp, header padding), exactly the original arrays.
+    // Never another exception, never different numbers.
+    int refused = 0, same = 0;
     for (size_t pos = 0; pos < full.size(); pos += 11) {
       std::string bad = full;
       bad[pos] = static_cast<char>(bad[pos] ^ 0x5A);
       write_file_atomically(dir + "/flip.npz", bad);
       try {
-        read_npz(dir + "/flip.npz");
+        auto back = read_npz(dir + "/flip.npz");
+        ASSERT_EQ(back.size(), m.size()) << "flip at " << pos;
+        for (const auto& [k, v] : m) {
+          ASSERT_TRUE(back.count(k)) << "flip at " << pos << " lost " << k;
+          EXPECT_TRUE(torch::equal(back.at(k).tensor, v)) << "flip at " << pos << " changed " << k << " silently";
+        }
+        ++same;
       } catch (const FormatError&) {
+        ++refused;
       }
     }
+    EXPECT_GT(refused, 0) << "no flipped byte was caught (compress=" << compress << ")";
+    EXPECT_EQ(refused + same, static_cast<int>((full.size() + 10) / 11));
   }
 }

@@ -144,7 +144,7 @@ TEST(Pickle, SmplStructureRoundTrip) {
 
 TEST(Pickle, ReadsPythonGeneratedPickles) {
   std::string dir = python_fixtures();
-  if (dir.empty()) GTEST_SKIP() << "/usr/bin/python3 with numpy/scipy not available";
+  if (dir.empty()) SMPLCAP_SKIP("/usr/bin/python3 with numpy/scipy not available (tests/io/make_pickles.py failed)");
   auto expected = read_npz(dir + "/expected.npz");
   for (int proto : {2, 4, 5}) {
     std::string p = dir + "/model_p" + std::to_string(proto) + ".pkl";
@@ -172,7 +172,7 @@ TEST(Pickle, ReadsPythonGeneratedPickles) {
 
 TEST(Pickle, NumpyFilesFromPython) {
   std::string dir = python_fixtures();
-  if (dir.empty()) GTEST_SKIP() << "/usr/bin/python3 with numpy/scipy not available";
+  if (dir.empty()) SMPLCAP_SKIP("/usr/bin/python3 with numpy/scipy not available (tests/io/make_pickles.py failed)");
   NpyArray f = read_npy(dir + "/np_fortran.npy");
   EXPECT_TRUE(torch::equal(f.tensor, torch::arange(24, at::kFloat).reshape({2, 3, 4})));
   NpyArray b = read_npy(dir + "/np_bigendian.npy");
@@ -218,11 +218,18 @@ TEST(Pickle, MaliciousGlobalsRefused) {
   EXPECT_THROW(unpickle("\x80\x02K\x01Q.", "p.pkl"), FormatError);
   EXPECT_THROW(unpickle("\x80\x02\x82\x01.", "x.pkl"), FormatError);
 
-  std::string dir = python_fixtures();
-  if (dir.empty()) return;
-  for (const char* f : {"evil_system.pkl", "evil_system_p4.pkl", "evil_eval_p4.pkl"}) {
+  // The same through the model-file reader, from files (what pickle.dumps writes for an object
+  // whose __reduce__ returns (os.system, ('echo hi',)) at protocols 0 and 4, and builtins.eval).
+  const std::string dir = smplcap::testing::temp_dir("evil_pickles");
+  const std::map<std::string, std::string> evil{
+      {"evil_system.pkl", "cposix\nsystem\np0\n(Vecho hi\np1\ntp2\nRp3\n."},
+      {"evil_system_p4.pkl", std::string("\x80\x04\x95\x22\x00\x00\x00\x00\x00\x00\x00\x8c\x05posix\x94\x8c\x06system"
+                                         "\x94\x93\x94\x8c\x07" "echo hi\x94\x85\x94R\x94.", 45)},
+      {"evil_eval_p4.pkl", p4}};
+  for (const auto& [f, bytes] : evil) {
+    write_file_atomically(dir + "/" + f, bytes);
     msg = expect_format_error([&] { read_array_dict(dir + "/" + f); });
-    EXPECT_NE(msg.find("refusing to load global"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("refusing to load global"), std::string::npos) << f << ": " << msg;
     EXPECT_NE(msg.find(f), std::string::npos) << msg;
   }
 }
@@ -261,17 +268,28 @@ TEST(Pickle, TruncatedAtEveryCutPoint) {
   for (size_t cut = 0; cut < full.size(); ++cut) {
     EXPECT_THROW(unpickle(full.substr(0, cut), "cut.pkl"), FormatError) << cut;
   }
-  // Byte flips: any outcome but a crash or a non-smplcap exception.
+  // Byte flips. A pickle has no checksum, so a flip inside a number's bytes or a key's letters can
+  // only be read as what it now says. But every flip gives either a FormatError or arrays of the
+  // original shapes: a flip in a shape, a length or an opcode that the reader accepted would show
+  // as an array whose bytes do not match its shape, which must be refused. Never a crash or
+  // another exception; a good share of the flips must be refused.
+  int refused = 0, loaded = 0;
   for (size_t pos = 0; pos < full.size(); ++pos) {
     std::string bad = full;
     bad[pos] = static_cast<char>(bad[pos] ^ 0x41);
     try {
-      auto v = unpickle(bad, "flip.pkl");
-      if (v->is(PyKind::Dict))
-        for (auto& kv : v->entries) pyvalue_to_tensor(kv.second, "k");
+      write_file_atomically(dir + "/flip.pkl", bad);
+      auto got = read_array_dict(dir + "/flip.pkl");  // unwraps chumpy and scipy sparse as for SMPL files
+      ++loaded;
+      // (J_regressor is a scipy sparse matrix: a flipped row count is still a valid matrix.)
+      for (const char* k : {"v_template", "f"})
+        if (got.count(k)) EXPECT_EQ(got.at(k).sizes(), m.at(k).sizes()) << "flip at " << pos << " reshaped " << k;
     } catch (const FormatError&) {
+      ++refused;
     }
   }
+  EXPECT_EQ(refused + loaded, static_cast<int>(full.size()));
+  EXPECT_GT(refused, static_cast<int>(full.size()) / 4) << "few flips were caught";
 }
 
 TEST(Pickle, HostileStructuresDoNotCrash) {

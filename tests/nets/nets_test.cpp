@@ -75,7 +75,7 @@ TEST(ResNet, FusedMatchesEval) {
 
 TEST(ResNet, MatchesTorchvision) {
   if (std::system("/usr/bin/python3 -c 'import torchvision' >/dev/null 2>&1") != 0)
-    GTEST_SKIP() << "no python3-torchvision";
+    SMPLCAP_SKIP("no python3-torchvision");
   const auto dir = smplcap::testing::temp_dir("torchvision");
   // __FILE__ may be relative to the folder the test was compiled in (the parent of SMPLCAP_TEST_TMP).
   std::filesystem::path src(__FILE__);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -14,6 +15,7 @@
 #include "smplcap/core/log.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/data/synthetic.h"
+#include "smplcap/io/npy.h"
 #include "smplcap/nets/checkpoint.h"
 #include "smplcap/nets/discriminator.h"
 #include "smplcap/nets/hmr.h"
@@ -131,6 +133,62 @@ TEST(TrainConfig, ErrorsNameTheKey) {
   EXPECT_NE(msg.find("/no/such/dataset.h5"), std::string::npos) << msg;
 }
 
+TEST(TrainConfig, EveryRangeCheckHasACase) {
+  // Each bad value is refused naming its key; the boundary values next to it are accepted.
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
+      {{"optim.lr_generator=0"}, "optim.lr_generator"},
+      {{"optim.lr_generator=-1e-4"}, "optim.lr_generator"},
+      {{"optim.lr_generator=.nan"}, "optim.lr_generator"},
+      {{"optim.lr_discriminator=0"}, "optim.lr_discriminator"},
+      {{"optim.lr_discriminator=.inf"}, "optim.lr_discriminator"},
+      {{"model.dropout=1"}, "model.dropout"},
+      {{"model.dropout=-0.1"}, "model.dropout"},
+      {{"dist.world_size=3", "data.batch_size=64"}, "data.batch_size"},
+      {{"dist.world_size=0"}, "dist.world_size"},
+      {{"dist.world_size=2", "dist.rank=2"}, "dist.rank"},
+      {{"dist.rank=-1"}, "dist.rank"},
+      {{"optim.epochs_adam=0", "optim.epochs_sgd=0"}, "optim.epochs_adam"},
+      {{"optim.epochs_adam=-1"}, "optim.epochs_adam"},
+      {{"optim.epochs_sgd=-1"}, "optim.epochs_sgd"},
+      {{"optim.steps_per_epoch=-1"}, "optim.steps_per_epoch"},
+      {{"loss.reproject=-1"}, "loss.reproject"},
+      {{"loss.three_d=-1"}, "loss.three_d"},
+      {{"loss.adversarial=-1"}, "loss.adversarial"},
+      {{"loss.height=-1"}, "loss.height"},
+      {{"loss.height=.inf"}, "loss.height"},
+      {{"optim.weight_decay=-1e-4"}, "optim.weight_decay"},
+      {{"optim.clip_grad_norm=-1"}, "optim.clip_grad_norm"},
+      {{"model.input_size=31"}, "model.input_size"},
+      {{"model.depth=101"}, "model.depth"},
+      {{"model.iterations=0"}, "model.iterations"},
+      {{"optim.sgd_momentum=1"}, "optim.sgd_momentum"},
+      {{"optim.sgd_momentum=-0.5"}, "optim.sgd_momentum"},
+      {{"dist.master_port=0"}, "dist.master_port"},
+      {{"dist.master_port=65536"}, "dist.master_port"},
+      {{"data.batch_size=0"}, "data.batch_size"},
+      {{"data.mocap_factor=-1"}, "data.mocap_factor"},
+      {{"data.num_workers=-1"}, "data.num_workers"},
+      {{"data.val_max_samples=-1"}, "data.val_max_samples"},
+      {{"run.log_every=0"}, "run.log_every"},
+      {{"run.checkpoint_every=-1"}, "run.checkpoint_every"},
+      {{"run.keep_checkpoints=-1"}, "run.keep_checkpoints"},
+      {{"run.validate_every=-1"}, "run.validate_every"},
+      {{"run.stop_after=-1"}, "run.stop_after"},
+      {{"run.dir="}, "run.dir"},
+      {{"run.device=toaster"}, "run.device"},
+  };
+  for (const auto& [overrides, key] : bad) {
+    const std::string msg = config_error([&] { parse_config("", overrides); });
+    EXPECT_NE(msg.find("'" + key + "'"), std::string::npos) << overrides[0] << ": " << msg;
+  }
+  for (const std::vector<std::string> ok :
+       {std::vector<std::string>{"model.dropout=0"}, {"model.dropout=0.99"}, {"optim.sgd_momentum=0"},
+        {"optim.sgd_momentum=0.99"}, {"model.input_size=32"}, {"dist.world_size=2", "data.batch_size=64"},
+        {"dist.master_port=65535"}, {"optim.epochs_adam=0", "optim.epochs_sgd=1"}, {"loss.height=0"},
+        {"run.keep_checkpoints=0"}})
+    EXPECT_NO_THROW(parse_config("", ok)) << ok[0];
+}
+
 TEST(Trainer, BadInputFailsBeforeWritingAnything) {
   const std::string base = smplcap::testing::temp_dir("train_bad");
   // An initial checkpoint of another architecture.
@@ -145,22 +203,16 @@ TEST(Trainer, BadInputFailsBeforeWritingAnything) {
   EXPECT_FALSE(fs::exists(base + "/run1"));
   // An empty dataset (a file that reads to zero samples).
   const std::string empty = base + "/empty_mocap.npz";
-  data::MocapSet none;
-  none.pose = torch::zeros({0, 72});
-  none.betas = torch::zeros({0, 10});
-  bool wrote = true;
-  try {
-    data::write_mocap(none, empty);
-  } catch (const Error&) {
-    wrote = false;
-  }
-  if (wrote) {
-    c = tiny_config(base + "/run2");
-    c.mocap_sets = {{empty, "auto", 0, ""}};
-    msg = config_error([&] { Trainer(c).fit(); });
-    EXPECT_NE(msg.find("data.mocap[0]"), std::string::npos) << msg;
-    EXPECT_FALSE(fs::exists(base + "/run2"));
-  }
+  // A mocap file in the right layout with no samples (written with io directly: the mocap writer
+  // may refuse an empty set, the reader must not crash on one).
+  io::write_npz(empty, std::map<std::string, at::Tensor>{{"pose", torch::zeros({0, 72}, torch::kDouble)},
+                                                        {"shape", torch::zeros({0, 10}, torch::kDouble)}});
+  ASSERT_TRUE(fs::is_regular_file(empty));
+  c = tiny_config(base + "/run2");
+  c.mocap_sets = {{empty, "auto", 0, ""}};
+  msg = config_error([&] { Trainer(c).fit(); });
+  EXPECT_NE(msg.find("data.mocap[0]"), std::string::npos) << msg;
+  EXPECT_FALSE(fs::exists(base + "/run2"));
   // A run folder that is not empty.
   fs::create_directories(base + "/run3");
   std::ofstream(base + "/run3/something") << "x";
@@ -211,10 +263,39 @@ TEST(Trainer, TinyRunWritesRunFolderAndSwitchesToSgd) {
   const auto info = nets::read_checkpoint_info(run + "/checkpoints/latest.pt");
   EXPECT_TRUE(info.has_discriminator && info.has_optimizer_g && info.has_optimizer_d);
   EXPECT_EQ(info.meta.step, 4);
+  // The copies hold the weights only (resuming reads latest.pt alone).
+  for (const char* f : {"checkpoints/best.pt", "checkpoints/step_2.pt", "checkpoints/step_4.pt"}) {
+    const auto copy = nets::read_checkpoint_info(run + "/" + f);
+    EXPECT_TRUE(copy.has_discriminator) << f;
+    EXPECT_FALSE(copy.has_optimizer_g || copy.has_optimizer_d) << f;
+    EXPECT_LT(fs::file_size(fs::path(run) / f), fs::file_size(fs::path(run) / "checkpoints/latest.pt")) << f;
+  }
+  // A trained checkpoint predicts at its own input size (32 px here), not at the 224 px default.
+  {
+    auto hmr = nets::HmrImpl::load(run + "/checkpoints/best.pt");
+    ASSERT_EQ(hmr->options.input_size(), 32);
+    const auto image = torch::rand({3, 120, 90});
+    const auto p = hmr->predict({image}, {nets::PersonHint::from_box(20, 10, 70, 110)});
+    EXPECT_EQ(p.crops.sizes(), (torch::IntArrayRef{1, 3, 32, 32}));
+    EXPECT_EQ(hmr->crop_image(image, nets::PersonHint::from_box(20, 10, 70, 110)).image.size(1), 32);
+  }
   // evaluate() on the written checkpoint agrees with the trainer's own last validation.
   const Metrics m = evaluate(run + "/checkpoints/latest.pt", trainer.config());
   ASSERT_TRUE(m.count("val/mpjpe"));
   EXPECT_NEAR(m.at("val/mpjpe"), s.last_val.at("val/mpjpe"), 1e-3);
+}
+
+TEST(Trainer, KeepsOnlyTheNewestStepCheckpoints) {
+  const std::string run = smplcap::testing::temp_dir("train_keep") + "/run";
+  TrainConfig c = tiny_config(run);
+  c.checkpoint_every = 1;
+  c.keep_checkpoints = 2;
+  c.val_sets.clear();
+  Trainer(c).fit();
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(fs::path(run) / "checkpoints")) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"latest.pt", "step_3.pt", "step_4.pt"}));
 }
 
 TEST(Trainer, WithoutMocapSkipsTheDiscriminatorWithOneWarning) {

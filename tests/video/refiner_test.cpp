@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <limits>
 
 #include "smplcap/body/synthetic.h"
 #include "smplcap/core/error.h"
@@ -130,6 +131,63 @@ TEST(VideoRefiner, RejectsNonFiniteKeypointsNamingTheFrame) {
   EXPECT_THROW(r.refine(z, x, c), ConfigError);
   EXPECT_THROW(r.refine(z, torch::zeros({5, 14, 2}), c), ConfigError);
   EXPECT_THROW(r.refine(z.narrow(1, 0, 100), torch::zeros({5, 19, 2}), c), ConfigError);
+}
+
+TEST(VideoRefiner, RejectsNonFiniteFeaturesConfidencesAndHeight) {
+  auto hmr = test_hmr();
+  auto z = smooth_features(5);
+  video::VideoRefiner r(hmr, test_body(), video::RefineOptions().iterations(1).progress(false));
+  const auto x = torch::zeros({5, 19, 2}), c = torch::ones({5, 19});
+  auto message = [&](const at::Tensor& zz, const at::Tensor& xx, const at::Tensor& cc) -> std::string {
+    try {
+      r.refine(zz, xx, cc);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  auto zb = z.clone();
+  zb[2][40] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_NE(message(zb, x, c).find("features of frame 2"), std::string::npos);
+  zb[2][40] = std::numeric_limits<float>::infinity();
+  EXPECT_NE(message(zb, x, c).find("features of frame 2"), std::string::npos);
+  auto cb = c.clone();
+  cb[4][0] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_NE(message(z, x, cb).find("confidences of frame 4"), std::string::npos);
+  cb[4][0] = -0.5;
+  EXPECT_NE(message(z, x, cb).find("confidences of frame 4"), std::string::npos);
+  for (double h : {std::numeric_limits<double>::infinity(), -1.7, 0.0}) {
+    video::VideoRefiner rh(hmr, test_body(), video::RefineOptions().iterations(1).progress(false).height(h).tpose_frame(0));
+    try {
+      rh.refine(z, x, c);
+      ADD_FAILURE() << "height " << h << " accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("height"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(VideoRefiner, RefusesPixelKeypointsNamingTheFrame) {
+  // Keypoints in image pixels (hundreds) where normalised crop coordinates ([-1, 1]) belong: an
+  // error naming the frame and the units, not a silently huge 2D loss.
+  auto hmr = test_hmr();
+  auto z = smooth_features(4);
+  video::VideoRefiner r(hmr, test_body(), video::RefineOptions().iterations(1).progress(false));
+  auto x = torch::rand({4, 19, 2}) * 0.8 - 0.4, c = torch::ones({4, 19});
+  EXPECT_NO_THROW(r.refine(z, x, c));
+  x[2][5][0] = 312.5;
+  try {
+    r.refine(z, x, c);
+    FAIL() << "pixel keypoints accepted";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("frame 2"), std::string::npos) << m;
+    EXPECT_NE(m.find("normalised crop coordinates"), std::string::npos) << m;
+    EXPECT_NE(m.find("image_to_crop_points"), std::string::npos) << m;
+  }
+  // An undetected joint (confidence 0) may hold anything.
+  c[2][5] = 0;
+  EXPECT_NO_THROW(r.refine(z, x, c));
 }
 
 TEST(VideoRefiner, UndetectedFramesAreCarriedBySmoothnessAndInit) {

@@ -90,6 +90,17 @@ at::Tensor map_joints(const at::Tensor& source, const JointMap& map) {
   return out;
 }
 
+at::Tensor unmap_joints(const at::Tensor& keypoints, const JointMap& map) {
+  SMPLCAP_CHECK(keypoints.dim() >= 2 && keypoints.size(-2) == kNumKeypoints, ConfigError, "unmap_joints(", map.name,
+                "): expected [..., ", kNumKeypoints, ", C], got ", keypoints.sizes());
+  auto sizes = keypoints.sizes().vec();
+  sizes[sizes.size() - 2] = map.num_source_joints;
+  at::Tensor out = torch::zeros(sizes, keypoints.options());
+  for (int k = 0; k < kNumKeypoints; ++k)
+    if (map.index[k] >= 0) out.select(-2, map.index[k]).copy_(keypoints.select(-2, k));
+  return out;
+}
+
 at::Tensor flip_keypoints(const at::Tensor& kp, double width) {
   SMPLCAP_CHECK(kp.dim() >= 2 && kp.size(-2) == kNumKeypoints, ConfigError,
                 "flip_keypoints: expected [..., 19, C], got ", kp.sizes());

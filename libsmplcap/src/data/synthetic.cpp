@@ -3,12 +3,14 @@
 
 #include <torch/torch.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
@@ -18,6 +20,7 @@
 #include "smplcap/geometry/rotation.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/io/npy.h"
+#include "smplcap/io/openpose.h"
 #include "smplcap/render/rasterizer.h"
 
 namespace fs = std::filesystem;
@@ -247,6 +250,45 @@ std::string make_synthetic_data(const body::SMPL& model, const std::string& out_
   return path;
 }
 
+namespace {
+/// openpose_cam<c>/ beside each camera's frames: `kp2d` [C, T, 19, 3] (px, visibility) as BODY_25
+/// files with confidence 0.9 where visible, corrupted as the options say. Its own random stream
+/// (seed + 1), so the rendered frames do not depend on the corruption.
+void write_synthetic_openpose(const at::Tensor& kp2d, const std::string& out_dir, const SyntheticDataOptions& o) {
+  SMPLCAP_CHECK(o.keypoint_noise >= 0 && std::isfinite(o.keypoint_noise), ConfigError,
+                "make-synthetic-data: keypoint noise must be >= 0 px, got ", o.keypoint_noise);
+  SMPLCAP_CHECK(o.keypoint_drop >= 0 && o.keypoint_drop <= 1, ConfigError,
+                "make-synthetic-data: keypoint drop must be a fraction in [0, 1], got ", o.keypoint_drop);
+  SMPLCAP_CHECK(o.keypoint_swap >= 0 && o.keypoint_swap <= 1, ConfigError,
+                "make-synthetic-data: keypoint swap must be a fraction in [0, 1], got ", o.keypoint_swap);
+  std::mt19937_64 rng(o.seed + 1);
+  std::normal_distribution<double> noise(0, 1);
+  std::uniform_real_distribution<double> u01(0, 1);
+  const auto& flip = body::keypoint_flip_permutation();
+  const body::JointMap& body25 = body::joint_map("body25");
+  for (int64_t c = 0; c < kp2d.size(0); ++c) {
+    std::vector<at::Tensor> frames;
+    for (int64_t t = 0; t < kp2d.size(1); ++t) {
+      at::Tensor k = kp2d[c][t].to(torch::kDouble).clone();  // [19, 3]
+      auto a = k.accessor<double, 2>();
+      for (int64_t j = 0; j < k.size(0); ++j) {
+        if (a[j][2] <= 0) {
+          a[j][0] = a[j][1] = a[j][2] = 0;
+          continue;
+        }
+        a[j][2] = 0.9;
+        a[j][0] += o.keypoint_noise * noise(rng);
+        a[j][1] += o.keypoint_noise * noise(rng);
+        if (u01(rng) < o.keypoint_drop) a[j][0] = a[j][1] = a[j][2] = 0;
+      }
+      if (u01(rng) < o.keypoint_swap) k = k.index_select(0, torch::tensor(flip, torch::kLong));
+      frames.push_back(body::unmap_joints(k, body25).unsqueeze(0));  // [1, 25, 3]
+    }
+    io::write_openpose((fs::path(out_dir) / str("openpose_cam", c)).string(), frames, "frame");
+  }
+}
+}  // namespace
+
 std::string make_synthetic_video(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
   SMPLCAP_CHECK(o.count >= 2, ConfigError, "make-synthetic-data --format video: count (frames) must be >= 2");
   fs::create_directories(out_dir);
@@ -292,6 +334,7 @@ std::string make_synthetic_video(const body::SMPL& model, const std::string& out
     }
     progress.advance();
   }
+  write_synthetic_openpose(kp2d, out_dir, o);
   at::Tensor height = model.height(betas.narrow(0, 0, 1).to(model.dtype())).to(torch::kDouble);
   std::string path = (fs::path(out_dir) / "ground_truth.npz").string();
   io::write_npz(path, std::map<std::string, at::Tensor>{

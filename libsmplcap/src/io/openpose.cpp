@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -64,6 +65,47 @@ double iou(const at::Tensor& p, const at::Tensor& q) {
 }
 
 }  // namespace
+
+void write_openpose_file(const std::string& path, const at::Tensor& people) {
+  SMPLCAP_CHECK(people.defined() && people.dim() == 3 && (people.size(1) == 25 || people.size(1) == 18) &&
+                    people.size(2) == 3,
+                ConfigError, path, ": OpenPose people are [P, 25 | 18, 3] (x px, y px, confidence), got ",
+                people.defined() ? smplcap::str(people.sizes()) : std::string("an undefined tensor"));
+  const at::Tensor p = people.to(torch::kCPU, torch::kDouble).contiguous();
+  SMPLCAP_CHECK(torch::isfinite(p).all().item<bool>(), ConfigError, path,
+                ": OpenPose people must be finite (an undetected joint is 0, 0, 0)");
+  nlohmann::json j;
+  j["version"] = 1.3;
+  j["people"] = nlohmann::json::array();
+  const auto a = p.accessor<double, 3>();
+  for (int64_t i = 0; i < p.size(0); ++i) {
+    std::vector<double> flat;
+    flat.reserve(static_cast<size_t>(p.size(1) * 3));
+    for (int64_t k = 0; k < p.size(1); ++k)
+      for (int c = 0; c < 3; ++c) flat.push_back(a[i][k][c]);
+    nlohmann::json person;
+    person["person_id"] = {-1};
+    person["pose_keypoints_2d"] = flat;
+    for (const char* key : {"face_keypoints_2d", "hand_left_keypoints_2d", "hand_right_keypoints_2d",
+                            "pose_keypoints_3d", "face_keypoints_3d", "hand_left_keypoints_3d",
+                            "hand_right_keypoints_3d"})
+      person[key] = nlohmann::json::array();
+    j["people"].push_back(person);
+  }
+  write_file_atomically(path, j.dump());
+}
+
+std::vector<std::string> write_openpose(const std::string& folder, const std::vector<at::Tensor>& people,
+                                        const std::string& stem, int64_t first_frame) {
+  std::vector<std::string> paths;
+  char digits[32];
+  for (size_t t = 0; t < people.size(); ++t) {
+    std::snprintf(digits, sizeof(digits), "_%012lld_keypoints.json", static_cast<long long>(first_frame) + static_cast<long long>(t));
+    paths.push_back((fs::path(folder) / (stem + digits)).string());
+    write_openpose_file(paths.back(), people[t]);
+  }
+  return paths;
+}
 
 at::Tensor read_openpose_file(const std::string& path) {
   nlohmann::json j;

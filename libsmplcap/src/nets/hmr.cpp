@@ -35,14 +35,16 @@ void HmrImpl::reset() {
       "regressor", Regressor(RegressorOptions().feature_dim(encoder->feature_dim()).iterations(options.iterations())));
   regressor->set_mean(load_mean_theta(options.mean_params()));
   if (!options.encoder_weights().empty()) load_encoder_weights(options.encoder_weights());
-  fused_ = FusedResNet();
-  fused_key_ = -1;
+  std::lock_guard<std::mutex> lock(fused_.mutex);
+  fused_.net = FusedResNet();
+  fused_.key = -1;
 }
 
 void HmrImpl::load_encoder_weights(const std::string& path) {
   auto dict = read_state_dict(path);
   load_state_dict(*encoder, dict, /*strict=*/true, {"fc."}, path);
-  fused_key_ = -1;
+  std::lock_guard<std::mutex> lock(fused_.mutex);
+  fused_.key = -1;
 }
 
 int64_t HmrImpl::weights_key() const {
@@ -54,19 +56,52 @@ int64_t HmrImpl::weights_key() const {
   return key;
 }
 
+namespace {
+/// torch's Python name of a dtype ("float32", "uint8"), for messages Python users read.
+std::string dtype_name(c10::ScalarType t) {
+  switch (t) {
+    case c10::kFloat: return "float32";
+    case c10::kDouble: return "float64";
+    case c10::kHalf: return "float16";
+    case c10::kBFloat16: return "bfloat16";
+    case c10::kByte: return "uint8";
+    case c10::kChar: return "int8";
+    case c10::kShort: return "int16";
+    case c10::kInt: return "int32";
+    case c10::kLong: return "int64";
+    case c10::kBool: return "bool";
+    default: return c10::toString(t);
+  }
+}
+}  // namespace
+
 at::Tensor HmrImpl::encode(const at::Tensor& images) {
-  SMPLCAP_CHECK(images.dim() == 4 && images.size(1) == 3, ConfigError,
-                "encode() takes images [B, 3, H, W], got ", images.sizes());
+  SMPLCAP_CHECK(images.defined() && images.dim() == 4 && images.size(1) == 3, ConfigError,
+                "Hmr: the images argument is [B, 3, S, S] float RGB (ImageNet-normalised), got ",
+                images.defined() ? smplcap::str(images.sizes()) : std::string("an undefined tensor"));
+  const auto& w = encoder->conv1->weight;
+  SMPLCAP_CHECK(images.is_floating_point(), ConfigError, "Hmr: the images argument is ", dtype_name(images.scalar_type()),
+                "; the network takes ImageNet-normalised float RGB of its own dtype (", dtype_name(w.scalar_type()),
+                "). For raw uint8 pictures use predict() or crop_image(), which crop and normalise them");
+  SMPLCAP_CHECK(images.scalar_type() == w.scalar_type(), ConfigError, "Hmr: the images argument is ",
+                dtype_name(images.scalar_type()), " but the network's weights are ", dtype_name(w.scalar_type()),
+                ": convert the images (x.to(", dtype_name(w.scalar_type()), ")) or the network (.to(",
+                dtype_name(images.scalar_type()), "))");
+  SMPLCAP_CHECK(images.device() == w.device(), ConfigError, "Hmr: the images argument is on ", images.device(),
+                " but the network is on ", w.device(), ": move one of them (.to(device))");
   const bool no_grad = c10::InferenceMode::is_enabled() || !at::GradMode::is_enabled();
-  if (options.fused_inference() && !is_training() && no_grad &&
-      images.device() == encoder->conv1->weight.device() &&
-      images.scalar_type() == encoder->conv1->weight.scalar_type()) {
-    const auto key = weights_key();
-    if (fused_.empty() || key != fused_key_) {
-      fused_ = encoder->fuse(/*channels_last=*/true);
-      fused_key_ = key;
+  if (options.fused_inference() && !is_training() && no_grad) {
+    FusedResNet net;
+    {
+      std::lock_guard<std::mutex> lock(fused_.mutex);
+      const auto key = weights_key();
+      if (fused_.net.empty() || key != fused_.key) {
+        fused_.net = encoder->fuse(/*channels_last=*/true);
+        fused_.key = key;
+      }
+      net = fused_.net;  // the tensors' handles: another thread may replace the cache meanwhile
     }
-    return fused_.forward(images);
+    return net.forward(images);
   }
   return encoder->forward(images);
 }
@@ -78,7 +113,8 @@ at::Tensor HmrImpl::forward(const at::Tensor& images) { return decode(encode(ima
 // --- inference -----------------------------------------------------------------------------------
 
 
-Crop HmrImpl::crop_image(const at::Tensor& image_in, const PersonHint& hint, const CropOptions& crop) const {
+Crop HmrImpl::crop_image(const at::Tensor& image_in, const PersonHint& hint, const CropOptions& crop_in) const {
+  const CropOptions crop = crop_options(crop_in);
   // uint8 BGR [H, W, 3] → uint8 RGB (the training path's pixels); float [3, H, W] RGB as it is.
   at::Tensor image = image_in;
   if (image.scalar_type() == torch::kUInt8) {
@@ -111,12 +147,9 @@ Crop HmrImpl::crop_image(const at::Tensor& image_in, const PersonHint& hint, con
   return out;
 }
 
-at::Tensor HmrImpl::crop_image(const at::Tensor& image, const PersonHint& hint, at::Tensor& center, double& scale,
-                               const CropOptions& crop) const {
-  Crop c = crop_image(image, hint, crop);
-  center = c.center;
-  scale = c.scale;
-  return c.image;
+CropOptions HmrImpl::crop_options(CropOptions crop) const {
+  crop.crop_size(options.input_size());
+  return crop;
 }
 
 Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::vector<PersonHint>& hints,
@@ -124,8 +157,6 @@ Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::ve
   SMPLCAP_CHECK(!images.empty(), ConfigError, "predict() needs at least one image");
   SMPLCAP_CHECK(images.size() == hints.size(), ConfigError, "predict() needs one box or keypoint set per image (",
                 images.size(), " images, ", hints.size(), " hints)");
-  SMPLCAP_CHECK(crop.crop_size() == options.input_size(), ConfigError, "crop size ", crop.crop_size(),
-                " differs from the network input size ", options.input_size());
   const bool was_training = is_training();
   eval();
   Prediction p;

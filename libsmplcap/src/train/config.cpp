@@ -3,6 +3,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <set>
@@ -83,6 +84,7 @@ const std::vector<Field>& fields() {
       SMPLCAP_FIELD("run.seed", UInt, uint64_t, seed),
       SMPLCAP_FIELD("run.log_every", Int, int64_t, log_every),
       SMPLCAP_FIELD("run.checkpoint_every", Int, int64_t, checkpoint_every),
+      SMPLCAP_FIELD("run.keep_checkpoints", Int, int64_t, keep_checkpoints),
       SMPLCAP_FIELD("run.validate_every", Int, int64_t, validate_every),
       SMPLCAP_FIELD("run.stop_after", Int, int64_t, stop_after),
       SMPLCAP_FIELD("model.depth", Int, int64_t, depth),
@@ -273,7 +275,7 @@ void validate(const TrainConfig& c) {
     SMPLCAP_CHECK(v > 0, ConfigError, "config key '", key, "': must be > 0, got ", v);
   };
   const auto non_negative = [](double v, const char* key) {
-    SMPLCAP_CHECK(v >= 0, ConfigError, "config key '", key, "': must be >= 0, got ", v);
+    SMPLCAP_CHECK(v >= 0 && std::isfinite(v), ConfigError, "config key '", key, "': must be a finite number >= 0, got ", v);
   };
   SMPLCAP_CHECK(c.depth == 18 || c.depth == 34 || c.depth == 50, ConfigError,
                 "config key 'model.depth': must be 18, 34 or 50, got ", c.depth);
@@ -289,8 +291,10 @@ void validate(const TrainConfig& c) {
   non_negative(static_cast<double>(c.epochs_sgd), "optim.epochs_sgd");
   SMPLCAP_CHECK(c.epochs() > 0, ConfigError, "config keys 'optim.epochs_adam' + 'optim.epochs_sgd': must be > 0");
   non_negative(static_cast<double>(c.steps_per_epoch), "optim.steps_per_epoch");
-  SMPLCAP_CHECK(c.lr_generator > 0, ConfigError, "config key 'optim.lr_generator': must be > 0");
-  SMPLCAP_CHECK(c.lr_discriminator > 0, ConfigError, "config key 'optim.lr_discriminator': must be > 0");
+  SMPLCAP_CHECK(c.lr_generator > 0 && std::isfinite(c.lr_generator), ConfigError,
+                "config key 'optim.lr_generator': must be a finite number > 0, got ", c.lr_generator);
+  SMPLCAP_CHECK(c.lr_discriminator > 0 && std::isfinite(c.lr_discriminator), ConfigError,
+                "config key 'optim.lr_discriminator': must be a finite number > 0, got ", c.lr_discriminator);
   non_negative(c.weight_decay, "optim.weight_decay");
   non_negative(c.clip_grad_norm, "optim.clip_grad_norm");
   SMPLCAP_CHECK(c.sgd_momentum >= 0 && c.sgd_momentum < 1, ConfigError,
@@ -301,6 +305,7 @@ void validate(const TrainConfig& c) {
   non_negative(c.weights.height, "loss.height");
   positive(c.log_every, "run.log_every");
   non_negative(static_cast<double>(c.checkpoint_every), "run.checkpoint_every");
+  non_negative(static_cast<double>(c.keep_checkpoints), "run.keep_checkpoints");
   non_negative(static_cast<double>(c.validate_every), "run.validate_every");
   non_negative(static_cast<double>(c.stop_after), "run.stop_after");
   positive(c.world_size, "dist.world_size");

@@ -8,6 +8,7 @@
 #include "smplcap/core/error.h"
 
 #ifdef SMPLCAP_HAS_GLOO
+#include <torch/csrc/distributed/c10d/FileStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 #endif
@@ -22,17 +23,23 @@ struct Distributed::Impl {
 
 bool Distributed::available() { return true; }
 
-Distributed::Distributed(const std::string& addr, int port, int rank, int world, double timeout_s)
+Distributed::Distributed(const std::string& addr, int port, int rank, int world, double timeout_s,
+                         const std::string& store_file)
     : impl_(std::make_unique<Impl>()), rank_(rank), world_(world) {
   const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000));
   try {
-    c10d::TCPStoreOptions so;
-    so.port = static_cast<std::uint16_t>(port);
-    so.isServer = rank == 0;
-    so.numWorkers = static_cast<std::size_t>(world);
-    so.waitWorkers = true;
-    so.timeout = timeout;
-    impl_->store = c10::make_intrusive<c10d::TCPStore>(addr, so);
+    if (!store_file.empty()) {
+      impl_->store = c10::make_intrusive<c10d::FileStore>(store_file, world);
+      impl_->store->setTimeout(timeout);
+    } else {
+      c10d::TCPStoreOptions so;
+      so.port = static_cast<std::uint16_t>(port);
+      so.isServer = rank == 0;
+      so.numWorkers = static_cast<std::size_t>(world);
+      so.waitWorkers = true;
+      so.timeout = timeout;
+      impl_->store = c10::make_intrusive<c10d::TCPStore>(addr, so);
+    }
     auto opts = c10d::ProcessGroupGloo::Options::create(timeout);
     opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname(addr));
     impl_->pg = c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, rank, world, opts);
@@ -78,7 +85,8 @@ void Distributed::barrier() { impl_->pg->barrier()->wait(); }
 #else
 struct Distributed::Impl {};
 bool Distributed::available() { return false; }
-Distributed::Distributed(const std::string&, int, int rank, int world, double) : rank_(rank), world_(world) {
+Distributed::Distributed(const std::string&, int, int rank, int world, double, const std::string&)
+    : rank_(rank), world_(world) {
   throw ConfigError(str("config key 'dist.world_size': ", world,
                         ": this build has no distributed support (build with libgloo-dev installed)"));
 }

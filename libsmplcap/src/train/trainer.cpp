@@ -5,6 +5,7 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
@@ -247,8 +248,8 @@ Trainer::~Trainer() = default;
 
 std::unique_ptr<Trainer> Trainer::resume(const std::string& run_dir, const std::vector<std::string>& overrides) {
   const std::string cfg_path = (fs::path(run_dir) / "config.yaml").string();
-  SMPLCAP_CHECK(fs::is_regular_file(cfg_path), ConfigError, "--resume ", run_dir, ": no config.yaml (not a run folder)");
-  SMPLCAP_CHECK(fs::is_regular_file(fs::path(run_dir) / "checkpoints" / "latest.pt"), ConfigError, "--resume ",
+  SMPLCAP_CHECK(fs::is_regular_file(cfg_path), ConfigError, "resume ", run_dir, ": no config.yaml (not a run folder)");
+  SMPLCAP_CHECK(fs::is_regular_file(fs::path(run_dir) / "checkpoints" / "latest.pt"), ConfigError, "resume ",
                 run_dir, ": no checkpoints/latest.pt (the run never reached its first checkpoint)");
   TrainConfig c = load_config(cfg_path, overrides);
   c.run_dir = run_dir;
@@ -340,7 +341,8 @@ void Trainer::setup() {
   check_config(c);
   if (!resuming && s.writer && fs::exists(c.run_dir)) {
     SMPLCAP_CHECK(fs::is_directory(c.run_dir) && fs::is_empty(c.run_dir), ConfigError, "config key 'run.dir': ",
-                  c.run_dir, " exists and is not empty (use --resume ", c.run_dir, " to continue it, or another run.dir)");
+                  c.run_dir, " exists and is not empty: to continue that run resume it (CLI: smplcap train --resume ", c.run_dir,
+                  "; Python: smplcap.train(resume=\"", c.run_dir, "\")), or choose another run.dir");
   }
   try {
     s.device = c10::Device(c.device);
@@ -444,8 +446,11 @@ void Trainer::setup() {
 
   // Data parallel: join the group, start every rank from rank 0's weights (and state).
   if (c.world_size > 1) {
+    // SMPLCAP_DIST_STORE_FILE: set by `smplcap train --nproc` (one machine, file rendezvous).
+    const char* store = std::getenv("SMPLCAP_DIST_STORE_FILE");
     s.dist = std::make_unique<detail::Distributed>(c.master_addr, static_cast<int>(c.master_port),
-                                                   static_cast<int>(c.rank), static_cast<int>(c.world_size));
+                                                   static_cast<int>(c.rank), static_cast<int>(c.world_size), 300,
+                                                   store ? std::string(store) : std::string());
     std::vector<at::Tensor> all;
     for (auto* m : {static_cast<torch::nn::Module*>(s.hmr.get()), static_cast<torch::nn::Module*>(s.disc.get())}) {
       for (auto& p : m->parameters()) all.push_back(p.detach());
@@ -648,6 +653,22 @@ void write_curves(const Trainer::State& s, const std::string& run_dir) {
 }
 }  // namespace
 
+namespace {
+/// Removes all but the `keep` newest checkpoints/step_<N>.pt (by N).
+void prune_step_checkpoints(const fs::path& dir, int64_t keep) {
+  std::vector<std::pair<int64_t, fs::path>> steps;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() <= 8 || name.rfind("step_", 0) != 0 || e.path().extension() != ".pt") continue;
+    const std::string digits = name.substr(5, name.size() - 8);
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    steps.emplace_back(std::stoll(digits), e.path());
+  }
+  std::sort(steps.begin(), steps.end());
+  for (size_t i = 0; i + static_cast<size_t>(keep) < steps.size(); ++i) fs::remove(steps[i].second);
+}
+}  // namespace
+
 void Trainer::save_checkpoint(const std::string& extra_name) {
   State& s = *s_;
   if (!s.writer) return;
@@ -675,10 +696,11 @@ void Trainer::save_checkpoint(const std::string& extra_name) {
   const fs::path dir = fs::path(s.config.run_dir) / "checkpoints";
   const std::string latest = (dir / "latest.pt").string();
   nets::save_checkpoint(latest, *s.hmr, s.disc.get(), s.opt_g.get(), s.opt_d.get(), meta);
-  if (!extra_name.empty()) {
-    const std::string target = (dir / extra_name).string();
-    write_atomically(target, [&](const std::string& tmp) { fs::copy_file(latest, tmp, fs::copy_options::overwrite_existing); });
-  }
+  if (extra_name.empty()) return;
+  // Weights only: a ResNet-18 run's full checkpoint is ~4x its weights (Adam's two moments per
+  // parameter and the discriminators'), and only latest.pt is ever resumed from.
+  nets::save_checkpoint((dir / extra_name).string(), *s.hmr, s.disc.get(), nullptr, nullptr, meta);
+  if (extra_name.rfind("step_", 0) == 0 && s.config.keep_checkpoints > 0) prune_step_checkpoints(dir, s.config.keep_checkpoints);
 }
 
 TrainSummary Trainer::fit() {

@@ -119,6 +119,20 @@ void check_inputs(const at::Tensor& z, const at::Tensor& x, const at::Tensor& c,
   SMPLCAP_CHECK(fc < 0, ConfigError, "refine: confidences of frame ", fc, " must be finite and >= 0");
   const auto fz = bad_frame(torch::isfinite(z.to(torch::kFloat)).all(-1));
   SMPLCAP_CHECK(fz < 0, ConfigError, "refine: features of frame ", fz, " are not finite");
+  // Units: the keypoints are normalised crop coordinates, where the crop spans [-1, 1]. A detected
+  // joint (confidence > 0) beyond kMaxCropCoordinate crop half-widths is not in those units: almost
+  // surely image pixels passed straight in (read_openpose gives pixels).
+  constexpr double kMaxCropCoordinate = 8;
+  const auto far = (xf.abs() > kMaxCropCoordinate).any(-1) & (cf > 0);  // [N, 19]
+  const auto ff = bad_frame(~far.any(-1));
+  if (ff >= 0) {
+    const auto j = far[ff].nonzero()[0][0].item<int64_t>();
+    throw ConfigError(str("refine: keypoint ", j, " of frame ", ff, " is at (", xf[ff][j][0].item<float>(), ", ",
+                          xf[ff][j][1].item<float>(),
+                          "): the keypoints are normalised crop coordinates (the crop spans [-1, 1]), not image "
+                          "pixels. Map pixel keypoints with their crop transforms first (io.image_to_crop_points("
+                          "pixels, crop_to_image); Python's refine_video(..., crop_to_image=A) takes pixels)"));
+  }
 }
 
 /// Linear cross-fade weight of frame f in window [s, e) of an n-frame sequence.
@@ -211,8 +225,8 @@ RefineResult VideoRefiner::refine(const at::Tensor& z_in, const at::Tensor& keyp
   const bool use_height = std::isfinite(o.height()) && o.tpose_frame() >= 0;
   SMPLCAP_CHECK(o.tpose_frame() < N, ConfigError, "refine: tpose_frame ", o.tpose_frame(), " is outside the ", N,
                 " frames");
-  SMPLCAP_CHECK(!std::isfinite(o.height()) || o.height() > 0, ConfigError, "refine: height must be > 0 metres, got ",
-                o.height());
+  SMPLCAP_CHECK(std::isnan(o.height()) || (std::isfinite(o.height()) && o.height() > 0), ConfigError,
+                "refine: height must be a finite number > 0 metres (or NaN: unknown), got ", o.height());
   const auto form = o.projection();
   auto body = body_.device() == dev && body_.dtype() == torch::kFloat ? body_ : body_.to(dev, torch::kFloat);
 

@@ -47,6 +47,15 @@ inline constexpr int kNumLsp = 14;
 inline constexpr int kNumKeypoints = 19;  ///< LSP-14 then nose, left eye, right eye, left ear, right ear
 inline constexpr int kNumLspJoints = kNumLsp;  ///< the first 14 keypoints
 
+/// Indices of the 19 keypoints by name (the table above; keypoint_names() spells them). The
+/// mid-hip, which no dataset labels, is the mean of kRightHip and kLeftHip.
+namespace keypoint {
+inline constexpr int kRightAnkle = 0, kRightKnee = 1, kRightHip = 2, kLeftHip = 3, kLeftKnee = 4, kLeftAnkle = 5,
+                     kRightWrist = 6, kRightElbow = 7, kRightShoulder = 8, kLeftShoulder = 9, kLeftElbow = 10,
+                     kLeftWrist = 11, kNeck = 12, kHeadTop = 13, kNose = 14, kLeftEye = 15, kRightEye = 16,
+                     kLeftEar = 17, kRightEar = 18;
+}  // namespace keypoint
+
 /// SMPL joint names (smplx SMPL_JOINT_NAMES order).
 const std::vector<std::string>& smpl_joint_names();
 /// SMPL's kinematic tree: parents[0] = −1.
@@ -78,6 +87,11 @@ std::vector<std::string> joint_map_names();
 /// Maps `source` [..., J, C] to [..., 19, C] through `map`; missing keypoints are all zeros
 /// (so their visibility/confidence channel, if any, is 0). ConfigError when J != the map's J.
 at::Tensor map_joints(const at::Tensor& source, const JointMap& map);
+
+/// The inverse of map_joints: `keypoints` [..., 19, C] → [..., J, C] in the source set's order
+/// (e.g. "body25" to write OpenPose files); source joints no keypoint maps to are all zeros.
+/// ConfigError when the second-last dimension is not 19.
+at::Tensor unmap_joints(const at::Tensor& keypoints, const JointMap& map);
 
 /// Mirrors keypoints of a sample horizontally: `kp` [..., 19, C] (C ≥ 1; channel 0 is x) is
 /// permuted with keypoint_flip_permutation() and x ← `width` − 1 − x for pixel coordinates (pass

@@ -39,6 +39,13 @@ struct SyntheticDataOptions {
   double focal = 600;             ///< focal length (px)
   double distance_min = 3.0, distance_max = 5.5;  ///< camera-to-body distance (m)
   int jpeg_quality = 92;
+  /// video: the OpenPose JSON written beside each camera's frames (openpose_cam<c>/), made
+  /// detector-like: Gaussian noise of this standard deviation (px) on every visible joint, ...
+  double keypoint_noise = 0;
+  /// ... this fraction of the visible joints dropped (0, 0, 0), ...
+  double keypoint_drop = 0;
+  /// ... and this fraction of the frames with left and right swapped (a detector's typical flip).
+  double keypoint_swap = 0;
 };
 
 /// Samples `n` plausible SMPL body poses [n, 72] (global orientation zero): per-joint ranges that
@@ -53,7 +60,11 @@ std::string make_synthetic_data(const body::SMPL& model, const std::string& out_
 /// through sampled key poses; two cameras (frontal and 40° to the side). ground_truth.npz keys:
 /// pose [T,72], betas [T,10], transl [T,3] (world = camera 0 frame), height [1] (f_h(β), m),
 /// joints3d [2,T,19,3] (each camera's frame, m), keypoints2d [2,T,19,3] (px, visibility),
-/// K [2,3,3], R [2,3,3], t [2,3] (x_cam = R·x_world + t), fps [1].
+/// K [2,3,3], R [2,3,3], t [2,3] (x_cam = R·x_world + t), fps [1]. Beside the frames
+/// (cam<c>/frame_<6 digits>.jpg), openpose_cam<c>/frame_<12 digits>_keypoints.json holds the
+/// ground-truth 2D keypoints as BODY_25 OpenPose files (confidence 0.9 where visible; head top has
+/// no BODY_25 joint), corrupted as keypoint_noise/_drop/_swap say, so `smplcap capture cam0
+/// --keypoints openpose_cam0` runs on it directly.
 std::string make_synthetic_video(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& options);
 
 /// An iPi-style set (docs/datasets.md) that read_ipi reads back: `sequences` subjects, each with

@@ -43,6 +43,16 @@ at::Tensor openpose_to_keypoints(const at::Tensor& openpose);
 /// Reads every `*_keypoints.json` of `folder` (sorted by name) and maps them to 19 keypoints.
 /// IoError when the folder does not exist or has no such file.
 OpenPoseSequence read_openpose(const std::string& folder);
+/// Writes one OpenPose JSON file (version 1.3 layout, FORMATS.md §7) atomically: `people`
+/// [P, J, 3] (x px, y px, confidence) in OpenPose's own order, BODY_25 (J = 25) or COCO-18
+/// (J = 18); an undetected joint is 0, 0, 0. P may be 0 (a frame with nobody). ConfigError for
+/// another shape or a non-finite value (naming the path).
+void write_openpose_file(const std::string& path, const at::Tensor& people);
+/// Writes a folder that read_openpose() reads back: one `<stem>_<12-digit frame>_keypoints.json`
+/// per frame (OpenPose's own naming), `people[t]` [P_t, J, 3] as in write_openpose_file, frame
+/// numbers first_frame, first_frame + 1, ... Returns the file paths.
+std::vector<std::string> write_openpose(const std::string& folder, const std::vector<at::Tensor>& people,
+                                        const std::string& stem = "frame", int64_t first_frame = 0);
 /// Per-frame people padded to [N, P_max, 19, 3] (absent people all zero).
 at::Tensor pad_people(const std::vector<at::Tensor>& people);
 

@@ -16,6 +16,10 @@
 ///   auto res = hmr->predict({image}, smpl, smplcap::nets::PersonHint::from_box(x0, y0, x1, y1));
 /// \endcode
 /// `Hmr` is a `ModuleHolder` (a shared pointer): copying it shares the weights.
+///
+/// Threads: in eval mode without autograd, encode(), decode(), forward() and predict() may be
+/// called from several threads at once on one network (the folded-encoder cache is locked);
+/// training, train()/eval() switches and weight updates must not run concurrently with them.
 #pragma once
 
 #include <torch/nn/cloneable.h>
@@ -23,6 +27,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -111,20 +116,21 @@ class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
 
   /// Single-image inference (SPEC.md §5). `images`: each either uint8 [H, W, 3] in BGR order (as
   /// OpenCV's cv::imread gives it) or float [3, H, W] RGB in [0, 1]. One hint per image.
-  /// Runs in eval mode without autograd; the module's train/eval state is restored after.
+  /// Runs in eval mode without autograd; the module's train/eval state is restored after. Crops
+  /// at the network's input size (see crop_image()).
   Prediction predict(const std::vector<at::Tensor>& images, const std::vector<PersonHint>& hints,
                      const body::SMPL* smpl = nullptr, bool vertices = false,
                      const CropOptions& crop = {});
 
   /// Builds the network input for one image (same input forms as predict()): the person box of
   /// `hint` through camera::crop_transform_for_box and camera::crop_image, exactly the crop the
-  /// training samples get (data/preprocess) for the same keypoints.
+  /// training samples get (data/preprocess) for the same keypoints. The crop's side is always
+  /// this network's `input_size` (a checkpoint trained at 128 px crops at 128 px);
+  /// `crop.crop_size()` is not consulted.
   Crop crop_image(const at::Tensor& image, const PersonHint& hint, const CropOptions& crop = {}) const;
-  /// Deprecated out-parameter form of crop_image(): returns the crop, sets `center` [2] and `scale`.
-  [[deprecated("use the overload returning Crop")]] at::Tensor crop_image(const at::Tensor& image,
-                                                                         const PersonHint& hint, at::Tensor& center,
-                                                                         double& scale,
-                                                                         const CropOptions& crop = {}) const;
+  /// `crop` with its side set to this network's input size: the crop options predict() and
+  /// crop_image() use.
+  CropOptions crop_options(CropOptions crop = {}) const;
 
   /// Loads a torchvision state dict into the encoder (see nets/weights.h).
   void load_encoder_weights(const std::string& path);
@@ -138,8 +144,17 @@ class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
 
  private:
   int64_t weights_key() const;
-  FusedResNet fused_;
-  int64_t fused_key_ = -1;
+  /// The batch-norm-folded encoder of the last weights seen, shared by concurrent encode() calls
+  /// (the mutex guards the check and the rebuild; a copy — clone() — starts with an empty cache).
+  struct FusedCache {
+    std::mutex mutex;
+    FusedResNet net;
+    int64_t key = -1;
+    FusedCache() = default;
+    FusedCache(const FusedCache&) {}
+    FusedCache& operator=(const FusedCache&) { return *this; }
+  };
+  FusedCache fused_;
 };
 TORCH_MODULE(Hmr);
 

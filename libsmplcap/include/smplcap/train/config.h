@@ -42,7 +42,8 @@ struct TrainConfig {
   int threads = 0;                   ///< `run.threads`: libtorch intra-op threads, 0 = all cores
   uint64_t seed = 0;                 ///< `run.seed`
   int64_t log_every = 10;            ///< `run.log_every`: steps between progress lines
-  int64_t checkpoint_every = 1000;   ///< `run.checkpoint_every`: steps between checkpoints (latest + ckpt_<step>); 0 = epoch ends only
+  int64_t checkpoint_every = 1000;   ///< `run.checkpoint_every`: steps between checkpoints (latest + step_<N>); 0 = epoch ends only
+  int64_t keep_checkpoints = 2;      ///< `run.keep_checkpoints`: weights-only step_<N>.pt copies kept (the newest); 0 = all
   int64_t validate_every = 0;        ///< `run.validate_every`: steps between validations; 0 = each epoch end
   int64_t stop_after = 0;            ///< `run.stop_after`: stop after this global step as if interrupted (tests, budgets); 0 = never
   // --- model ---

@@ -98,7 +98,10 @@ class Trainer {
 
   /// Validation metrics of a fixed Θ for every sample (e.g. the mean parameters): [85].
   Metrics validate_theta(const at::Tensor& theta);
-  /// Writes checkpoints/latest.pt (and `extra_name` when non-empty) atomically.
+  /// Writes checkpoints/latest.pt (everything a resume needs: networks, both optimisers' state,
+  /// RNG, counters) and, when `extra_name` is not empty, that file with the weights only (no
+  /// optimiser state: `best.pt`, `step_<N>.pt`), each atomically. After a `step_<N>.pt` the oldest
+  /// step copies beyond `run.keep_checkpoints` are removed.
   void save_checkpoint(const std::string& extra_name = "");
 
   const TrainConfig& config() const;
