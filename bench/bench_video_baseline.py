@@ -145,7 +145,7 @@ def main():
         with h5py.File(path, "r") as f:
             a = {k: torch.from_numpy(np.asarray(f[k])) for k in f.keys() if f[k].dtype.kind in "fiub"}
     torch.manual_seed(0)
-    hmr = smplcap.Hmr(backbone="resnet50")
+    hmr = smplcap.Hmr(depth=50)
     hmr.eval()
     sd = hmr.state_dict()
     N, T = args.frames, args.iterations
