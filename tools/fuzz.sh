@@ -1,0 +1,111 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
+# Builds the fuzz project (fuzz/, clang, ASan + UBSan + libFuzzer) and runs every io fuzz target
+# for SECONDS (default 30) on a copy of its seed corpus; first it replays fuzz/regressions/<target>/.
+# Prints per target: executions, coverage (cov: / ft:) and findings. Exit 1 on any crash, leak, UB
+# report, timeout or out-of-memory (reproducers: $BUILD/findings/<target>/). docs/fuzzing.md.
+#
+#   tools/fuzz.sh [SECONDS] [TARGET...]     e.g. tools/fuzz.sh 600 pickle npz
+#
+# Environment: SMPLCAP_FUZZ_BUILD_DIR (default build-fuzz/), SMPLCAP_FUZZ_JOBS (ninja -j, default 2),
+# SMPLCAP_FUZZ_RSS_MB (default 2048).
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+BUILD=${SMPLCAP_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
+JOBS=${SMPLCAP_FUZZ_JOBS:-2}
+RSS=${SMPLCAP_FUZZ_RSS_MB:-2048}
+SECS=${1:-30}
+shift || true
+[[ $SECS =~ ^[0-9]+$ ]] || { echo "usage: tools/fuzz.sh [SECONDS] [TARGET...]" >&2; exit 2; }
+
+t0=$(date +%s)
+if [[ ! -f $BUILD/build.ninja ]]; then
+  CC=${CC:-clang} CXX=${CXX:-clang++} cmake -G Ninja -S "$ROOT/fuzz" -B "$BUILD" -DCMAKE_BUILD_TYPE=Debug >/dev/null
+fi
+ninja -C "$BUILD" -j "$JOBS" fuzz_targets fuzz_make_seeds
+t1=$(date +%s)
+echo "fuzz: build $((t1 - t0)) s"
+
+# One thread per process (libtorch's pools would only add noise), and every report is fatal.
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_may_return_null=0:detect_stack_use_after_return=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+
+# Seed corpora: the library's writers (fuzz_make_seeds), numpy/scipy pickles of
+# tests/io/make_pickles.py when /usr/bin/python3 has them, and sample files of tests/samples.
+SEEDS=$BUILD/seeds
+rm -rf "$SEEDS"
+"$BUILD/fuzz_make_seeds" "$SEEDS" >/dev/null
+mkdir -p "$SEEDS"/{pickle,model_pkl,npy,npz,hdf5,mat,openpose,bvh}
+if /usr/bin/python3 -c 'import numpy, scipy' 2>/dev/null; then
+  py=$BUILD/seeds_py
+  rm -rf "$py" && mkdir -p "$py"
+  /usr/bin/python3 "$ROOT/tests/io/make_pickles.py" "$py" >/dev/null
+  cp "$py"/*.pkl "$SEEDS/pickle/" && cp "$py"/*.pkl "$SEEDS/model_pkl/"
+  cp "$py"/*.npy "$SEEDS/npy/" 2>/dev/null || true
+  cp "$py"/*.npz "$SEEDS/npz/" 2>/dev/null || true
+else
+  echo "fuzz: /usr/bin/python3 without numpy/scipy: no numpy-written pickle seeds"
+fi
+S=$ROOT/tests/samples
+cp "$S/h36m/test_h36m.npz" "$S/smpl_mean/smpl_mean_params.npz" "$SEEDS/npz/"
+cp "$S/bvh/bvh_test2.bvh" "$SEEDS/bvh/"   # 47 kB; the larger two only slow every execution down
+
+if [[ $# -gt 0 ]]; then
+  targets=("$@")
+else
+  targets=()
+  for f in "$ROOT"/fuzz/targets/*.cpp; do targets+=("$(basename "$f" .cpp)"); done
+fi
+
+declare -A dict=([pickle]=pickle [model_pkl]=pickle [npy]=npy [npz]=npy [bvh]=bvh [openpose]=openpose)
+status=0
+summary=()
+for t in "${targets[@]}"; do
+  exe=$BUILD/fuzz_$t
+  [[ -x $exe ]] || { echo "fuzz: no target fuzz_$t" >&2; exit 2; }
+  logs=$BUILD/logs/$t findings=$BUILD/findings/$t corpus=$BUILD/corpus/$t
+  rm -rf "$logs" "$findings" "$corpus"
+  mkdir -p "$logs" "$findings" "$corpus"
+  # 1. The regressions: every committed reproducer, run once each.
+  reg=$ROOT/fuzz/regressions/$t
+  nreg=0 regfail=0
+  if [[ -d $reg ]] && compgen -G "$reg/*" >/dev/null; then
+    mapfile -t files < <(find "$reg" -maxdepth 1 -type f ! -name '*.md' | sort)
+    nreg=${#files[@]}
+    if ! "$exe" -rss_limit_mb="$RSS" -timeout=10 "${files[@]}" >"$logs/regressions.log" 2>&1; then
+      regfail=1
+      echo "fuzz: $t: a regression reproducer fails again:" >&2
+      tail -40 "$logs/regressions.log" >&2
+    fi
+  fi
+  # 2. The bounded run, on a copy of the seeds (new inputs go to the copy, not to the seeds).
+  cp -r "$SEEDS/$t/." "$corpus/"
+  args=(-max_total_time="$SECS" -rss_limit_mb="$RSS" -timeout=10 -print_final_stats=1
+        -artifact_prefix="$findings/")
+  [[ -n ${dict[$t]:-} ]] && args+=(-dict="$ROOT/fuzz/dict/${dict[$t]}.dict")
+  rc=0
+  "$exe" "${args[@]}" "$corpus" >"$logs/run.log" 2>&1 || rc=$?
+  execs=$(grep -ao 'stat::number_of_executed_units: [0-9]*' "$logs/run.log" | tail -1 | awk '{print $2}')
+  last=$(grep -aE '^#[0-9]+' "$logs/run.log" | grep -a 'cov:' | tail -1)
+  cov=$(sed -nE 's/.*cov: ([0-9]+).*/\1/p' <<<"$last")
+  ft=$(sed -nE 's/.*ft: ([0-9]+).*/\1/p' <<<"$last")
+  nfind=$(find "$findings" -type f | wc -l)
+  result=ok
+  if [[ $rc -ne 0 || $nfind -gt 0 ]]; then
+    result="FINDING (exit $rc): $(find "$findings" -type f -printf '%f ' )"
+    grep -aE 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error:|SUMMARY:|non-smplcap exception' \
+      "$logs/run.log" | head -5 | sed "s/^/fuzz: $t: /" >&2
+    status=1
+  fi
+  [[ $regfail -ne 0 ]] && { result="REGRESSION FAILS; $result"; status=1; }
+  line=$(printf '%-10s execs %-9s cov %-6s ft %-6s corpus %-5s regressions %-3s %s' "$t" "${execs:-?}" \
+         "${cov:-?}" "${ft:-?}" "$(find "$corpus" -type f | wc -l)" "$nreg" "$result")
+  echo "fuzz: $line"
+  summary+=("$line")
+done
+t2=$(date +%s)
+echo
+echo "fuzz: summary (${SECS} s per target, build $((t1 - t0)) s, runs $((t2 - t1)) s; logs in $BUILD/logs)"
+printf '  %s\n' "${summary[@]}"
+exit $status

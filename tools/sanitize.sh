@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
+# The io unit tests (tests/io/*_test.cpp but image_test.cpp, which needs OpenCV) built with
+# AddressSanitizer + UndefinedBehaviorSanitizer against the sanitized io/core library of fuzz/,
+# and run; exit non-zero on a failing test or any sanitizer report (every report aborts).
+#
+#   tools/sanitize.sh [GTEST_FILTER]
+#
+# Environment: SMPLCAP_FUZZ_BUILD_DIR (default build-fuzz/, shared with tools/fuzz.sh),
+# SMPLCAP_FUZZ_JOBS (ninja -j, default 2).
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+BUILD=${SMPLCAP_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
+JOBS=${SMPLCAP_FUZZ_JOBS:-2}
+t0=$(date +%s)
+if [[ ! -f $BUILD/build.ninja ]]; then
+  CC=${CC:-clang} CXX=${CXX:-clang++} cmake -G Ninja -S "$ROOT/fuzz" -B "$BUILD" -DCMAKE_BUILD_TYPE=Debug >/dev/null
+fi
+ninja -C "$BUILD" -j "$JOBS" test_io_san
+t1=$(date +%s)
+echo "sanitize: build $((t1 - t0)) s"
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1:strict_string_checks=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+log=$BUILD/logs/test_io_san.log
+mkdir -p "$(dirname "$log")"
+rc=0
+"$BUILD/test_io_san" --gtest_filter="${1:-*}" 2>&1 | tee "$log" | grep -E '^\[ *(PASSED|FAILED|SKIPPED) *\]|^\[==========\]|ERROR: |runtime error:|SUMMARY: ' || true
+rc=${PIPESTATUS[0]}
+t2=$(date +%s)
+if grep -qE 'ERROR: (Address|Leak)Sanitizer|runtime error:' "$log"; then
+  echo "sanitize: sanitizer report (see $log)" >&2
+  rc=1
+fi
+echo "sanitize: tests $((t2 - t1)) s, exit $rc (log: $log)"
+exit $rc
