@@ -8,7 +8,12 @@
 #   tools/fuzz.sh [SECONDS] [TARGET...]     e.g. tools/fuzz.sh 600 pickle npz
 #
 # Environment: SMPLCAP_FUZZ_BUILD_DIR (default build-fuzz/), SMPLCAP_FUZZ_JOBS (ninja -j, default 2),
-# SMPLCAP_FUZZ_RSS_MB (default 2048).
+# SMPLCAP_FUZZ_RSS_MB (default 2048), SMPLCAP_FUZZ_STRICT=1 (third-party crashes fail the run too).
+#
+# A crash whose faulting frame is inside an uninstrumented system library that parses the file
+# (libhdf5, libmatio, libzip, zlib) is reported as THIRD-PARTY, kept in findings/, and does not fail
+# the run (smplcap cannot fix it; docs/fuzzing.md lists them); the target then goes on fuzzing for
+# the rest of its time. Any report in smplcap's own code, a leak, UB, timeout or OOM fails.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${SMPLCAP_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
@@ -30,6 +35,7 @@ echo "fuzz: build $((t1 - t0)) s"
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_may_return_null=0:detect_stack_use_after_return=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/fuzz/lsan.supp:print_suppressions=0}
 
 # Seed corpora: the library's writers (fuzz_make_seeds), numpy/scipy pickles of
 # tests/io/make_pickles.py when /usr/bin/python3 has them, and sample files of tests/samples.
@@ -58,6 +64,17 @@ else
   for f in "$ROOT"/fuzz/targets/*.cpp; do targets+=("$(basename "$f" .cpp)"); done
 fi
 
+# The first frame of the first stack trace in a log that is not the sanitizer, libFuzzer or libc:
+# prints the library's name when that frame is in a third-party parser library, else nothing.
+third_party_frame() {
+  awk '/^    #[0-9]+ 0x/ {
+         line = $0
+         if (line ~ /(__asan|__sanitizer|__interceptor|__ubsan|fuzzer::|libc\.so|__libc_|in (malloc|calloc|realloc|free|memcpy|memmove|memset|strlen|posix_memalign) )/) next
+         if (match(line, /lib(hdf5[a-z_]*|matio|zip|z|sz)\.so[.0-9]*/)) print substr(line, RSTART, RLENGTH)
+         exit
+       }' "$1"
+}
+
 declare -A dict=([pickle]=pickle [model_pkl]=pickle [npy]=npy [npz]=npy [bvh]=bvh [openpose]=openpose)
 status=0
 summary=()
@@ -84,20 +101,35 @@ for t in "${targets[@]}"; do
   args=(-max_total_time="$SECS" -rss_limit_mb="$RSS" -timeout=10 -print_final_stats=1
         -artifact_prefix="$findings/")
   [[ -n ${dict[$t]:-} ]] && args+=(-dict="$ROOT/fuzz/dict/${dict[$t]}.dict")
-  rc=0
-  "$exe" "${args[@]}" "$corpus" >"$logs/run.log" 2>&1 || rc=$?
-  execs=$(grep -ao 'stat::number_of_executed_units: [0-9]*' "$logs/run.log" | tail -1 | awk '{print $2}')
-  last=$(grep -aE '^#[0-9]+' "$logs/run.log" | grep -a 'cov:' | tail -1)
-  cov=$(sed -nE 's/.*cov: ([0-9]+).*/\1/p' <<<"$last")
-  ft=$(sed -nE 's/.*ft: ([0-9]+).*/\1/p' <<<"$last")
-  nfind=$(find "$findings" -type f | wc -l)
-  result=ok
-  if [[ $rc -ne 0 || $nfind -gt 0 ]]; then
+  # Runs until the time is spent; a third-party crash ends one run, and the next goes on from the
+  # corpus so far (at most 8 runs).
+  execs=0 cov='' ft='' result=ok third=() run=0 start=$(date +%s)
+  while :; do
+    run=$((run + 1))
+    left=$((SECS - ($(date +%s) - start)))
+    [[ $left -lt 1 ]] && break
+    rc=0
+    log=$logs/run$run.log
+    "$exe" "${args[@]/#-max_total_time=*/-max_total_time=$left}" "$corpus" >"$log" 2>&1 || rc=$?
+    n=$(grep -ao 'stat::number_of_executed_units: [0-9]*' "$log" | tail -1 | awk '{print $2}')
+    execs=$((execs + ${n:-0}))
+    last=$(grep -aE '^#[0-9]+' "$log" | grep -a 'cov:' | tail -1)
+    [[ -n $last ]] && cov=$(sed -nE 's/.*cov: ([0-9]+).*/\1/p' <<<"$last") ft=$(sed -nE 's/.*ft: ([0-9]+).*/\1/p' <<<"$last")
+    [[ $rc -eq 0 ]] && break
+    lib=$(third_party_frame "$log")
+    if [[ -n $lib && -z ${SMPLCAP_FUZZ_STRICT:-} ]] && grep -qa 'ERROR: AddressSanitizer' "$log"; then
+      third+=("$lib: $(grep -aoE 'ERROR: AddressSanitizer: [a-z-]+' "$log" | head -1 | cut -d' ' -f3)")
+      echo "fuzz: $t: THIRD-PARTY crash in $lib (not failing; reproducer in $findings, log $log)" >&2
+      [[ $run -ge 8 ]] && break
+      continue
+    fi
     result="FINDING (exit $rc): $(find "$findings" -type f -printf '%f ' )"
     grep -aE 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error:|SUMMARY:|non-smplcap exception' \
-      "$logs/run.log" | head -5 | sed "s/^/fuzz: $t: /" >&2
+      "$log" | head -5 | sed "s/^/fuzz: $t: /" >&2
     status=1
-  fi
+    break
+  done
+  [[ ${#third[@]} -gt 0 && $result == ok ]] && result="ok; THIRD-PARTY: $(printf '%s; ' "${third[@]}")"
   [[ $regfail -ne 0 ]] && { result="REGRESSION FAILS; $result"; status=1; }
   line=$(printf '%-10s execs %-9s cov %-6s ft %-6s corpus %-5s regressions %-3s %s' "$t" "${execs:-?}" \
          "${cov:-?}" "${ft:-?}" "$(find "$corpus" -type f | wc -l)" "$nreg" "$result")

@@ -22,11 +22,13 @@ echo "sanitize: build $((t1 - t0)) s"
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1:strict_string_checks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/fuzz/lsan.supp:print_suppressions=0}
 log=$BUILD/logs/test_io_san.log
 mkdir -p "$(dirname "$log")"
-rc=0
-"$BUILD/test_io_san" --gtest_filter="${1:-*}" 2>&1 | tee "$log" | grep -E '^\[ *(PASSED|FAILED|SKIPPED) *\]|^\[==========\]|ERROR: |runtime error:|SUMMARY: ' || true
+set +e
+"$BUILD/test_io_san" --gtest_filter="${1:-*}" 2>&1 | tee "$log" | grep -E '^\[ *(PASSED|FAILED|SKIPPED) *\]|^\[==========\]|ERROR: |runtime error:|SUMMARY: '
 rc=${PIPESTATUS[0]}
+set -e
 t2=$(date +%s)
 if grep -qE 'ERROR: (Address|Leak)Sanitizer|runtime error:' "$log"; then
   echo "sanitize: sanitizer report (see $log)" >&2

@@ -11,7 +11,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string& path = smplcap::fuzz::input_file(data, size, ".npz");
   SMPLCAP_FUZZ_EXPECT_CLEAN({
     for (auto& [k, a] : smplcap::io::read_npz(path))
-      if (a.tensor.defined() && a.tensor.numel() > 0) (void)a.tensor.reshape({-1})[a.tensor.numel() - 1].item<double>();
+      if (a.tensor.defined() && a.tensor.nbytes() > 0)
+        (void)*(static_cast<volatile const char*>(a.tensor.data_ptr()) + a.tensor.nbytes() - 1);
   });
   SMPLCAP_FUZZ_EXPECT_CLEAN((void)smplcap::io::read_array_dict(path));
   return 0;
