@@ -27,6 +27,17 @@ bool numeric_class(matio_classes c) {
   }
 }
 
+// Bytes per element of a numeric class as element() reads it (0 for other classes).
+size_t class_element_size(matio_classes c) {
+  switch (c) {
+    case MAT_C_DOUBLE: case MAT_C_INT64: case MAT_C_UINT64: return 8;
+    case MAT_C_SINGLE: case MAT_C_INT32: case MAT_C_UINT32: return 4;
+    case MAT_C_INT16: case MAT_C_UINT16: return 2;
+    case MAT_C_INT8: case MAT_C_UINT8: return 1;
+    default: return 0;
+  }
+}
+
 // Element i of a numeric matvar as a double (the class says how the data is stored).
 double element(const matvar_t* v, size_t i) {
   const void* d = v->data;
@@ -42,6 +53,27 @@ double element(const matvar_t* v, size_t i) {
     case MAT_C_INT64: return static_cast<double>(static_cast<const int64_t*>(d)[i]);
     case MAT_C_UINT64: return static_cast<double>(static_cast<const uint64_t*>(d)[i]);
     default: return NAN;
+  }
+}
+
+// The declared dimensions of a variable (and of its struct fields and cells) against the file's
+// bytes, from the header alone, before Mat_VarRead allocates what they say: every element takes at
+// least one byte of the file, or of its zlib stream (1032 bytes of data per compressed byte at most).
+void check_declared(matvar_t* v, uint64_t budget, const std::string& where, int depth) {
+  if (!v) return;
+  SMPLCAP_CHECK(depth < 64, FormatError, where, ": structs or cells nested more than 64 levels deep");
+  uint64_t n = 1;
+  for (int i = 0; i < v->rank; ++i)
+    SMPLCAP_CHECK(!__builtin_mul_overflow(n, static_cast<uint64_t>(v->dims[i]), &n), FormatError, where,
+                  ": dimensions too large");
+  SMPLCAP_CHECK(n <= budget, FormatError, where, ": declares ", n, " elements, more than the file's data can hold (",
+                budget, " at most; corrupt file?)");
+  if (v->class_type == MAT_C_STRUCT) {
+    const unsigned nf = Mat_VarGetNumberOfFields(v);
+    for (uint64_t i = 0; i < n; ++i)
+      for (unsigned f = 0; f < nf; ++f) check_declared(Mat_VarGetStructFieldByIndex(v, f, i), budget, where, depth + 1);
+  } else if (v->class_type == MAT_C_CELL && v->data) {
+    for (uint64_t i = 0; i < n && i <= INT32_MAX; ++i) check_declared(Mat_VarGetCell(v, static_cast<int>(i)), budget, where, depth + 1);
   }
 }
 
@@ -71,7 +103,8 @@ std::vector<int64_t> MatValue::dims() const {
 int64_t MatValue::numel() const {
   if (!var_) return 0;
   int64_t n = 1;
-  for (int64_t d : dims()) n *= d;
+  for (int64_t d : dims())
+    SMPLCAP_CHECK(d >= 0 && !__builtin_mul_overflow(n, d, &n), FormatError, where_, ": dimensions too large");
   return n;
 }
 
@@ -81,10 +114,13 @@ at::Tensor MatValue::array() const {
   const matvar_t* v = mv(var_);
   std::vector<int64_t> shape = dims();
   std::reverse(shape.begin(), shape.end());
+  // The declared dimensions against the bytes matio read, before allocating (element() reads
+  // elements of the class's size, whatever data_size says).
+  const int64_t n = numel();
+  const size_t item = class_element_size(v->class_type);
+  SMPLCAP_CHECK(n == 0 || (v->data && static_cast<uint64_t>(n) <= v->nbytes / item), FormatError, where_,
+                ": array data is missing or truncated (", v->nbytes, " bytes for ", n, " elements of ", item, " bytes)");
   at::Tensor t = torch::empty(shape, torch::kDouble);
-  const int64_t n = t.numel();
-  SMPLCAP_CHECK(n == 0 || (v->data && v->nbytes >= static_cast<size_t>(n) * v->data_size), FormatError, where_,
-                ": array data is missing or truncated");
   double* out = t.data_ptr<double>();
   // MATLAB's column-major order read as row-major with the dimensions reversed: no permutation.
   for (int64_t i = 0; i < n; ++i) out[i] = element(v, static_cast<size_t>(i));
@@ -96,10 +132,11 @@ double MatValue::scalar(double fallback) const {
   const matvar_t* v = mv(var_);
   if (!v->data || v->nbytes == 0) return fallback;
   if (v->class_type == MAT_C_CHAR) {
+    if (v->data_size != 1 && (v->data_size != 2 || v->nbytes < 2)) return fallback;
     const int c = v->data_size == 1 ? static_cast<const char*>(v->data)[0] : static_cast<const uint16_t*>(v->data)[0];
     return c >= '0' && c <= '9' ? c - '0' : fallback;
   }
-  if (!numeric_class(v->class_type)) return fallback;
+  if (!numeric_class(v->class_type) || v->nbytes < class_element_size(v->class_type)) return fallback;
   return element(v, 0);
 }
 
@@ -107,7 +144,11 @@ std::string MatValue::string() const {
   if (!is_char()) return "";
   const matvar_t* v = mv(var_);
   if (!v->data) return "";
-  const size_t n = v->nbytes / std::max<size_t>(1, v->data_size);
+  // Characters are read as 1 or 2 bytes each: any other element size (a corrupt file) is refused
+  // rather than read past the data.
+  SMPLCAP_CHECK(v->data_size == 1 || v->data_size == 2, FormatError, where_, ": character data of ",
+                v->data_size, "-byte elements (expected 1 or 2)");
+  const size_t n = v->nbytes / v->data_size;
   std::string s;
   for (size_t i = 0; i < n; ++i)
     s.push_back(v->data_size == 1 ? static_cast<const char*>(v->data)[i]
@@ -123,7 +164,7 @@ MatValue MatValue::field(const std::string& name, int64_t index) const {
 }
 
 MatValue MatValue::cell(int64_t index) const {
-  if (!is_cell() || index < 0 || index >= numel()) return {};
+  if (!is_cell() || index < 0 || index >= numel() || index > INT32_MAX) return {};
   matvar_t* c = Mat_VarGetCell(const_cast<matvar_t*>(mv(var_)), static_cast<int>(index));
   if (!c) return {};
   return MatValue(c, str(where_, "{", index + 1, "}"));
@@ -147,6 +188,19 @@ std::vector<std::string> mat_variable_names(const std::string& path) {
 
 MatVariable read_mat_variable(const std::string& path, const std::string& name) {
   mat_t* mat = open_mat(path);
+  if (matvar_t* info = Mat_VarReadInfo(mat, name.c_str())) {
+    std::error_code ec;
+    const uint64_t bytes = std::filesystem::file_size(path, ec);
+    const uint64_t budget = ec ? ~uint64_t(0) : info->compression == MAT_COMPRESSION_ZLIB ? bytes * 1032 : bytes;
+    try {
+      check_declared(info, budget, str(path, ": '", name, "'"), 0);
+    } catch (...) {
+      Mat_VarFree(info);
+      Mat_Close(mat);
+      throw;
+    }
+    Mat_VarFree(info);
+  }
   matvar_t* v = Mat_VarRead(mat, name.c_str());
   Mat_Close(mat);
   SMPLCAP_CHECK(v, FormatError, path, ": no variable '", name, "'");
