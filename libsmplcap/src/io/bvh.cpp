@@ -8,7 +8,9 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <string_view>
+#include <vector>
 
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
@@ -79,6 +81,8 @@ class Lexer {
     return v;
   }
   int line() const { return line_; }
+  /// Bytes not yet scanned (after the peeked token, if any).
+  size_t remaining() const { return s_.size() - pos_; }
 
   template <typename... Args>
   [[noreturn]] void fail(int line, const Args&... args) const {
@@ -158,7 +162,11 @@ struct Parser {
     return o;
   }
 
-  void joint(int parent, int line) {
+  // Deeper than any skeleton; bounds the recursion of joint() (a corrupt file must not overflow the stack).
+  static constexpr int kMaxDepth = 1000;
+
+  void joint(int parent, int line, int depth = 0) {
+    if (depth >= kMaxDepth) lex.fail(line, "joints nested more than ", kMaxDepth, " levels deep");
     BvhJoint j;
     j.parent = parent;
     j.name = joint_name(line);
@@ -195,7 +203,7 @@ struct Parser {
         bvh.joints[static_cast<size_t>(index)].channels = std::move(channels);
       } else if (keyword(t.text, "JOINT")) {
         has_children = true;
-        joint(index, t.line);
+        joint(index, t.line, depth + 1);
       } else if (keyword(t.text, "End")) {
         Lexer::Token site = lex.need("'Site'");
         if (!keyword(site.text, "Site")) lex.fail(site.line, "expected 'End Site', got 'End ", site.text, "'");
@@ -247,7 +255,8 @@ struct Parser {
     }
     Lexer::Token n = lex.need("the frame count");
     double frames = -1;
-    if (!Lexer::parse_double(n.text, &frames) || frames < 0 || frames != std::floor(frames))
+    // At most 2^53 (also refuses inf, which would be undefined behaviour in the int64 cast below).
+    if (!Lexer::parse_double(n.text, &frames) || frames < 0 || frames != std::floor(frames) || !(frames <= 0x1p53))
       lex.fail(n.line, "expected a frame count after 'Frames:', got '", n.text, "'");
     // "Frame Time: s" (also "Frame Time : s").
     t = lex.need("'Frame Time:'");
@@ -256,10 +265,17 @@ struct Parser {
       lex.fail(t.line, "expected 'Frame Time:', got '", t.text, " ", t2.text, "'");
     if (keyword(t2.text, "Time") && lex.peek().text == ":") lex.next();
     bvh.frame_time = lex.number("the frame time (seconds) after 'Frame Time:'");
-    bvh.num_frames = static_cast<int64_t>(frames);
     const int64_t C = bvh.num_channels();
-    bvh.motion = torch::empty({bvh.num_frames, C}, torch::kDouble);
-    double* m = bvh.motion.data_ptr<double>();
+    bvh.num_frames = static_cast<int64_t>(frames);
+    // Nothing is allocated from the declared frame count: the values grow with the data present
+    // (a value takes at least 2 bytes), and a skeleton without channels has one line per frame.
+    const size_t left = lex.remaining();
+    if (C == 0 && static_cast<uint64_t>(bvh.num_frames) > left)
+      lex.fail(n.line, "'Frames: ", bvh.num_frames, "' but only ", left, " bytes follow for the (empty) frame lines");
+    int64_t declared = 0;
+    if (__builtin_mul_overflow(bvh.num_frames, C, &declared)) declared = INT64_MAX;
+    std::vector<double> values;
+    values.reserve(static_cast<size_t>(std::min<uint64_t>(static_cast<uint64_t>(declared), left / 2 + 1)));
     // A skeleton without channels has empty frame lines: nothing to read.
     for (int64_t f = 0; C > 0 && f < bvh.num_frames; ++f) {
       Lexer::Token first = lex.peek();
@@ -271,13 +287,17 @@ struct Parser {
         if (v.text.empty() || v.line != first.line) break;
         lex.next();
         if (k >= C) lex.fail(v.line, "frame ", f, " has more than the ", C, " values the HIERARCHY declares");
-        if (!Lexer::parse_double(v.text, &m[f * C + k]))
+        double x = 0;
+        if (!Lexer::parse_double(v.text, &x))
           lex.fail(v.line, "frame ", f, ", channel ", k, ": not a number: '", v.text, "'");
+        values.push_back(x);
         ++k;
       }
       if (k != C)
         lex.fail(first.line, "frame ", f, " has ", k, " values, expected ", C, " (the channels of the HIERARCHY)");
     }
+    bvh.motion = torch::empty({bvh.num_frames, C}, torch::kDouble);
+    if (!values.empty()) std::memcpy(bvh.motion.data_ptr<double>(), values.data(), values.size() * sizeof(double));
     Lexer::Token rest = lex.peek();
     if (!rest.text.empty())
       lex.fail(rest.line, "data after the ", bvh.num_frames, " frames that 'Frames:' announces: '", rest.text, "'");
