@@ -283,8 +283,9 @@ TEST(Pickle, HostileStructuresDoNotCrash) {
   auto v = unpickle(deep, "deep.pkl");
   EXPECT_TRUE(v->is(PyKind::List));
   v.reset();
-  // Self-referencing list (memo), huge claimed lengths, bad memo keys, stack underflow.
-  EXPECT_NO_THROW(unpickle("\x80\x02]q\x00h\x00" "a."s, "cycle.pkl"));
+  // Self-referencing list (memo): refused, not leaked (fuzz_regressions_test.cpp), huge claimed
+  // lengths, bad memo keys, stack underflow.
+  EXPECT_THROW(unpickle("\x80\x02]q\x00h\x00" "a."s, "cycle.pkl"), FormatError);
   EXPECT_THROW(unpickle(std::string("\x80\x04\x8e\xff\xff\xff\xff\xff\xff\xff\x7f", 11), "big.pkl"), FormatError);
   EXPECT_THROW(unpickle("\x80\x02h\x05.", "memo.pkl"), FormatError);
   EXPECT_THROW(unpickle("\x80\x02" "a.", "under.pkl"), FormatError);

@@ -478,10 +478,78 @@ const std::map<std::string, GlobalHandler>& default_pickle_globals() {
 
 namespace {
 
+/// Breaks the reference cycles among the values reachable from `roots` and says whether there was
+/// one. A pickle can make a container hold itself (through the memo or DUP: `l = []; l.append(l)`),
+/// which shared_ptr ownership would leak. One depth-first search; every value with an edge back into
+/// the search path has its children dropped, which leaves an acyclic graph.
+bool break_cycles(const std::vector<std::weak_ptr<PyValue>>& roots) {
+  auto children = [](const PyValue& v) {
+    std::vector<PyValuePtr> out;
+    for (const auto& it : v.items)
+      if (it) out.push_back(it);
+    for (const auto& [k, x] : v.entries) {
+      if (k) out.push_back(k);
+      if (x) out.push_back(x);
+    }
+    if (v.args) out.push_back(v.args);
+    if (v.state) out.push_back(v.state);
+    return out;
+  };
+  struct Frame {
+    PyValuePtr v;
+    std::vector<PyValuePtr> kids;
+    size_t next = 0;
+    bool back_edge = false;
+  };
+  std::unordered_map<const PyValue*, uint8_t> color;  // 1: on the search path, 2: done
+  std::vector<PyValuePtr> cut;
+  std::vector<Frame> path;
+  for (const auto& w : roots) {
+    PyValuePtr r = w.lock();
+    if (!r || color.count(r.get())) continue;
+    color[r.get()] = 1;
+    path.push_back({r, children(*r)});
+    while (!path.empty()) {
+      Frame& f = path.back();
+      if (f.next == f.kids.size()) {
+        color[f.v.get()] = 2;
+        if (f.back_edge) cut.push_back(std::move(f.v));
+        path.pop_back();
+        continue;
+      }
+      PyValuePtr c = f.kids[f.next++];
+      auto it = color.find(c.get());
+      if (it == color.end()) {
+        color[c.get()] = 1;
+        auto kids = children(*c);
+        path.push_back({std::move(c), std::move(kids)});  // invalidates f
+      } else if (it->second == 1) {
+        f.back_edge = true;
+      }
+    }
+  }
+  for (const auto& v : cut) {
+    v->items.clear();
+    v->entries.clear();
+    v->args.reset();
+    v->state.reset();
+  }
+  return !cut.empty();
+}
+
 class Unpickler {
  public:
   Unpickler(const std::string& data, const std::string& what, const UnpicklerOptions& opts)
       : d_(data), what_(what), opts_(opts) {}
+  ~Unpickler() {
+    // After an error: the partial values may hold cycles too.
+    if (!cycles_checked_) try {
+        break_cycles(pushed_);
+      } catch (...) {
+      }
+  }
+  Unpickler(const Unpickler&) = delete;
+  Unpickler& operator=(const Unpickler&) = delete;
 
   PyValuePtr run() {
     while (true) {
@@ -491,6 +559,9 @@ class Unpickler {
         if (op == '.') {
           SMPLCAP_CHECK(!stack_.empty(), FormatError, what_, ": STOP with an empty stack");
           PyValuePtr out = stack_.back();
+          cycles_checked_ = true;
+          SMPLCAP_CHECK(!break_cycles(pushed_), FormatError, what_,
+                        ": recursive structure (a container that holds itself) is not supported in a data pickle");
           return out;
         }
         step(op);
@@ -559,7 +630,10 @@ class Unpickler {
     stack_.resize(m);
     return items;
   }
-  void push(PyValuePtr v) { stack_.push_back(std::move(v)); }
+  void push(PyValuePtr v) {
+    pushed_.push_back(v);  // every value a cycle can pass through (memo gets and DUP push)
+    stack_.push_back(std::move(v));
+  }
 
   void memo_put(uint64_t idx) {
     SMPLCAP_CHECK(!stack_.empty(), FormatError, what_, ": PUT with an empty stack");
@@ -1032,6 +1106,8 @@ class Unpickler {
   std::vector<PyValuePtr> stack_;
   std::vector<size_t> marks_;
   std::unordered_map<uint64_t, PyValuePtr> memo_;
+  std::vector<std::weak_ptr<PyValue>> pushed_;
+  bool cycles_checked_ = false;
 };
 
 }  // namespace
