@@ -87,6 +87,30 @@ std::vector<int64_t> space_dims(hid_t space) {
   return std::vector<int64_t>(d.begin(), d.end());
 }
 
+/// The bytes a dataset's declared shape needs against the bytes the file stores for it, checked
+/// before allocating: unfiltered data is no larger than its storage, deflated data at most 1032
+/// times it. Up to 1 MiB may be unstored (the fill values of a dataset that was never written).
+void check_storage(hid_t dset, uint64_t numel, uint64_t item, const std::string& where) {
+  uint64_t need = 0;
+  SMPLCAP_CHECK(!__builtin_mul_overflow(numel, item, &need), FormatError, where, ": dataset too large to read");
+  if (need <= (uint64_t(1) << 20)) return;
+  const uint64_t stored = H5Dget_storage_size(dset);
+  Hid plist(H5Dget_create_plist(dset), H5Pclose);
+  const bool filtered = !plist.ok() || H5Pget_nfilters(plist.get()) != 0;
+  const uint64_t most = !filtered ? stored : stored > (uint64_t(1) << 50) ? ~uint64_t(0) : stored * 1032;
+  SMPLCAP_CHECK(need <= most, FormatError, where, ": its shape needs ", need, " bytes, but the file stores ", stored,
+                filtered ? " compressed" : "", " bytes for it (corrupt file?)");
+}
+
+std::vector<int64_t> checked_dims(hid_t space, uint64_t& numel, const std::string& where) {
+  std::vector<int64_t> dims = space_dims(space);
+  numel = 1;
+  for (int64_t d : dims)
+    SMPLCAP_CHECK(d >= 0 && !__builtin_mul_overflow(numel, static_cast<uint64_t>(d), &numel), FormatError, where,
+                  ": dataset too large to read");
+  return dims;
+}
+
 /// Decodes fixed-length string items of `size` bytes.
 std::vector<std::string> split_fixed(const std::vector<char>& buf, size_t n, size_t size, H5T_str_t pad) {
   std::vector<std::string> out;
@@ -296,7 +320,9 @@ at::Tensor H5File::read(const std::string& p) const {
   } else {
     throw FormatError(str(w, ": not a numeric dataset (HDF5 type class ", static_cast<int>(cls), ")"));
   }
-  std::vector<int64_t> dims = space_dims(s.get());
+  uint64_t numel = 0;
+  std::vector<int64_t> dims = checked_dims(s.get(), numel, w);
+  check_storage(d.get(), numel, c10::elementSize(st), w);
   at::Tensor out;
   try {
     out = at::empty(dims, at::TensorOptions().dtype(st));
@@ -339,6 +365,8 @@ std::vector<std::string> H5File::read_strings(const std::string& p) const {
   hssize_t n = H5Sget_simple_extent_npoints(s.get());
   SMPLCAP_CHECK(n >= 0, FormatError, w, ": bad dataspace");
   if (n == 0) return {};
+  check_storage(d.get(), static_cast<uint64_t>(n),
+                H5Tis_variable_str(t.get()) > 0 ? sizeof(char*) : std::max<size_t>(1, H5Tget_size(t.get())), w);
   hid_t did = d.get(), sid = s.get();
   return read_string_data(
       t.get(), static_cast<size_t>(n),

@@ -75,7 +75,21 @@ std::string ZipReader::read(const std::string& name) const {
   std::string out;
   // Read in chunks rather than trusting the declared size (a corrupt header may claim terabytes).
   const bool size_known = (st.valid & ZIP_STAT_SIZE) != 0;
-  if (size_known && st.size < (zip_uint64_t(1) << 31)) out.reserve(static_cast<size_t>(st.size));
+  // Reserve what the entry can hold: a stored entry no more than its compressed bytes, a deflated
+  // one no more than 1032 times them (deflate's limit). A larger declared size is refused before
+  // anything is allocated, and reading stops at the declared size.
+  const bool comp_known = (st.valid & ZIP_STAT_COMP_SIZE) != 0 && (st.valid & ZIP_STAT_COMP_METHOD) != 0;
+  if (size_known && comp_known && (st.comp_method == ZIP_CM_STORE || st.comp_method == ZIP_CM_DEFLATE)) {
+    const zip_uint64_t most = st.comp_method == ZIP_CM_STORE       ? st.comp_size
+                              : st.comp_size > (zip_uint64_t(1) << 50) ? ~zip_uint64_t(0)
+                                                                       : st.comp_size * 1032 + 64;
+    if (st.size > most) {
+      zip_fclose(f);
+      throw FormatError(str(path_, ": entry '", name, "' declares ", st.size, " bytes, more than its ", st.comp_size,
+                            " compressed bytes can hold"));
+    }
+  }
+  if (size_known && st.size < (zip_uint64_t(1) << 28)) out.reserve(static_cast<size_t>(st.size));
   char buf[1 << 16];
   while (true) {
     zip_int64_t n = zip_fread(f, buf, sizeof buf);
@@ -85,6 +99,10 @@ std::string ZipReader::read(const std::string& name) const {
       throw FormatError(str(path_, ": entry '", name, "' is corrupt: ", msg));
     }
     if (n == 0) break;
+    if (size_known && out.size() + static_cast<size_t>(n) > st.size) {
+      zip_fclose(f);
+      throw FormatError(str(path_, ": entry '", name, "' holds more than the ", st.size, " bytes it declares"));
+    }
     out.append(buf, static_cast<size_t>(n));
   }
   int rc = zip_fclose(f);
