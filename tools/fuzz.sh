@@ -10,7 +10,8 @@
 # Environment: SMPLCAP_FUZZ_BUILD_DIR (default build-fuzz/), SMPLCAP_FUZZ_JOBS (ninja -j, default 2),
 # SMPLCAP_FUZZ_RSS_MB (default 2048), SMPLCAP_FUZZ_STRICT=1 (third-party crashes fail the run too).
 #
-# A crash whose faulting frame is inside an uninstrumented system library that parses the file
+# A crash (an ASan report, or an allocation above the RSS limit) whose faulting or allocating frame
+# is inside an uninstrumented system library that parses the file
 # (libhdf5, libmatio, libzip, zlib) is reported as THIRD-PARTY, kept in findings/, and does not fail
 # the run (smplcap cannot fix it; docs/fuzzing.md lists them); the target then goes on fuzzing for
 # the rest of its time. Any report in smplcap's own code, a leak, UB, timeout or OOM fails.
@@ -117,8 +118,10 @@ for t in "${targets[@]}"; do
     [[ -n $last ]] && cov=$(sed -nE 's/.*cov: ([0-9]+).*/\1/p' <<<"$last") ft=$(sed -nE 's/.*ft: ([0-9]+).*/\1/p' <<<"$last")
     [[ $rc -eq 0 ]] && break
     lib=$(third_party_frame "$log")
-    if [[ -n $lib && -z ${SMPLCAP_FUZZ_STRICT:-} ]] && grep -qa 'ERROR: AddressSanitizer' "$log"; then
-      third+=("$lib: $(grep -aoE 'ERROR: AddressSanitizer: [a-z-]+' "$log" | head -1 | cut -d' ' -f3)")
+    kind=$(grep -aoE 'ERROR: AddressSanitizer: [a-z-]+|ERROR: libFuzzer: out-of-memory \(malloc' "$log" | head -1 |
+           sed -E 's/ERROR: AddressSanitizer: //; s/ERROR: libFuzzer: out-of-memory \(malloc/out-of-memory in malloc/')
+    if [[ -n $lib && -n $kind && -z ${SMPLCAP_FUZZ_STRICT:-} ]]; then
+      third+=("$lib: $kind")
       echo "fuzz: $t: THIRD-PARTY crash in $lib (not failing; reproducer in $findings, log $log)" >&2
       [[ $run -ge 8 ]] && break
       continue
