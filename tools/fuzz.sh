@@ -36,6 +36,10 @@ echo "fuzz: build $((t1 - t0)) s"
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_may_return_null=0:detect_stack_use_after_return=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+# Symbolized stack traces (Debian's llvm-14 has the symbolizer under its own prefix).
+if [[ -z ${ASAN_SYMBOLIZER_PATH:-} && -x /usr/lib/llvm-14/bin/llvm-symbolizer ]]; then
+  export ASAN_SYMBOLIZER_PATH=/usr/lib/llvm-14/bin/llvm-symbolizer
+fi
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/fuzz/lsan.supp:print_suppressions=0}
 
 # Seed corpora: the library's writers (fuzz_make_seeds), numpy/scipy pickles of
@@ -112,14 +116,14 @@ for t in "${targets[@]}"; do
     rc=0
     log=$logs/run$run.log
     "$exe" "${args[@]/#-max_total_time=*/-max_total_time=$left}" "$corpus" >"$log" 2>&1 || rc=$?
-    n=$(grep -ao 'stat::number_of_executed_units: [0-9]*' "$log" | tail -1 | awk '{print $2}')
+    n=$({ grep -ao 'stat::number_of_executed_units: [0-9]*' "$log" || true; } | tail -1 | awk '{print $2}')
     execs=$((execs + ${n:-0}))
-    last=$(grep -aE '^#[0-9]+' "$log" | grep -a 'cov:' | tail -1)
+    last=$({ grep -aE '^#[0-9]+.*cov:' "$log" || true; } | tail -1)
     [[ -n $last ]] && cov=$(sed -nE 's/.*cov: ([0-9]+).*/\1/p' <<<"$last") ft=$(sed -nE 's/.*ft: ([0-9]+).*/\1/p' <<<"$last")
     [[ $rc -eq 0 ]] && break
     lib=$(third_party_frame "$log")
-    kind=$(grep -aoE 'ERROR: AddressSanitizer: [a-z-]+|ERROR: libFuzzer: out-of-memory \(malloc' "$log" | head -1 |
-           sed -E 's/ERROR: AddressSanitizer: //; s/ERROR: libFuzzer: out-of-memory \(malloc/out-of-memory in malloc/')
+    kind=$({ grep -aoE 'ERROR: AddressSanitizer: [A-Za-z-]+|ERROR: libFuzzer: out-of-memory \(malloc' "$log" || true; } |
+           head -1 | sed -E 's/ERROR: AddressSanitizer: //; s/ERROR: libFuzzer: out-of-memory \(malloc/out-of-memory in malloc/')
     if [[ -n $lib && -n $kind && -z ${SMPLCAP_FUZZ_STRICT:-} ]]; then
       third+=("$lib: $kind")
       echo "fuzz: $t: THIRD-PARTY crash in $lib (not failing; reproducer in $findings, log $log)" >&2
@@ -128,7 +132,7 @@ for t in "${targets[@]}"; do
     fi
     result="FINDING (exit $rc): $(find "$findings" -type f -printf '%f ' )"
     grep -aE 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error:|SUMMARY:|non-smplcap exception' \
-      "$log" | head -5 | sed "s/^/fuzz: $t: /" >&2
+      "$log" | head -5 | sed "s/^/fuzz: $t: /" >&2 || true
     status=1
     break
   done
