@@ -10,8 +10,8 @@
 # Environment: SMPLCAP_FUZZ_BUILD_DIR (default build-fuzz/), SMPLCAP_FUZZ_JOBS (ninja -j, default 2),
 # SMPLCAP_FUZZ_RSS_MB (default 2048), SMPLCAP_FUZZ_STRICT=1 (third-party crashes fail the run too).
 #
-# A crash (an ASan report, or an allocation above the RSS limit) whose faulting or allocating frame
-# is inside an uninstrumented system library that parses the file
+# A crash (an ASan report, an allocation above the RSS limit, or a timeout) whose faulting,
+# allocating or (for a timeout) current frame is inside an uninstrumented system library that parses the file
 # (libhdf5, libmatio, libzip, zlib) is reported as THIRD-PARTY, kept in findings/, and does not fail
 # the run (smplcap cannot fix it; docs/fuzzing.md lists them); the target then goes on fuzzing for
 # the rest of its time. Any report in smplcap's own code, a leak, UB, timeout or OOM fails.
@@ -74,7 +74,7 @@ fi
 third_party_frame() {
   awk '/^    #[0-9]+ 0x/ {
          line = $0
-         if (line ~ /(__asan|__sanitizer|__interceptor|__ubsan|fuzzer::|libc\.so|__libc_|in (malloc|calloc|realloc|free|memcpy|memmove|memset|strlen|posix_memalign) )/) next
+         if (line ~ /(__asan|__sanitizer|__interceptor|__ubsan|fuzzer::|libc\.so|__libc_|sysdeps\/|in (malloc|calloc|realloc|free|memcpy|memmove|memset|strlen|posix_memalign) )/) next
          if (match(line, /lib(hdf5[a-z_]*|matio|zip|z|sz)\.so[.0-9]*/)) print substr(line, RSTART, RLENGTH)
          exit
        }' "$1"
@@ -122,8 +122,8 @@ for t in "${targets[@]}"; do
     [[ -n $last ]] && cov=$(sed -nE 's/.*cov: ([0-9]+).*/\1/p' <<<"$last") ft=$(sed -nE 's/.*ft: ([0-9]+).*/\1/p' <<<"$last")
     [[ $rc -eq 0 ]] && break
     lib=$(third_party_frame "$log")
-    kind=$({ grep -aoE 'ERROR: AddressSanitizer: [A-Za-z-]+|ERROR: libFuzzer: out-of-memory \(malloc' "$log" || true; } |
-           head -1 | sed -E 's/ERROR: AddressSanitizer: //; s/ERROR: libFuzzer: out-of-memory \(malloc/out-of-memory in malloc/')
+    kind=$({ grep -aoE 'ERROR: AddressSanitizer: [A-Za-z-]+|ERROR: libFuzzer: (out-of-memory \(malloc|timeout)' "$log" || true; } |
+           head -1 | sed -E 's/ERROR: AddressSanitizer: //; s/ERROR: libFuzzer: out-of-memory \(malloc/out-of-memory in malloc/; s/ERROR: libFuzzer: //')
     if [[ -n $lib && -n $kind && -z ${SMPLCAP_FUZZ_STRICT:-} ]]; then
       third+=("$lib: $kind")
       echo "fuzz: $t: THIRD-PARTY crash in $lib (not failing; reproducer in $findings, log $log)" >&2
