@@ -95,7 +95,12 @@ for t in "${targets[@]}"; do
   if [[ -d $reg ]] && compgen -G "$reg/*" >/dev/null; then
     mapfile -t files < <(find "$reg" -maxdepth 1 -type f ! -name '*.md' | sort)
     nreg=${#files[@]}
-    if ! "$exe" -rss_limit_mb="$RSS" -timeout=10 "${files[@]}" >"$logs/regressions.log" 2>&1; then
+    rrc=0
+    "$exe" -rss_limit_mb="$RSS" -timeout=10 "${files[@]}" >"$logs/regressions.log" 2>&1 &
+    pid=$!
+    wait $pid || rrc=$?
+    rm -f /dev/shm/smplcap_fuzz_"$pid"[._]*
+    if [[ $rrc -ne 0 ]]; then
       regfail=1
       echo "fuzz: $t: a regression reproducer fails again:" >&2
       tail -40 "$logs/regressions.log" >&2
@@ -115,7 +120,10 @@ for t in "${targets[@]}"; do
     [[ $left -lt 1 ]] && break
     rc=0
     log=$logs/run$run.log
-    "$exe" "${args[@]/#-max_total_time=*/-max_total_time=$left}" "$corpus" >"$log" 2>&1 || rc=$?
+    "$exe" "${args[@]/#-max_total_time=*/-max_total_time=$left}" "$corpus" >"$log" 2>&1 &
+    pid=$!
+    wait $pid || rc=$?
+    rm -f /dev/shm/smplcap_fuzz_"$pid"[._]*   # the input file of a process that crashed (fuzz_util.h)
     n=$({ grep -ao 'stat::number_of_executed_units: [0-9]*' "$log" || true; } | tail -1 | awk '{print $2}')
     execs=$((execs + ${n:-0}))
     last=$({ grep -aE '^#[0-9]+.*cov:' "$log" || true; } | tail -1)
