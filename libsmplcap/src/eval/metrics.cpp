@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "smplcap/core/error.h"
+#include "smplcap/geometry/procrustes.h"
 
 namespace smplcap::eval {
 namespace {
@@ -67,8 +68,8 @@ at::Tensor pa_mpjpe(const at::Tensor& pred, const at::Tensor& gt, const MetricOp
   bool unb = false;
   auto [X, Y] = batched("pa_mpjpe", pred, gt, 3, &unb);
   auto w = batched_mask("pa_mpjpe", options.mask(), X, unb);
-  // Weighted Umeyama: minimise Σ_j w_j ‖s·R·x_j + t − y_j‖² with det R = +1. Computed in float64
-  // so near-degenerate poses do not lose the rotation to rounding.
+  // Weighted Umeyama (geometry::procrustes_align): minimise Σ_j w_j ‖s·R·x_j + t − y_j‖² with
+  // det R = +1. Computed in float64 so near-degenerate poses do not lose the rotation to rounding.
   auto Xd = X.to(at::kDouble), Yd = Y.to(at::kDouble), wd = w.to(at::kDouble);
   // A sample with a non-finite joint (that counts) gets NaN, as mpjpe would give it, instead of
   // failing the whole batch in the SVD; joints outside the mask do not matter.
@@ -79,20 +80,7 @@ at::Tensor pa_mpjpe(const at::Tensor& pred, const at::Tensor& gt, const MetricOp
   const auto fin3 = finite.view({-1, 1, 1});
   Xd = at::where(fin3, Xd, at::zeros_like(Xd));
   Yd = at::where(fin3, Yd, at::zeros_like(Yd));
-  auto wsum = wd.sum(1, true).clamp_min(std::numeric_limits<double>::min());  // [B, 1]
-  auto wn = (wd / wsum).unsqueeze(-1);                                           // [B, J, 1]
-  auto mu_x = (Xd * wn).sum(1, true), mu_y = (Yd * wn).sum(1, true);
-  auto Xc = Xd - mu_x, Yc = Yd - mu_y;
-  auto var_x = (wn * Xc * Xc).sum({1, 2});
-  auto K = at::matmul((Yc * wn).transpose(1, 2), Xc);  // [B, 3, 3] weighted cross-covariance
-  auto [U, S, Vh] = at::linalg_svd(K, /*full_matrices=*/false);
-  auto d = at::sign(at::det(at::matmul(U, Vh)));
-  d = at::where(d == 0, at::ones_like(d), d);
-  auto ones = at::ones_like(d);
-  auto D = at::diag_embed(at::stack({ones, ones, d}, -1));
-  auto R = at::matmul(at::matmul(U, D), Vh);
-  auto s = (S * at::diagonal(D, 0, -2, -1)).sum(-1) / var_x;
-  auto aligned = s.view({-1, 1, 1}) * at::matmul(Xc, R.transpose(1, 2)) + mu_y;
+  auto aligned = geometry::procrustes_align(Xd, Yd, wd).aligned;
   auto err = masked_mean((aligned - Yd).norm(2, -1), wd);
   err = at::where(finite, err, at::full_like(err, std::numeric_limits<double>::quiet_NaN()));
   return unbatch(err.to(X.scalar_type()), unb);

@@ -47,7 +47,7 @@ struct MetricOptions {
 at::Tensor mpjpe(const at::Tensor& pred, const at::Tensor& gt, const MetricOptions& options = {});
 
 /// Procrustes-aligned MPJPE: each prediction is mapped onto its ground truth by the least-squares
-/// similarity transform (scale, rotation without reflection, translation; Umeyama 1991, weighted by
+/// similarity transform (geometry::procrustes_align: scale, rotation without reflection, translation; Umeyama 1991, weighted by
 /// the mask), then MPJPE. pred, gt: [B, J, 3] → [B].
 at::Tensor pa_mpjpe(const at::Tensor& pred, const at::Tensor& gt, const MetricOptions& options = {});
 
