@@ -77,6 +77,25 @@ TEST(Procrustes, ExcludesReflections) {
   EXPECT_NEAR(torch::det(res.rotation[0]).item<double>(), 1.0, 1e-10);
 }
 
+TEST(Procrustes, ZeroWeightsLeaveThosePointsOut) {
+  // Points of weight 0 (here: corrupted) do not move the fit: it equals the fit of the others.
+  auto X = torch::randn({2, 12, 3}, torch::kDouble);
+  auto R = geometry::batch_rodrigues(torch::randn({2, 3}, torch::kDouble));
+  auto Y = 1.7 * torch::matmul(X, R.transpose(1, 2)) + 0.3;
+  auto w = torch::ones({2, 12}, torch::kDouble);
+  w.narrow(1, 8, 4).zero_();
+  auto Yc = Y.clone();
+  Yc.narrow(1, 8, 4).add_(5.0);
+  auto res = geometry::procrustes_align(X, Yc, w);
+  auto ref = geometry::procrustes_align(X.narrow(1, 0, 8), Y.narrow(1, 0, 8));
+  EXPECT_LT(max_abs(res.rotation, ref.rotation), 1e-10);
+  EXPECT_LT(max_abs(res.scale, ref.scale), 1e-10);
+  EXPECT_LT(max_abs(res.aligned, Y), 1e-10);  // every point transformed, the left-out ones too
+  // Uniform weights are the unweighted fit.
+  EXPECT_LT(max_abs(geometry::procrustes_align(X, Y, 3.0 * torch::ones({2, 12}, torch::kDouble)).aligned,
+                    geometry::procrustes_align(X, Y).aligned), 1e-10);
+}
+
 TEST(WeakPerspective, BothFormsMatchTheirClosedForms) {
   auto X = torch::randn({2, 5, 3}, torch::kDouble);
   auto cam = torch::tensor({{2.0, 0.1, -0.3}, {0.5, 1.0, 2.0}}, torch::kDouble);
