@@ -9,6 +9,7 @@
 #include "smplcap/core/log.h"
 #include "smplcap/mocap/compare.h"
 #include "smplcap/io/bvh.h"
+#include "smplcap/io/capture_result.h"
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
 #include "smplcap/mocap/outputs.h"
@@ -55,7 +56,7 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
         ->capture_default_str();
     cmd->add_option("--precision", a->precision, "decimals")->capture_default_str();
     cmd->callback([a]() {
-      mocap::MotionResult r = mocap::read_motion_result(a->result);
+      io::CaptureResult r = io::read_capture_result(a->result);
       body::SMPL model = mocap::load_result_model(r, a->model);
       io::Bvh b = mocap::capture_result_to_bvh(model, r, mocap::BvhExportOptions().order(a->order).unit(a->unit).precision(a->precision),
                                                mocap::RootMotionOptions().focal(a->focal));
@@ -74,13 +75,13 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--out", a->out, "fused result (.h5)")->required();
     cmd->add_option("--model", a->model, "body model file (default: the one the first result names, else synthetic)");
     cmd->callback([a]() {
-      std::vector<mocap::MotionResult> rs;
-      for (const auto& p : a->inputs) rs.push_back(mocap::read_motion_result(p));
+      std::vector<io::CaptureResult> rs;
+      for (const auto& p : a->inputs) rs.push_back(io::read_capture_result(p));
       body::SMPL model = mocap::load_result_model(rs[0], a->model);
       mocap::FuseReport rep;
-      mocap::MotionResult f = mocap::fuse_results(
+      io::CaptureResult f = mocap::fuse_results(
           model, rs, mocap::FuseOptions().weights(a->weights).frame_offsets(a->offsets).reference(a->reference), &rep);
-      mocap::write_motion_result(a->out, f);
+      io::write_capture_result(a->out, f);
       std::cout << a->out << ": " << rep.num_frames << " frames fused from " << rs.size() << " results" << std::endl;
     });
   }
@@ -97,7 +98,7 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--model", a->model, "body model file");
     cmd->add_option("--out", a->out, "folder for comparison.txt, comparison.json and one figure per measure");
     cmd->callback([a]() {
-      mocap::MotionResult r = mocap::read_motion_result(a->result);
+      io::CaptureResult r = io::read_capture_result(a->result);
       body::SMPL model = mocap::load_result_model(r, a->model);
       io::Bvh ref = io::read_bvh(a->reference);
       mocap::CompareOptions o;
@@ -135,7 +136,7 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
       o.model(a->model).write_overlay(!a->no_overlay);
       o.bvh(mocap::BvhExportOptions().order(a->order).unit(a->unit));
       o.overlay(mocap::OverlayOptions().max_frames(a->max_frames).png_dir(a->png ? a->out + "/overlay_frames" : ""));
-      mocap::MotionOutputs w = mocap::write_motion_outputs(a->result, a->video, a->out, o);
+      mocap::MotionOutputs w = mocap::write_motion_outputs(io::read_capture_result(a->result), a->video, a->out, o);
       if (!w.bvh.empty()) std::cout << w.bvh << "\n";
       if (!w.overlay.empty()) std::cout << w.overlay << "\n";
       for (const auto& p : w.plots) std::cout << p << "\n";

@@ -20,17 +20,6 @@ namespace fs = std::filesystem;
 
 namespace smplcap::cli {
 
-/// The motion-capture outputs (issue 10), written from result.h5's content once it is on disk:
-/// motion.bvh, overlay.mp4 and the plots (mocap::write_motion_outputs).
-void write_capture_outputs(const std::string& result_h5, const std::string& video, const std::string& out_dir,
-                           const std::string& model, bool overlay) {
-  mocap::MotionOutputOptions o;
-  o.model(model).write_overlay(overlay);
-  auto written = mocap::write_motion_outputs(result_h5, video, out_dir, o);
-  log_info("wrote ", written.bvh, overlay ? " and " + written.overlay : std::string(), " and ", written.plots.size(),
-           " plots");
-}
-
 void register_video_commands(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand("capture", "Video + OpenPose keypoints → refined per-frame SMPL motion (result.h5, motion.bvh, overlay.mp4, plots)");
   struct Args {
@@ -57,7 +46,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--batch", a->batch, "frames per encoder batch (32)");
   cmd->add_option("--projection", a->projection, "weak perspective: eq3 (paper) or hmr");
   cmd->add_flag("--recompute-weights", a->recompute_weights, "recompute w_t every iteration");
-  cmd->add_option("--fps", a->fps, "frame rate of the input (default: the video's; 30 for an image folder)");
+  cmd->add_option("--fps", a->fps, "frame rate of the input (default: the video's; an image folder's is unknown, stored as 0, and the outputs use 30)");
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, &global]() {
     SMPLCAP_CHECK(a->projection == "eq3" || a->projection == "hmr", ConfigError,
@@ -80,19 +69,19 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .progress(!global.quiet);
     o.max_frames(a->max_frames).model_path(a->model);
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
-    if (a->fps > 0) {
-      result.fps = a->fps;
-    } else if (!(result.fps > 0)) {
-      result.fps = 30.0;  // an image folder has no frame rate: motion.bvh's frame time needs one
-      log_warning("capture: ", a->video, " has no frame rate; using 30 fps (set it with --fps)");
-    }
+    if (a->fps > 0) result.fps = a->fps;  // else the video's; 0 (unknown) for an image folder
     fs::create_directories(a->out);
     const auto h5 = (fs::path(a->out) / "result.h5").string();
     io::write_capture_result(h5, result);
     const auto png = (fs::path(a->out) / "loss_curves.png").string();
     video::write_loss_plot(png, result.loss);
     log_info("wrote ", h5, " (", result.num_frames(), " frames) and ", png);
-    write_capture_outputs(h5, a->video, a->out, a->model, !a->no_overlay);
+    // The motion outputs from the result in memory (not read back from result.h5).
+    mocap::MotionOutputOptions mo;
+    mo.model(a->model).write_overlay(!a->no_overlay);
+    auto written = mocap::write_motion_outputs(result, a->video, a->out, mo);
+    log_info("wrote ", written.bvh, written.overlay.empty() ? std::string() : " and " + written.overlay, " and ",
+             written.plots.size(), " plots");
   });
 }
 

@@ -3,6 +3,7 @@
 the files ``smplcap capture`` writes after its result."""
 import os as _os
 
+from ._smplcap import io as _io
 from ._smplcap import mocap as _C
 
 
@@ -11,15 +12,17 @@ def _arg(x):
 
 
 def fuse(results, weights=None, out=None, *, reference=0, frame_offsets=None, extrinsics=None, body=None):
-    """Fuses capture results of several cameras (paths to RESULT.h5 or MotionResult objects) by
+    """Fuses capture results of several cameras (paths to RESULT.h5 or smplcap.io.CaptureResult objects) by
     weighted rotation averaging of the per-frame pose parameters (0.5/0.5 by default for two),
     shapes averaged, the root in the ``reference`` camera's frame (``extrinsics`` [K, 3, 3]
     world→camera rotations, or estimated). ``frame_offsets[k]``: frame t of the reference is frame
-    t + offset of result k. Writes ``out`` (.h5) when given. Returns the fused MotionResult."""
+    t + offset of result k. The fused result keeps the reference's single-frame ``*_init`` fit,
+    detections, loss curves and metadata. Writes ``out`` (.h5) when given. Returns the fused
+    CaptureResult."""
     f, _, _ = _C.fuse([_arg(r) for r in results], list(weights or []), int(reference), list(frame_offsets or []),
                       extrinsics, _arg(body))
     if out is not None:
-        _C.write_result(str(out), f)
+        _io.write_capture_result(str(out), f)
     return f
 
 
@@ -32,9 +35,10 @@ def compare(result, reference, *, body=None, joint="right_wrist", measures=None,
                       float(ref_unit), float(focal))
 
 
-def write_motion_outputs(result_h5, video_or_frames="", out_dir=".", *, model="", order="ZXY", unit="cm", overlay=True,
+def write_motion_outputs(result, video_or_frames="", out_dir=".", *, model="", order="ZXY", unit="cm", overlay=True,
                          max_frames=0):
     """Writes motion.bvh, overlay.mp4 (MJPG .avi fallback) and the plots (trajectories.png,
-    wrist_height.png, knee_angle.png) for RESULT.h5 into ``out_dir``; returns the paths."""
-    return _C.write_motion_outputs(str(result_h5), str(video_or_frames or ""), str(out_dir), str(model or ""), order, unit,
+    wrist_height.png, knee_angle.png) for a capture result (a smplcap.io.CaptureResult, e.g. what
+    smplcap.video.capture returned, or a path to RESULT.h5) into ``out_dir``; returns the paths."""
+    return _C.write_motion_outputs(_arg(result), str(video_or_frames or ""), str(out_dir), str(model or ""), order, unit,
                                    bool(overlay), int(max_frames))

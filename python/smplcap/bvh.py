@@ -54,8 +54,8 @@ def write(path, result=None, *, body=None, betas=None, poses=None, transl=None, 
           precision=6, focal=0.0):
     """Writes a BVH file atomically.
 
-    Either ``result`` (a path to RESULT.h5, a ``MotionResult``, or an object/dict with its fields:
-    poses, betas, cameras, ...; ``body`` optional: an SMPL or a model path, default the one the
+    Either ``result`` (a path to RESULT.h5, a ``smplcap.io.CaptureResult``, or a dict of its fields:
+    theta or poses, betas, cameras, ...; ``body`` optional: an SMPL or a model path, default the one the
     result names) with the root motion recovered from the weak-perspective camera (``focal`` px,
     0 = max(image width, height)); or SMPL motion given directly: ``body`` (SMPL), ``betas`` [1|T, 10],
     ``poses`` [T, 72], ``transl`` [T, 3] (metres, optional), ``fps``. Tensors or numpy arrays.

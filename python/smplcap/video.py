@@ -1,6 +1,17 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Video refinement in the generator's latent space (SPEC.md §6, paper Section 2.2, Eq. 11–17).
 
+The whole pipeline in one call, video (file or frame folder) + OpenPose folder → a
+``smplcap.io.CaptureResult`` (docs/video.md)::
+
+    import smplcap
+    hmr, body = smplcap.Hmr.load("generator.pt"), smplcap.SMPL("SMPL_NEUTRAL.pkl")
+    result = smplcap.video.capture("walk.mp4", "walk_openpose/", hmr, body, iterations=100)
+    result.theta, result.keypoints_2d          # [N, 85], [N, 19, 2] image pixels
+    smplcap.io.write_capture_result("result.h5", result); smplcap.bvh.write("motion.bvh", result)
+
+The refinement alone, on features and normalised keypoints you already have::
+
     import smplcap
     hmr = smplcap.Hmr(backbone="resnet50"); smplcap.load_checkpoint_into(hmr, "generator.pt")
     body = smplcap.SMPL("SMPL_NEUTRAL.pkl")

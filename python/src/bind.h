@@ -8,6 +8,8 @@
 #include <torch/csrc/autograd/python_variable.h>
 #include <torch/csrc/utils/pybind.h>
 
+#include "smplcap/io/capture_result.h"
+
 namespace py = pybind11;
 
 namespace smplcap::python {
@@ -28,6 +30,10 @@ void bind_train(py::module_& m);
 /// Accepts a torch tensor or anything numpy can turn into an array (lists, numpy arrays) and
 /// returns a tensor; None → undefined tensor. `name` appears in the error message.
 at::Tensor to_tensor(const py::handle& obj, const char* name);
+
+/// A capture result from a smplcap.io.CaptureResult, a path to a result file (str or PathLike;
+/// read), or a dict of its fields (bind_io.cpp). ConfigError for anything else.
+io::CaptureResult as_capture_result(const py::handle& obj);
 
 /// The native (C++) object behind a Python wrapper: smplcap.Hmr, smplcap.Discriminator and
 /// smplcap.SMPL are torch.nn.Modules that keep theirs behind `_native_object()` (python/smplcap/_modules.py).

@@ -1,11 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// smplcap.io: model files (.pkl via the restricted unpickler, .npz, .h5), npz/pickle helpers, BVH.
+// smplcap.io: model files (.pkl via the restricted unpickler, .npz, .h5), npz/pickle helpers, BVH,
+// the capture result (io::CaptureResult as smplcap.io.CaptureResult, with its reader and writer).
 #include <torch/torch.h>
+
+#include <set>
 
 #include "bind.h"
 #include "smplcap/core/error.h"
 #include "smplcap/io/array_dict.h"
 #include "smplcap/io/bvh.h"
+#include "smplcap/io/capture_result.h"
 #include "smplcap/io/image.h"
 #include "smplcap/io/npy.h"
 #include "smplcap/io/pickle.h"
@@ -150,7 +154,97 @@ io::Bvh bvh_from_dict(const py::dict& d) {
   return b;
 }
 
+
+// The capture result's tensor fields, by the C++ (and file, and Python) names.
+struct ResultTensor {
+  const char* name;
+  at::Tensor io::CaptureResult::*member;
+};
+constexpr ResultTensor kResultTensors[] = {
+    {"theta", &io::CaptureResult::theta},
+    {"theta_init", &io::CaptureResult::theta_init},
+    {"poses", &io::CaptureResult::poses},
+    {"poses_init", &io::CaptureResult::poses_init},
+    {"betas", &io::CaptureResult::betas},
+    {"betas_init", &io::CaptureResult::betas_init},
+    {"cameras", &io::CaptureResult::cameras},
+    {"cameras_init", &io::CaptureResult::cameras_init},
+    {"joints", &io::CaptureResult::joints},
+    {"joints_init", &io::CaptureResult::joints_init},
+    {"keypoints", &io::CaptureResult::keypoints},
+    {"keypoints_init", &io::CaptureResult::keypoints_init},
+    {"keypoints_2d", &io::CaptureResult::keypoints_2d},
+    {"keypoints_2d_init", &io::CaptureResult::keypoints_2d_init},
+    {"detections", &io::CaptureResult::detections},
+    {"crop_to_image", &io::CaptureResult::crop_to_image},
+    {"frame_index", &io::CaptureResult::frame_index},
+};
+constexpr const char* kResultScalars[] = {"fps",        "image_width", "image_height",    "height",
+                                          "tpose_frame", "projection",  "smplcap_version", "model", "source"};
+
+py::object tensor_or_none(const at::Tensor& t) { return t.defined() ? py::cast(t) : py::none(); }
+
+py::dict loss_dict(const io::CaptureResult& r) {
+  py::dict loss;
+  for (const auto& [k, v] : r.loss) loss[py::str(k)] = tensor_or_none(v);
+  return loss;
+}
+
+py::dict result_to_dict(const io::CaptureResult& r) {
+  py::dict d;
+  for (const auto& f : kResultTensors) d[f.name] = tensor_or_none(r.*(f.member));
+  d["loss"] = loss_dict(r);
+  d["fps"] = r.fps;
+  d["image_width"] = r.image_width;
+  d["image_height"] = r.image_height;
+  d["height"] = r.height;
+  d["tpose_frame"] = r.tpose_frame;
+  d["projection"] = r.projection;
+  d["model"] = r.model;
+  d["smplcap_version"] = r.smplcap_version;
+  d["source"] = r.source;
+  return d;
+}
+
+io::CaptureResult result_from_dict(const py::dict& d) {
+  io::CaptureResult r;
+  std::set<std::string> known{"loss"};
+  for (const auto& f : kResultTensors) known.insert(f.name);
+  for (const char* k : kResultScalars) known.insert(k);
+  for (const auto& item : d) {
+    const auto k = py::str(item.first).cast<std::string>();
+    SMPLCAP_CHECK(known.count(k), ConfigError, "CaptureResult: unknown field '", k,
+                  "' in the dict (fields: theta, poses, betas, cameras and their _init, joints, keypoints, "
+                  "keypoints_2d, detections, crop_to_image, frame_index, loss, fps, image_width, image_height, "
+                  "height, tpose_frame, projection, model, smplcap_version, source)");
+  }
+  for (const auto& f : kResultTensors)
+    if (d.contains(f.name)) r.*(f.member) = to_tensor(d[f.name], f.name);
+  if (d.contains("loss") && !d["loss"].is_none())
+    for (const auto& item : d["loss"].cast<py::dict>())
+      r.loss[py::str(item.first).cast<std::string>()] = to_tensor(item.second, "loss");
+  auto get = [&](const char* k) -> py::object { return d.contains(k) ? py::object(d[k]) : py::object(py::none()); };
+  if (!get("fps").is_none()) r.fps = get("fps").cast<double>();
+  if (!get("image_width").is_none()) r.image_width = get("image_width").cast<int64_t>();
+  if (!get("image_height").is_none()) r.image_height = get("image_height").cast<int64_t>();
+  if (!get("height").is_none()) r.height = get("height").cast<double>();
+  if (!get("tpose_frame").is_none()) r.tpose_frame = get("tpose_frame").cast<int64_t>();
+  if (!get("projection").is_none()) r.projection = get("projection").cast<std::string>();
+  if (!get("model").is_none()) r.model = get("model").cast<std::string>();
+  if (!get("smplcap_version").is_none()) r.smplcap_version = get("smplcap_version").cast<std::string>();
+  if (!get("source").is_none()) r.source = get("source").cast<std::string>();
+  return r;
+}
 }  // namespace
+
+io::CaptureResult as_capture_result(const py::handle& obj) {
+  if (py::isinstance<io::CaptureResult>(obj)) return obj.cast<io::CaptureResult>();
+  if (py::isinstance<py::str>(obj)) return io::read_capture_result(obj.cast<std::string>());
+  if (py::hasattr(obj, "__fspath__")) return io::read_capture_result(py::str(obj.attr("__fspath__")()).cast<std::string>());
+  if (py::isinstance<py::dict>(obj)) return result_from_dict(py::reinterpret_borrow<py::dict>(obj));
+  throw ConfigError(str("expected a capture result (smplcap.io.CaptureResult, a path to one, or a dict of its fields), got ",
+                        py::str(py::type::of(obj)).cast<std::string>()));
+}
 
 void bind_io(py::module_& m) {
   py::module_ io = m.def_submodule("io", "Model and array files: .pkl (restricted unpickler), .npz, .h5");
@@ -243,6 +337,73 @@ void bind_io(py::module_& m) {
       "bvh_end_site_positions",
       [](const py::dict& bvh) { return numpy_of(io::bvh_end_site_positions(bvh_from_dict(bvh))); }, py::arg("bvh"),
       "Global End Site positions (F, E, 3) in file units, in the order of end_site_parents.");
+
+  py::class_<io::CaptureResult> cr(io, "CaptureResult", R"doc(A capture result (io::CaptureResult): the one type for a capture's per-frame SMPL motion.
+
+What smplcap.video.capture returns, read_capture_result reads and write_capture_result writes, and what
+smplcap.bvh.write, smplcap.fuse, smplcap.compare and smplcap.write_motion_outputs take. Fields (C++ names;
+tensors are torch tensors or None; N frames):
+  theta, theta_init [N,85] HMR order [s, tx, ty | pose 72 | betas 10]; poses/_init [N,72] axis-angle;
+  betas/_init [N,10]; cameras/_init [N,3] (s, tx, ty, normalised crop frame) -- theta or
+  cameras+poses+betas is required, derive_parameters() makes the other form;
+  joints/_init [N,24,3] and keypoints/_init [N,19,3] (model frame, m); keypoints_2d/_init [N,19,2] and
+  detections [N,19,3] (image pixels); crop_to_image [N,2,3] float64; frame_index [N] int64;
+  loss: dict of [windows, iterations] per term; fps (0 = unknown, frame_rate() applies 30),
+  image_width, image_height, height (m, NaN unknown), tpose_frame (-1 none), projection ('eq3'|'hmr'),
+  model, smplcap_version, source (the file it was read from).
+CaptureResult(d) builds one from a dict of these fields; to_dict() returns that dict.)doc");
+  cr.def(py::init<>())
+      .def(py::init([](const py::dict& d) { return result_from_dict(d); }), py::arg("fields"),
+           "From a dict of the fields (as to_dict() returns; missing fields keep their defaults).")
+      .def_static("from_dict", [](const py::dict& d) { return result_from_dict(d); }, py::arg("fields"))
+      .def("to_dict", &result_to_dict, "Every field by name (tensors or None, loss as a dict).");
+  for (const auto& f : kResultTensors) {
+    auto member = f.member;
+    const char* name = f.name;
+    cr.def_property(
+        name, [member](const io::CaptureResult& r) { return tensor_or_none(r.*member); },
+        [member, name](io::CaptureResult& r, const py::object& v) { r.*member = to_tensor(v, name); });
+  }
+  cr.def_property(
+        "loss", &loss_dict,
+        [](io::CaptureResult& r, const py::dict& d) {
+          r.loss.clear();
+          for (const auto& item : d) r.loss[py::str(item.first).cast<std::string>()] = to_tensor(item.second, "loss");
+        },
+        "Loss terms by name ('2d', '3d_init', 'smooth', 'height', 'total'): [windows, iterations]. A copy: assign a "
+        "dict to change it.")
+      .def_readwrite("fps", &io::CaptureResult::fps, "Frames per second; 0 = unknown (frame_rate() gives 30).")
+      .def_readwrite("image_width", &io::CaptureResult::image_width)
+      .def_readwrite("image_height", &io::CaptureResult::image_height)
+      .def_readwrite("height", &io::CaptureResult::height, "Subject height (m), NaN if unknown.")
+      .def_readwrite("tpose_frame", &io::CaptureResult::tpose_frame)
+      .def_readwrite("projection", &io::CaptureResult::projection)
+      .def_readwrite("model", &io::CaptureResult::model)
+      .def_readwrite("smplcap_version", &io::CaptureResult::smplcap_version)
+      .def_readwrite("source", &io::CaptureResult::source)
+      .def_property_readonly("num_frames", &io::CaptureResult::num_frames)
+      .def("frame_rate", &io::CaptureResult::frame_rate, "fps when known (> 0), else 30 (io::kDefaultFps).")
+      .def("derive_parameters", &io::CaptureResult::derive_parameters, py::return_value_policy::reference_internal,
+           "Fills theta from cameras/poses/betas or the reverse (and for *_init); returns self.")
+      .def("validate", &io::CaptureResult::validate, py::arg("what") = "capture result",
+           "ConfigError naming the field when a shape, fps or projection is wrong.")
+      .def("__repr__", [](const io::CaptureResult& r) {
+        return str("CaptureResult(", r.num_frames(), " frames, fps=", r.fps, ", projection='", r.projection, "'",
+                   r.source.empty() ? std::string() : ", source='" + r.source + "'", ")");
+      });
+  io.attr("DEFAULT_FPS") = io::kDefaultFps;
+  io.def(
+      "read_capture_result", [](const py::object& path) { return io::read_capture_result(py::str(path).cast<std::string>()); },
+      py::arg("path"),
+      "Reads a capture result file (theta, or poses+betas+cameras, required) into a CaptureResult (float64; missing\n"
+      "optional datasets are None). FormatError names the file and the dataset.");
+  io.def(
+      "write_capture_result",
+      [](const py::object& path, const py::object& result) {
+        io::write_capture_result(py::str(path).cast<std::string>(), as_capture_result(result));
+      },
+      py::arg("path"), py::arg("result"),
+      "Writes a CaptureResult (or a dict of its fields) atomically, every defined field included.");
 }
 
 }  // namespace smplcap::python

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // smplcap.mocap (+ eval comparison, render plots): motion outputs (mocap/motion.h, fuse.h, outputs.h,
-// mocap/compare.h, render/plot.h). The friendly wrappers smplcap.bvh / smplcap.fuse live in Python.
+// mocap/compare.h, render/plot.h) of smplcap.io.CaptureResult (bound in bind_io.cpp; every `result`
+// argument also takes a path or a dict, as_capture_result). The friendly wrappers smplcap.bvh /
+// smplcap.fuse live in Python.
 #include <torch/torch.h>
 
 #include "bind.h"
@@ -17,68 +19,10 @@ namespace smplcap::python {
 namespace {
 at::Tensor opt_tensor(const py::object& o, const char* name) { return o.is_none() ? at::Tensor() : to_tensor(o, name); }
 
-mocap::MotionResult as_result(const py::object& o) {
-  if (py::isinstance<mocap::MotionResult>(o)) return o.cast<mocap::MotionResult>();
-  if (py::isinstance<py::str>(o)) return mocap::read_motion_result(o.cast<std::string>());
-  // Any object (or dict) with the capture-result fields.
-  auto get = [&](const char* k) -> py::object {
-    if (py::isinstance<py::dict>(o)) {
-      py::dict d = o.cast<py::dict>();
-      return d.contains(k) ? py::object(d[k]) : py::object(py::none());
-    }
-    return py::hasattr(o, k) ? o.attr(k) : py::object(py::none());
-  };
-  mocap::MotionResult r;
-  auto f64 = [](const at::Tensor& t) { return t.defined() ? t.to(torch::kDouble) : t; };
-  r.poses = f64(opt_tensor(get("poses"), "poses"));
-  r.betas = f64(opt_tensor(get("betas"), "betas"));
-  r.cameras = f64(opt_tensor(get("cameras"), "cameras"));
-  r.joints = f64(opt_tensor(get("joints"), "joints"));
-  r.keypoints = f64(opt_tensor(get("keypoints"), "keypoints"));
-  r.keypoints_2d = f64(opt_tensor(get("keypoints_2d"), "keypoints_2d"));
-  r.crop_to_image = f64(opt_tensor(get("crop_to_image"), "crop_to_image"));
-  at::Tensor fi = opt_tensor(get("frame_index"), "frame_index");
-  r.frame_index = fi.defined() ? fi.to(torch::kLong) : at::Tensor();
-  if (!get("fps").is_none()) r.fps = get("fps").cast<double>();
-  if (!get("image_width").is_none()) r.image_width = get("image_width").cast<int64_t>();
-  if (!get("image_height").is_none()) r.image_height = get("image_height").cast<int64_t>();
-  if (!get("height").is_none()) r.height = get("height").cast<double>();
-  if (!get("projection").is_none()) r.projection = get("projection").cast<std::string>();
-  if (!get("model").is_none()) r.model = get("model").cast<std::string>();
-  r.validate("capture result object");
-  if (!r.frame_index.defined()) r.frame_index = torch::arange(r.num_frames(), torch::kLong);
-  return r;
-}
 }  // namespace
 
 void bind_mocap(py::module_& parent) {
   auto m = parent.def_submodule("mocap", "Motion outputs: capture results, SMPL → BVH, fusion, comparison, overlays.");
-  py::class_<mocap::MotionResult>(m, "MotionResult", "A capture result (RESULT.h5 fields, float64 tensors).")
-      .def(py::init<>())
-      .def_readwrite("poses", &mocap::MotionResult::poses)
-      .def_readwrite("betas", &mocap::MotionResult::betas)
-      .def_readwrite("cameras", &mocap::MotionResult::cameras)
-      .def_readwrite("joints", &mocap::MotionResult::joints)
-      .def_readwrite("keypoints", &mocap::MotionResult::keypoints)
-      .def_readwrite("keypoints_2d", &mocap::MotionResult::keypoints_2d)
-      .def_readwrite("crop_to_image", &mocap::MotionResult::crop_to_image)
-      .def_readwrite("frame_index", &mocap::MotionResult::frame_index)
-      .def_readwrite("fps", &mocap::MotionResult::fps)
-      .def_readwrite("image_width", &mocap::MotionResult::image_width)
-      .def_readwrite("image_height", &mocap::MotionResult::image_height)
-      .def_readwrite("height", &mocap::MotionResult::height)
-      .def_readwrite("projection", &mocap::MotionResult::projection)
-      .def_readwrite("model", &mocap::MotionResult::model)
-      .def_readwrite("source", &mocap::MotionResult::source)
-      .def_property_readonly("num_frames", &mocap::MotionResult::num_frames)
-      .def("__repr__", [](const mocap::MotionResult& r) {
-        return smplcap::str("MotionResult(", r.num_frames(), " frames, fps=", r.fps, ", source='", r.source, "')");
-      });
-  m.def("as_result", &as_result, py::arg("result"),
-        "A MotionResult from a path to RESULT.h5, a MotionResult, or an object/dict with its fields.");
-  m.def("read_result", &mocap::read_motion_result, py::arg("path"), "Reads RESULT.h5 (capture-result layout).");
-  m.def("write_result", [](const std::string& path, const py::object& r) { mocap::write_motion_result(path, as_result(r)); },
-        py::arg("path"), py::arg("result"), "Writes a capture result atomically.");
   m.def(
       "synthetic_result",
       [](const body::SMPL& model, py::object poses, py::object betas, py::object transl, double focal, int64_t width,
@@ -92,15 +36,15 @@ void bind_mocap(py::module_& parent) {
       py::arg("body"), py::arg("poses"), py::arg("betas"), py::arg("transl"), py::arg("focal") = 1000.0,
       py::arg("width") = 640, py::arg("height") = 480, py::arg("yaw_deg") = 0.0, py::arg("distance") = 4.0,
       py::arg("camera_height") = 1.0, py::arg("fps") = 30.0,
-      "The capture result a perfect weak-perspective fit of a world motion (poses [T,72], betas [1|T,10], transl [T,3],\n"
-      "y up) gives in a level camera yaw_deg around the vertical.");
+      "The capture result (smplcap.io.CaptureResult, float64) a perfect weak-perspective fit of a world motion\n"
+      "(poses [T,72], betas [1|T,10], transl [T,3], y up) gives in a level camera yaw_deg around the vertical.");
   m.def("synthetic_camera_rotation",
         [](double yaw_deg) { return mocap::synthetic_camera_rotation(mocap::SyntheticCameraOptions().yaw_deg(yaw_deg)); },
         py::arg("yaw_deg") = 0.0, "World→camera rotation [3, 3] of synthetic_result's camera.");
   m.def(
       "world_motion",
       [](const body::SMPL& model, const py::object& r, double focal, bool ground, bool center) {
-        mocap::WorldMotion w = mocap::world_motion(model, as_result(r), mocap::RootMotionOptions().focal(focal).ground(ground).center(center));
+        mocap::WorldMotion w = mocap::world_motion(model, as_capture_result(r), mocap::RootMotionOptions().focal(focal).ground(ground).center(center));
         py::dict d;
         d["poses"] = w.poses;
         d["betas"] = w.betas;
@@ -143,7 +87,7 @@ void bind_mocap(py::module_& parent) {
       "write_result_bvh",
       [](const std::string& path, const py::object& result, py::object body, const std::string& order, const std::string& unit,
          double focal, int precision) {
-        mocap::MotionResult r = as_result(result);
+        io::CaptureResult r = as_capture_result(result);
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
                                                            : body.cast<body::SMPL>();
@@ -159,14 +103,14 @@ void bind_mocap(py::module_& parent) {
       "fuse",
       [](const std::vector<py::object>& results, std::vector<double> weights, int64_t reference, std::vector<int64_t> offsets,
          py::object extrinsics, py::object body) {
-        std::vector<mocap::MotionResult> rs;
-        for (const auto& o : results) rs.push_back(as_result(o));
+        std::vector<io::CaptureResult> rs;
+        for (const auto& o : results) rs.push_back(as_capture_result(o));
         SMPLCAP_CHECK(!rs.empty(), ConfigError, "fuse: no results");
         body::SMPL model = body.is_none() ? mocap::load_result_model(rs[0])
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(rs[0], body.cast<std::string>())
                                                            : body.cast<body::SMPL>();
         mocap::FuseReport rep;
-        mocap::MotionResult f = mocap::fuse_results(
+        io::CaptureResult f = mocap::fuse_results(
             model, rs,
             mocap::FuseOptions().weights(weights).reference(reference).frame_offsets(offsets).extrinsics(opt_tensor(extrinsics, "extrinsics")),
             &rep);
@@ -174,12 +118,13 @@ void bind_mocap(py::module_& parent) {
       },
       py::arg("results"), py::arg("weights") = std::vector<double>{}, py::arg("reference") = 0,
       py::arg("frame_offsets") = std::vector<int64_t>{}, py::arg("extrinsics") = py::none(), py::arg("body") = py::none(),
-      "Fuses capture results; returns (MotionResult, relative_rotations [K,3,3], first_frame).");
+      "Fuses capture results (CaptureResult objects, paths or dicts); returns (CaptureResult, relative_rotations\n"
+      "[K,3,3], first_frame). The fused result keeps the reference's *_init, detections, loss and metadata.");
   m.def(
       "compare",
       [](const py::object& result, const std::string& reference, py::object body, const std::string& joint,
          std::vector<std::string> measures, double max_offset, double ref_unit, double focal) {
-        mocap::MotionResult r = as_result(result);
+        io::CaptureResult r = as_capture_result(result);
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
                                                            : body.cast<body::SMPL>();
@@ -223,7 +168,7 @@ void bind_mocap(py::module_& parent) {
   m.def(
       "render_overlay_frame",
       [](const body::SMPL& model, const py::object& result, int64_t k, py::object image, double alpha) {
-        auto f = mocap::render_overlay_frame(model, as_result(result), k, opt_tensor(image, "image"), mocap::OverlayOptions().alpha(alpha));
+        auto f = mocap::render_overlay_frame(model, as_capture_result(result), k, opt_tensor(image, "image"), mocap::OverlayOptions().alpha(alpha));
         return py::make_tuple(f.image, f.mask);
       },
       py::arg("body"), py::arg("result"), py::arg("frame"), py::arg("image") = py::none(), py::arg("alpha") = 0.6,
@@ -232,28 +177,29 @@ void bind_mocap(py::module_& parent) {
       "write_overlay_video",
       [](const body::SMPL& model, const py::object& result, const std::string& frames, const std::string& out, int64_t max_frames,
          const std::string& png_dir, bool side_view) {
-        return mocap::write_overlay_video(model, as_result(result), frames, out,
+        return mocap::write_overlay_video(model, as_capture_result(result), frames, out,
                                           mocap::OverlayOptions().max_frames(max_frames).png_dir(png_dir).side_view(side_view));
       },
       py::arg("body"), py::arg("result"), py::arg("frames"), py::arg("out"), py::arg("max_frames") = 0, py::arg("png_dir") = "",
       py::arg("side_view") = true, "Overlay video (.mp4; MJPG .avi fallback); returns the path written.");
   m.def(
       "write_motion_outputs",
-      [](const std::string& result_h5, const std::string& video, const std::string& out_dir, const std::string& model,
+      [](const py::object& result, const std::string& video, const std::string& out_dir, const std::string& model,
          const std::string& order, const std::string& unit, bool overlay, int64_t max_frames) {
         mocap::MotionOutputOptions o;
         o.model(model).write_overlay(overlay).bvh(mocap::BvhExportOptions().order(order).unit(unit));
         o.overlay(mocap::OverlayOptions().max_frames(max_frames));
-        auto w = mocap::write_motion_outputs(result_h5, video, out_dir, o);
+        auto w = mocap::write_motion_outputs(as_capture_result(result), video, out_dir, o);
         py::dict d;
         d["bvh"] = w.bvh;
         d["overlay"] = w.overlay;
         d["plots"] = w.plots;
         return d;
       },
-      py::arg("result_h5"), py::arg("video_or_frames") = "", py::arg("out_dir") = ".", py::arg("model") = "",
+      py::arg("result"), py::arg("video_or_frames") = "", py::arg("out_dir") = ".", py::arg("model") = "",
       py::arg("order") = "ZXY", py::arg("unit") = "cm", py::arg("overlay") = true, py::arg("max_frames") = 0,
-      "Writes motion.bvh, overlay.mp4 and plots for RESULT.h5 into out_dir; returns the paths.");
+      "Writes motion.bvh, overlay.mp4 and plots for a capture result (CaptureResult, path or dict) into out_dir;\n"
+      "returns the paths.");
   m.def(
       "plot_comparison",
       [](py::object x, py::object ours, py::object ref, const std::string& title, const std::string& ylabel, int w, int h) {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Python bindings of smplcap::video (the latent-space video refinement, SPEC.md §6) and of the io
-// pieces it brings: OpenPose folders, person tracking, crop transforms, the capture result file.
+// pieces it brings: OpenPose folders, person tracking, crop transforms (the capture result type
+// and its file are bound in bind_io.cpp).
 #include <torch/torch.h>
 
 #include <cmath>
@@ -84,75 +85,6 @@ py::dict options_dict(const video::RefineOptions& o) {
 }
 
 py::object opt(const at::Tensor& t) { return t.defined() ? py::cast(t) : py::none(); }
-
-py::dict capture_to_dict(const io::CaptureResult& r) {
-  py::dict d;
-  d["theta"] = opt(r.theta);
-  d["theta_init"] = opt(r.theta_init);
-  d["poses"] = opt(r.poses);
-  d["poses_init"] = opt(r.poses_init);
-  d["betas"] = opt(r.betas);
-  d["betas_init"] = opt(r.betas_init);
-  d["cameras"] = opt(r.cameras);
-  d["cameras_init"] = opt(r.cameras_init);
-  d["joints"] = opt(r.joints);
-  d["joints_init"] = opt(r.joints_init);
-  d["keypoints"] = opt(r.keypoints);
-  d["keypoints_init"] = opt(r.keypoints_init);
-  d["keypoints_2d"] = opt(r.keypoints_2d);
-  d["keypoints_2d_init"] = opt(r.keypoints_2d_init);
-  d["detections"] = opt(r.detections);
-  d["crop_to_image"] = opt(r.crop_to_image);
-  d["frame_index"] = opt(r.frame_index);
-  py::dict loss;
-  for (const auto& [k, v] : r.loss) loss[py::str(k)] = opt(v);
-  d["loss"] = loss;
-  d["fps"] = r.fps;
-  d["image_width"] = r.image_width;
-  d["image_height"] = r.image_height;
-  d["height"] = r.height;
-  d["tpose_frame"] = r.tpose_frame;
-  d["projection"] = r.projection;
-  d["model"] = r.model;
-  d["smplcap_version"] = r.smplcap_version;
-  return d;
-}
-
-io::CaptureResult capture_from_dict(const py::dict& d) {
-  io::CaptureResult r;
-  auto t = [&](const char* k) -> at::Tensor {
-    return d.contains(k) ? to_tensor(d[k], k) : at::Tensor();
-  };
-  r.theta = t("theta");
-  r.theta_init = t("theta_init");
-  r.poses = t("poses");
-  r.poses_init = t("poses_init");
-  r.betas = t("betas");
-  r.betas_init = t("betas_init");
-  r.cameras = t("cameras");
-  r.cameras_init = t("cameras_init");
-  r.joints = t("joints");
-  r.joints_init = t("joints_init");
-  r.keypoints = t("keypoints");
-  r.keypoints_init = t("keypoints_init");
-  r.keypoints_2d = t("keypoints_2d");
-  r.keypoints_2d_init = t("keypoints_2d_init");
-  r.detections = t("detections");
-  r.crop_to_image = t("crop_to_image");
-  r.frame_index = t("frame_index");
-  if (d.contains("loss"))
-    for (const auto& item : d["loss"].cast<py::dict>())
-      r.loss[item.first.cast<std::string>()] = to_tensor(item.second, "loss");
-  if (d.contains("fps")) r.fps = d["fps"].cast<double>();
-  if (d.contains("image_width")) r.image_width = d["image_width"].cast<int64_t>();
-  if (d.contains("image_height")) r.image_height = d["image_height"].cast<int64_t>();
-  if (d.contains("height") && !d["height"].is_none()) r.height = d["height"].cast<double>();
-  if (d.contains("tpose_frame") && !d["tpose_frame"].is_none()) r.tpose_frame = d["tpose_frame"].cast<int64_t>();
-  if (d.contains("projection")) r.projection = d["projection"].cast<std::string>();
-  if (d.contains("model")) r.model = d["model"].cast<std::string>();
-  if (d.contains("smplcap_version")) r.smplcap_version = d["smplcap_version"].cast<std::string>();
-  return r;
-}
 
 }  // namespace
 
@@ -245,15 +177,34 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
       "capture",
       [](const std::string& video, const std::string& openpose, std::shared_ptr<nets::HmrImpl> hmr,
          const body::SMPL& body, int64_t max_frames, const std::string& model_path, const py::kwargs& kw) {
+        SMPLCAP_CHECK(hmr, ConfigError, "capture: hmr is None");
         video::CaptureOptions o;
         apply_options(o.refine(), kw);
         o.max_frames(max_frames).model_path(model_path);
-        py::gil_scoped_release rel;
-        return capture_to_dict(video::capture(video, openpose, nets::Hmr(hmr), body, o));
+        // Only C++ inside the released scope; the result becomes a Python object after the GIL is
+        // back (a py::dict built here crashed the interpreter).
+        io::CaptureResult result;
+        {
+          py::gil_scoped_release rel;
+          result = video::capture(video, openpose, nets::Hmr(hmr), body, o);
+        }
+        return result;
       },
       py::arg("video"), py::arg("openpose"), py::arg("hmr"), py::arg("body"), py::arg("max_frames") = 0,
       py::arg("model_path") = "",
-      "Video (file or image folder) + OpenPose folder → capture result dict (io.write_capture_result layout).");
+      R"doc(The whole pipeline in one call: video + OpenPose keypoints -> smplcap.io.CaptureResult.
+
+video: a video file or a folder of frame images (sorted by name). openpose: the folder of OpenPose
+*_keypoints.json files (BODY_25 or COCO-18; frame i of the video pairs with the i-th file by name
+order, the shorter one sets N). hmr: an smplcap.Hmr (e.g. smplcap.Hmr.load("generator.pt")); body: an
+smplcap.SMPL. One person is followed through the frames, cropped (the network's input size), encoded
+once, and the latent codes refined (Eq. 11-17). max_frames: at most this many frames (0 = all);
+model_path: stored in the result's `model`. Keyword options are VideoRefiner's (iterations=100,
+height=None (m), tpose_frame=None, window=1000, overlap=100, projection='eq3', progress=True, ...).
+Returns a CaptureResult: theta/poses/betas/cameras (refined) and their *_init (single-frame),
+joints, keypoints, keypoints_2d in image pixels, detections, crop_to_image, frame_index, loss, fps
+(the video's; 0 for an image folder). Write it with smplcap.io.write_capture_result(path, result),
+export it with smplcap.bvh.write(path, result). The GIL is released while it runs.)doc");
 
   // io additions (OpenPose, tracking, crops, capture result files).
   py::module_ io = m.attr("io").cast<py::module_>();
@@ -317,12 +268,6 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
       "image_to_crop_points",
       [](const py::object& p, const py::object& A) { return io::image_to_crop_points(to_tensor(p, "points"), to_tensor(A, "crop_to_image")); },
       py::arg("points"), py::arg("crop_to_image"));
-  io.def(
-      "write_capture_result", [](const std::string& path, const py::dict& d) { io::write_capture_result(path, capture_from_dict(d)); },
-      py::arg("path"), py::arg("result"), "Writes a capture result dict (docs/video.md names) atomically.");
-  io.def(
-      "read_capture_result", [](const std::string& path) { return capture_to_dict(io::read_capture_result(path)); },
-      py::arg("path"), "Reads a capture result file into a dict (missing optional datasets are None).");
 }
 
 }  // namespace smplcap::python

@@ -106,7 +106,9 @@ def test_capture_cli_end_to_end(tmp_path, synthetic_model_path):
         assert f["detections"][2].sum() == 0
     assert (out / "loss_curves.png").stat().st_size > 1000
     d = smplcap.io.read_capture_result(str(out / "result.h5"))
-    assert d["theta"].shape == (T, 85) and d["projection"] == "eq3"
+    assert isinstance(d, smplcap.io.CaptureResult)
+    assert d.theta.shape == (T, 85) and d.projection == "eq3" and d.detections.shape == (T, 19, 3)
+    assert d.fps == 0 and d.frame_rate() == 30  # an image folder has no frame rate (unknown, stored as 0)
     # The motion-capture outputs (issue 10) come from the same command.
     for name in ("motion.bvh", "trajectories.png", "wrist_height.png", "knee_angle.png"):
         assert (out / name).stat().st_size > 100, name

@@ -11,6 +11,8 @@
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/smpl.h"
 #include "smplcap/core/error.h"
+#include "smplcap/eval/metrics.h"
+#include "smplcap/io/capture_result.h"
 #include "smplcap/mocap/compare.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/mocap/fuse.h"
@@ -110,12 +112,12 @@ TEST(BvhExport, CaptureResultRootMotionIsMetric) {
   at::Tensor t = torch::arange(T, f64) / 30.0;
   auto [poses, transl] = motion_at(t);
   at::Tensor betas = smplcap::testing::random_betas(1, 10, 7) * 0.5;
-  mocap::MotionResult r = mocap::synthetic_capture_result(model(), poses, betas, transl,
+  io::CaptureResult r = mocap::synthetic_capture_result(model(), poses, betas, transl,
                                                           mocap::SyntheticCameraOptions().focal(900));
   r.height = 1.7;
   const std::string path = smplcap::testing::temp_dir("capture_bvh") + "/result.h5";
-  mocap::write_motion_result(path, r);
-  mocap::MotionResult back = mocap::read_motion_result(path);
+  io::write_capture_result(path, r);
+  io::CaptureResult back = io::read_capture_result(path);
   EXPECT_TRUE(torch::allclose(back.poses, r.poses, 1e-5, 1e-5));
   io::Bvh b = mocap::capture_result_to_bvh(model(), back, {}, mocap::RootMotionOptions().focal(900));
   at::Tensor pos = io::bvh_global_positions(b) / 100.0;
@@ -131,7 +133,7 @@ TEST(BvhExport, CaptureResultRootMotionIsMetric) {
   const double low = pos.select(2, 1).min().item<double>();
   EXPECT_GT(low, 0.0);
   EXPECT_LT(low, 0.2);
-  EXPECT_THROW(mocap::read_motion_result(smplcap::testing::temp_dir("capture_bvh_missing") + "/none.h5"), IoError);
+  EXPECT_THROW(io::read_capture_result(smplcap::testing::temp_dir("capture_bvh_missing") + "/none.h5"), IoError);
 }
 
 TEST(Fuse, RotationAverageClosedForms) {
@@ -154,12 +156,14 @@ TEST(Fuse, TwoNoisyCamerasBeatEachAlone) {
   auto [poses, transl] = motion_at(t);
   at::Tensor betas = smplcap::testing::random_betas(1, 10, 9) * 0.5;
   auto camA = mocap::SyntheticCameraOptions(), camB = mocap::SyntheticCameraOptions().yaw_deg(40);
-  mocap::MotionResult gtA = mocap::synthetic_capture_result(model(), poses, betas, transl, camA);
-  mocap::MotionResult gtB = mocap::synthetic_capture_result(model(), poses, betas, transl, camB);
-  auto noisy = [&](mocap::MotionResult r, uint64_t seed) {
+  io::CaptureResult gtA = mocap::synthetic_capture_result(model(), poses, betas, transl, camA);
+  io::CaptureResult gtB = mocap::synthetic_capture_result(model(), poses, betas, transl, camB);
+  auto noisy = [&](io::CaptureResult r, uint64_t seed) {
     auto g = at::detail::createCPUGenerator(seed);
     r.poses = r.poses + 0.08 * torch::randn({T, 72}, g, torch::TensorOptions().dtype(f64));
     r.betas = r.betas + 0.2 * torch::randn({T, 10}, g, torch::TensorOptions().dtype(f64));
+    r.theta = at::Tensor();  // poses and betas changed: theta is derived again
+    r.derive_parameters();
     body::SMPLInput in;
     in.pose = r.poses;
     in.betas = r.betas;
@@ -168,13 +172,13 @@ TEST(Fuse, TwoNoisyCamerasBeatEachAlone) {
     r.keypoints = out.keypoints;
     return r;
   };
-  mocap::MotionResult a = noisy(gtA, 11), b = noisy(gtB, 12);
-  auto err = [&](const mocap::MotionResult& r, const mocap::MotionResult& gt) {  // root-relative MPJPE, mm
+  io::CaptureResult a = noisy(gtA, 11), b = noisy(gtB, 12);
+  auto err = [&](const io::CaptureResult& r, const io::CaptureResult& gt) {  // root-relative MPJPE, mm
     at::Tensor p = r.joints - r.joints.narrow(1, 0, 1), g = gt.joints - gt.joints.narrow(1, 0, 1);
     return (p - g).norm(2, -1).mean().item<double>() * 1000.0;
   };
   mocap::FuseReport rep;
-  mocap::MotionResult f = mocap::fuse_results(model(), {a, b}, mocap::FuseOptions().weights({0.5, 0.5}), &rep);
+  io::CaptureResult f = mocap::fuse_results(model(), {a, b}, mocap::FuseOptions().weights({0.5, 0.5}), &rep);
   const double ea = err(a, gtA), eb = err(b, gtB), ef = err(f, gtA);
   std::printf("fusion MPJPE (root-relative, mm): camera A %.2f, camera B %.2f, fused %.2f\n", ea, eb, ef);
   EXPECT_LT(ef, 0.85 * std::min(ea, eb));
@@ -182,21 +186,22 @@ TEST(Fuse, TwoNoisyCamerasBeatEachAlone) {
   at::Tensor RA = mocap::synthetic_camera_rotation(camA), RB = mocap::synthetic_camera_rotation(camB);
   EXPECT_LT((rep.relative_rotations[1] - torch::matmul(RA, RB.t())).abs().max().item<double>(), 0.05);
   // Noise-free inputs fuse to the ground truth; given extrinsics give the same.
-  mocap::MotionResult exact = mocap::fuse_results(model(), {gtA, gtB}, mocap::FuseOptions().extrinsics(torch::stack({RA, RB})));
+  io::CaptureResult exact = mocap::fuse_results(model(), {gtA, gtB}, mocap::FuseOptions().extrinsics(torch::stack({RA, RB})));
   EXPECT_LT((exact.joints - gtA.joints).abs().max().item<double>(), 1e-9);
   // Frame offsets: B starting 5 frames later fuses on the overlap.
-  mocap::MotionResult late = gtB;
-  late.poses = gtB.poses.narrow(0, 5, T - 5);
-  late.betas = gtB.betas.narrow(0, 5, T - 5);
-  late.cameras = gtB.cameras.narrow(0, 5, T - 5);
+  io::CaptureResult late = gtB.slice_frames(5, T - 5);
   late.joints = late.keypoints = late.keypoints_2d = late.crop_to_image = at::Tensor();
   late.frame_index = torch::arange(T - 5, torch::kLong);
   mocap::FuseReport rep2;
-  mocap::MotionResult f2 = mocap::fuse_results(model(), {gtA, late}, mocap::FuseOptions().frame_offsets({0, -5}), &rep2);
+  io::CaptureResult f2 = mocap::fuse_results(model(), {gtA, late}, mocap::FuseOptions().frame_offsets({0, -5}), &rep2);
   EXPECT_EQ(rep2.first_frame, 5);
   EXPECT_EQ(f2.num_frames(), T - 5);
   EXPECT_LT((f2.joints - gtA.joints.narrow(0, 5, T - 5)).abs().max().item<double>(), 1e-6);
   EXPECT_THROW(mocap::fuse_results(model(), {a}), ConfigError);
+  // Stale parameters are refused: poses changed without deriving theta again.
+  io::CaptureResult stale = a;
+  stale.poses = stale.poses + 0.1;
+  EXPECT_THROW(mocap::fuse_results(model(), {stale, b}), ConfigError);
   EXPECT_THROW(mocap::fuse_results(model(), {a, b}, mocap::FuseOptions().weights({1, -1})), ConfigError);
 }
 
@@ -206,7 +211,7 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   at::Tensor t = torch::arange(180, f64) / 30.0;
   auto [poses, transl] = motion_at(t, 0.0);
   at::Tensor betas = smplcap::testing::random_betas(1, 10, 21) * 0.5;
-  mocap::MotionResult ours = mocap::synthetic_capture_result(model(), poses, betas, transl);
+  io::CaptureResult ours = mocap::synthetic_capture_result(model(), poses, betas, transl);
   ours.source = "synthetic";
   at::Tensor tr = torch::arange(400, f64) / 60.0;
   auto [rp, rt] = motion_at(tr - tau, 0.0);
@@ -235,12 +240,65 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   EXPECT_TRUE(c.has_lsp14);
   EXPECT_LT(c.mpjpe_mm, 5.0);
   EXPECT_LT(c.pa_mpjpe_mm, 5.0);
+  // The standard metrics are smplcap::eval's: the acceleration error counts only our frames whose
+  // three neighbours are all inside the overlap (the frames past the reference's end are not).
+  EXPECT_NEAR(c.mpjpe_mm,
+              eval::mpjpe(c.ours_lsp14, c.reference_lsp14, eval::MetricOptions().root_joints(eval::kLspMidHip))
+                      .mean()
+                      .item<double>() * 1000.0,
+              1e-9);
+  EXPECT_NEAR(c.pa_mpjpe_mm, eval::pa_mpjpe(c.ours_lsp14, c.reference_lsp14).mean().item<double>() * 1000.0, 1e-9);
+  ASSERT_LT(c.frames, t.size(0));  // the overlap ends before our last frame
+  EXPECT_NEAR(c.accel_error_mm,
+              eval::finite_mean(eval::accel_error(c.ours_lsp14, c.reference_lsp14)) * 1000.0, 1e-9);
+  EXPECT_TRUE(std::isfinite(c.accel_error_mm));
   EXPECT_NE(c.to_json().find("time_offset_s"), std::string::npos);
   std::printf("%s", c.to_text().c_str());
   const std::string dir = smplcap::testing::temp_dir("compare");
   render::write_image(dir + "/wrist.png", render::plot_comparison(h.time, h.ours, h.reference,
                                                                   render::PlotOptions().title("right wrist height").ylabel("cm")));
   EXPECT_THROW(mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions().joint("tail")), ConfigError);
+}
+
+TEST(Fuse, KeepsEveryFieldOfTheReferenceThroughTheFile) {
+  const int64_t T = 12;
+  at::Tensor t = torch::arange(T, f64) / 30.0;
+  auto [poses, transl] = motion_at(t);
+  at::Tensor betas = smplcap::testing::random_betas(1, 10, 5) * 0.5;
+  auto cam = mocap::SyntheticCameraOptions();
+  io::CaptureResult a = mocap::synthetic_capture_result(model(), poses, betas, transl, cam);
+  io::CaptureResult b = mocap::synthetic_capture_result(model(), poses, betas, transl, cam.yaw_deg(30));
+  // What a capture writes besides the refined fit (the reference's, kept by the fusion).
+  a.theta_init = a.theta + 0.01;
+  a.joints_init = a.joints + 0.02;
+  a.keypoints_2d_init = a.keypoints_2d + 1.0;
+  a.detections = torch::cat({a.keypoints_2d, torch::full({T, 19, 1}, 0.9, f64)}, 2);
+  a.loss["total"] = torch::rand({1, 4}, f64);
+  a.fps = 25;
+  a.smplcap_version = "0.0.test";
+  a.height = 1.7;
+  const std::string dir = smplcap::testing::temp_dir("fuse_fields");
+  io::write_capture_result(dir + "/a.h5", a);
+  io::write_capture_result(dir + "/b.h5", b);
+  io::CaptureResult f = mocap::fuse_results(
+      model(), {io::read_capture_result(dir + "/a.h5"), io::read_capture_result(dir + "/b.h5")},
+      mocap::FuseOptions().frame_offsets({0, 2}));
+  io::write_capture_result(dir + "/fused.h5", f);
+  io::CaptureResult back = io::read_capture_result(dir + "/fused.h5");
+  const int64_t n = T - 2;
+  ASSERT_EQ(back.num_frames(), n);
+  EXPECT_TRUE(torch::allclose(back.theta_init, a.theta_init.narrow(0, 0, n), 1e-5, 1e-5));
+  EXPECT_TRUE(torch::allclose(back.poses_init, a.theta_init.narrow(0, 0, n).narrow(1, 3, 72), 1e-5, 1e-5));
+  EXPECT_TRUE(torch::allclose(back.joints_init, a.joints_init.narrow(0, 0, n), 1e-5, 1e-5));
+  EXPECT_TRUE(torch::allclose(back.keypoints_2d_init, a.keypoints_2d_init.narrow(0, 0, n), 1e-4, 1e-3));
+  EXPECT_TRUE(torch::allclose(back.detections, a.detections.narrow(0, 0, n), 1e-4, 1e-3));
+  EXPECT_TRUE(torch::allclose(back.loss.at("total"), a.loss.at("total"), 1e-6, 1e-6));
+  EXPECT_DOUBLE_EQ(back.fps, 25);
+  EXPECT_DOUBLE_EQ(back.height, 1.7);
+  EXPECT_EQ(back.smplcap_version, "0.0.test");
+  // theta is the fused fit's (cameras | poses | betas), not the reference's.
+  EXPECT_TRUE(torch::allclose(back.theta, torch::cat({back.cameras, back.poses, back.betas}, 1), 1e-6, 1e-6));
+  EXPECT_TRUE(torch::allclose(back.poses, f.poses, 1e-5, 1e-5));
 }
 
 TEST(Overlay, SilhouetteCoversThePerspectiveRendering) {
@@ -250,7 +308,7 @@ TEST(Overlay, SilhouetteCoversThePerspectiveRendering) {
   auto [poses, transl] = motion_at(t);
   at::Tensor betas = smplcap::testing::random_betas(1, 10, 31) * 0.5;
   auto cam = mocap::SyntheticCameraOptions().width(320).height(240).focal(500);
-  mocap::MotionResult r = mocap::synthetic_capture_result(model(), poses, betas, transl, cam);
+  io::CaptureResult r = mocap::synthetic_capture_result(model(), poses, betas, transl, cam);
   at::Tensor R = mocap::synthetic_camera_rotation(cam);
   at::Tensor C = torch::tensor({0.0, cam.camera_height(), cam.distance()}, f64);
   body::SMPLInput in;

@@ -169,11 +169,14 @@ TEST(CaptureResult, RoundTripWithTheInterfaceNames) {
     EXPECT_TRUE(h.has_attribute("/", "smplcap_version"));
   }
   auto back = io::read_capture_result(path);
-  EXPECT_TRUE(torch::equal(back.theta, r.theta));
+  EXPECT_EQ(back.theta.scalar_type(), torch::kDouble);
+  EXPECT_EQ(back.source, path);
+  EXPECT_TRUE(torch::equal(back.theta.to(torch::kFloat), r.theta));
+  EXPECT_TRUE(torch::equal(back.poses_init.to(torch::kFloat), r.theta_init.narrow(1, 3, 72)));  // derived on write
   EXPECT_TRUE(torch::equal(back.crop_to_image, r.crop_to_image));
   EXPECT_EQ(back.crop_to_image.scalar_type(), torch::kDouble);
   EXPECT_TRUE(torch::equal(back.frame_index, r.frame_index));
-  EXPECT_TRUE(torch::equal(back.loss.at("total"), r.loss.at("total")));
+  EXPECT_TRUE(torch::equal(back.loss.at("total").to(torch::kFloat), r.loss.at("total")));
   EXPECT_FALSE(back.joints_init.defined());
   EXPECT_EQ(back.image_width, 640);
   EXPECT_DOUBLE_EQ(back.height, 1.75);
@@ -183,4 +186,64 @@ TEST(CaptureResult, RoundTripWithTheInterfaceNames) {
   r.joints = torch::randn({N, 23, 3});
   EXPECT_THROW(io::write_capture_result(dir + "/bad.h5", r), ConfigError);
   EXPECT_FALSE(fs::exists(dir + "/bad.h5"));
+  // theta and its split must agree.
+  r.joints = at::Tensor();
+  r.poses = r.poses + 1.0;
+  EXPECT_THROW(io::write_capture_result(dir + "/bad.h5", r), ConfigError);
+}
+
+TEST(CaptureResult, EitherFormOfTheParametersAndMetaFromOnePlace) {
+  const auto dir = smplcap::testing::temp_dir("capture_result_forms");
+  const int64_t N = 4;
+  at::Tensor theta = torch::randn({N, 85}, torch::kDouble);
+  {  // Only poses / betas (one row) / cameras, metadata as meta/ datasets, no fps.
+    io::H5File::create_atomic(dir + "/split.h5", [&](io::H5File& h) {
+      h.write("poses", theta.narrow(1, 3, 72).contiguous());
+      h.write("betas", theta.narrow(1, 75, 10).narrow(0, 0, 1).contiguous());
+      h.write("cameras", theta.narrow(1, 0, 3).contiguous());
+      h.write("meta/image_width", torch::tensor({int64_t(320)}, torch::kLong));
+      h.write_strings("meta/projection", {"hmr"});
+    });
+    auto r = io::read_capture_result(dir + "/split.h5");
+    ASSERT_TRUE(r.theta.defined());
+    at::Tensor want = theta.clone();
+    want.narrow(1, 75, 10).copy_(theta.narrow(1, 75, 10).narrow(0, 0, 1).expand({N, 10}));
+    EXPECT_TRUE(torch::allclose(r.theta, want));
+    EXPECT_EQ(r.betas.size(0), N);
+    EXPECT_EQ(r.image_width, 320);
+    EXPECT_EQ(r.projection, "hmr");
+    EXPECT_DOUBLE_EQ(r.fps, 0.0);  // unknown: honest
+    EXPECT_DOUBLE_EQ(r.frame_rate(), io::kDefaultFps);
+    EXPECT_TRUE(torch::equal(r.frame_index, torch::arange(N, torch::kLong)));
+  }
+  {  // Only theta: the split is derived.
+    io::H5File::create_atomic(dir + "/theta.h5", [&](io::H5File& h) {
+      h.write("theta", theta);
+      h.write_attribute("/", "fps", 25.0);
+    });
+    auto r = io::read_capture_result(dir + "/theta.h5");
+    EXPECT_TRUE(torch::equal(r.poses, theta.narrow(1, 3, 72)));
+    EXPECT_TRUE(torch::equal(r.cameras, theta.narrow(1, 0, 3)));
+    EXPECT_DOUBLE_EQ(r.frame_rate(), 25.0);
+  }
+  {  // Neither: FormatError naming the file and what is expected.
+    io::H5File::create_atomic(dir + "/none.h5", [&](io::H5File& h) { h.write("poses", theta.narrow(1, 3, 72).contiguous()); });
+    try {
+      io::read_capture_result(dir + "/none.h5");
+      ADD_FAILURE() << "no error";
+    } catch (const FormatError& e) {
+      EXPECT_NE(std::string(e.what()).find("none.h5"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("'theta'"), std::string::npos) << e.what();
+    }
+  }
+  // In memory: slice_frames and to().
+  io::CaptureResult m;
+  m.theta = theta.to(torch::kFloat);
+  auto d = m.to(torch::kDouble);
+  EXPECT_EQ(d.poses.scalar_type(), torch::kDouble);
+  EXPECT_EQ(d.frame_index.size(0), N);
+  auto s = d.slice_frames(1, 2);
+  EXPECT_EQ(s.num_frames(), 2);
+  EXPECT_TRUE(torch::equal(s.frame_index, torch::tensor({1, 2}, torch::kLong)));
+  EXPECT_THROW(d.slice_frames(3, 2), ConfigError);
 }

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The capture result file (docs/video.md): HDF5 datasets with the names of INTERFACES.md.
+// The capture result (io/capture_result.h): the one in-memory type, its HDF5 reader and writer.
 #include "smplcap/io/capture_result.h"
 
 #include <torch/torch.h>
 
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -44,11 +45,16 @@ const std::vector<Field>& fields() {
   return f;
 }
 
-at::ScalarType dtype_of(const std::string& name) {
-  if (name == "crop_to_image") return torch::kDouble;
-  if (name == "frame_index") return torch::kLong;
-  return torch::kFloat;
-}
+// The two parameter sets: theta and its split (cameras | poses | betas).
+struct ParameterSet {
+  at::Tensor CaptureResult::*theta, CaptureResult::*cameras, CaptureResult::*poses, CaptureResult::*betas;
+  const char* suffix;
+};
+constexpr ParameterSet kParameterSets[2] = {
+    {&CaptureResult::theta, &CaptureResult::cameras, &CaptureResult::poses, &CaptureResult::betas, ""},
+    {&CaptureResult::theta_init, &CaptureResult::cameras_init, &CaptureResult::poses_init, &CaptureResult::betas_init,
+     "_init"},
+};
 
 bool shape_ok(const at::Tensor& t, const std::vector<int64_t>& tail) {
   if (t.dim() != int64_t(tail.size()) + 1) return false;
@@ -63,28 +69,141 @@ std::string shape_text(const std::vector<int64_t>& tail) {
   return s + "]";
 }
 
+// A metadata value of `f`: the root attribute `name`, else the scalar dataset meta/<name>.
+// False when neither exists; FormatError naming the file and the entry for the wrong type.
+template <typename T>
+bool read_meta(const H5File& f, const std::string& name, T& out) {
+  constexpr bool text = std::is_same_v<T, std::string>;
+  if (f.has_attribute("/", name)) {
+    H5Attribute a = f.read_attribute("/", name);
+    if constexpr (text) {
+      if (auto* s = std::get_if<std::string>(&a)) return out = *s, true;
+    } else {
+      if (auto* d = std::get_if<double>(&a)) return out = static_cast<T>(*d), true;
+      if (auto* i = std::get_if<int64_t>(&a)) return out = static_cast<T>(*i), true;
+    }
+    throw FormatError(str(f.path(), ": attribute '", name, "' must be ", text ? "a string" : "a number"));
+  }
+  const std::string ds = "meta/" + name;
+  if (!f.has(ds)) return false;
+  if constexpr (text) {
+    SMPLCAP_CHECK(f.is_string(ds), FormatError, f.path(), ": dataset '", ds, "' must hold one string");
+    auto v = f.read_strings(ds);
+    SMPLCAP_CHECK(v.size() == 1, FormatError, f.path(), ": dataset '", ds, "' must hold one string, has ", v.size());
+    out = v[0];
+  } else {
+    SMPLCAP_CHECK(!f.is_string(ds), FormatError, f.path(), ": dataset '", ds, "' must be a number");
+    at::Tensor t = f.read(ds);
+    SMPLCAP_CHECK(t.numel() == 1, FormatError, f.path(), ": dataset '", ds, "' must be a scalar, has shape ",
+                  t.sizes());
+    out = static_cast<T>(t.to(torch::kDouble).item<double>());
+  }
+  return true;
+}
 
 }  // namespace
 
 int64_t CaptureResult::num_frames() const {
-  if (theta.defined()) return theta.size(0);
-  if (theta_init.defined()) return theta_init.size(0);
+  for (const at::Tensor* t : {&theta, &poses, &theta_init, &poses_init})
+    if (t->defined() && t->dim() >= 1) return t->size(0);
   return 0;
 }
 
-void write_capture_result(const std::string& path, const CaptureResult& r) {
-  const int64_t N = r.num_frames();
-  SMPLCAP_CHECK(N > 0, ConfigError, path, ": a capture result needs theta or theta_init [N, 85]");
-  for (const auto& f : fields()) {
-    const at::Tensor& t = r.*(f.member);
-    if (!t.defined()) continue;
-    SMPLCAP_CHECK(shape_ok(t, f.tail) && t.size(0) == N, ConfigError, path, ": '", f.name, "' must be ",
-                  shape_text(f.tail), " with N = ", N, ", got ", t.sizes());
+double CaptureResult::frame_rate() const { return std::isfinite(fps) && fps > 0 ? fps : kDefaultFps; }
+
+CaptureResult& CaptureResult::derive_parameters() {
+  const int64_t n = num_frames();
+  for (const auto& p : kParameterSets) {
+    at::Tensor &th = this->*p.theta, &cam = this->*p.cameras, &pose = this->*p.poses, &beta = this->*p.betas;
+    if (beta.defined() && beta.dim() == 2 && beta.size(0) == 1 && n > 1) beta = beta.expand({n, beta.size(1)}).contiguous();
+    const bool split = cam.defined() && pose.defined() && beta.defined();
+    if (!th.defined() && split && cam.dim() == 2 && pose.dim() == 2 && beta.dim() == 2 && cam.size(0) == pose.size(0) &&
+        beta.size(0) == pose.size(0)) {
+      auto dt = at::promote_types(at::promote_types(cam.scalar_type(), pose.scalar_type()), beta.scalar_type());
+      th = torch::cat({cam.to(dt), pose.to(dt), beta.to(dt)}, 1);
+    } else if (th.defined() && th.dim() == 2 && th.size(1) == 85) {
+      if (!cam.defined()) cam = th.narrow(1, 0, 3).contiguous();
+      if (!pose.defined()) pose = th.narrow(1, 3, 72).contiguous();
+      if (!beta.defined()) beta = th.narrow(1, 75, 10).contiguous();
+    }
   }
+  return *this;
+}
+
+void CaptureResult::validate(const std::string& what) const {
+  SMPLCAP_CHECK(theta.defined() || (cameras.defined() && poses.defined() && betas.defined()), ConfigError, what,
+                ": a capture result needs 'theta' [N, 85] or all of 'cameras' [N, 3], 'poses' [N, 72] and "
+                "'betas' [N, 10]");
+  const int64_t n = num_frames();
+  SMPLCAP_CHECK(n >= 1, ConfigError, what, ": a capture result needs at least one frame");
+  for (const auto& f : fields()) {
+    const at::Tensor& t = this->*(f.member);
+    if (!t.defined()) continue;
+    SMPLCAP_CHECK(shape_ok(t, f.tail) && t.size(0) == n, ConfigError, what, ": '", f.name, "' must be ",
+                  shape_text(f.tail), " with N = ", n, ", got ", t.sizes());
+  }
+  for (const auto& p : kParameterSets) {
+    const at::Tensor &th = this->*p.theta, &cam = this->*p.cameras, &pose = this->*p.poses, &beta = this->*p.betas;
+    if (!th.defined()) continue;
+    const std::pair<const at::Tensor*, std::pair<int64_t, const char*>> parts[3] = {
+        {&cam, {0, "cameras"}}, {&pose, {3, "poses"}}, {&beta, {75, "betas"}}};
+    for (const auto& [t, part] : parts) {
+      if (!t->defined()) continue;
+      const at::Tensor a = th.narrow(1, part.first, t->size(1)).to(torch::kDouble);
+      SMPLCAP_CHECK(torch::allclose(a, t->to(torch::kDouble), 1e-4, 1e-5, /*equal_nan=*/true), ConfigError, what, ": '",
+                    part.second, p.suffix, "' differs from its columns of 'theta", p.suffix, "' (", part.first, "..",
+                    part.first + t->size(1) - 1, ")");
+    }
+  }
+  SMPLCAP_CHECK(std::isfinite(fps) && fps >= 0, ConfigError, what, ": 'fps' must be finite and >= 0 (0 = unknown), got ",
+                fps);
+  SMPLCAP_CHECK(projection == "eq3" || projection == "hmr", ConfigError, what,
+                ": 'projection' must be \"eq3\" or \"hmr\", got \"", projection, "\"");
+}
+
+CaptureResult CaptureResult::to(at::ScalarType dtype) const {
+  CaptureResult r = *this;
+  for (const auto& f : fields()) {
+    at::Tensor& t = r.*(f.member);
+    if (!t.defined()) continue;
+    const std::string name = f.name;
+    if (name == "frame_index") t = t.to(torch::kCPU, torch::kLong);
+    else if (name == "crop_to_image") t = t.to(torch::kCPU, torch::kDouble);
+    else t = t.to(torch::kCPU, dtype);
+  }
+  for (auto& [k, t] : r.loss)
+    if (t.defined()) t = t.to(torch::kCPU, dtype);
+  r.derive_parameters();
+  if (!r.frame_index.defined()) r.frame_index = torch::arange(r.num_frames(), torch::kLong);
+  return r;
+}
+
+CaptureResult CaptureResult::slice_frames(int64_t start, int64_t count) const {
+  const int64_t n = num_frames();
+  SMPLCAP_CHECK(start >= 0 && count >= 0 && start + count <= n, ConfigError, "capture result",
+                source.empty() ? std::string() : " " + source, ": frames [", start, ", ", start + count,
+                ") out of range for ", n, " frames");
+  CaptureResult r = *this;
+  for (const auto& f : fields()) {
+    at::Tensor& t = r.*(f.member);
+    if (t.defined()) t = t.narrow(0, start, count).clone();
+  }
+  return r;
+}
+
+void write_capture_result(const std::string& path, const CaptureResult& in) {
+  CaptureResult r = in;
+  r.derive_parameters();
+  r.validate(path);
+  const int64_t n = r.num_frames();
   H5File::create_atomic(path, [&](H5File& h) {
     for (const auto& f : fields()) {
       const at::Tensor& t = r.*(f.member);
-      if (t.defined()) h.write(f.name, t.detach().to(torch::kCPU, dtype_of(f.name)).contiguous());
+      const std::string name = f.name;
+      if (name == "frame_index")
+        h.write(f.name, t.defined() ? t.detach().to(torch::kCPU, torch::kLong).contiguous() : torch::arange(n, torch::kLong));
+      else if (t.defined())
+        h.write(f.name, t.detach().to(torch::kCPU, name == "crop_to_image" ? torch::kDouble : torch::kFloat).contiguous());
     }
     for (const auto& [name, t] : r.loss)
       if (t.defined()) h.write("loss/" + name, t.detach().to(torch::kCPU, torch::kFloat).contiguous());
@@ -102,44 +221,38 @@ void write_capture_result(const std::string& path, const CaptureResult& r) {
 CaptureResult read_capture_result(const std::string& path) {
   H5File h(path);
   CaptureResult r;
+  r.source = path;
   for (const auto& f : fields()) {
     if (!h.has(f.name)) continue;
-    auto t = h.read(f.name).to(dtype_of(f.name));
-    SMPLCAP_CHECK(shape_ok(t, f.tail), FormatError, path, ": dataset '", f.name, "' must be ", shape_text(f.tail),
-                  ", has ", t.sizes());
+    const std::string name = f.name;
+    auto t = h.read(f.name).to(name == "frame_index" ? torch::kLong : torch::kDouble);
+    // betas may hold one row for the whole sequence (derive_parameters expands it).
+    const bool one_row = (name == "betas" || name == "betas_init") && t.dim() == 2 && t.size(0) == 1;
+    SMPLCAP_CHECK(shape_ok(t, f.tail) || one_row, FormatError, path, ": dataset '", f.name, "' must be ",
+                  shape_text(f.tail), ", has ", t.sizes());
     r.*(f.member) = t;
   }
-  SMPLCAP_CHECK(r.num_frames() > 0, FormatError, path, ": no 'theta' or 'theta_init' dataset [N, 85]");
-  const int64_t N = r.num_frames();
-  for (const auto& f : fields()) {
-    const at::Tensor& t = r.*(f.member);
-    SMPLCAP_CHECK(!t.defined() || t.size(0) == N, FormatError, path, ": dataset '", f.name, "' has ", t.size(0),
-                  " frames, 'theta' has ", N);
-  }
+  SMPLCAP_CHECK(h.has("theta") || (h.has("poses") && h.has("betas") && h.has("cameras")), FormatError, path,
+                ": a capture result needs the dataset 'theta' [N, 85] or all of 'poses' [N, 72], 'betas' [N, 10] and "
+                "'cameras' [N, 3]");
   if (h.has("loss") && h.is_group("loss"))
-    for (const auto& k : h.keys("loss")) r.loss[k] = h.read("loss/" + k).to(torch::kFloat);
-  auto num = [&](const char* name, double fallback) -> double {
-    if (!h.has_attribute("/", name)) return fallback;
-    auto a = h.read_attribute("/", name);
-    if (auto* d = std::get_if<double>(&a)) return *d;
-    if (auto* i = std::get_if<int64_t>(&a)) return double(*i);
-    throw FormatError(str(path, ": attribute '", name, "' must be a number"));
-  };
-  auto text = [&](const char* name) -> std::string {
-    if (!h.has_attribute("/", name)) return "";
-    auto a = h.read_attribute("/", name);
-    if (auto* s = std::get_if<std::string>(&a)) return *s;
-    throw FormatError(str(path, ": attribute '", name, "' must be a string"));
-  };
-  r.fps = num("fps", 0.0);
-  r.image_width = int64_t(num("image_width", 0));
-  r.image_height = int64_t(num("image_height", 0));
-  r.height = num("height", std::numeric_limits<double>::quiet_NaN());
-  r.tpose_frame = int64_t(num("tpose_frame", -1));
-  r.projection = text("projection");
+    for (const auto& k : h.keys("loss")) r.loss[k] = h.read("loss/" + k).to(torch::kDouble);
+  read_meta(h, "fps", r.fps);
+  read_meta(h, "image_width", r.image_width);
+  read_meta(h, "image_height", r.image_height);
+  read_meta(h, "height", r.height);
+  read_meta(h, "tpose_frame", r.tpose_frame);
+  read_meta(h, "projection", r.projection);
   if (r.projection.empty()) r.projection = "eq3";
-  r.model = text("model");
-  r.smplcap_version = text("smplcap_version");
+  read_meta(h, "model", r.model);
+  read_meta(h, "smplcap_version", r.smplcap_version);
+  r.derive_parameters();
+  try {
+    r.validate(path);
+  } catch (const ConfigError& e) {
+    throw FormatError(e.what());
+  }
+  if (!r.frame_index.defined()) r.frame_index = torch::arange(r.num_frames(), torch::kLong);
   return r;
 }
 

@@ -12,7 +12,7 @@
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/data/bvh_keypoints.h"
-#include "smplcap/geometry/procrustes.h"
+#include "smplcap/eval/metrics.h"
 
 namespace smplcap::mocap {
 
@@ -71,12 +71,6 @@ double lowest_ankle(const at::Tensor& lsp) {  // lsp [T, 14, 3]
   return torch::minimum(lsp.select(1, 0).select(1, 1), lsp.select(1, 5).select(1, 1)).min().item<double>();
 }
 
-// Mean joint error after removing the mid-hip (LSP 2, 3) per frame; [T, 14, 3] → [T].
-at::Tensor mpjpe_rows(const at::Tensor& p, const at::Tensor& g) {
-  at::Tensor pc = p - (p.select(1, 2) + p.select(1, 3)).unsqueeze(1) / 2;
-  at::Tensor gc = g - (g.select(1, 2) + g.select(1, 3)).unsqueeze(1) / 2;
-  return (pc - gc).norm(2, -1).mean(-1);
-}
 }  // namespace
 
 at::Tensor joint_height_cm(const at::Tensor& lsp, const std::string& joint, double floor_m) {
@@ -124,7 +118,7 @@ std::pair<double, double> estimate_time_offset(const at::Tensor& t_ours, const a
   return {(static_cast<double>(best - L) + frac) * dt, corr[static_cast<size_t>(best)]};
 }
 
-Comparison compare_to_reference(const body::SMPL& model, const mocap::MotionResult& result, const io::Bvh& reference,
+Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult& result, const io::Bvh& reference,
                                 const CompareOptions& o) {
   const std::string ref_what = reference.source.empty() ? std::string("reference BVH") : reference.source;
   SMPLCAP_CHECK(!o.measures().empty(), ConfigError, "compare: no measures requested");
@@ -143,7 +137,8 @@ Comparison compare_to_reference(const body::SMPL& model, const mocap::MotionResu
   at::Tensor ours = torch::zeros({N, 14, 3}, f64);
   for (int k = 0; k < 14; ++k)
     ours.select(1, k).copy_(kLspFromSmpl[k] >= 0 ? w.joints.select(1, kLspFromSmpl[k]) : w.keypoints.select(1, 13));
-  at::Tensor t_ours = result.frame_index.to(f64) / result.fps;
+  at::Tensor t_ours = (result.frame_index.defined() ? result.frame_index.to(f64) : torch::arange(N, f64)) /
+                      result.frame_rate();
   // Reference: LSP keypoints by name, metres.
   data::BvhKeypointMap map = data::resolve_bvh_keypoints(reference, ref_what);
   double unit = o.reference_unit();
@@ -196,21 +191,20 @@ Comparison compare_to_reference(const body::SMPL& model, const mocap::MotionResu
     m.variance = m.abs_diff.var(/*unbiased=*/false).item<double>();
     c.measures.push_back(m);
   }
-  // Floor-aligned 3D joints for the standard metrics.
+  // Floor-aligned 3D joints for the standard metrics (smplcap::eval).
+  const double shift = c.floor_ours_m - c.floor_reference_m;
   at::Tensor r_aligned = r_sel.clone();
-  r_aligned.select(2, 1).add_(c.floor_ours_m - c.floor_reference_m);
+  r_aligned.select(2, 1).add_(shift);
   c.ours_lsp14 = o_sel;
   c.reference_lsp14 = r_aligned;
   if (c.has_lsp14) {
-    c.mpjpe_mm = mpjpe_rows(o_sel, r_aligned).mean().item<double>() * 1000.0;
-    at::Tensor aligned = geometry::procrustes_align(o_sel, r_aligned).aligned;
-    c.pa_mpjpe_mm = (aligned - r_aligned).norm(2, -1).mean().item<double>() * 1000.0;
-    // Acceleration error on runs of consecutive frames (second differences of positions).
-    if (c.frames >= 3) {
-      at::Tensor ao = o_sel.narrow(0, 0, c.frames - 2) - 2 * o_sel.narrow(0, 1, c.frames - 2) + o_sel.narrow(0, 2, c.frames - 2);
-      at::Tensor ar = r_aligned.narrow(0, 0, c.frames - 2) - 2 * r_aligned.narrow(0, 1, c.frames - 2) +
-                      r_aligned.narrow(0, 2, c.frames - 2);
-      c.accel_error_mm = (ao - ar).norm(2, -1).mean().item<double>() * 1000.0;
+    c.mpjpe_mm = eval::mpjpe(o_sel, r_aligned, eval::MetricOptions().root_joints(eval::kLspMidHip)).mean().item<double>() * 1000.0;
+    c.pa_mpjpe_mm = eval::pa_mpjpe(o_sel, r_aligned).mean().item<double>() * 1000.0;
+    // Second differences over our consecutive frames: only those whose three frames are in the overlap.
+    if (N >= 3) {
+      at::Tensor ref_all = ref_at.clone();
+      ref_all.select(2, 1).add_(shift);
+      c.accel_error_mm = eval::finite_mean(eval::accel_error(ours, ref_all, valid)) * 1000.0;
     }
   }
   return c;

@@ -46,14 +46,15 @@ at::Tensor relative_rotation(const at::Tensor& a, const at::Tensor& b) {
   return project_so3(torch::matmul(a.to(f64), b.to(f64).transpose(1, 2)).sum(0));
 }
 
-MotionResult fuse_results(const body::SMPL& model, const std::vector<MotionResult>& results, const FuseOptions& o,
-                          FuseReport* report) {
-  const int64_t K = static_cast<int64_t>(results.size());
+io::CaptureResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureResult>& inputs,
+                               const FuseOptions& o, FuseReport* report) {
+  const int64_t K = static_cast<int64_t>(inputs.size());
   SMPLCAP_CHECK(K >= 2, ConfigError, "fuse: needs at least 2 results, got ", K);
-  for (int64_t k = 0; k < K; ++k)
-    results[static_cast<size_t>(k)].validate(results[static_cast<size_t>(k)].source.empty()
-                                                 ? smplcap::str("fuse: result ", k)
-                                                 : results[static_cast<size_t>(k)].source);
+  std::vector<io::CaptureResult> results;
+  for (int64_t k = 0; k < K; ++k) {
+    results.push_back(inputs[static_cast<size_t>(k)].to(f64));
+    results.back().validate(results.back().source.empty() ? smplcap::str("fuse: result ", k) : results.back().source);
+  }
   std::vector<double> wv = o.weights().empty() ? std::vector<double>(static_cast<size_t>(K), 1.0) : o.weights();
   SMPLCAP_CHECK(static_cast<int64_t>(wv.size()) == K, ConfigError, "fuse: ", wv.size(), " weights for ", K, " results");
   double wsum = 0;
@@ -108,14 +109,13 @@ MotionResult fuse_results(const body::SMPL& model, const std::vector<MotionResul
   at::Tensor poses = geometry::rotation_matrix_to_axis_angle(all).reshape({n, 72});
   at::Tensor beta = (torch::stack(betas) * w.view({K, 1, 1})).sum(0);
 
-  const auto& r0 = results[static_cast<size_t>(ref)];
-  MotionResult f = r0;
+  // Everything of the reference over the fused frames, then the fused fit (theta from it).
+  io::CaptureResult f = results[static_cast<size_t>(ref)].slice_frames(lo, n);
   f.source.clear();
   f.poses = poses;
   f.betas = beta;
-  f.cameras = r0.cameras.narrow(0, lo, n).clone();
-  f.crop_to_image = r0.crop_to_image.defined() ? r0.crop_to_image.narrow(0, lo, n).clone() : at::Tensor();
-  f.frame_index = r0.frame_index.defined() ? r0.frame_index.narrow(0, lo, n).clone() : torch::arange(lo, hi, torch::kLong);
+  f.theta = at::Tensor();
+  f.derive_parameters();
   body::SMPLInput in;
   in.pose = poses.to(model.dtype());
   in.betas = beta.to(model.dtype());
@@ -123,7 +123,7 @@ MotionResult fuse_results(const body::SMPL& model, const std::vector<MotionResul
   f.joints = out.joints.to(f64);
   f.keypoints = out.keypoints.to(f64);
   f.keypoints_2d = at::Tensor();
-  if (r0.keypoints_2d.defined() && f.crop_to_image.defined()) {
+  if (f.crop_to_image.defined()) {
     // Project with the reference camera (Eq. 3) and the crop → image map.
     at::Tensor s = f.cameras.select(1, 0).view({n, 1, 1}), t = f.cameras.narrow(1, 1, 2).unsqueeze(1);
     if (f.projection == "hmr") t = t * s;

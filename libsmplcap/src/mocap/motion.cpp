@@ -10,56 +10,11 @@
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/geometry/rotation.h"
-#include "smplcap/io/hdf5.h"
 
 namespace smplcap::mocap {
 
 namespace {
 const auto f64 = torch::kDouble;
-
-at::Tensor read_opt(const io::H5File& f, const std::string& name) {
-  if (!f.has(name)) return {};
-  return f.read(name).to(f64);
-}
-
-// A metadata value: root attribute, else scalar dataset meta/<name>.
-template <typename T>
-bool read_meta(const io::H5File& f, const std::string& name, T& out) {
-  if (f.has_attribute("/", name)) {
-    io::H5Attribute a = f.read_attribute("/", name);
-    if constexpr (std::is_same_v<T, std::string>) {
-      if (auto* s = std::get_if<std::string>(&a)) return out = *s, true;
-    } else {
-      if (auto* d = std::get_if<double>(&a)) return out = static_cast<T>(*d), true;
-      if (auto* i = std::get_if<int64_t>(&a)) return out = static_cast<T>(*i), true;
-    }
-    throw FormatError(smplcap::str(f.path(), ": attribute '", name, "' has the wrong type"));
-  }
-  const std::string ds = "meta/" + name;
-  if (!f.has(ds)) return false;
-  if constexpr (std::is_same_v<T, std::string>) {
-    auto v = f.read_strings(ds);
-    SMPLCAP_CHECK(v.size() == 1, FormatError, f.path(), ": dataset '", ds, "' should hold one string");
-    out = v[0];
-  } else {
-    at::Tensor t = f.read(ds);
-    SMPLCAP_CHECK(t.numel() == 1, FormatError, f.path(), ": dataset '", ds, "' should be a scalar");
-    out = static_cast<T>(t.to(f64).item<double>());
-  }
-  return true;
-}
-
-void check_shape(const at::Tensor& t, std::vector<int64_t> tail, int64_t n, const std::string& what,
-                 const std::string& field, bool allow_one = false) {
-  if (!t.defined()) return;
-  bool ok = t.dim() == static_cast<int64_t>(tail.size()) + 1 && (t.size(0) == n || (allow_one && t.size(0) == 1));
-  for (size_t k = 0; ok && k < tail.size(); ++k) ok = t.size(static_cast<int64_t>(k) + 1) == tail[k];
-  if (!ok) {
-    std::string want = "[" + std::to_string(n);
-    for (auto d : tail) want += ", " + std::to_string(d);
-    throw ConfigError(smplcap::str(what, ": '", field, "' should be ", want, "], got ", t.sizes()));
-  }
-}
 
 // Rotation of the model (camera-aligned, y down) frame into the world frame (y up): 180° about x.
 at::Tensor flip() { return torch::diag(torch::tensor({1.0, -1.0, -1.0}, f64)); }
@@ -67,87 +22,7 @@ at::Tensor flip() { return torch::diag(torch::tensor({1.0, -1.0, -1.0}, f64)); }
 at::Tensor rodrigues(const at::Tensor& aa) { return geometry::batch_rodrigues(aa.to(f64)); }
 }  // namespace
 
-int64_t MotionResult::num_frames() const { return poses.defined() ? poses.size(0) : 0; }
-
-void MotionResult::validate(const std::string& what) const {
-  SMPLCAP_CHECK(poses.defined() && poses.dim() == 2 && poses.size(1) == 72, ConfigError, what,
-                ": 'poses' should be [N, 72]", poses.defined() ? smplcap::str(", got ", poses.sizes()) : std::string(", missing"));
-  const int64_t n = poses.size(0);
-  SMPLCAP_CHECK(n >= 1, ConfigError, what, ": no frames");
-  SMPLCAP_CHECK(betas.defined(), ConfigError, what, ": 'betas' missing");
-  check_shape(betas, {betas.size(-1)}, n, what, "betas", true);
-  SMPLCAP_CHECK(cameras.defined(), ConfigError, what, ": 'cameras' missing");
-  check_shape(cameras, {3}, n, what, "cameras");
-  check_shape(joints, {24, 3}, n, what, "joints");
-  check_shape(keypoints, {19, 3}, n, what, "keypoints");
-  check_shape(keypoints_2d, {19, 2}, n, what, "keypoints_2d");
-  check_shape(crop_to_image, {2, 3}, n, what, "crop_to_image");
-  if (frame_index.defined()) check_shape(frame_index, {}, n, what, "frame_index");
-  SMPLCAP_CHECK(std::isfinite(fps) && fps > 0, ConfigError, what, ": 'fps' should be positive, got ", fps);
-  SMPLCAP_CHECK(projection == "eq3" || projection == "hmr", ConfigError, what,
-                ": 'projection' should be \"eq3\" or \"hmr\", got \"", projection, "\"");
-}
-
-MotionResult read_motion_result(const std::string& path) {
-  io::H5File f(path);
-  MotionResult r;
-  r.source = path;
-  for (const char* req : {"poses", "betas", "cameras"})
-    SMPLCAP_CHECK(f.has(req), FormatError, path, ": capture result has no dataset '", req,
-                  "' (expected poses [N,72], betas [N,10], cameras [N,3])");
-  r.poses = f.read("poses").to(f64);
-  r.betas = f.read("betas").to(f64);
-  r.cameras = f.read("cameras").to(f64);
-  r.joints = read_opt(f, "joints");
-  r.keypoints = read_opt(f, "keypoints");
-  r.keypoints_2d = read_opt(f, "keypoints_2d");
-  r.crop_to_image = read_opt(f, "crop_to_image");
-  if (f.has("frame_index")) r.frame_index = f.read("frame_index").to(torch::kLong);
-  read_meta(f, "fps", r.fps);
-  read_meta(f, "image_width", r.image_width);
-  read_meta(f, "image_height", r.image_height);
-  read_meta(f, "height", r.height);
-  read_meta(f, "tpose_frame", r.tpose_frame);
-  read_meta(f, "projection", r.projection);
-  read_meta(f, "model", r.model);
-  try {
-    r.validate(path);
-  } catch (const ConfigError& e) {
-    throw FormatError(e.what());
-  }
-  if (!r.frame_index.defined()) r.frame_index = torch::arange(r.num_frames(), torch::kLong);
-  return r;
-}
-
-void write_motion_result(const std::string& path, const MotionResult& r) {
-  r.validate(path);
-  const int64_t n = r.num_frames();
-  at::Tensor betas = r.betas.size(0) == n ? r.betas : r.betas.expand({n, r.betas.size(1)});
-  io::H5File::create_atomic(path, [&](io::H5File& f) {
-    auto w = [&](const char* name, const at::Tensor& t) {
-      if (t.defined()) f.write(name, t.to(torch::kFloat).contiguous());
-    };
-    w("theta", torch::cat({r.cameras, r.poses, betas}, 1));
-    w("poses", r.poses);
-    w("betas", betas);
-    w("cameras", r.cameras);
-    w("joints", r.joints);
-    w("keypoints", r.keypoints);
-    w("keypoints_2d", r.keypoints_2d);
-    if (r.crop_to_image.defined()) f.write("crop_to_image", r.crop_to_image.to(f64).contiguous());
-    f.write("frame_index", r.frame_index.defined() ? r.frame_index.to(torch::kLong).contiguous()
-                                                   : torch::arange(n, torch::kLong));
-    f.write_attribute("/", "fps", r.fps);
-    f.write_attribute("/", "image_width", r.image_width);
-    f.write_attribute("/", "image_height", r.image_height);
-    f.write_attribute("/", "height", r.height);
-    f.write_attribute("/", "tpose_frame", r.tpose_frame);
-    f.write_attribute("/", "projection", r.projection);
-    f.write_attribute("/", "model", r.model);
-  });
-}
-
-body::SMPL load_result_model(const MotionResult& r, const std::string& path) {
+body::SMPL load_result_model(const io::CaptureResult& r, const std::string& path) {
   std::string p = path.empty() ? r.model : path;
   if (p.empty() || p == "<synthetic>" || p == "synthetic") {
     if (p.empty()) log_warning("no body model given or named by the result: using the synthetic model");
@@ -163,11 +38,12 @@ double unit_scale(const std::string& unit) {
   throw ConfigError(smplcap::str("unit should be \"cm\", \"m\" or \"mm\", got \"", unit, "\""));
 }
 
-WorldMotion world_motion(const body::SMPL& model, const MotionResult& r, const RootMotionOptions& o) {
+WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& result, const RootMotionOptions& o) {
+  const io::CaptureResult r = result.to(f64);
   r.validate(r.source.empty() ? "capture result" : r.source);
   const int64_t n = r.num_frames();
   WorldMotion w;
-  w.fps = r.fps;
+  w.fps = r.frame_rate();
   w.metric = std::isfinite(r.height);
   const double W = static_cast<double>(r.image_width), H = static_cast<double>(r.image_height);
   w.focal = o.focal() > 0 ? o.focal() : std::max(W, H);
@@ -349,13 +225,13 @@ io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas_in, 
   return bvh;
 }
 
-io::Bvh capture_result_to_bvh(const body::SMPL& model, const MotionResult& r, BvhExportOptions options,
+io::Bvh capture_result_to_bvh(const body::SMPL& model, const io::CaptureResult& r, BvhExportOptions options,
                               const RootMotionOptions& root) {
   WorldMotion w = world_motion(model, r, root);
   if (!w.metric)
     log_info("BVH export: subject height unknown; the root motion is in the body model's units (metres "
              "if the recovered shape is right), focal ", w.focal, " px");
-  options.fps(r.fps);
+  options.fps(w.fps);
   return smpl_motion_to_bvh(model, w.betas, w.poses, w.transl, options);
 }
 
@@ -372,7 +248,7 @@ at::Tensor synthetic_camera_rotation(const SyntheticCameraOptions& c) {
   return torch::matmul(torch::diag(torch::tensor({1.0, -1.0, -1.0}, torch::kDouble)), Ry);
 }
 
-MotionResult synthetic_capture_result(const body::SMPL& model, const at::Tensor& poses_in, const at::Tensor& betas_in,
+io::CaptureResult synthetic_capture_result(const body::SMPL& model, const at::Tensor& poses_in, const at::Tensor& betas_in,
                                       const at::Tensor& transl_in, const SyntheticCameraOptions& c) {
   const auto f64 = torch::kDouble;
   SMPLCAP_CHECK(poses_in.dim() == 2 && poses_in.size(1) == 72, ConfigError, "synthetic result: poses should be [T, 72]");
@@ -393,7 +269,7 @@ MotionResult synthetic_capture_result(const body::SMPL& model, const at::Tensor&
   at::Tensor J0 = model.forward_joints(rin).joints.select(1, 0).to(f64);  // [n, 3]
   at::Tensor pelvis_w = transl_in.to(f64) + J0;
   at::Tensor T = torch::matmul(pelvis_w - C, Rc.t()) - J0;  // model origin in the camera frame
-  MotionResult r;
+  io::CaptureResult r;
   r.poses = poses;
   r.betas = betas;
   r.fps = c.fps();
@@ -417,6 +293,7 @@ MotionResult synthetic_capture_result(const body::SMPL& model, const at::Tensor&
                    torch::tensor({0.5 * W, 0.5 * H}, f64);
   r.frame_index = torch::arange(n, torch::kLong);
   r.model = "<synthetic>";
+  r.derive_parameters();
   return r;
 }
 

@@ -28,7 +28,7 @@ const auto f64 = torch::kDouble;
 constexpr double kBigFocal = 1e5;  // px: a pinhole this long is a weak-perspective camera to < 0.01 px
 
 // Model-frame vertices of frame k [V, 3].
-at::Tensor frame_vertices(const body::SMPL& model, const MotionResult& r, int64_t k) {
+at::Tensor frame_vertices(const body::SMPL& model, const io::CaptureResult& r, int64_t k) {
   body::SMPLInput in;
   in.pose = r.poses.narrow(0, k, 1).to(model.dtype());
   in.betas = (r.betas.size(0) == 1 ? r.betas : r.betas.narrow(0, k, 1)).to(model.dtype());
@@ -55,8 +55,9 @@ at::Tensor side_view(const at::Tensor& verts_world, const at::Tensor& faces, con
 }
 }  // namespace
 
-OverlayFrame render_overlay_frame(const body::SMPL& model, const MotionResult& r, int64_t k, const at::Tensor& image_in,
-                                  const OverlayOptions& o) {
+OverlayFrame render_overlay_frame(const body::SMPL& model, const io::CaptureResult& result, int64_t k,
+                                  const at::Tensor& image_in, const OverlayOptions& o) {
+  const io::CaptureResult r = result.to(f64);
   SMPLCAP_CHECK(k >= 0 && k < r.num_frames(), ConfigError, "overlay: frame ", k, " out of range [0, ", r.num_frames(), ")");
   SMPLCAP_CHECK(o.alpha() >= 0 && o.alpha() <= 1, ConfigError, "overlay: alpha should be in [0, 1], got ", o.alpha());
   at::Tensor image = image_in;
@@ -142,8 +143,9 @@ at::Tensor FrameSource::frame(int64_t index) {
   return torch::from_blob(m.data, {m.rows, m.cols, 3}, {static_cast<int64_t>(m.step[0]), 3, 1}, torch::kUInt8).clone();
 }
 
-std::string write_overlay_video(const body::SMPL& model, const MotionResult& r, const std::string& frames,
+std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult& result, const std::string& frames,
                                 const std::string& out_path, const OverlayOptions& o) {
+  const io::CaptureResult r = result.to(f64);  // once: render_overlay_frame's conversion is then free
   r.validate(r.source.empty() ? "overlay" : r.source);
   FrameSource src(frames);
   const int64_t n = o.max_frames() > 0 ? std::min(o.max_frames(), r.num_frames()) : r.num_frames();
@@ -189,7 +191,7 @@ std::string write_overlay_video(const body::SMPL& model, const MotionResult& r, 
         written = out_path;
         // OpenCV picks the container by extension: keep it and write under a temporary name.
         const std::string tmp = (fs::path(out_path).parent_path() / (".tmp_" + fs::path(out_path).filename().string())).string();
-        cv::VideoWriter vw(tmp, cv::VideoWriter::fourcc(cc[0], cc[1], cc[2], cc[3]), r.fps, size);
+        cv::VideoWriter vw(tmp, cv::VideoWriter::fourcc(cc[0], cc[1], cc[2], cc[3]), r.frame_rate(), size);
         if (vw.isOpened()) {
           writer = std::move(vw);
           written = tmp;
@@ -200,7 +202,7 @@ std::string write_overlay_video(const body::SMPL& model, const MotionResult& r, 
         fs::path avi = fs::path(out_path).replace_extension(".avi");
         const std::string tmp = (avi.parent_path() / (".tmp_" + avi.filename().string())).string();
         log_warning("overlay: no MP4 encoder (avc1, mp4v) in this OpenCV build; writing MJPG ", avi.string());
-        writer.open(tmp, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), r.fps, size);
+        writer.open(tmp, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), r.frame_rate(), size);
         SMPLCAP_CHECK(writer.isOpened(), IoError, out_path, ": OpenCV cannot open a video writer (avc1, mp4v, MJPG)");
         written = tmp;
       }
@@ -220,9 +222,13 @@ std::string write_overlay_video(const body::SMPL& model, const MotionResult& r, 
   return dst.string();
 }
 
-MotionOutputs write_motion_outputs(const std::string& result_h5, const std::string& video_or_frames,
+MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::string& video_or_frames,
                                    const std::string& out_dir, const MotionOutputOptions& o) {
-  MotionResult r = read_motion_result(result_h5);
+  const io::CaptureResult r = result.to(f64);
+  r.validate(r.source.empty() ? "motion outputs" : r.source);
+  if (!(r.fps > 0))
+    log_warning("motion outputs: ", r.source.empty() ? std::string("the result") : r.source,
+                " has no frame rate (fps 0); motion.bvh, the plots and the overlay use ", r.frame_rate(), " fps");
   body::SMPL model = load_result_model(r, o.model());
   fs::create_directories(out_dir);
   MotionOutputs out;
@@ -232,7 +238,7 @@ MotionOutputs write_motion_outputs(const std::string& result_h5, const std::stri
   }
   if (o.write_plots()) {
     WorldMotion w = world_motion(model, r, o.root());
-    at::Tensor t = r.frame_index.to(f64) / r.fps;
+    at::Tensor t = r.frame_index.to(f64) / r.frame_rate();
     const auto& names = body::smpl_joint_names();
     auto save = [&](const std::string& name, const at::Tensor& img) {
       const std::string p = (fs::path(out_dir) / name).string();

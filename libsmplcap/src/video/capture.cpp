@@ -48,7 +48,7 @@ io::CaptureResult to_capture_result(const RefineResult& r, const at::Tensor& A, 
 }
 
 io::CaptureResult capture(const std::string& video, const std::string& openpose_dir, nets::Hmr hmr,
-                          const body::SMPL& body, const CaptureOptions& o, RefineResult* refined) {
+                          const body::SMPL& body, const CaptureOptions& o) {
   auto seq = io::read_openpose(openpose_dir);
   io::FrameReader frames(video);
   int64_t N = int64_t(seq.people.size());
@@ -112,7 +112,6 @@ io::CaptureResult capture(const std::string& video, const std::string& openpose_
   c.image_width = width;
   c.image_height = height;
   c.model = o.model_path();
-  if (refined) *refined = std::move(r);
   return c;
 }
 

@@ -1,15 +1,27 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// \file
-/// The capture result file (HDF5, one per capture; layout in docs/video.md and
-/// /work/notes/INTERFACES.md): per-frame SMPL parameters, joints, keypoints and cameras before
-/// (`*_init`, single-frame) and after the video refinement, the input detections, the crop
-/// transforms back to image pixels, loss curves and metadata. Readable by h5py.
+/// The capture result: the one type for a capture's per-frame SMPL motion, in memory and on disk
+/// (HDF5, one file per capture, readable by h5py; layout in docs/video.md). What `video::capture`
+/// returns, what `smplcap capture` writes, and what every consumer takes (BVH export, the motion
+/// outputs, fusion, the comparison, Python's `smplcap.io.CaptureResult`).
+///
+/// Parameters. The refined fit is `theta` [N, 85] = [s, tx, ty | pose 72 | betas 10] (HMR order);
+/// `cameras`, `poses` and `betas` are the same numbers split. A result needs one of the two forms
+/// (derive_parameters() makes the other); the single-frame initialisation (`*_init`) likewise,
+/// optionally. Files hold both forms. validate() refuses the two forms disagreeing: after changing
+/// one in memory, reset the other (`r.theta = {}`) and call derive_parameters().
+///
+/// Frame rate. `fps` 0 means unknown (an image folder has none); consumers that need a frame time
+/// (BVH's Frame Time, plots over seconds, the overlay video, the comparison's clock) take
+/// frame_rate(), which falls back to kDefaultFps.
 ///
 /// Example:
 /// \code
 ///   smplcap::io::CaptureResult r = smplcap::io::read_capture_result("out/result.h5");
-///   r.theta;          // [N, 85]
+///   r.theta;          // [N, 85] float64
 ///   r.keypoints_2d;   // [N, 19, 2] image pixels
+///   r.frame_rate();   // fps, or 30 when the file does not know it
+///   smplcap::io::write_capture_result("copy.h5", r);  // every field read is written back
 /// \endcode
 #pragma once
 
@@ -23,38 +35,65 @@
 
 namespace smplcap::io {
 
-/// One capture. Tensors are float32 unless stated; any may be undefined when not available
-/// (reading accepts files without the optional ones; writing skips undefined ones).
+/// Frame rate used where a result's `fps` is unknown (0): the common video rate.
+inline constexpr double kDefaultFps = 30.0;
+
+/// One capture. Per-frame tensors share N; any may be undefined when not available (reading
+/// accepts files without the optional ones; writing skips undefined ones). Dtypes: the reader
+/// returns float64 (int64 for `frame_index`); producers may hold float32; to() converts.
 struct CaptureResult {
   at::Tensor theta, theta_init;                ///< [N, 85] HMR order [s, tx, ty | pose 72 | betas 10]
-  at::Tensor poses, poses_init;                ///< [N, 72] axis-angle
+  at::Tensor poses, poses_init;                ///< [N, 72] axis-angle (global_orient 3 | body_pose 69), model frame
   at::Tensor betas, betas_init;                ///< [N, 10]
-  at::Tensor cameras, cameras_init;            ///< [N, 3] s, tx, ty (normalised crop frame)
-  at::Tensor joints, joints_init;              ///< [N, 24, 3] model frame, metres
-  at::Tensor keypoints, keypoints_init;        ///< [N, 19, 3] LSP-14 + 5 face, 3D
-  at::Tensor keypoints_2d, keypoints_2d_init;  ///< [N, 19, 2] projected, image pixels
+  at::Tensor cameras, cameras_init;            ///< [N, 3] weak perspective s, tx, ty (normalised crop frame)
+  at::Tensor joints, joints_init;              ///< [N, 24, 3] SMPL joints, model frame (x right, y down, z forward), metres
+  at::Tensor keypoints, keypoints_init;        ///< [N, 19, 3] LSP-14 + 5 face, model frame, metres
+  at::Tensor keypoints_2d, keypoints_2d_init;  ///< [N, 19, 2] projected keypoints, image pixels
   at::Tensor detections;                       ///< [N, 19, 3] input keypoints (x px, y px, confidence)
   at::Tensor crop_to_image;                    ///< [N, 2, 3] float64: x_img = A[:, :2]·x_norm + A[:, 2]
   at::Tensor frame_index;                      ///< [N] int64 video frame numbers
   /// Loss terms by name ("2d", "3d_init", "smooth", "height", "total"): [windows, iterations].
   std::map<std::string, at::Tensor> loss;
-  double fps = 0.0;
-  int64_t image_width = 0, image_height = 0;
-  double height = std::numeric_limits<double>::quiet_NaN();  ///< subject height, NaN if unknown
-  int64_t tpose_frame = -1;
-  std::string projection = "eq3";  ///< "eq3" (paper Eq. 3) or "hmr"
-  std::string model;               ///< body model path
-  std::string smplcap_version;     ///< written by write_capture_result when empty
+  double fps = 0.0;  ///< frames per second; 0 = unknown (frame_rate() applies kDefaultFps)
+  int64_t image_width = 0, image_height = 0;  ///< pixels; 0 = unknown
+  double height = std::numeric_limits<double>::quiet_NaN();  ///< subject height (m), NaN if unknown
+  int64_t tpose_frame = -1;        ///< frame of the T-pose the height term used; -1 = none
+  std::string projection = "eq3";  ///< "eq3" (paper Eq. 3: x̂ = s·Π(X) + t) or "hmr" (x̂ = s·(Π(X) + t))
+  std::string model;               ///< body model path ("" or "<synthetic>" for the synthetic model)
+  std::string smplcap_version;     ///< the writer's version; write_capture_result fills it when empty
+  /// The file this result was read from ("" for one made in memory), for messages. Not stored:
+  /// it would only name the file itself.
+  std::string source;
 
-  /// Frames N (from theta, else theta_init); 0 when empty.
+  /// Frames N: the first defined of theta, poses, theta_init, poses_init; 0 when none is.
   int64_t num_frames() const;
+  /// `fps` when known (> 0), else kDefaultFps: the one place the fallback is applied.
+  double frame_rate() const;
+  /// Fills the missing form of the parameters, for the refined fit and for `*_init`: theta from
+  /// cameras, poses and betas (all three defined), or the three from theta; betas [1, 10] are
+  /// expanded to [N, 10]. Returns *this.
+  CaptureResult& derive_parameters();
+  /// Checks the result: theta or all of cameras, poses and betas; every defined per-frame tensor
+  /// [N, ...] with its trailing shape; theta agreeing with cameras/poses/betas where both are given;
+  /// fps finite and ≥ 0; projection "eq3" or "hmr". ConfigError naming `what` and the field.
+  void validate(const std::string& what) const;
+  /// A copy with the floating-point tensors (not `crop_to_image`, kept float64) in `dtype` on the
+  /// CPU, `frame_index` int64 (0..N−1 when undefined), and the parameters derived.
+  CaptureResult to(at::ScalarType dtype) const;
+  /// Frames [start, start + count) of every per-frame tensor (loss curves and metadata kept).
+  CaptureResult slice_frames(int64_t start, int64_t count) const;
 };
 
-/// Writes `r` atomically (temp file + rename). ConfigError when the per-frame tensors disagree on
-/// N or have the wrong trailing shape (naming the field).
+/// Writes `r` atomically (temp file + rename) with both forms of the parameters (derived where
+/// missing), every defined tensor (float32; crop_to_image float64, frame_index int64, 0..N−1 when
+/// undefined), loss/<term> and the metadata as root attributes. ConfigError naming `path` and the
+/// field when validate() fails.
 void write_capture_result(const std::string& path, const CaptureResult& r);
-/// Reads a file written by write_capture_result (or any producer of the same names). FormatError
-/// naming the dataset when a present dataset has the wrong shape; `theta` or `theta_init` required.
+/// Reads a capture result file (write_capture_result's, or any producer of the same names):
+/// theta [N, 85] or poses [N, 72] + betas [N|1, 10] + cameras [N, 3] required, the rest optional;
+/// metadata as root attributes or scalar datasets under meta/ (the attribute wins). Tensors are
+/// float64; the parameters are derived; `source` = path. FormatError naming the file and the
+/// dataset or attribute otherwise.
 CaptureResult read_capture_result(const std::string& path);
 
 /// Maps normalised crop points [N, P, 2] to image pixels with `crop_to_image` [N, 2, 3].

@@ -3,7 +3,8 @@
 /// The paper's comparison against a reference mocap (Section 3, SPEC.md §7): a capture result and a
 /// reference BVH (e.g. iPi Mocap Studio's export) compared on the right wrist's height above the
 /// floor (cm) and the right knee's angle (degrees): max, mean and variance of the absolute
-/// deviation over time; MPJPE / PA-MPJPE / acceleration error when the reference has all LSP-14.
+/// deviation over time; MPJPE / PA-MPJPE / acceleration error (smplcap::eval) when the reference has
+/// all LSP-14. Our clock is frame_index / the result's frame_rate().
 ///
 /// Steps: (1) our motion in the world frame (mocap::world_motion: y up); our joints are SMPL's
 /// kinematic joints mapped to LSP-14 (head top: the regressed keypoint), the reference's are mapped
@@ -17,7 +18,7 @@
 ///
 /// Example:
 /// \code
-///   auto cmp = smplcap::mocap::compare_to_reference(body, smplcap::mocap::read_motion_result("r.h5"),
+///   auto cmp = smplcap::mocap::compare_to_reference(body, smplcap::io::read_capture_result("r.h5"),
 ///                                                 smplcap::io::read_bvh("ipi.bvh"));
 ///   std::cout << cmp.to_text();
 /// \endcode
@@ -73,8 +74,9 @@ struct Comparison {
   double reference_unit = 0.01;                    ///< metres per reference unit used
   int64_t frames = 0;                              ///< our frames on the overlap
   std::vector<MeasureComparison> measures;
-  /// MPJPE, PA-MPJPE (mm, LSP-14, mid-hip aligned) and acceleration error (mm/frame²) when the
-  /// reference has all LSP-14; NaN otherwise.
+  /// When the reference has all LSP-14 (NaN otherwise), by smplcap::eval: MPJPE (mm, mid-hip
+  /// aligned) and PA-MPJPE (mm) over the overlap's frames, and the acceleration error
+  /// (mm/frame², eval::accel_error) over our frames whose three neighbours all fall in the overlap.
   bool has_lsp14 = false;
   double mpjpe_mm = std::numeric_limits<double>::quiet_NaN();
   double pa_mpjpe_mm = std::numeric_limits<double>::quiet_NaN();
@@ -91,7 +93,7 @@ struct Comparison {
 
 /// Compares (file comment). FormatError when the reference lacks a required LSP joint (naming the
 /// file and the joint) and ConfigError for an unknown measure/joint or when the two share no time.
-Comparison compare_to_reference(const body::SMPL& model, const mocap::MotionResult& result, const io::Bvh& reference,
+Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult& result, const io::Bvh& reference,
                                 const CompareOptions& options = {});
 
 /// Height (y) of LSP keypoint `joint` above `floor` per frame, in cm: `lsp` [T, 14|19, 3] metres.

@@ -9,13 +9,15 @@
 /// into the reference camera's frame: R₀ᵏ → R_ref,k · R₀ᵏ with R_ref,k = R_ref · R_kᵀ from given
 /// world→camera rotations, or estimated from the results as the chordal mean over frames of
 /// R₀^ref(t) · R₀ᵏ(t)ᵀ. Shapes are averaged with the same weights; the weak-perspective camera and
-/// the image metadata are the reference camera's.
+/// the image metadata are the reference camera's, and so is everything else the result carries
+/// (the single-frame `*_init` fit, detections, crop transforms, loss curves, fps, version) over
+/// the fused frames, so a fused file keeps every field a capture writes.
 ///
 /// Example:
 /// \code
-///   auto a = smplcap::mocap::read_motion_result("left.h5"), b = smplcap::mocap::read_motion_result("right.h5");
+///   auto a = smplcap::io::read_capture_result("left.h5"), b = smplcap::io::read_capture_result("right.h5");
 ///   auto fused = smplcap::mocap::fuse_results(body, {a, b}, smplcap::mocap::FuseOptions().weights({0.5, 0.5}));
-///   smplcap::mocap::write_motion_result("fused.h5", fused);
+///   smplcap::io::write_capture_result("fused.h5", fused);
 /// \endcode
 #pragma once
 
@@ -26,7 +28,7 @@
 #include <vector>
 
 #include "smplcap/body/smpl.h"
-#include "smplcap/mocap/motion.h"
+#include "smplcap/io/capture_result.h"
 
 namespace smplcap::mocap {
 
@@ -59,10 +61,10 @@ struct FuseReport {
   int64_t num_frames = 0;
 };
 
-/// Fuses `results` (file comment). Joints and keypoints of the fused result are recomputed with
-/// `model`. ConfigError for fewer than 2 results, bad weights / offsets / extrinsics shapes, or no
-/// overlapping frames.
-MotionResult fuse_results(const body::SMPL& model, const std::vector<MotionResult>& results,
+/// Fuses `results` (file comment). theta, poses, betas, joints, keypoints and (with crop_to_image)
+/// keypoints_2d of the fused result [n, ...] are recomputed with `model`, float64. ConfigError for
+/// fewer than 2 results, bad weights / offsets / extrinsics shapes, or no overlapping frames.
+io::CaptureResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureResult>& results,
                           const FuseOptions& options = {}, FuseReport* report = nullptr);
 
 }  // namespace smplcap::mocap

@@ -1,8 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// \file
-/// Capture results as motion: reading/writing the capture-result HDF5 (docs/outputs.md, the layout
-/// of INTERFACES.md / FORMATS.md), turning the weak-perspective camera into metric root motion over
-/// the ground plane, and SMPL motion → BVH (SPEC.md §7).
+/// Capture results (io::CaptureResult, io/capture_result.h) as motion: turning the weak-perspective
+/// camera into metric root motion over the ground plane, and SMPL motion → BVH (SPEC.md §7).
 ///
 /// Frames. The result's `poses` have the global orientation of the camera-aligned model frame
 /// (x right, y down, z forward: Eq. 3 projects x, y directly). The world frame of the outputs is that
@@ -19,7 +18,7 @@
 ///
 /// Example:
 /// \code
-///   auto result = smplcap::mocap::read_motion_result("result.h5");
+///   auto result = smplcap::io::read_capture_result("result.h5");
 ///   smplcap::body::SMPL body("SMPL_NEUTRAL.pkl");
 ///   smplcap::io::Bvh bvh = smplcap::mocap::capture_result_to_bvh(body, result);
 ///   smplcap::io::write_bvh(bvh, "motion.bvh");
@@ -36,43 +35,13 @@
 
 #include "smplcap/body/smpl.h"
 #include "smplcap/io/bvh.h"
+#include "smplcap/io/capture_result.h"
 
 namespace smplcap::mocap {
 
-/// The fields of a capture result (RESULT.h5) the motion outputs use; float64 CPU tensors.
-struct MotionResult {
-  at::Tensor poses;          ///< [N, 72] axis-angle (global_orient 3 | body_pose 69), model frame
-  at::Tensor betas;          ///< [N, 10]
-  at::Tensor cameras;        ///< [N, 3] weak-perspective (s, tx, ty)
-  at::Tensor joints;         ///< [N, 24, 3] SMPL joints, model frame (m); may be undefined
-  at::Tensor keypoints;      ///< [N, 19, 3] LSP-14 + 5 face, model frame (m); may be undefined
-  at::Tensor keypoints_2d;   ///< [N, 19, 2] image pixels; may be undefined
-  at::Tensor crop_to_image;  ///< [N, 2, 3] crop [-1, 1]² → pixels; may be undefined
-  at::Tensor frame_index;    ///< [N] int64 video frame numbers
-  double fps = 30;
-  int64_t image_width = 0, image_height = 0;
-  double height = std::numeric_limits<double>::quiet_NaN();  ///< subject height (m), NaN if unknown
-  int64_t tpose_frame = -1;
-  std::string projection = "eq3";  ///< "eq3" (x̂ = s·Π(X) + t) or "hmr" (x̂ = s·(Π(X) + t))
-  std::string model;               ///< body model path ("" or "<synthetic>" for the synthetic model)
-  std::string source;              ///< the file it was read from
-
-  int64_t num_frames() const;
-  /// Checks shapes (N agreeing, 72/10/3 columns); ConfigError naming `what` and the field.
-  void validate(const std::string& what) const;
-};
-
-/// Reads RESULT.h5. Required: poses [N, 72], betas [N, 10] (or [1, 10]), cameras [N, 3]; the rest
-/// optional (metadata as root attributes or scalar datasets under meta/). FormatError naming the
-/// file and dataset otherwise.
-MotionResult read_motion_result(const std::string& path);
-/// Writes `r` in the capture-result layout (theta [N, 85], poses, betas, cameras, the optional
-/// tensors that are defined, root attributes), atomically.
-void write_motion_result(const std::string& path, const MotionResult& r);
-
 /// Loads the body model a result names: `path` if not empty, else r.model, else (or for
 /// "<synthetic>") the synthetic model.
-body::SMPL load_result_model(const MotionResult& r, const std::string& path = "");
+body::SMPL load_result_model(const io::CaptureResult& r, const std::string& path = "");
 
 struct RootMotionOptions {
   /// Focal length in pixels of the camera the weak-perspective scale is read through; 0 = max(W, H).
@@ -94,11 +63,11 @@ struct WorldMotion {
   double focal = 0;   ///< the focal length used (px)
   double floor = 0;   ///< the floor's height in the level camera's up axis before grounding (m)
   bool metric = false;  ///< true when the subject's height was known
-  double fps = 30;
+  double fps = io::kDefaultFps;  ///< the result's frame_rate()
 };
 
 /// Root motion of a result (file comment): camera translation from (s, t), the world frame, the floor.
-WorldMotion world_motion(const body::SMPL& model, const MotionResult& r, const RootMotionOptions& options = {});
+WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& r, const RootMotionOptions& options = {});
 
 struct BvhExportOptions {
   /// Euler order of the rotation channels (a permutation of XYZ): "ZXY" writes
@@ -107,7 +76,7 @@ struct BvhExportOptions {
   /// "cm" or "m".
   TORCH_ARG(std::string, unit) = "cm";
   /// Frames per second (Frame Time = 1 / fps).
-  TORCH_ARG(double, fps) = 30;
+  TORCH_ARG(double, fps) = io::kDefaultFps;
   /// Decimals written.
   TORCH_ARG(int, precision) = 6;
   /// Unwrap the Euler angles across frames (unwrap_euler); false keeps each frame's principal angles.
@@ -124,8 +93,9 @@ struct BvhExportOptions {
 io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas, const at::Tensor& poses,
                            const at::Tensor& transl, const BvhExportOptions& options = {});
 
-/// A capture result as BVH: world_motion(), then smpl_motion_to_bvh() at the result's fps.
-io::Bvh capture_result_to_bvh(const body::SMPL& model, const MotionResult& r, BvhExportOptions options = {},
+/// A capture result as BVH: world_motion(), then smpl_motion_to_bvh() at the result's frame_rate()
+/// (its fps, or io::kDefaultFps when unknown; `options.fps` is ignored).
+io::Bvh capture_result_to_bvh(const body::SMPL& model, const io::CaptureResult& r, BvhExportOptions options = {},
                               const RootMotionOptions& root = {});
 
 /// Euler angles in degrees [T, 3] (axes `order`) made continuous: each frame takes, of its two
@@ -158,8 +128,8 @@ at::Tensor synthetic_camera_rotation(const SyntheticCameraOptions& camera);
 /// (the inverse of world_motion with ground/center off, up to the camera's position): poses with
 /// the root in the camera-aligned model frame, cameras (s, t) with depth Z = f/(a·s) of the model
 /// origin, crop_to_image = the image's enclosing square, joints/keypoints in the model frame,
-/// keypoints_2d by Eq. 3. `poses` [T, 72], `betas` [1|T, 10], `transl` [T, 3] (world, y up, m).
-MotionResult synthetic_capture_result(const body::SMPL& model, const at::Tensor& poses, const at::Tensor& betas,
+/// keypoints_2d by Eq. 3, theta; float64. `poses` [T, 72], `betas` [1|T, 10], `transl` [T, 3] (world, y up, m).
+io::CaptureResult synthetic_capture_result(const body::SMPL& model, const at::Tensor& poses, const at::Tensor& betas,
                                       const at::Tensor& transl, const SyntheticCameraOptions& camera = {});
 
 }  // namespace smplcap::mocap

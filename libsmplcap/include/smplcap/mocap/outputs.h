@@ -3,7 +3,7 @@
 /// The pictures and files of a capture (SPEC.md §7): the recovered mesh over each video frame
 /// (z-buffered, shaded, semi-transparent) beside a side view, as MP4 (OpenCV VideoWriter; H.264
 /// `avc1`, else MPEG-4 `mp4v`, else MJPG in an .avi with a warning) and PNG frames on request; and
-/// write_motion_outputs(), the one call `smplcap capture` makes after writing its result: motion.bvh,
+/// write_motion_outputs(), the one call `smplcap capture` makes with its in-memory result: motion.bvh,
 /// overlay.mp4 and the plots.
 ///
 /// The mesh is placed exactly as Eq. 3 sees it: vertex X of the model frame lands on
@@ -42,7 +42,7 @@ struct OverlayFrame {
 
 /// Mesh of result frame `k` over `image` [H, W, 3] uint8 (undefined: a grey frame of the result's
 /// image size). ConfigError for k out of range.
-OverlayFrame render_overlay_frame(const body::SMPL& model, const MotionResult& result, int64_t k,
+OverlayFrame render_overlay_frame(const body::SMPL& model, const io::CaptureResult& result, int64_t k,
                                   const at::Tensor& image, const OverlayOptions& options = {});
 
 /// Frames of a video file (OpenCV) or a folder of images (sorted by name), by video frame number.
@@ -62,9 +62,9 @@ class FrameSource {
 };
 
 /// Writes the overlay video of `result` with frames from `frames` (video, image folder or "") to
-/// `out_path` (.mp4; codec fallback in the file comment). Returns the path actually written (the
-/// .avi when falling back). Progress line with rate and ETA.
-std::string write_overlay_video(const body::SMPL& model, const MotionResult& result, const std::string& frames,
+/// `out_path` (.mp4; codec fallback in the file comment) at the result's frame_rate(). Returns the
+/// path actually written (the .avi when falling back). Progress line with rate and ETA.
+std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult& result, const std::string& frames,
                                 const std::string& out_path, const OverlayOptions& options = {});
 
 struct MotionOutputOptions {
@@ -84,11 +84,13 @@ struct MotionOutputs {
   std::vector<std::string> plots;
 };
 
-/// Writes, into `out_dir` (created): motion.bvh (capture_result_to_bvh), overlay.mp4 (or .avi,
-/// write_overlay_video) and plots: trajectories.png (world positions of the pelvis, wrists and
-/// ankles), wrist_height.png (right/left wrist height above the floor, cm), knee_angle.png
-/// (right/left knee angle, degrees). `video_or_frames`: the video file or image folder ("" = grey).
-MotionOutputs write_motion_outputs(const std::string& result_h5, const std::string& video_or_frames,
+/// Writes, for `result` (in memory: `smplcap capture` passes its own, `motion-outputs` the file it
+/// read), into `out_dir` (created): motion.bvh (capture_result_to_bvh), overlay.mp4 (or .avi,
+/// write_overlay_video) and plots over seconds (frame_index / frame_rate()): trajectories.png
+/// (world positions of the pelvis, wrists and ankles), wrist_height.png (right/left wrist height
+/// above the floor, cm), knee_angle.png (right/left knee angle, degrees). `video_or_frames`: the
+/// video file or image folder ("" = grey).
+MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::string& video_or_frames,
                                    const std::string& out_dir, const MotionOutputOptions& options = {});
 
 }  // namespace smplcap::mocap
