@@ -240,18 +240,23 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   EXPECT_TRUE(c.has_lsp14);
   EXPECT_LT(c.mpjpe_mm, 5.0);
   EXPECT_LT(c.pa_mpjpe_mm, 5.0);
-  // The standard metrics are smplcap::eval's: the acceleration error counts only our frames whose
-  // three neighbours are all inside the overlap (the frames past the reference's end are not).
+  // The standard metrics are smplcap::eval's.
   EXPECT_NEAR(c.mpjpe_mm,
               eval::mpjpe(c.ours_lsp14, c.reference_lsp14, eval::MetricOptions().root_joints(eval::kLspMidHip))
                       .mean()
                       .item<double>() * 1000.0,
               1e-9);
   EXPECT_NEAR(c.pa_mpjpe_mm, eval::pa_mpjpe(c.ours_lsp14, c.reference_lsp14).mean().item<double>() * 1000.0, 1e-9);
-  ASSERT_LT(c.frames, t.size(0));  // the overlap ends before our last frame
-  EXPECT_NEAR(c.accel_error_mm,
-              eval::finite_mean(eval::accel_error(c.ours_lsp14, c.reference_lsp14)) * 1000.0, 1e-9);
-  EXPECT_TRUE(std::isfinite(c.accel_error_mm));
+  {
+    // A given offset of 1 s puts our last frames past the reference's end: the acceleration error
+    // counts only the frames whose three neighbours are on the overlap (eval::accel_error's valid).
+    mocap::Comparison late = mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions().time_offset_s(1.0));
+    ASSERT_LT(late.frames, t.size(0));
+    ASSERT_GE(late.frames, 3);
+    EXPECT_TRUE(std::isfinite(late.accel_error_mm));
+    EXPECT_NEAR(late.accel_error_mm, eval::finite_mean(eval::accel_error(late.ours_lsp14, late.reference_lsp14)) * 1000.0,
+                1e-9);
+  }
   EXPECT_NE(c.to_json().find("time_offset_s"), std::string::npos);
   std::printf("%s", c.to_text().c_str());
   const std::string dir = smplcap::testing::temp_dir("compare");
