@@ -60,14 +60,14 @@ let shapes = null;
 let seconds = 0;
 for (let b = 0; b < n; ++b) {
   const x = tf.tensor(data.subarray(b * per, (b + 1) * per), [1, ...one], 'int32');
-  let outs = await model.executeAsync(x, names);
+  let outs = model.execute(x, names);
   if (!Array.isArray(outs)) outs = [outs];
   shapes = outs.map((t) => t.shape);
   for (const t of outs) chunks.push(Buffer.from(new Float32Array(await t.data()).buffer));
   tf.dispose(outs);
   if (repeat > 0) {
     const t0 = process.hrtime.bigint();
-    for (let r = 0; r < repeat; ++r) { const o = await model.executeAsync(x, names); await (Array.isArray(o) ? o[0] : o).data(); tf.dispose(o); }
+    for (let r = 0; r < repeat; ++r) { const o = model.execute(x, names); await (Array.isArray(o) ? o[0] : o).data(); tf.dispose(o); }
     seconds += Number(process.hrtime.bigint() - t0) / 1e9 / repeat;
   }
   x.dispose();

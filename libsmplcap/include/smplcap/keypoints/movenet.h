@@ -1,0 +1,149 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// Google's MoveNet single-person pose detector ("lightning", 192 px; "thunder", 256 px; weights
+/// Apache-2.0) run from its TF.js graph files by keypoints::Graph, and the 2D keypoints the rest of
+/// smplcap takes (docs/keypoints.md).
+///
+/// - `forward(images)`: the raw model. [B, S, S, 3] uint8/int RGB (S = input_size()) → [B, 1, 17, 3]
+///   float32 (y, x, score); y, x in [0, 1] across the input, COCO-17 order. Equal to TF.js's own
+///   execution of the same files (tests/keypoints).
+/// - `detect(frames)`: MoveNet's recommended inference on whole frames of any size (TF's MoveNet
+///   tutorial, `determine_crop_region`): the first frame (and any frame after one whose torso was
+///   not seen) is letterboxed into a square centred on the image (zeros outside); each later frame
+///   is cropped around the previous frame's hips, with a half-size of max(1.9 × torso extent,
+///   1.2 × body extent) of the keypoints scoring > crop_keypoint_score. The crop is sampled as TF's
+///   crop_and_resize (bilinear, corner-aligned, 0 outside) and truncated to int as the tutorial's
+///   cast. Results are in image pixels (pixel (i, j) centred at (x, y) = (j, i), camera/crop.h);
+///   the model's [0, 1] spans the crop's outer edges. Scores below `min_score` become confidence 0
+///   with (x, y) = (0, 0), so a frame with nobody gives zeros, never NaN.
+/// - The 19 keypoints (body/joint_sets.h): COCO-17 through body::joint_map("coco"); neck = the
+///   shoulders' midpoint with the smaller of their two confidences (0 unless both pass); head top
+///   has confidence 0: MoveNet has no such point, and an extrapolation from face and shoulders
+///   would bias the 2D loss on a joint the SMPL regressor places differently, while OpenPose input
+///   (io/openpose.h) has no head top either, so both 2D sources look the same downstream.
+///
+/// The model files come from `./dev.sh deps` or `tools/fetch_models.sh` (thunder:
+/// `tools/fetch_models.sh --thunder`) into $SMPLCAP_MODELS (default ~/.cache/smplcap/models);
+/// without them construction throws an IoError that names that command.
+///
+/// A MoveNet is a ModuleHolder, i.e. a shared pointer: copies share the graph (which is immutable,
+/// so concurrent forwards are safe).
+///
+/// Example:
+/// \code
+///   smplcap::keypoints::MoveNet net(smplcap::keypoints::MoveNetOptions().variant("thunder"));
+///   at::Tensor raw = net->forward(crops_uint8);           // [B, 256, 256, 3] → [B, 1, 17, 3]
+///   auto det = net->detect(frames);                       // frames: N × [H, W, 3] uint8 RGB
+///   at::Tensor kp19 = det.keypoints;                      // [N, 19, 3] (x px, y px, confidence)
+/// \endcode
+#pragma once
+
+#include <ATen/core/Tensor.h>
+#include <torch/arg.h>
+#include <torch/nn/cloneable.h>
+#include <torch/nn/pimpl.h>
+
+#include "smplcap/camera/crop.h"
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace smplcap::keypoints {
+
+class Graph;
+
+/// A crop region: image pixel coordinates of the centres of the crop's first and last columns (x0,
+/// x1) and rows (y0, y1); crop pixel (r, c) samples the image at (x0 + c·(x1 − x0)/(S − 1),
+/// y0 + r·(y1 − y0)/(S − 1)), as TF's crop_and_resize does with the box (y0, x0, y1, x1)/(H−1, W−1).
+/// It may extend past the image (zeros there). Regions are square in pixels.
+using CropRegion = camera::Box;
+
+/// COCO-17 keypoint order of MoveNet's output (nose, left eye, right eye, left ear, right ear,
+/// left/right shoulder, elbow, wrist, hip, knee, ankle; left first).
+enum CocoKeypoint : int {
+  kNose = 0, kLeftEye, kRightEye, kLeftEar, kRightEar, kLeftShoulder, kRightShoulder, kLeftElbow,
+  kRightElbow, kLeftWrist, kRightWrist, kLeftHip, kRightHip, kLeftKnee, kRightKnee, kLeftAnkle, kRightAnkle
+};
+inline constexpr int kNumCoco = 17;
+
+/// The model cache: $SMPLCAP_MODELS, else ~/.cache/smplcap/models.
+std::string default_models_dir();
+/// `<dir>/movenet-<variant>.json` (dir "" = default_models_dir()). ConfigError for a variant other
+/// than "lightning" or "thunder".
+std::string movenet_model_path(const std::string& variant, const std::string& dir = "");
+
+struct MoveNetOptions {
+  /// "lightning" (192 px input, faster) or "thunder" (256 px, more accurate).
+  TORCH_ARG(std::string, variant) = "lightning";
+  /// Folder of movenet-<variant>.{json,bin}; "" = default_models_dir().
+  TORCH_ARG(std::string, models_dir) = "";
+};
+
+/// Options of detect().
+struct DetectOptions {
+  /// Keypoints scoring below this get confidence 0 and position (0, 0) in the results.
+  TORCH_ARG(double, min_score) = 0.2;
+  /// Keypoints that count for the next frame's crop (the tutorial's MIN_CROP_KEYPOINT_SCORE).
+  TORCH_ARG(double, crop_keypoint_score) = 0.2;
+  /// Crop each frame from the previous frame's keypoints (false: letterbox every frame, for
+  /// unrelated images).
+  TORCH_ARG(bool, track) = true;
+};
+
+/// detect()'s result for N frames.
+struct Detections {
+  at::Tensor keypoints;  ///< [N, 19, 3] float32 (x px, y px, confidence); rows below min_score are 0
+  at::Tensor coco;       ///< [N, 17, 3] float32 (x px, y px, score) in MoveNet's order, unthresholded
+  at::Tensor crops;      ///< [N, 4] float64 (x0, y0, x1, y1): each frame's crop region (see CropRegion)
+};
+
+class MoveNetImpl : public torch::nn::Cloneable<MoveNetImpl> {
+ public:
+  explicit MoveNetImpl(const MoveNetOptions& options = {});
+  /// (Re)loads the graph of options.variant() from options.models_dir().
+  void reset() override;
+  void pretty_print(std::ostream& stream) const override;
+
+  /// The raw model: [B, S, S, 3] uint8/integer RGB (0–255) → [B, 1, 17, 3] float32 (y, x, score).
+  /// ConfigError for another shape. The graph is built for batch 1; images run one after another.
+  at::Tensor forward(const at::Tensor& images);
+
+  /// MoveNet's recommended inference on video frames (see the file comment). `frames`: N × [H, W, 3]
+  /// uint8 RGB ([H, W] or [H, W, 1] gray is replicated to RGB; [H, W, 4] loses its alpha).
+  /// ConfigError for an empty frame or another dtype/shape.
+  Detections detect(const std::vector<at::Tensor>& frames, const DetectOptions& options = {});
+  /// detect() on [N, H, W, 3] (or [H, W, 3] for one frame).
+  Detections detect(const at::Tensor& frames, const DetectOptions& options = {});
+
+  /// One frame through `region`: [17, 3] (x px, y px, score), unthresholded.
+  at::Tensor detect_in_region(const at::Tensor& frame, const CropRegion& region);
+  /// The crop region for the frame after one with keypoints `coco` [17, 3] (x px, y px, score) in an
+  /// image of `height` × `width` (the tutorial's determine_crop_region; the letterbox when the torso
+  /// is not seen).
+  static CropRegion next_region(const at::Tensor& coco, int64_t height, int64_t width, double crop_keypoint_score);
+  /// The square letterbox of a `height` × `width` image (the tutorial's init_crop_region).
+  static CropRegion letterbox(int64_t height, int64_t width);
+
+  /// S: 192 (lightning) or 256 (thunder), from the graph's placeholder.
+  int64_t input_size() const { return input_size_; }
+  const Graph& graph() const { return *graph_; }
+
+  MoveNetOptions options;
+
+ private:
+  std::shared_ptr<const Graph> graph_;
+  int64_t input_size_ = 0;
+};
+TORCH_MODULE(MoveNet);
+
+/// COCO-17 [..., 17, 3] (x, y, score) → the 19 keypoints [..., 19, 3] (x, y, confidence), scores
+/// below `min_score` zeroed (see the file comment for neck and head top).
+at::Tensor coco_to_keypoints(const at::Tensor& coco, double min_score = 0.2);
+
+/// TF's crop_and_resize of one uint8 [H, W, 3] image through `region` (see CropRegion) to
+/// [S, S, 3] float32: bilinear between pixel centres; a sample outside the image is 0.
+at::Tensor crop_and_resize(const at::Tensor& image, const CropRegion& region, int64_t size);
+
+}  // namespace smplcap::keypoints
