@@ -18,6 +18,7 @@ void register_train_commands(CLI::App& app, GlobalOptions& global, int argc, cha
 }  // namespace smplcap::cli
 namespace smplcap::cli {
 void register_video_commands(CLI::App& app, GlobalOptions& global);  // cmd_video.cpp (issue 9)
+void register_keypoints_commands(CLI::App& app, GlobalOptions& global);  // cmd_keypoints.cpp (issue 15)
 }
 
 int main(int argc, char** argv) {
@@ -45,6 +46,7 @@ int main(int argc, char** argv) {
   smplcap::cli::register_mocap_commands(app, global);
   smplcap::cli::register_train_commands(app, global, argc, argv);
   smplcap::cli::register_video_commands(app, global);
+  smplcap::cli::register_keypoints_commands(app, global);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

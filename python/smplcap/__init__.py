@@ -39,6 +39,7 @@ from ._modules import (  # noqa: E402  (torch.nn.Module faces, issue 11)
 )
 from ._smplcap import render  # noqa: E402  (rasteriser, overlays, image files)
 from ._smplcap import eval  # noqa: E402  (MPJPE, PA-MPJPE, PCK, acceleration error)
+from . import keypoints  # noqa: E402  (MoveNet 2D keypoints, issue 15)
 from . import data  # noqa: E402  (dataset readers, preprocessing, mixed loader; issue 4)
 from ._smplcap import mocap  # noqa: E402  (motion outputs: BVH export, fusion, comparison, overlays; issue 10)
 from . import bvh  # noqa: E402
@@ -54,7 +55,7 @@ __all__ = [
     "version", "set_num_threads", "num_threads", "set_log_level", "set_log_sink",
     "set_caching_allocator", "caching_allocator_enabled", "caching_allocator_stats", "empty_cache",
     "SMPL", "SMPLOutput", "convert_model", "make_synthetic_model", "smpl_joint_names", "keypoint_names",
-    "smpl_parents", "geometry", "camera", "lbs", "io", "losses", "render", "eval", "data", "mocap", "bvh", "fuse", "compare", "write_motion_outputs", "video", "refine_video", "VideoRefiner", "train", "evaluate", "resolve_config",
+    "smpl_parents", "geometry", "camera", "lbs", "io", "losses", "render", "eval", "keypoints", "data", "mocap", "bvh", "fuse", "compare", "write_motion_outputs", "video", "refine_video", "VideoRefiner", "train", "evaluate", "resolve_config",
     "Hmr", "Discriminator", "Prediction", "CropResult", "CheckpointInfo",
     "save_checkpoint", "load_checkpoint", "load_checkpoint_into",
     "theta_cam", "theta_pose", "theta_global_orient", "theta_body_pose", "theta_betas", "make_theta",

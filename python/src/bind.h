@@ -22,6 +22,7 @@ void bind_losses(py::module_& m);
 void bind_data(py::module_& m);
 void bind_render(py::module_& m);
 void bind_eval(py::module_& m);
+void bind_keypoints(py::module_& m);
 void bind_mocap(py::module_& m);
 void bind_train(py::module_& m);
 

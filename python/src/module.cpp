@@ -60,6 +60,7 @@ PYBIND11_MODULE(_smplcap, m) {
   smplcap::python::bind_render(m);
   smplcap::python::bind_data(m);
   smplcap::python::bind_eval(m);
+  smplcap::python::bind_keypoints(m);
   smplcap::python::bind_mocap(m);
   smplcap::python::bind_video(m);
   smplcap::python::bind_train(m);

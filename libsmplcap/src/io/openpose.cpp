@@ -104,6 +104,26 @@ at::Tensor read_openpose_file(const std::string& path) {
   return out;
 }
 
+void write_openpose_file(const std::string& path, const at::Tensor& keypoints) {
+  SMPLCAP_CHECK(keypoints.dim() == 3 && keypoints.size(1) == 19 && keypoints.size(2) == 3, ConfigError,
+                "write_openpose_file: keypoints must be [P, 19, 3], got ", keypoints.sizes());
+  auto kp = keypoints.to(torch::kFloat).contiguous();
+  auto a = kp.accessor<float, 3>();
+  nlohmann::json people = nlohmann::json::array();
+  for (int64_t p = 0; p < kp.size(0); ++p) {
+    std::vector<float> flat(18 * 3, 0.f);
+    for (int k = 0; k < 19; ++k) {
+      if (kCoco18[k] < 0) continue;  // head top: not in COCO-18
+      for (int c = 0; c < 3; ++c) flat[kCoco18[k] * 3 + c] = a[p][k][c];
+    }
+    people.push_back({{"person_id", {-1}}, {"pose_keypoints_2d", flat}, {"face_keypoints_2d", nlohmann::json::array()},
+                      {"hand_left_keypoints_2d", nlohmann::json::array()},
+                      {"hand_right_keypoints_2d", nlohmann::json::array()}});
+  }
+  const nlohmann::json j = {{"version", 1.3}, {"people", people}};
+  write_file_atomically(path, j.dump());
+}
+
 at::Tensor openpose_to_keypoints(const at::Tensor& op) {
   SMPLCAP_CHECK(op.dim() >= 2 && (op.size(-2) == 25 || op.size(-2) == 18) && op.size(-1) == 3, ConfigError,
                 "OpenPose keypoints must be [..., 25 | 18, 3] (BODY_25 or COCO-18), got ", op.sizes());

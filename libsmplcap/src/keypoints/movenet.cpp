@@ -197,24 +197,38 @@ CropRegion MoveNetImpl::next_region(const at::Tensor& coco, int64_t height, int6
   return CropRegion{cx - half, cy - half, cx + half, cy + half};
 }
 
+FrameDetection MoveNetImpl::detect_frame(const at::Tensor& frame, const FrameDetection& previous,
+                                         const DetectOptions& options_) {
+  return detect_frame_impl(to_rgb(frame, 0), previous, options_);
+}
+
+FrameDetection MoveNetImpl::detect_frame_impl(const at::Tensor& rgb, const FrameDetection& previous,
+                                              const DetectOptions& options_) {
+  FrameDetection d;
+  d.height = rgb.size(0);
+  d.width = rgb.size(1);
+  const bool follow =
+      options_.track() && previous.coco.defined() && previous.height == d.height && previous.width == d.width;
+  d.crop = follow ? next_region(previous.coco, d.height, d.width, options_.crop_keypoint_score())
+                  : letterbox(d.height, d.width);
+  d.coco = detect_in_region(rgb, d.crop);
+  d.keypoints = coco_to_keypoints(d.coco, options_.min_score());
+  return d;
+}
+
 Detections MoveNetImpl::detect(const std::vector<at::Tensor>& frames, const DetectOptions& options_) {
   const int64_t n = static_cast<int64_t>(frames.size());
+  auto keypoints = torch::zeros({n, body::kNumKeypoints, 3});
   auto coco = torch::zeros({n, kNumCoco, 3});
   auto crops = torch::zeros({n, 4}, torch::kDouble);
-  at::Tensor prev;
-  int64_t prev_h = -1, prev_w = -1;
+  FrameDetection prev;
   for (int64_t t = 0; t < n; ++t) {
-    at::Tensor f = to_rgb(frames[t], t);
-    const int64_t h = f.size(0), w = f.size(1);
-    const bool follow = options_.track() && prev.defined() && h == prev_h && w == prev_w;
-    const CropRegion region = follow ? next_region(prev, h, w, options_.crop_keypoint_score()) : letterbox(h, w);
-    prev = detect_in_region(f, region);
-    prev_h = h;
-    prev_w = w;
-    coco[t].copy_(prev);
-    crops[t] = torch::tensor({region.x0, region.y0, region.x1, region.y1}, torch::kDouble);
+    prev = detect_frame_impl(to_rgb(frames[t], t), prev, options_);
+    keypoints[t].copy_(prev.keypoints);
+    coco[t].copy_(prev.coco);
+    crops[t] = torch::tensor({prev.crop.x0, prev.crop.y0, prev.crop.x1, prev.crop.y1}, torch::kDouble);
   }
-  return {coco_to_keypoints(coco, options_.min_score()), coco, crops};
+  return {keypoints, coco, crops};
 }
 
 Detections MoveNetImpl::detect(const at::Tensor& frames, const DetectOptions& options_) {

@@ -99,6 +99,14 @@ struct Detections {
   at::Tensor crops;      ///< [N, 4] float64 (x0, y0, x1, y1): each frame's crop region (see CropRegion)
 };
 
+/// One frame's detection (detect_frame()), also the state the next frame's crop is derived from.
+struct FrameDetection {
+  at::Tensor keypoints;  ///< [19, 3] float32 (x px, y px, confidence), below min_score zero
+  at::Tensor coco;       ///< [17, 3] float32 (x px, y px, score), unthresholded; undefined: no frame yet
+  CropRegion crop;       ///< the region this frame was cropped with
+  int64_t height = 0, width = 0;  ///< the frame's size
+};
+
 class MoveNetImpl : public torch::nn::Cloneable<MoveNetImpl> {
  public:
   explicit MoveNetImpl(const MoveNetOptions& options = {});
@@ -114,6 +122,11 @@ class MoveNetImpl : public torch::nn::Cloneable<MoveNetImpl> {
   /// uint8 RGB ([H, W] or [H, W, 1] gray is replicated to RGB; [H, W, 4] loses its alpha).
   /// ConfigError for an empty frame or another dtype/shape.
   Detections detect(const std::vector<at::Tensor>& frames, const DetectOptions& options = {});
+  /// detect() one frame at a time (videos that do not fit in memory): `previous` is the result for
+  /// the frame before (default: none, so the frame is letterboxed). Frames of another size than
+  /// the previous one are letterboxed too.
+  FrameDetection detect_frame(const at::Tensor& frame, const FrameDetection& previous = {},
+                              const DetectOptions& options = {});
   /// detect() on [N, H, W, 3] (or [H, W, 3] for one frame).
   Detections detect(const at::Tensor& frames, const DetectOptions& options = {});
 
@@ -133,6 +146,8 @@ class MoveNetImpl : public torch::nn::Cloneable<MoveNetImpl> {
   MoveNetOptions options;
 
  private:
+  FrameDetection detect_frame_impl(const at::Tensor& rgb, const FrameDetection& previous, const DetectOptions& options);
+
   std::shared_ptr<const Graph> graph_;
   int64_t input_size_ = 0;
 };

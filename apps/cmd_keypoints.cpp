@@ -1,0 +1,65 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Keypoints subcommand: detect (issue 15): video or image folder → OpenPose JSON per frame, from MoveNet.
+#include <torch/torch.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "commands.h"
+#include "smplcap/core/error.h"
+#include "smplcap/core/log.h"
+#include "smplcap/core/progress.h"
+#include "smplcap/io/frames.h"
+#include "smplcap/io/openpose.h"
+#include "smplcap/keypoints/movenet.h"
+
+namespace fs = std::filesystem;
+
+namespace smplcap::cli {
+
+void register_keypoints_commands(CLI::App& app, GlobalOptions& global) {
+  auto* cmd = app.add_subcommand(
+      "detect", "Video or image folder → 2D keypoints per frame with MoveNet (OpenPose JSON, COCO-18 layout)");
+  struct Args {
+    std::string input, out, variant = "lightning", models;
+    double min_score = 0.2;
+    int64_t max_frames = 0;
+    bool no_track = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("VIDEO", a->input, "video file or folder of frame images")->required();
+  cmd->add_option("--out", a->out, "output folder for <name>_<frame>_keypoints.json")->required();
+  cmd->add_option("--variant", a->variant, "MoveNet model: lightning (fast, default) or thunder (accurate)");
+  cmd->add_option("--models", a->models, "folder of movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
+  cmd->add_option("--min-score", a->min_score, "keypoints scoring below this get confidence 0 (0.2)");
+  cmd->add_option("--max-frames", a->max_frames, "stop after this many frames (0 = all)");
+  cmd->add_flag("--no-track", a->no_track, "letterbox every frame instead of cropping around the previous frame's person");
+  cmd->callback([a, &global]() {
+    keypoints::MoveNet net(keypoints::MoveNetOptions().variant(a->variant).models_dir(a->models));
+    io::FrameReader reader(a->input);
+    const auto opts = keypoints::DetectOptions().min_score(a->min_score).track(!a->no_track);
+    fs::create_directories(a->out);
+    const std::string stem = fs::path(a->input).filename().empty() ? fs::path(a->input).parent_path().filename().string()
+                                                                   : fs::path(a->input).stem().string();
+    const int64_t total = a->max_frames > 0 && (reader.count() == 0 || a->max_frames < reader.count()) ? a->max_frames
+                                                                                                       : reader.count();
+    Progress progress("detect", total, "frames");
+    keypoints::FrameDetection prev;
+    at::Tensor frame;
+    int64_t n = 0;
+    while ((a->max_frames <= 0 || n < a->max_frames) && reader.next(frame)) {
+      // io's frames are BGR (OpenCV); the detector takes RGB.
+      prev = net->detect_frame(frame.flip(2), prev, opts);
+      char name[64];
+      std::snprintf(name, sizeof name, "_%012lld_keypoints.json", static_cast<long long>(n));
+      io::write_openpose_file((fs::path(a->out) / (stem + name)).string(), prev.keypoints.unsqueeze(0));
+      ++n;
+      if (!global.quiet) progress.advance();
+    }
+    progress.finish();
+    SMPLCAP_CHECK(n > 0, IoError, a->input, ": no frames");
+    log_info("detect: wrote ", n, " OpenPose files to ", a->out, " (MoveNet ", a->variant, ")");
+  });
+}
+
+}  // namespace smplcap::cli
