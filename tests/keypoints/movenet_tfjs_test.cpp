@@ -80,7 +80,7 @@ std::vector<Case> cases(int64_t s) {
   out.push_back({"nobody black", torch::zeros({s, s, 3}, torch::kInt)});
   out.push_back({"nobody noise", torch::randint(0, 256, {s, s, 3}, torch::kInt)});
   out.push_back({"nobody gradient",
-                 (torch::arange(s, torch::kInt) * 255 / (s - 1)).view({1, s, 1}).expand({s, s, 3}).contiguous()});
+                 (torch::arange(s, torch::kInt) * 255).div(s - 1, "floor").view({1, s, 1}).expand({s, s, 3}).contiguous()});
   return out;
 }
 
@@ -106,9 +106,12 @@ at::Tensor run_tfjs(const std::string& variant, const at::Tensor& inputs, std::s
   return torch::from_blob(const_cast<char*>(bytes.data()), {inputs.size(0), 1, 17, 3}, torch::kFloat).clone();
 }
 
-void expect_equal_to_tfjs(const std::string& variant) {
+// `stride` > 1 keeps every stride-th input (TF.js's CPU backend takes seconds per thunder image).
+void expect_equal_to_tfjs(const std::string& variant, size_t stride) {
   MoveNet net(MoveNetOptions().variant(variant));
-  const auto cs = cases(net->input_size());
+  std::vector<Case> cs;
+  const auto all = cases(net->input_size());
+  for (size_t k = 0; k < all.size(); k += stride) cs.push_back(all[k]);
   std::vector<at::Tensor> inputs;
   for (const auto& c : cs) inputs.push_back(c.input);
   auto x = torch::stack(inputs);
@@ -134,10 +137,10 @@ void expect_equal_to_tfjs(const std::string& variant) {
 
 TEST(MoveNetTfjs, LightningEqualsTfjs) {
   SMPLCAP_REQUIRE_MOVENET("lightning", true);
-  expect_equal_to_tfjs("lightning");
+  expect_equal_to_tfjs("lightning", 1);
 }
 
 TEST(MoveNetTfjs, ThunderEqualsTfjs) {
   SMPLCAP_REQUIRE_MOVENET("thunder", true);
-  expect_equal_to_tfjs("thunder");
+  expect_equal_to_tfjs("thunder", 2);
 }
