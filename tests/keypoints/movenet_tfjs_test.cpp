@@ -106,7 +106,8 @@ at::Tensor run_tfjs(const std::string& variant, const at::Tensor& inputs, std::s
   return torch::from_blob(const_cast<char*>(bytes.data()), {inputs.size(0), 1, 17, 3}, torch::kFloat).clone();
 }
 
-// `stride` > 1 keeps every stride-th input (TF.js's CPU backend takes seconds per thunder image).
+// `stride` > 1 keeps every stride-th input (TF.js's CPU backend takes seconds per thunder image);
+// 3, against 4 crops per render, still takes every kind of crop and two empty frames.
 void expect_equal_to_tfjs(const std::string& variant, size_t stride) {
   MoveNet net(MoveNetOptions().variant(variant));
   std::vector<Case> cs;
@@ -142,5 +143,5 @@ TEST(MoveNetTfjs, LightningEqualsTfjs) {
 
 TEST(MoveNetTfjs, ThunderEqualsTfjs) {
   SMPLCAP_REQUIRE_MOVENET("thunder", true);
-  expect_equal_to_tfjs("thunder", 2);
+  expect_equal_to_tfjs("thunder", 3);
 }

@@ -129,26 +129,36 @@ std::array<int64_t, 2> tf_pads(const ConvSpec& s, int64_t in, int64_t k, int64_t
   return {total / 2, total - total / 2};  // the odd pixel goes after (bottom/right), as in TF
 }
 
-// x [N, H, W, C] float; w [O, C/groups, kh, kw] (torch layout); bias [O] or undefined.
-at::Tensor conv_nhwc(const at::Tensor& x, const at::Tensor& w, const at::Tensor& bias, const ConvSpec& s,
-                     int64_t groups, const std::string& what) {
-  SMPLCAP_CHECK(x.dim() == 4, ConfigError, what, ": input must be 4-D NHWC, got shape ", x.sizes());
-  SMPLCAP_CHECK(x.size(3) == w.size(1) * groups, ConfigError, what, ": input has ", x.size(3),
+// x [N, H, W, C] float; w [O, C/groups, kh, kw] (torch layout); bias [O] or undefined; w2d [C, O]
+// (defined for 1×1 filters). Tensors stay NHWC-contiguous throughout, as in TF.
+at::Tensor conv_nhwc(const at::Tensor& x_in, const at::Tensor& w, const at::Tensor& w2d, const at::Tensor& bias,
+                     const ConvSpec& s, int64_t groups, const std::string& what) {
+  SMPLCAP_CHECK(x_in.dim() == 4, ConfigError, what, ": input must be 4-D NHWC, got shape ", x_in.sizes());
+  SMPLCAP_CHECK(x_in.size(3) == w.size(1) * groups, ConfigError, what, ": input has ", x_in.size(3),
                 " channels, the filter expects ", w.size(1) * groups);
-  auto xin = x.permute({0, 3, 1, 2});  // NCHW view of NHWC memory (channels-last strides)
+  at::Tensor x = x_in.contiguous();
   auto ph = tf_pads(s, x.size(1), w.size(2), s.sh, s.dh, 0);
   auto pw = tf_pads(s, x.size(2), w.size(3), s.sw, s.dw, 1);
-  at::Tensor y;
-  if (ph[0] == ph[1] && pw[0] == pw[1]) {
-    y = at::conv2d(xin, w, bias, at::IntArrayRef{s.sh, s.sw}, at::IntArrayRef{ph[0], pw[0]},
-                   at::IntArrayRef{s.dh, s.dw}, groups);
-  } else {
-    // Asymmetric (SAME with an odd total): pad explicitly; conv2d's padding is symmetric.
-    auto xp = at::constant_pad_nd(xin, {pw[0], pw[1], ph[0], ph[1]}, 0);
-    y = at::conv2d(xp, w, bias, at::IntArrayRef{s.sh, s.sw}, at::IntArrayRef{0, 0}, at::IntArrayRef{s.dh, s.dw},
-                   groups);
+  const bool no_pad = ph[0] == 0 && ph[1] == 0 && pw[0] == 0 && pw[1] == 0;
+  if (w2d.defined() && groups == 1 && s.sh == 1 && s.sw == 1 && no_pad) {
+    // A 1×1 convolution is a matrix product over the pixels, [N·H·W, C] × [C, O] (as TF computes
+    // it); at::conv2d would take its slow im2col path for these.
+    auto flat = x.view({-1, x.size(3)});
+    auto y = bias.defined() ? at::addmm(bias, flat, w2d) : at::mm(flat, w2d);
+    return y.view({x.size(0), x.size(1), x.size(2), w2d.size(1)});
   }
-  return y.permute({0, 2, 3, 1});
+  if (ph[0] != ph[1] || pw[0] != pw[1]) {
+    // Asymmetric (SAME with an odd total): pad explicitly (NHWC: channels, width, height from the
+    // last dimension); conv2d's padding is symmetric.
+    x = at::constant_pad_nd(x, {0, 0, pw[0], pw[1], ph[0], ph[1]}, 0);
+    ph = {0, 0};
+    pw = {0, 0};
+  }
+  // The NCHW view of NHWC memory has channels-last strides: oneDNN runs on it without a copy and
+  // returns channels-last, whose NHWC view is contiguous again.
+  auto y = at::conv2d(x.permute({0, 3, 1, 2}), w, bias, at::IntArrayRef{s.sh, s.sw}, at::IntArrayRef{ph[0], pw[0]},
+                      at::IntArrayRef{s.dh, s.dw}, groups);
+  return y.permute({0, 2, 3, 1}).contiguous();
 }
 
 // TF filter → torch weight. Conv2D: [kh, kw, in, out] → [out, in, kh, kw]. Depthwise:
@@ -203,16 +213,21 @@ Fn build_conv(const NodeCtx& c, bool depthwise, bool fused) {
   c.need_inputs(2 + num_args, 2 + num_args);
   // Weights known at load are transposed once here.
   at::Tensor w_const = c.const_in[1] ? torch_filter(*c.const_in[1], depthwise, what) : at::Tensor();
+  auto matrix = [depthwise](const at::Tensor& w) {  // [O, C, 1, 1] → [C, O] for the 1×1 product
+    return !depthwise && w.size(2) == 1 && w.size(3) == 1 ? w.flatten(1).t().contiguous() : at::Tensor();
+  };
+  at::Tensor w2d_const = w_const.defined() ? matrix(w_const) : at::Tensor();
   return [=](const Tensors& in) -> Tensors {
     at::Tensor w = w_const.defined() ? w_const : torch_filter(in[1], depthwise, what);
+    at::Tensor w2d = w_const.defined() ? w2d_const : matrix(w);
     at::Tensor x = in[0].scalar_type() == at::kFloat ? in[0] : in[0].to(at::kFloat);
     at::Tensor b = has_bias ? in[2].to(at::kFloat).reshape({-1}) : at::Tensor();
     const int64_t groups = depthwise ? x.size(3) : 1;
-    at::Tensor y = conv_nhwc(x, w, b, spec, groups, what);
-    switch (act) {
+    at::Tensor y = conv_nhwc(x, w, w2d, b, spec, groups, what);
+    switch (act) {  // in place: y is this step's own fresh tensor
       case Act::None: break;
-      case Act::Relu: y = at::relu(y); break;
-      case Act::Relu6: y = at::clamp(y, 0, 6); break;
+      case Act::Relu: y.relu_(); break;
+      case Act::Relu6: y.clamp_(0, 6); break;
       case Act::Elu: y = at::elu(y); break;
       case Act::Sigmoid: y = at::sigmoid(y); break;
       case Act::LeakyRelu: y = at::leaky_relu(y, alpha); break;

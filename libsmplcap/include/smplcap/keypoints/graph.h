@@ -4,9 +4,10 @@
 /// with TensorFlow's semantics, so that the output equals TF.js's own execution of the same files
 /// (tests/keypoints/movenet_tfjs_test.cpp checks it to 1e-4).
 ///
-/// **Layout**: tensors keep TF's logical layout (NHWC images, [kh, kw, in, out] filters). A
-/// convolution views its NHWC input as NCHW with channels-last strides (no copy), calls
-/// at::conv2d, and views the result back; filters are transposed once, at load.
+/// **Layout**: tensors keep TF's logical layout (NHWC images, [kh, kw, in, out] filters) and stay
+/// NHWC-contiguous. A 1×1 convolution is the matrix product [N·H·W, C] × [C, O] (as TF computes
+/// it); the others view the NHWC input as NCHW with channels-last strides (no copy) for at::conv2d
+/// (oneDNN), whose channels-last result is NHWC-contiguous again. Filters are transposed at load.
 /// **Padding**: VALID, EXPLICIT, and SAME as TF computes it: out = ⌈in / stride⌉, total padding
 /// max((out − 1)·stride + (k − 1)·dilation + 1 − in, 0), of which ⌊total / 2⌋ goes on top/left and
 /// the rest (one more when odd) on the bottom/right.
