@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "smplcap/body/joint_sets.h"
+#include "smplcap/core/allocator.h"
 #include "smplcap/core/error.h"
 #include "smplcap/io/tfjs_graph.h"
 #include "smplcap/keypoints/graph.h"
@@ -115,7 +116,12 @@ at::Tensor coco_to_keypoints(const at::Tensor& coco, double min_score) {
   return out;
 }
 
-MoveNetImpl::MoveNetImpl(const MoveNetOptions& options_) : options(options_) { reset(); }
+MoveNetImpl::MoveNetImpl(const MoveNetOptions& options_) : options(options_) {
+  // Every forward allocates the same multi-MB activations: the caching allocator saves their
+  // first-touch page faults (the library's default, core/allocator.h).
+  enable_caching_allocator_by_default();
+  reset();
+}
 
 void MoveNetImpl::reset() {
   const std::string path = movenet_model_path(options.variant(), options.models_dir());

@@ -55,7 +55,7 @@ struct CachingAllocatorStats {
 void set_caching_allocator(bool enable, const CachingAllocatorOptions& options = {});
 /// The default described above: turns the caching allocator on once per process, unless
 /// set_caching_allocator() was called before or SMPLCAP_CACHING_ALLOCATOR=0 (or "off", "false").
-/// Called by the body::SMPL and nets::Hmr constructors; cheap after the first call.
+/// Called by the body::SMPL, nets::Hmr and keypoints::MoveNet constructors; cheap after the first call.
 void enable_caching_allocator_by_default();
 /// Whether the caching allocator is libtorch's current CPU allocator.
 bool caching_allocator_enabled();
