@@ -3,7 +3,7 @@
 # smplcap developer entry point (see README.md):
 #   ./dev.sh demo    install what is missing, build (Release) only the CLI it runs, run the main job on the embedded default
 #   ./dev.sh test    install what is missing, build, run every test (GoogleTest via ctest, and pytest)
-#   ./dev.sh deps | build | bench
+#   ./dev.sh deps | build | bench | fuzz [SECONDS]   (fuzz: ASan+UBSan io tests, then each fuzz target)
 set -euo pipefail
 cd "$(dirname "$0")"
 BUILD_DIR=${SMPLCAP_BUILD_DIR:-build}
@@ -34,6 +34,19 @@ deps() {
   command -v npm >/dev/null || { echo "dev.sh: installing npm"; apt_install npm; }
   select_blas
   npm_deps
+  # MoveNet's weights and the TF.js reference (docs/keypoints.md); fetched once, checked by SHA-256.
+  tools/fetch_models.sh ${SMPLCAP_FETCH_THUNDER:+--thunder}
+}
+
+# Fuzzing and sanitizers (docs/fuzzing.md): clang's libFuzzer and ASan/UBSan runtimes.
+FUZZ_PACKAGES=(clang libclang-rt-14-dev llvm-14)
+fuzz() {
+  local missing=() p
+  for p in "${FUZZ_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] || apt_install "${missing[@]}"
+  tools/sanitize.sh && tools/fuzz.sh "${1:-30}"
 }
 
 apt_install() {
@@ -107,7 +120,8 @@ case "${1:-}" in
   build) deps && build ;;
   demo) deps && build smplcap_cli && demo "${2:-demo_out}" ;;
   test) deps && build && run_tests ;;
+  fuzz) deps && fuzz "${2:-30}" ;;
   bench) deps && build bench_body _smplcap && "$BUILD_DIR/bin/bench_body" --benchmark_counters_tabular=true &&
          PYTHONPATH="$BUILD_DIR/python" /usr/bin/python3 bench/bench_body_baseline.py ;;
-  *) echo "usage: ./dev.sh demo|test|deps|build|bench" >&2; exit 2 ;;
+  *) echo "usage: ./dev.sh demo|test|deps|build|bench|fuzz [SECONDS]" >&2; exit 2 ;;
 esac

@@ -114,7 +114,10 @@ def main():
             if "torch." in text and not re.search(r"^import torch$", text, re.M):
                 text = "import torch\n" + text
             (out / name).write_text(HEADER + text)
-    print("wrote", ", ".join(sorted(p.name for p in out.glob("*.pyi"))), "in", out)
+    print("wrote", ", ".join(sorted(p.name for p in out.glob("*.pyi"))), "in", out, flush=True)
+    # The rewritten docstrings belong to this tool: leave without the interpreter's teardown,
+    # where pybind11 would free them as if they were its own.
+    os._exit(0)
 
 
 if __name__ == "__main__":

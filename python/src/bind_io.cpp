@@ -8,7 +8,6 @@
 #include <set>
 
 #include "bind.h"
-#include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
 #include "smplcap/io/array_dict.h"
 #include "smplcap/io/bvh.h"
@@ -319,17 +318,15 @@ void bind_io(py::module_& m) {
         } else {
           for (const auto& item : people) frames.push_back(to_tensor(item, "people"));
         }
-        for (auto& f : frames)
-          if (f.dim() == 3 && f.size(1) == body::kNumKeypoints) f = body::unmap_joints(f, body::joint_map("body25"));
         py::gil_scoped_release release;
         return io::write_openpose(folder, frames, stem, first_frame);
       },
       py::arg("folder"), py::arg("people"), py::arg("stem") = "frame", py::arg("first_frame") = 0,
       "Writes OpenPose JSON files that read_openpose reads back, one <stem>_<12-digit frame>_keypoints.json per\n"
       "frame (atomically): people [N, P, J, 3] or a list of [P_t, J, 3] (x px, y px, confidence), J = 19 (the\n"
-      "library's keypoints, written as BODY_25), 25 (BODY_25) or 18 (COCO-18). Returns the file paths.");
+      "library's keypoints, written in the COCO-18 layout), 25 (BODY_25) or 18 (COCO-18). Returns the file paths.");
   io.def("write_openpose_file", &io::write_openpose_file, py::arg("path"), py::arg("people"),
-         "One OpenPose JSON file from people [P, 25|18, 3] in OpenPose's own order (atomic).");
+         "One OpenPose JSON file from people [P, 19|25|18, 3] (19: the library's keypoints) (atomic).");
   io.def(
       "read_bvh",
       [](const std::string& path) {

@@ -6,7 +6,8 @@ How a page runs (the documented fixture, docs/python.md "Docs that run"):
   `torch`, `smplcap`, `pathlib` and `numpy as np` imported, in a fresh working folder that holds
   the files the docs name: `synthetic.h5`, `SMPL_NEUTRAL.pkl` and `models/smpl/SMPL_NEUTRAL.pkl`
   (the synthetic SMPL-format model: no real SMPL file is shipped), `resnet50.pth` (a randomly
-  initialised torchvision ResNet-50 state dict), `configs/` (the repository's), `data/synthetic/`
+  initialised torchvision ResNet-50 state dict), `generator.pt` (an untrained ResNet-18 generator
+  checkpoint at 64 px), `configs/` (the repository's), `data/synthetic/`
   (small synthetic sets in the layout training/synthetic_small.sh writes) and `video/` (a small
   rendered two-camera clip with its OpenPose folders, from `make_synthetic_data(format="video")`).
 - A block preceded by `<!-- docs-test: skip REASON -->` is skipped with that reason (a real SMPL
@@ -54,6 +55,7 @@ def docs_fixture(tmp_path_factory):
                                          seed=seed, **small)
     smplcap.data.make_synthetic_data(body, str(d / "video"), format="video", count=12, seed=5, width=160,
                                      height=160, focal=300, keypoint_noise=1.0, keypoint_drop=0.05)
+    smplcap.save_checkpoint(d / "generator.pt", smplcap.Hmr(depth=18, input_size=64))
     return d
 
 

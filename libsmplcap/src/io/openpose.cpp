@@ -67,11 +67,17 @@ double iou(const at::Tensor& p, const at::Tensor& q) {
 }  // namespace
 
 void write_openpose_file(const std::string& path, const at::Tensor& people) {
-  SMPLCAP_CHECK(people.defined() && people.dim() == 3 && (people.size(1) == 25 || people.size(1) == 18) &&
-                    people.size(2) == 3,
-                ConfigError, path, ": OpenPose people are [P, 25 | 18, 3] (x px, y px, confidence), got ",
+  SMPLCAP_CHECK(people.defined() && people.dim() == 3 &&
+                    (people.size(1) == 19 || people.size(1) == 25 || people.size(1) == 18) && people.size(2) == 3,
+                ConfigError, path, ": OpenPose people are [P, 19 | 25 | 18, 3] (x px, y px, confidence), got ",
                 people.defined() ? smplcap::str(people.sizes()) : std::string("an undefined tensor"));
-  const at::Tensor p = people.to(torch::kCPU, torch::kDouble).contiguous();
+  at::Tensor p = people.to(torch::kCPU, torch::kDouble).contiguous();
+  if (p.size(1) == 19) {  // the library's keypoints → the COCO-18 layout (head top has no joint there)
+    at::Tensor coco = torch::zeros({p.size(0), 18, 3}, torch::kDouble);
+    for (int k = 0; k < 19; ++k)
+      if (kCoco18[k] >= 0) coco.select(1, kCoco18[k]).copy_(p.select(1, k));
+    p = coco;
+  }
   SMPLCAP_CHECK(torch::isfinite(p).all().item<bool>(), ConfigError, path,
                 ": OpenPose people must be finite (an undetected joint is 0, 0, 0)");
   nlohmann::json j;
@@ -144,26 +150,6 @@ at::Tensor read_openpose_file(const std::string& path) {
   for (size_t i = 0; i < people.size(); ++i)
     if (!people[i].empty()) out[int64_t(i)].copy_(torch::tensor(people[i]).view({J, 3}));
   return out;
-}
-
-void write_openpose_file(const std::string& path, const at::Tensor& keypoints) {
-  SMPLCAP_CHECK(keypoints.dim() == 3 && keypoints.size(1) == 19 && keypoints.size(2) == 3, ConfigError,
-                "write_openpose_file: keypoints must be [P, 19, 3], got ", keypoints.sizes());
-  auto kp = keypoints.to(torch::kFloat).contiguous();
-  auto a = kp.accessor<float, 3>();
-  nlohmann::json people = nlohmann::json::array();
-  for (int64_t p = 0; p < kp.size(0); ++p) {
-    std::vector<float> flat(18 * 3, 0.f);
-    for (int k = 0; k < 19; ++k) {
-      if (kCoco18[k] < 0) continue;  // head top: not in COCO-18
-      for (int c = 0; c < 3; ++c) flat[kCoco18[k] * 3 + c] = a[p][k][c];
-    }
-    people.push_back({{"person_id", {-1}}, {"pose_keypoints_2d", flat}, {"face_keypoints_2d", nlohmann::json::array()},
-                      {"hand_left_keypoints_2d", nlohmann::json::array()},
-                      {"hand_right_keypoints_2d", nlohmann::json::array()}});
-  }
-  const nlohmann::json j = {{"version", 1.3}, {"people", people}};
-  write_file_atomically(path, j.dump());
 }
 
 at::Tensor openpose_to_keypoints(const at::Tensor& op) {

@@ -40,18 +40,15 @@ struct OpenPoseSequence {
 at::Tensor read_openpose_file(const std::string& path);
 /// [..., J, 3] in BODY_25 (J = 25) or COCO-18 (J = 18) order → [..., 19, 3].
 at::Tensor openpose_to_keypoints(const at::Tensor& openpose);
-/// Writes people's 19 keypoints `keypoints` [P, 19, 3] (x px, y px, confidence; P may be 0) as an
-/// OpenPose file in the COCO-18 layout (version 1.3, `pose_keypoints_2d`), which read_openpose_file
-/// and openpose_to_keypoints read back unchanged (head top, which COCO-18 lacks, comes back as 0).
-/// Written atomically; ConfigError for another shape.
-void write_openpose_file(const std::string& path, const at::Tensor& keypoints);
 /// Reads every `*_keypoints.json` of `folder` (sorted by name) and maps them to 19 keypoints.
 /// IoError when the folder does not exist or has no such file.
 OpenPoseSequence read_openpose(const std::string& folder);
 /// Writes one OpenPose JSON file (version 1.3 layout, FORMATS.md §7) atomically: `people`
 /// [P, J, 3] (x px, y px, confidence) in OpenPose's own order, BODY_25 (J = 25) or COCO-18
-/// (J = 18); an undetected joint is 0, 0, 0. P may be 0 (a frame with nobody). ConfigError for
-/// another shape or a non-finite value (naming the path).
+/// (J = 18), or the library's 19 keypoints (J = 19), written in the COCO-18 layout, which
+/// read_openpose_file + openpose_to_keypoints read back unchanged (head top, which COCO-18 lacks,
+/// comes back as 0). An undetected joint is 0, 0, 0. P may be 0 (a frame with nobody).
+/// ConfigError for another shape or a non-finite value (naming the path).
 void write_openpose_file(const std::string& path, const at::Tensor& people);
 /// Writes a folder that read_openpose() reads back: one `<stem>_<12-digit frame>_keypoints.json`
 /// per frame (OpenPose's own naming), `people[t]` [P_t, J, 3] as in write_openpose_file, frame
