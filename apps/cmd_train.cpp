@@ -1,11 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Training subcommands: train, evaluate (smplcap::train).
 #include <cstdlib>
-#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <memory>
-#include <thread>
 
 #include "commands.h"
 #include "smplcap/core/error.h"
