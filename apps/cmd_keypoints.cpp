@@ -1,15 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Keypoints subcommand: detect (issue 15): video or image folder → OpenPose JSON per frame, from MoveNet.
+// Keypoints subcommand: detect: video or image folder → OpenPose JSON per frame, from MoveNet.
 #include <torch/torch.h>
 
-#include <cstdio>
 #include <filesystem>
 
 #include "commands.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
-#include "smplcap/core/progress.h"
-#include "smplcap/io/frames.h"
 #include "smplcap/io/openpose.h"
 #include "smplcap/keypoints/movenet.h"
 
@@ -36,28 +33,18 @@ void register_keypoints_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--no-track", a->no_track, "letterbox every frame instead of cropping around the previous frame's person");
   cmd->callback([a, &global]() {
     keypoints::MoveNet net(keypoints::MoveNetOptions().variant(a->variant).models_dir(a->models));
-    io::FrameReader reader(a->input);
-    const auto opts = keypoints::DetectOptions().min_score(a->min_score).track(!a->no_track);
-    fs::create_directories(a->out);
+    const auto det = keypoints::detect_video(
+        net, a->input,
+        keypoints::DetectVideoOptions()
+            .detect(keypoints::DetectOptions().min_score(a->min_score).track(!a->no_track))
+            .max_frames(a->max_frames)
+            .progress(!global.quiet));
     const std::string stem = fs::path(a->input).filename().empty() ? fs::path(a->input).parent_path().filename().string()
                                                                    : fs::path(a->input).stem().string();
-    const int64_t total = a->max_frames > 0 && (reader.count() == 0 || a->max_frames < reader.count()) ? a->max_frames
-                                                                                                       : reader.count();
-    Progress progress("detect", total, "frames");
-    keypoints::FrameDetection prev;
-    at::Tensor frame;
-    int64_t n = 0;
-    while ((a->max_frames <= 0 || n < a->max_frames) && reader.next(frame)) {
-      // io's frames are BGR (OpenCV); the detector takes RGB.
-      prev = net->detect_frame(frame.flip(2), prev, opts);
-      char name[64];
-      std::snprintf(name, sizeof name, "_%012lld_keypoints.json", static_cast<long long>(n));
-      io::write_openpose_file((fs::path(a->out) / (stem + name)).string(), prev.keypoints.unsqueeze(0));
-      ++n;
-      if (!global.quiet) progress.advance();
-    }
-    progress.finish();
-    SMPLCAP_CHECK(n > 0, IoError, a->input, ": no frames");
+    const auto people = det.keypoints.unsqueeze(1).unbind(0);  // one person per frame
+    const int64_t n = det.keypoints.size(0);
+    fs::create_directories(a->out);
+    io::write_openpose(a->out, std::vector<at::Tensor>(people.begin(), people.end()), stem);
     log_info("detect: wrote ", n, " OpenPose files to ", a->out, " (MoveNet ", a->variant, ")");
   });
 }

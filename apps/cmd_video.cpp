@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Video subcommand: capture (SPEC.md §6): video + OpenPose keypoints → refined per-frame SMPL motion.
+// Video subcommand: capture (SPEC.md §6): video + 2D keypoints (OpenPose's or the built-in detector's) → refined per-frame SMPL motion.
 #include <torch/torch.h>
 
 #include <cmath>
@@ -21,9 +21,9 @@ namespace fs = std::filesystem;
 namespace smplcap::cli {
 
 void register_video_commands(CLI::App& app, GlobalOptions& global) {
-  auto* cmd = app.add_subcommand("capture", "Video + OpenPose keypoints → refined per-frame SMPL motion (result.h5, motion.bvh, overlay.mp4, plots)");
+  auto* cmd = app.add_subcommand("capture", "Video (+ OpenPose keypoints, or the built-in MoveNet detector) → refined per-frame SMPL motion (result.h5, motion.bvh, overlay.mp4, plots)");
   struct Args {
-    std::string video, keypoints, checkpoint, model, out;
+    std::string video, keypoints, checkpoint, model, out, detector = "lightning", models;
     double height = std::numeric_limits<double>::quiet_NaN();
     int64_t tpose_frame = -1, iterations = 100, window = 1000, overlap = 100, max_frames = 0, batch = 32;
     double lr = 1e-3, fps = 0.0;
@@ -32,12 +32,16 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("VIDEO", a->video, "video file or folder of frame images")->required();
-  cmd->add_option("--keypoints", a->keypoints, "OpenPose output folder (*_keypoints.json, BODY_25 or COCO-18)")->required();
+  cmd->add_option("--keypoints", a->keypoints,
+                  "OpenPose output folder (*_keypoints.json, BODY_25 or COCO-18); without it the built-in MoveNet "
+                  "detector finds the 2D keypoints");
+  cmd->add_option("--detector", a->detector, "built-in detector when --keypoints is not given: lightning (default) or thunder");
+  cmd->add_option("--models", a->models, "folder of the detector's movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
   cmd->add_option("--checkpoint", a->checkpoint, "generator checkpoint")->required();
   cmd->add_option("--model", a->model, "SMPL model file (.pkl, .npz, .h5)")->required();
   cmd->add_option("--out", a->out, "output folder")->required();
-  cmd->add_option("--height", a->height, "subject height in metres (enables the height term with --tpose-frame)");
-  cmd->add_option("--tpose-frame", a->tpose_frame, "frame where the subject holds a T-pose");
+  cmd->add_option("--height", a->height, "subject height in metres (enables the height term, Eq. 16)");
+  cmd->add_option("--tpose-frame", a->tpose_frame, "frame where the subject holds a T-pose (default with --height: found in the 2D keypoints)");
   cmd->add_option("--iterations", a->iterations, "SGD iterations per window (100)");
   cmd->add_option("--lr", a->lr, "SGD learning rate (0.001)");
   cmd->add_option("--window", a->window, "frames per window (1000)");
@@ -51,8 +55,8 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->callback([a, &global]() {
     SMPLCAP_CHECK(a->projection == "eq3" || a->projection == "hmr", ConfigError,
                   "--projection must be eq3 or hmr, got ", a->projection);
-    SMPLCAP_CHECK(std::isnan(a->height) || a->tpose_frame >= 0, ConfigError,
-                  "--height needs --tpose-frame (the frame whose shape the height constrains)");
+    SMPLCAP_CHECK(a->detector == "lightning" || a->detector == "thunder", ConfigError,
+                  "--detector must be lightning or thunder, got ", a->detector);
     auto hmr = nets::HmrImpl::load(a->checkpoint);
     body::SMPL body(a->model);
     video::CaptureOptions o;
@@ -67,7 +71,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .recompute_weights(a->recompute_weights)
         .projection(a->projection == "eq3" ? camera::WeakPerspective::Paper : camera::WeakPerspective::Hmr)
         .progress(!global.quiet);
-    o.max_frames(a->max_frames).model_path(a->model);
+    o.max_frames(a->max_frames).model_path(a->model).detector(a->detector).models_dir(a->models);
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
     if (a->fps > 0) result.fps = a->fps;  // else the video's; 0 (unknown) for an image folder
     fs::create_directories(a->out);
@@ -75,7 +79,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
     io::write_capture_result(h5, result);
     const auto png = (fs::path(a->out) / "loss_curves.png").string();
     video::write_loss_plot(png, result.loss);
-    log_info("wrote ", h5, " (", result.num_frames(), " frames) and ", png);
+    log_info("wrote ", h5, " (", result.num_frames(), " frames, 2D keypoints from ", result.keypoints_source, ") and ", png);
     // The motion outputs from the result in memory (not read back from result.h5).
     mocap::MotionOutputOptions mo;
     mo.model(a->model).write_overlay(!a->no_overlay);

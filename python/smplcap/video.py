@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Video refinement in the generator's latent space (SPEC.md §6, paper Section 2.2, Eq. 11–17).
 
-The whole pipeline in one call, video (file or frame folder) + OpenPose folder → a
-``smplcap.io.CaptureResult`` (docs/video.md)::
+The whole pipeline in one call, video (file or frame folder) + OpenPose folder (or ``None``: the
+built-in MoveNet detector finds the 2D keypoints) → a ``smplcap.io.CaptureResult`` (docs/video.md)::
 
     import smplcap
     hmr, body = smplcap.Hmr.load("generator.pt"), smplcap.SMPL("SMPL_NEUTRAL.pkl")

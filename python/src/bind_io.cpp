@@ -183,7 +183,8 @@ constexpr ResultTensor kResultTensors[] = {
     {"frame_index", &io::CaptureResult::frame_index},
 };
 constexpr const char* kResultScalars[] = {"fps",        "image_width", "image_height",    "height",
-                                          "tpose_frame", "projection",  "smplcap_version", "model", "source"};
+                                          "tpose_frame", "projection",  "smplcap_version", "model", "source",
+                                          "keypoints_source"};
 
 py::object tensor_or_none(const at::Tensor& t) { return t.defined() ? py::cast(t) : py::none(); }
 
@@ -204,6 +205,7 @@ py::dict result_to_dict(const io::CaptureResult& r) {
   d["tpose_frame"] = r.tpose_frame;
   d["projection"] = r.projection;
   d["model"] = r.model;
+  d["keypoints_source"] = r.keypoints_source;
   d["smplcap_version"] = r.smplcap_version;
   d["source"] = r.source;
   return d;
@@ -219,7 +221,7 @@ io::CaptureResult result_from_dict(const py::dict& d) {
     SMPLCAP_CHECK(known.count(k), ConfigError, "CaptureResult: unknown field '", k,
                   "' in the dict (fields: theta, poses, betas, cameras and their _init, joints, keypoints, "
                   "keypoints_2d, detections, crop_to_image, frame_index, loss, fps, image_width, image_height, "
-                  "height, tpose_frame, projection, model, smplcap_version, source)");
+                  "height, tpose_frame, projection, model, keypoints_source, smplcap_version, source)");
   }
   for (const auto& f : kResultTensors)
     if (d.contains(f.name)) r.*(f.member) = to_tensor(d[f.name], f.name);
@@ -234,6 +236,7 @@ io::CaptureResult result_from_dict(const py::dict& d) {
   if (!get("tpose_frame").is_none()) r.tpose_frame = get("tpose_frame").cast<int64_t>();
   if (!get("projection").is_none()) r.projection = get("projection").cast<std::string>();
   if (!get("model").is_none()) r.model = get("model").cast<std::string>();
+  if (!get("keypoints_source").is_none()) r.keypoints_source = get("keypoints_source").cast<std::string>();
   if (!get("smplcap_version").is_none()) r.smplcap_version = get("smplcap_version").cast<std::string>();
   if (!get("source").is_none()) r.source = get("source").cast<std::string>();
   return r;
@@ -405,6 +408,9 @@ CaptureResult(d) builds one from a dict of these fields; to_dict() returns that 
       .def_readwrite("tpose_frame", &io::CaptureResult::tpose_frame)
       .def_readwrite("projection", &io::CaptureResult::projection)
       .def_readwrite("model", &io::CaptureResult::model)
+      .def_readwrite("keypoints_source", &io::CaptureResult::keypoints_source,
+                     "Where detections came from: 'openpose:<folder>', 'movenet-lightning', 'movenet-thunder', 'given', "
+                     "'' unknown.")
       .def_readwrite("smplcap_version", &io::CaptureResult::smplcap_version)
       .def_readwrite("source", &io::CaptureResult::source)
       .def_property_readonly("num_frames", &io::CaptureResult::num_frames)

@@ -175,28 +175,38 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
   v.def("make_windows", &video::make_windows, py::arg("n"), py::arg("window"), py::arg("overlap"));
   v.def(
       "capture",
-      [](const std::string& video, const std::string& openpose, std::shared_ptr<nets::HmrImpl> hmr,
-         const body::SMPL& body, int64_t max_frames, const std::string& model_path, const py::kwargs& kw) {
+      [](const std::string& video, const py::object& openpose, std::shared_ptr<nets::HmrImpl> hmr,
+         const body::SMPL& body, int64_t max_frames, const std::string& model_path, const std::string& detector,
+         const std::string& models_dir, const py::object& keypoints, const py::kwargs& kw) {
         SMPLCAP_CHECK(hmr, ConfigError, "capture: hmr is None");
+        SMPLCAP_CHECK(openpose.is_none() || keypoints.is_none(), ConfigError,
+                      "capture: give openpose= (a folder) or keypoints= (a [N, 19, 3] array), not both");
         video::CaptureOptions o;
         apply_options(o.refine(), kw);
-        o.max_frames(max_frames).model_path(model_path);
+        o.max_frames(max_frames).model_path(model_path).detector(detector).models_dir(models_dir);
+        const std::string folder = openpose.is_none() ? std::string() : py::str(openpose).cast<std::string>();
+        const at::Tensor kp = keypoints.is_none() ? at::Tensor() : to_tensor(keypoints, "keypoints");
         // Only C++ inside the released scope; the result becomes a Python object after the GIL is
         // back (a py::dict built here crashed the interpreter).
         io::CaptureResult result;
         {
           py::gil_scoped_release rel;
-          result = video::capture(video, openpose, nets::Hmr(hmr), body, o);
+          result = kp.defined() ? video::capture_from_keypoints(video, kp, nets::Hmr(hmr), body, o)
+                                : video::capture(video, folder, nets::Hmr(hmr), body, o);
         }
         return result;
       },
-      py::arg("video"), py::arg("openpose"), py::arg("hmr"), py::arg("body"), py::arg("max_frames") = 0,
-      py::arg("model_path") = "",
+      py::arg("video"), py::arg("openpose").none(true), py::arg("hmr"), py::arg("body"), py::arg("max_frames") = 0,
+      py::arg("model_path") = "", py::arg("detector") = "lightning", py::arg("models_dir") = "",
+      py::arg("keypoints") = py::none(),
       R"doc(The whole pipeline in one call: video + OpenPose keypoints -> smplcap.io.CaptureResult.
 
-video: a video file or a folder of frame images (sorted by name). openpose: the folder of OpenPose
-*_keypoints.json files (BODY_25 or COCO-18; frame i of the video pairs with the i-th file by name
-order, the shorter one sets N). hmr: an smplcap.Hmr (e.g. smplcap.Hmr.load("generator.pt")); body: an
+video: a video file or a folder of frame images (sorted by name). The 2D keypoints come from one of:
+openpose: the folder of OpenPose *_keypoints.json files (BODY_25 or COCO-18; frame i of the video
+pairs with the i-th file by name order, the shorter one sets N); keypoints= one person's [N, 19, 3]
+array (x px, y px, confidence) with openpose=None; openpose=None alone: the built-in MoveNet detector (detector='lightning' or
+'thunder', files from ./dev.sh deps in models_dir or $SMPLCAP_MODELS). result.keypoints_source says
+which was used. With height= and no tpose_frame=, the T-pose is found in the 2D keypoints. hmr: an smplcap.Hmr (e.g. smplcap.Hmr.load("generator.pt")); body: an
 smplcap.SMPL. One person is followed through the frames, cropped (the network's input size), encoded
 once, and the latent codes refined (Eq. 11-17). max_frames: at most this many frames (0 = all);
 model_path: stored in the result's `model`. Keyword options are VideoRefiner's (iterations=100,

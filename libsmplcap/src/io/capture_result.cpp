@@ -214,6 +214,7 @@ void write_capture_result(const std::string& path, const CaptureResult& in) {
     h.write_attribute("/", "tpose_frame", r.tpose_frame);
     h.write_attribute("/", "projection", r.projection);
     h.write_attribute("/", "model", r.model);
+    h.write_attribute("/", "keypoints_source", r.keypoints_source);
     h.write_attribute("/", "smplcap_version", r.smplcap_version.empty() ? std::string(version()) : r.smplcap_version);
   });
 }
@@ -245,6 +246,7 @@ CaptureResult read_capture_result(const std::string& path) {
   read_meta(h, "projection", r.projection);
   if (r.projection.empty()) r.projection = "eq3";
   read_meta(h, "model", r.model);
+  read_meta(h, "keypoints_source", r.keypoints_source);
   read_meta(h, "smplcap_version", r.smplcap_version);
   r.derive_parameters();
   try {

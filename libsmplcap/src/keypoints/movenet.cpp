@@ -7,10 +7,14 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
+#include <vector>
 
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/core/allocator.h"
 #include "smplcap/core/error.h"
+#include "smplcap/core/progress.h"
+#include "smplcap/io/frames.h"
 #include "smplcap/io/tfjs_graph.h"
 #include "smplcap/keypoints/graph.h"
 
@@ -243,6 +247,28 @@ Detections MoveNetImpl::detect(const at::Tensor& frames, const DetectOptions& op
   if (frames.dim() == 3) return detect(std::vector<at::Tensor>{frames}, options_);
   auto parts = frames.unbind(0);
   return detect(std::vector<at::Tensor>(parts.begin(), parts.end()), options_);
+}
+
+Detections detect_video(MoveNet net, const std::string& video, const DetectVideoOptions& options) {
+  io::FrameReader reader(video);
+  const int64_t limit = options.max_frames();
+  const int64_t total = limit > 0 && (reader.count() == 0 || limit < reader.count()) ? limit : reader.count();
+  std::unique_ptr<Progress> progress;
+  if (options.progress()) progress = std::make_unique<Progress>("detecting 2D keypoints", total, "frame");
+  std::vector<at::Tensor> keypoints, coco, crops;
+  FrameDetection prev;
+  at::Tensor frame;
+  while ((limit <= 0 || int64_t(keypoints.size()) < limit) && reader.next(frame)) {
+    // io's frames are BGR (OpenCV's order); the detector takes RGB.
+    prev = net->detect_frame(frame.flip(2), prev, options.detect());
+    keypoints.push_back(prev.keypoints);
+    coco.push_back(prev.coco);
+    crops.push_back(torch::tensor({prev.crop.x0, prev.crop.y0, prev.crop.x1, prev.crop.y1}, torch::kDouble));
+    if (progress) progress->advance();
+  }
+  if (progress) progress->finish();
+  SMPLCAP_CHECK(!keypoints.empty(), IoError, video, ": no frames to detect keypoints in");
+  return {torch::stack(keypoints), torch::stack(coco), torch::stack(crops)};
 }
 
 }  // namespace smplcap::keypoints

@@ -4,12 +4,14 @@
 
 #include <torch/torch.h>
 
+#include <cmath>
 #include <memory>
 
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/core/progress.h"
 #include "smplcap/io/frames.h"
+#include "smplcap/keypoints/movenet.h"
 
 namespace smplcap::video {
 
@@ -47,21 +49,43 @@ io::CaptureResult to_capture_result(const RefineResult& r, const at::Tensor& A, 
   return c;
 }
 
-io::CaptureResult capture(const std::string& video, const std::string& openpose_dir, nets::Hmr hmr,
-                          const body::SMPL& body, const CaptureOptions& o) {
-  auto seq = io::read_openpose(openpose_dir);
+namespace {
+
+/// The T-pose frame the refinement uses: the given one, or (with a height) the one found in `det`.
+RefineOptions with_tpose(RefineOptions r, const at::Tensor& det, double fps, const CaptureOptions& o,
+                         const std::string& what) {
+  if (std::isnan(r.height()) || r.tpose_frame() >= 0) return r;
+  auto t = find_tpose(det, fps > 0 ? fps : io::kDefaultFps, o.tpose());
+  SMPLCAP_CHECK(t.found(), ConfigError, what, ": a height was given but no T-pose was found in the 2D keypoints (arms ",
+                "horizontal and legs straight for at least ", o.tpose().min_duration(),
+                " s); give the frame with --tpose-frame (Python: tpose_frame=) or leave the height out");
+  log_info(what, ": T-pose found in frames [", t.start, ", ", t.end, "), using frame ", t.frame, " for the height term");
+  r.tpose_frame(t.frame);
+  return r;
+}
+
+}  // namespace
+
+io::CaptureResult capture_from_keypoints(const std::string& video, const at::Tensor& detections, nets::Hmr hmr,
+                                         const body::SMPL& body, const CaptureOptions& o, const at::Tensor& frame_index,
+                                         const std::string& source) {
+  SMPLCAP_CHECK(detections.defined() && detections.dim() == 3 && detections.size(1) == 19 && detections.size(2) == 3,
+                ConfigError, video, ": the 2D keypoints must be [N, 19, 3] (x px, y px, confidence)",
+                detections.defined() ? smplcap::str(", got ", detections.sizes()) : std::string(", got none"));
   io::FrameReader frames(video);
-  int64_t N = int64_t(seq.people.size());
-  if (frames.count() > 0 && frames.count() != N)
-    log_warning(video, " has ", frames.count(), " frames, ", openpose_dir, " has ", N,
-                " keypoint files; pairing them in order");
+  int64_t N = detections.size(0);
+  SMPLCAP_CHECK(N > 0, ConfigError, video, ": no 2D keypoints (0 frames)");
+  SMPLCAP_CHECK(!frame_index.defined() || frame_index.numel() == N, ConfigError, video, ": ", frame_index.numel(),
+                " frame numbers for ", N, " frames of keypoints");
   if (frames.count() > 0) N = std::min(N, frames.count());
   if (o.max_frames() > 0) N = std::min(N, o.max_frames());
-  seq.people.resize(size_t(N));
-  auto det = io::track_person(seq.people, o.track());  // [N, 19, 3] pixels
+  auto det = detections.narrow(0, 0, N).to(torch::kCPU, torch::kFloat);
+  SMPLCAP_CHECK(torch::isfinite(det).all().item<bool>(), ConfigError, video, ": the 2D keypoints hold NaN or Inf");
   auto boxes = io::keypoint_boxes(det, o.track().min_confidence());
-  SMPLCAP_CHECK(!torch::isnan(boxes).any().item<bool>(), ConfigError, openpose_dir,
-                ": no frame has a person with at least 2 keypoints");
+  SMPLCAP_CHECK(!torch::isnan(boxes).any().item<bool>(), ConfigError, video,
+                ": no frame has a person with at least 2 keypoints",
+                source.empty() ? std::string() : smplcap::str(" (2D keypoints from ", source, ")"));
+  const RefineOptions refine_options = with_tpose(o.refine(), det, frames.fps(), o, video);
   const int64_t S = hmr->options.input_size();
   auto A = io::crop_transforms(boxes, o.target_diagonal(), S);
   nets::CropOptions crop;
@@ -70,14 +94,14 @@ io::CaptureResult capture(const std::string& video, const std::string& openpose_
   // Encode every frame once, in batches, while reading the video (SPEC.md §6).
   const bool was_training = hmr->is_training();
   hmr->eval();
-  const auto bs = std::max<int64_t>(1, o.refine().encode_batch());
+  const auto bs = std::max<int64_t>(1, refine_options.encode_batch());
   const auto dev = hmr->encoder->conv1->weight.device();
   std::vector<at::Tensor> zs, batch;
   int64_t width = frames.width(), height = frames.height();
   {
     torch::NoGradGuard ng;
     std::unique_ptr<Progress> progress;
-    if (o.refine().progress()) progress = std::make_unique<Progress>("encoding", N, "frame");
+    if (refine_options.progress()) progress = std::make_unique<Progress>("encoding", N, "frame");
     at::Tensor img;
     auto flush = [&]() {
       if (batch.empty()) return;
@@ -104,15 +128,42 @@ io::CaptureResult capture(const std::string& video, const std::string& openpose_
   auto conf = det.select(2, 2).clamp_min(0);
   auto x = io::image_to_crop_points(det.narrow(2, 0, 2).contiguous(), A);
   x = torch::where(conf.unsqueeze(-1) > 0, x, torch::zeros_like(x));
-  VideoRefiner refiner(hmr, body, o.refine());
+  VideoRefiner refiner(hmr, body, refine_options);
   auto r = refiner.refine(z, x, conf);
-  auto fi = torch::tensor(std::vector<int64_t>(seq.frame_index.begin(), seq.frame_index.begin() + N), torch::kLong);
-  auto c = to_capture_result(r, A, det, fi, o.refine());
+  auto fi = frame_index.defined() ? frame_index.to(torch::kCPU, torch::kLong).narrow(0, 0, N)
+                                  : torch::arange(N, torch::kLong);
+  auto c = to_capture_result(r, A, det, fi, refine_options);
   c.fps = frames.fps();
   c.image_width = width;
   c.image_height = height;
   c.model = o.model_path();
+  c.keypoints_source = source.empty() ? "given" : source;
   return c;
+}
+
+io::CaptureResult capture(const std::string& video, const std::string& openpose_dir, nets::Hmr hmr,
+                          const body::SMPL& body, const CaptureOptions& o) {
+  if (openpose_dir.empty()) {
+    keypoints::MoveNet net(keypoints::MoveNetOptions().variant(o.detector()).models_dir(o.models_dir()));
+    auto det = keypoints::detect_video(net, video,
+                                       keypoints::DetectVideoOptions()
+                                           .detect(keypoints::DetectOptions().min_score(o.min_score()))
+                                           .max_frames(o.max_frames())
+                                           .progress(o.refine().progress()));
+    return capture_from_keypoints(video, det.keypoints, hmr, body, o, {}, "movenet-" + o.detector());
+  }
+  auto seq = io::read_openpose(openpose_dir);
+  io::FrameReader frames(video);
+  int64_t N = int64_t(seq.people.size());
+  if (frames.count() > 0 && frames.count() != N)
+    log_warning(video, " has ", frames.count(), " frames, ", openpose_dir, " has ", N,
+                " keypoint files; pairing them in order");
+  if (frames.count() > 0) N = std::min(N, frames.count());
+  if (o.max_frames() > 0) N = std::min(N, o.max_frames());
+  seq.people.resize(size_t(N));
+  auto det = io::track_person(seq.people, o.track());  // [N, 19, 3] pixels
+  auto fi = torch::tensor(std::vector<int64_t>(seq.frame_index.begin(), seq.frame_index.begin() + N), torch::kLong);
+  return capture_from_keypoints(video, det, hmr, body, o, fi, "openpose:" + openpose_dir);
 }
 
 }  // namespace smplcap::video

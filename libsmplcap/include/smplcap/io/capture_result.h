@@ -60,6 +60,9 @@ struct CaptureResult {
   int64_t tpose_frame = -1;        ///< frame of the T-pose the height term used; -1 = none
   std::string projection = "eq3";  ///< "eq3" (paper Eq. 3: x̂ = s·Π(X) + t) or "hmr" (x̂ = s·(Π(X) + t))
   std::string model;               ///< body model path ("" or "<synthetic>" for the synthetic model)
+  /// Where `detections` came from: "openpose:<folder>", "movenet-lightning", "movenet-thunder",
+  /// "given" (passed in memory), "" = not recorded.
+  std::string keypoints_source;
   std::string smplcap_version;     ///< the writer's version; write_capture_result fills it when empty
   /// The file this result was read from ("" for one made in memory), for messages. Not stored:
   /// it would only name the file itself.

@@ -153,6 +153,20 @@ class MoveNetImpl : public torch::nn::Cloneable<MoveNetImpl> {
 };
 TORCH_MODULE(MoveNet);
 
+/// Options of detect_video().
+struct DetectVideoOptions {
+  TORCH_ARG(DetectOptions, detect) = {};
+  /// Stop after this many frames (0 = all).
+  TORCH_ARG(int64_t, max_frames) = 0;
+  /// A progress line (frames/s, ETA) while detecting.
+  TORCH_ARG(bool, progress) = false;
+};
+
+/// detect() over a video file or image folder (io::FrameReader), one frame at a time so a long
+/// video need not fit in memory; frame t of the result is the reader's t-th frame. IoError when
+/// the input cannot be read or has no frames.
+Detections detect_video(MoveNet net, const std::string& video, const DetectVideoOptions& options = {});
+
 /// COCO-17 [..., 17, 3] (x, y, score) → the 19 keypoints [..., 19, 3] (x, y, confidence), scores
 /// below `min_score` zeroed (see the file comment for neck and head top).
 at::Tensor coco_to_keypoints(const at::Tensor& coco, double min_score = 0.2);

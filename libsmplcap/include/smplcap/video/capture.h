@@ -22,6 +22,7 @@
 #include "smplcap/io/capture_result.h"
 #include "smplcap/io/openpose.h"
 #include "smplcap/video/refiner.h"
+#include "smplcap/video/tpose.h"
 
 namespace smplcap::video {
 
@@ -34,6 +35,16 @@ struct CaptureOptions {
   TORCH_ARG(int64_t, max_frames) = 0;
   /// Body model path, stored in the result's metadata.
   TORCH_ARG(std::string, model_path) = "";
+  /// The built-in 2D detector used when no OpenPose folder is given: MoveNet "lightning" or
+  /// "thunder" (keypoints/movenet.h; its files come from `./dev.sh deps`).
+  TORCH_ARG(std::string, detector) = "lightning";
+  /// Folder of the detector's files ("" = $SMPLCAP_MODELS or ~/.cache/smplcap/models).
+  TORCH_ARG(std::string, models_dir) = "";
+  /// The detector's score threshold (keypoints below it get confidence 0).
+  TORCH_ARG(double, min_score) = 0.2;
+  /// With refine().height() set and refine().tpose_frame() < 0: find the T-pose in the 2D
+  /// keypoints (video/tpose.h) and use its middle frame; ConfigError when none lasts long enough.
+  TORCH_ARG(TPoseOptions, tpose) = {};
 };
 
 /// The one conversion of a refinement into the capture result: parameters, 3D outputs and loss
@@ -47,9 +58,19 @@ io::CaptureResult to_capture_result(const RefineResult& r, const at::Tensor& cro
 /// Runs the whole pipeline on a video file or image folder and its OpenPose folder (frame i of the
 /// video pairs with the i-th `*_keypoints.json` by name order; the shorter one sets N) and returns
 /// the result in memory (write it with io::write_capture_result, pass it to
-/// mocap::write_motion_outputs). `fps` is the video's, 0 for an image folder (unknown; consumers
-/// apply io::kDefaultFps through CaptureResult::frame_rate()).
+/// mocap::write_motion_outputs). With `openpose_dir` empty the built-in detector
+/// (options.detector()) finds the 2D keypoints first. `fps` is the video's, 0 for an image folder
+/// (unknown; consumers apply io::kDefaultFps through CaptureResult::frame_rate()).
+/// `keypoints_source` records which 2D source was used ("openpose:<dir>" or "movenet-<variant>").
+/// With a height and no T-pose frame, the T-pose is found in the 2D keypoints (options.tpose()).
 io::CaptureResult capture(const std::string& video, const std::string& openpose_dir, nets::Hmr hmr,
                           const body::SMPL& body, const CaptureOptions& options = {});
+
+/// The pipeline from one person's 2D keypoints already in hand: `detections` [N, 19, 3] (x px,
+/// y px, confidence; 0 = undetected), row t for the video's t-th frame; `frame_index` [N] (undefined:
+/// 0..N−1); `source` is stored as the result's keypoints_source ("" = "given").
+io::CaptureResult capture_from_keypoints(const std::string& video, const at::Tensor& detections, nets::Hmr hmr,
+                                         const body::SMPL& body, const CaptureOptions& options = {},
+                                         const at::Tensor& frame_index = {}, const std::string& source = "");
 
 }  // namespace smplcap::video
