@@ -30,10 +30,11 @@ target_include_directories(smplcap
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE
     ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# Torch is public: the API takes and returns at::Tensor.
+# Torch is public: the API takes and returns at::Tensor. OpenCV: the components the sources include
+# (core, imgproc, imgcodecs; videoio for io/frames.cpp and mocap/outputs.cpp).
 target_link_libraries(smplcap
   PUBLIC torch
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs hdf5::hdf5
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio hdf5::hdf5
           nlohmann_json::nlohmann_json yaml-cpp libzip::zip PkgConfig::MATIO Threads::Threads)
 target_compile_options(smplcap PRIVATE -Wall -Wextra -Wno-unused-parameter)
 set_target_properties(smplcap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
