@@ -1,39 +1,188 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: BSD-3-Clause
-"""Module dependencies of libsmplcap as its #includes have them.
+"""Module dependencies of libsmplcap as its #includes have them, checked against the allowed edges.
 
-Scans libsmplcap/include/smplcap/<module>/ and libsmplcap/src/<module>/ for `#include "smplcap/<other>/..."`
-and prints a markdown table (module, depends on, through which files) and a Mermaid graph, for
-docs/architecture.md. Usage: /usr/bin/python3 tools/module_deps.py [--check|--write docs/architecture.md]
-(--check exits 1 when the generated block in that file is out of date; --write replaces it; ctest
-runs --check).
+Scans libsmplcap/include/smplcap/<module>/ and libsmplcap/src/<module>/ for #include lines and
+resolves each as the compiler does (the including file's folder, then the library's include dirs
+include/ and src/). `smplcap/<other>/...` is an edge to <other>; a header under src/<other>/ is an
+edge to <other> AND an include of <other>'s PRIVATE header. tools/module_edges.txt lists what is
+allowed (`a -> b`, `a -> b/private.h`, `a -> *` for a top module nothing may depend on; every line
+with a reason).
+
+Usage: /usr/bin/python3 tools/module_deps.py [--root DIR] [--edges FILE] MODE
+  (no mode)        print the generated markdown block (table, Mermaid graph, notes)
+  --check [DOC]    exit 1 on an edge or private include the allowed list lacks, a public header
+                   that includes a private one, an edge into a top module, a cycle in the allowed
+                   list; and, when DOC is given, when DOC's generated block is out of date (ctest
+                   module_deps_current runs --check docs/architecture.md)
+  --write DOC      the same rules, then replaces DOC's block (refuses while a rule fails)
+  --files          every edge and the files behind it; allowed edges no include uses
 """
+import argparse
 import pathlib
 import re
 import sys
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-LIB = ROOT / "libsmplcap"
-INCLUDE = re.compile(r'^\s*#\s*include\s+[<"]smplcap/(\w+)/([\w./]+)[>"]', re.M)
+TOOLS = pathlib.Path(__file__).resolve().parent
+INCLUDE = re.compile(r'^\s*#\s*include\s+([<"])([^>"]+)[>"]', re.M)
 BEGIN, END = "<!-- module-deps:begin (tools/module_deps.py) -->", "<!-- module-deps:end -->"
+EDGE = re.compile(r'^(\w+)\s*->\s*(\*|\w+(?:/[\w./]+)?)\s*(?:#\s*(.*))?$')
+LAYERING = re.compile(r'^\[layering: (kept|to remove)\]\s*')
+SUFFIXES = (".h", ".hpp", ".cpp", ".in")
 
 
-def scan():
-    deps = {}  # module -> {dep: set(files)}
-    for base in (LIB / "include" / "smplcap", LIB / "src"):
+class Allowed:
+    """tools/module_edges.txt: module edges, private-header includes, top modules; reasons."""
+
+    def __init__(self, path):
+        self.path = path
+        self.edges = {}    # (a, b) -> reason
+        self.private = {}  # (a, "b/file.h") -> reason
+        self.top = {}      # a -> reason (a -> *)
+        self.errors = []
+        for n, raw in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            line = raw.strip()
+            if not line or line.startswith("#"):
+                continue
+            m = EDGE.match(line)
+            where = f"{path.name}:{n}"
+            if not m:
+                self.errors.append(f"{where}: cannot read '{line}' (expected 'a -> b  # reason')")
+                continue
+            a, b, reason = m.group(1), m.group(2), (m.group(3) or "").strip()
+            if not reason:
+                self.errors.append(f"{where}: '{a} -> {b}' has no reason ('# why')")
+            table = self.top if b == "*" else self.private if "/" in b else self.edges
+            key = a if b == "*" else (a, b)
+            if key in table:
+                self.errors.append(f"{where}: '{a} -> {b}' is listed twice")
+            table[key] = reason
+        for a, f in self.private:
+            if (a, f.split("/")[0]) not in self.edges:
+                self.errors.append(f"{path.name}: '{a} -> {f}' needs the module edge '{a} -> {f.split('/')[0]}' too")
+        for (a, b) in list(self.edges) + [(a, f.split("/")[0]) for a, f in self.private]:
+            if b in self.top:
+                self.errors.append(f"{path.name}: '{a} -> {b}': {b} is a top module ({b} -> *), nothing may depend on it")
+        cycle = self._cycle()
+        if cycle:
+            self.errors.append(f"{path.name}: the allowed edges have a cycle: {' -> '.join(cycle)}")
+
+    def allows(self, a, b):
+        return b not in self.top and (a in self.top or (a, b) in self.edges)
+
+    def _cycle(self):
+        graph = {}
+        for a, b in self.edges:
+            graph.setdefault(a, set()).add(b)
+        state = {}
+
+        def visit(node, stack):
+            state[node] = 1
+            for nxt in sorted(graph.get(node, ())):
+                if state.get(nxt) == 1:
+                    return stack[stack.index(nxt):] + [nxt] if nxt in stack else [node, nxt]
+                if nxt not in state:
+                    found = visit(nxt, stack + [nxt])
+                    if found:
+                        return found
+            state[node] = 2
+            return None
+
+        for node in sorted(graph):
+            if node not in state:
+                found = visit(node, [node])
+                if found:
+                    return found
+        return None
+
+    def layering(self):
+        """[(edge, kept|to remove, reason)] for the edges marked against the layering."""
+        out = []
+        for (a, b), reason in sorted({**self.edges, **self.private}.items()):
+            m = LAYERING.match(reason)
+            if m:
+                out.append((f"{a} → {b}", m.group(1), reason[m.end():]))
+        return out
+
+
+def resolve(lib, src_file, quote, name):
+    """The file an #include names, searched as GCC does with the library's include dirs
+    (include/, then src/; the including file's folder first for "..."), or None."""
+    dirs = ([src_file.parent] if quote == '"' else []) + [lib / "include", lib / "src"]
+    for d in dirs:
+        p = (d / name).resolve()
+        if p.is_file():
+            return p
+    return None
+
+
+def scan(lib):
+    """deps: module -> {dep: set(files)}; private: [(module, file, header)] for includes of another
+    module's private header; leaks: [(file, header)] for public headers that include a private one."""
+    deps, private, leaks = {}, [], []
+    inc, src = (lib / "include" / "smplcap").resolve(), (lib / "src").resolve()
+    for base in (inc, src):
+        if not base.is_dir():
+            continue
         for mod_dir in sorted(p for p in base.iterdir() if p.is_dir()):
             mod = mod_dir.name
             deps.setdefault(mod, {})
             for f in sorted(mod_dir.rglob("*")):
-                if f.suffix not in (".h", ".cpp", ".in"):
+                if f.suffix not in SUFFIXES or not f.is_file():
                     continue
-                for other, _ in INCLUDE.findall(f.read_text(encoding="utf-8")):
-                    if other != mod:
-                        deps[mod].setdefault(other, set()).add(str(f.relative_to(LIB)))
-    return deps
+                rel = str(f.relative_to(lib.resolve()))
+                for quote, name in INCLUDE.findall(f.read_text(encoding="utf-8")):
+                    target = resolve(lib.resolve(), f, quote, name)
+                    if target is None:
+                        # Not in the tree: a system header, or one generated into the build folder
+                        # (smplcap/core/version_config.h).
+                        m = re.match(r"smplcap/(\w+)/", name)
+                        other = m.group(1) if m else None
+                    elif target.is_relative_to(inc):
+                        other = target.relative_to(inc).parts[0]
+                    elif target.is_relative_to(src):
+                        parts = target.relative_to(src).parts
+                        other = parts[0] if len(parts) > 1 else None  # src/pch.h: no module
+                        if base == inc:
+                            leaks.append((rel, str(target.relative_to(lib.resolve()))))
+                        if other is not None and other != mod:
+                            private.append((mod, rel, "/".join(parts)))
+                    else:
+                        other = None
+                    if other is not None and other != mod:
+                        deps[mod].setdefault(other, set()).add(rel)
+    return deps, private, leaks
 
 
-def render(deps):
+def violations(deps, private, leaks, allowed):
+    msgs = list(allowed.errors)
+    for mod in sorted(deps):
+        for dep, files in sorted(deps[mod].items()):
+            if dep in allowed.top:
+                msgs.append(f"new edge {mod} -> {dep}: {dep} is a top module, nothing may depend on it "
+                            f"(included from {', '.join(sorted(files))})")
+            elif not allowed.allows(mod, dep):
+                msgs.append(f"new edge {mod} -> {dep}, not in {allowed.path.name} "
+                            f"(included from {', '.join(sorted(files))})")
+    for mod, f, header in sorted(set(private)):
+        if (mod, header) not in allowed.private:
+            msgs.append(f"private header: {f} includes {header}, a private header of "
+                        f"{header.split('/')[0]} (allow it in {allowed.path.name} as "
+                        f"'{mod} -> {header}  # reason', or make it public)")
+    for f, header in sorted(set(leaks)):
+        msgs.append(f"public header {f} includes the private header {header}")
+    return msgs
+
+
+def unused(deps, private, allowed):
+    used = {(m, d) for m in deps for d in deps[m]}
+    used_private = {(m, h) for m, _, h in private}
+    return sorted([f"{a} -> {b}" for a, b in allowed.edges if (a, b) not in used]
+                  + [f"{a} -> {h}" for a, h in allowed.private if (a, h) not in used_private]
+                  + [f"{a} -> *" for a in allowed.top if a not in deps])
+
+
+def render(deps, private, allowed):
     lines = [BEGIN, "", "| module | depends on (from #includes) |", "|---|---|"]
     for mod in sorted(deps):
         lines.append(f"| {mod} | {', '.join(sorted(deps[mod])) or '—'} |")
@@ -41,35 +190,92 @@ def render(deps):
     for mod in sorted(deps):
         for d in sorted(deps[mod]):
             lines.append(f"  {mod} --> {d}")
-    lines += ["```", "", END]
+    lines += ["```", ""]
+    headers = sorted({(m, h) for m, _, h in private})
+    if headers:
+        lines.append("Private headers included from another module (allowed in `tools/module_edges.txt`):")
+        lines.append("")
+        for m, h in headers:
+            lines.append(f"- {m} → `src/{h}`: {allowed.private.get((m, h), 'NOT ALLOWED')}")
+        lines.append("")
+    if allowed.top:
+        lines.append("Top modules (may depend on every module; nothing depends on them): "
+                     + ", ".join(f"`{t}`" for t in sorted(allowed.top)) + ".")
+        lines.append("")
+    marked = allowed.layering()
+    if marked:
+        lines.append("Allowed edges that go against the layering (`[layering: …]` in `tools/module_edges.txt`):")
+        lines.append("")
+        for edge, status, reason in marked:
+            lines.append(f"- **{edge}** ({status}): {reason}")
+        lines.append("")
+    lines.append(END)
     return "\n".join(lines)
 
 
-def main():
-    text = render(scan())
-    if len(sys.argv) == 3 and sys.argv[1] == "--check":
-        doc = pathlib.Path(sys.argv[2]).read_text(encoding="utf-8")
-        i, j = doc.find(BEGIN), doc.find(END)
-        current = doc[i:j + len(END)] if i >= 0 and j >= 0 else ""
-        if current != text:
-            print(f"{sys.argv[2]}: module dependency block is out of date; run tools/module_deps.py", file=sys.stderr)
-            return 1
-        return 0
-    if len(sys.argv) == 3 and sys.argv[1] == "--write":
-        path = pathlib.Path(sys.argv[2])
-        doc = path.read_text(encoding="utf-8")
-        i, j = doc.find(BEGIN), doc.find(END)
-        if i < 0 or j < 0:
-            print(f"{path}: no '{BEGIN}' ... '{END}' block to replace", file=sys.stderr)
-            return 1
-        path.write_text(doc[:i] + text + doc[j + len(END):], encoding="utf-8")
-        return 0
-    if "--files" in sys.argv:
-        for mod, ds in sorted(scan().items()):
+def block_of(doc):
+    i, j = doc.find(BEGIN), doc.find(END)
+    return (i, j) if i >= 0 and j >= 0 else None
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--root", type=pathlib.Path, default=TOOLS.parent,
+                    help="repository root holding libsmplcap/ (default: this script's repository)")
+    ap.add_argument("--edges", type=pathlib.Path, default=TOOLS / "module_edges.txt",
+                    help="the allowed-edges file (default: tools/module_edges.txt beside this script)")
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--check", nargs="?", const="", metavar="DOC")
+    mode.add_argument("--write", metavar="DOC")
+    mode.add_argument("--files", action="store_true")
+    args = ap.parse_args(argv)
+
+    lib = args.root / "libsmplcap"
+    if not (lib / "src").is_dir():
+        print(f"{lib}: no src/ folder", file=sys.stderr)
+        return 2
+    allowed = Allowed(args.edges)
+    deps, private, leaks = scan(lib)
+
+    if args.files:
+        for mod, ds in sorted(deps.items()):
             for d, files in sorted(ds.items()):
                 print(f"{mod} -> {d}: {', '.join(sorted(files))}")
+        for mod, f, header in sorted(set(private)):
+            print(f"{mod} -> {header} (private): {f}")
+        for e in unused(deps, private, allowed):
+            print(f"allowed, not used: {e}")
         return 0
-    print(text)
+
+    text = render(deps, private, allowed)
+    if args.check is None and args.write is None:
+        print(text)
+        return 0
+
+    msgs = violations(deps, private, leaks, allowed)
+    for m in msgs:
+        print(f"module_deps: {m}", file=sys.stderr)
+    if msgs:
+        print(f"module_deps: {len(msgs)} rule violation(s); an edge that is meant goes into "
+              f"{args.edges} with its reason (docs/architecture.md, 'Module dependencies')", file=sys.stderr)
+        return 1
+
+    doc_path = pathlib.Path(args.write or args.check) if (args.write or args.check) else None
+    if doc_path is None:
+        return 0
+    doc = doc_path.read_text(encoding="utf-8")
+    span = block_of(doc)
+    if args.write:
+        if span is None:
+            print(f"{doc_path}: no '{BEGIN}' ... '{END}' block to replace", file=sys.stderr)
+            return 1
+        doc_path.write_text(doc[:span[0]] + text + doc[span[1] + len(END):], encoding="utf-8")
+        return 0
+    current = doc[span[0]:span[1] + len(END)] if span else ""
+    if current != text:
+        print(f"{doc_path}: module dependency block is out of date; run "
+              f"/usr/bin/python3 tools/module_deps.py --write {doc_path}", file=sys.stderr)
+        return 1
     return 0
 
 
