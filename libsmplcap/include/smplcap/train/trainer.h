@@ -12,11 +12,12 @@
 /// (no restart). A batch without mocap samples (or a config without a mocap set) has no
 /// adversarial term and skips the discriminator update, with one warning.
 ///
-/// Run folder (`run.dir`), everything written atomically (temporary file + rename):
+/// Run folder (`run.dir`), everything but the log written atomically (temporary file + rename):
 ///   config.yaml         the resolved config
 ///   log.jsonl           one JSON object per step ({"step", "epoch", "phase", "loss/<term>",
 ///                       "lr/generator", "lr/discriminator", "images_per_s"}) and per validation
-///                       ({"step", "val/mpjpe", ...}); rewritten whole, so a kill never leaves a torn line
+///                       ({"step", "val/mpjpe", ...}); appended one line per write: a kill leaves at
+///                       most one torn last line, which resume drops with the lines after its checkpoint
 ///   curves_loss.png, curves_val.png
 ///   checkpoints/latest.pt, best.pt (lowest val/mpjpe, else highest val/pck), step_<N>.pt
 /// Resume (Trainer::resume) restores weights, both optimiser states, the phase, epoch, step, the
