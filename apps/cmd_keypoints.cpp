@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Keypoints subcommand: detect (issue 15): video or image folder → OpenPose JSON per frame, from MoveNet.
+// Keypoints subcommand: detect: video or image folder → OpenPose JSON per frame, from MoveNet.
 #include <torch/torch.h>
 
 #include <cstdio>

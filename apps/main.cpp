@@ -17,8 +17,8 @@ namespace smplcap::cli {
 void register_train_commands(CLI::App& app, GlobalOptions& global, int argc, char** argv);
 }  // namespace smplcap::cli
 namespace smplcap::cli {
-void register_video_commands(CLI::App& app, GlobalOptions& global);  // cmd_video.cpp (issue 9)
-void register_keypoints_commands(CLI::App& app, GlobalOptions& global);  // cmd_keypoints.cpp (issue 15)
+void register_video_commands(CLI::App& app, GlobalOptions& global);  // cmd_video.cpp
+void register_keypoints_commands(CLI::App& app, GlobalOptions& global);  // cmd_keypoints.cpp
 }
 
 int main(int argc, char** argv) {

@@ -59,7 +59,8 @@ class Allowed:
             table[key] = reason
         for a, f in self.private:
             if (a, f.split("/")[0]) not in self.edges:
-                self.errors.append(f"{path.name}: '{a} -> {f}' needs the module edge '{a} -> {f.split('/')[0]}' too")
+                self.errors.append(f"{path.name}: '{a} -> {f}' needs the module edge "
+                                   f"'{a} -> {f.split('/')[0]}' too")
         for (a, b) in list(self.edges) + [(a, f.split("/")[0]) for a, f in self.private]:
             if b in self.top:
                 self.errors.append(f"{path.name}: '{a} -> {b}': {b} is a top module ({b} -> *), nothing may depend on it")

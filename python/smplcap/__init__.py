@@ -28,25 +28,25 @@ from ._smplcap import (  # noqa: E402
     SMPLOutput, convert_model, make_synthetic_model, smpl_joint_names, keypoint_names, smpl_parents,
     geometry, camera, lbs, io,
 )
-from ._smplcap import (  # noqa: E402  (networks and losses, issue 3)
+from ._smplcap import (  # noqa: E402  (networks and losses)
     losses,
     theta_cam, theta_pose, theta_global_orient, theta_body_pose, theta_betas, make_theta, rot6d_to_rotmat,
     load_mean_theta, read_state_dict, save_state_dict, write_prediction, THETA_DIM, CHECKPOINT_VERSION,
 )
-from ._modules import (  # noqa: E402  (torch.nn.Module faces, issue 11)
+from ._modules import (  # noqa: E402  (torch.nn.Module faces, so they nest, move and train as PyTorch modules)
     Hmr, Discriminator, SMPL, Prediction, CropResult, CheckpointInfo,
     save_checkpoint, load_checkpoint,
 )
 from ._smplcap import render  # noqa: E402  (rasteriser, overlays, image files)
 from ._smplcap import eval  # noqa: E402  (MPJPE, PA-MPJPE, PCK, acceleration error)
-from . import keypoints  # noqa: E402  (MoveNet 2D keypoints, issue 15)
-from . import data  # noqa: E402  (dataset readers, preprocessing, mixed loader; issue 4)
-from ._smplcap import mocap  # noqa: E402  (motion outputs: BVH export, fusion, comparison, overlays; issue 10)
+from . import keypoints  # noqa: E402  (MoveNet 2D keypoints)
+from . import data  # noqa: E402  (dataset readers, preprocessing, mixed loader)
+from ._smplcap import mocap  # noqa: E402  (motion outputs: BVH export, fusion, comparison, overlays)
 from . import bvh  # noqa: E402
 from ._mocap import fuse, compare, write_motion_outputs  # noqa: E402
-from . import video  # noqa: E402  (video refinement, OpenPose input, capture results; issue 9)
+from . import video  # noqa: E402  (video refinement, OpenPose input, capture results)
 from .video import refine_video, VideoRefiner  # noqa: E402
-from .training import train, evaluate, resolve_config  # noqa: E402  (the C++ trainer, issue 8)
+from .training import train, evaluate, resolve_config  # noqa: E402  (the C++ trainer)
 
 __version__ = version()
 

@@ -8,7 +8,7 @@
 namespace py = pybind11;
 
 namespace smplcap::python {
-void bind_video(py::module_& m);  // bind_video.cpp (issue 9)
+void bind_video(py::module_& m);  // bind_video.cpp
 }
 
 PYBIND11_MODULE(_smplcap, m) {

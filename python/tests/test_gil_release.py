@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""Every binding that releases the GIL, called from Python on small synthetic inputs (issue 19).
+"""Every binding that releases the GIL, called from Python on small synthetic inputs.
 
 `smplcap.video.capture` used to build its result dict with the GIL released and died with SIGSEGV
 in PyDict_New: a Python object made or touched without the GIL crashes the interpreter, and only a

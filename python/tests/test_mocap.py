@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""Motion outputs from Python and the CLI (issue 10): BVH export checked against the SMPL forward and,
+"""Motion outputs from Python and the CLI: BVH export checked against the SMPL forward and,
 when node + three.js are available, against three.js's BVHLoader (an independent reader); capture
-results written here with h5py by the INTERFACES.md names; fusion; the comparison; motion outputs."""
+results written here with h5py by the dataset names of docs/video.md; fusion; the comparison; motion
+outputs."""
 import json
 import math
 import os
@@ -42,7 +43,8 @@ def motion(T, fps=30.0, shift=0.0):
 
 
 def write_result_h5(path, r, fps=30.0, height=float("nan")):
-    """A capture result by the INTERFACES.md dataset names, written with h5py (not by smplcap)."""
+    """A capture result by the dataset names of docs/video.md ("Capture result file"), written with
+    h5py (not by smplcap)."""
     n = r.poses.shape[0]
     with h5py.File(path, "w") as f:
         theta = torch.cat([r.cameras, r.poses, r.betas.expand(n, 10)], 1)

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""smplcap.Hmr / Discriminator / SMPL as torch.nn.Modules (issue 11): nesting, .to(), torch.optim,
+"""smplcap.Hmr / Discriminator / SMPL as torch.nn.Modules: nesting, .to(), torch.optim,
 state_dict round trips through torch.save, DDP on Gloo, path-likes, deprecated aliases, import."""
 import copy
 import os

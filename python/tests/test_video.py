@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""Video refinement from Python (issue 9): refine_video on numpy and torch inputs, options, OpenPose
+"""Video refinement from Python: refine_video on numpy and torch inputs, options, OpenPose
 input, the capture result file and `smplcap capture` end to end."""
 import json
 import math
@@ -109,7 +109,7 @@ def test_capture_cli_end_to_end(tmp_path, synthetic_model_path):
     assert isinstance(d, smplcap.io.CaptureResult)
     assert d.theta.shape == (T, 85) and d.projection == "eq3" and d.detections.shape == (T, 19, 3)
     assert d.fps == 0 and d.frame_rate() == 30  # an image folder has no frame rate (unknown, stored as 0)
-    # The motion-capture outputs (issue 10) come from the same command.
+    # The motion-capture outputs come from the same command.
     for name in ("motion.bvh", "trajectories.png", "wrist_height.png", "knee_angle.png"):
         assert (out / name).stat().st_size > 100, name
     assert (out / "overlay.mp4").exists() or (out / "overlay.avi").exists()

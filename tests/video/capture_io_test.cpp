@@ -161,7 +161,7 @@ TEST(CaptureResult, RoundTripWithTheInterfaceNames) {
   r.model = "m.h5";
   io::write_capture_result(path, r);
   {
-    io::H5File h(path);  // the names of INTERFACES.md
+    io::H5File h(path);  // the dataset names of docs/video.md
     for (const char* k : {"theta", "theta_init", "poses", "betas", "cameras", "joints", "keypoints", "keypoints_2d",
                           "detections", "crop_to_image", "frame_index", "loss/total"})
       EXPECT_TRUE(h.has(k)) << k;
