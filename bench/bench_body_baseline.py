@@ -115,7 +115,7 @@ def main():
         body = smplcap.SMPL(path)
         v_template, shapedirs, posedirs, J_regressor, parents, weights = smplx_arrays(path)
     print(f"threads={args.threads} model N={v_template.shape[0]} caching_allocator={args.caching_allocator}")
-    # "native" calls the extension's SMPL directly, without the torch.nn.Module wrapper (issue 11):
+    # "native" calls the extension's SMPL directly, without the torch.nn.Module wrapper:
     # the difference is the wrapper's per-call cost.
     native = body._native_object()
     print(f"{'batch':>6} {'mode':<14} {'smplx bodies/s':>15} {'smplcap bodies/s':>17} {'speed-up':>9} "

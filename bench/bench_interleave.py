@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: BSD-3-Clause
-"""Interleaving (issue 9): does smplcap slow down when its torch calls alternate with another
+"""Interleaving: does smplcap slow down when its torch calls alternate with another
 library's? Times, in one process and thread count:
 
   * smplcap's SMPL forward (batch 1, vertices) alone, and alternating call by call with smplx's

@@ -4,7 +4,7 @@ smplcap.losses, torch.optim), to compare with bench_nets_baseline.py at the same
 
 Usage: PYTHONPATH=build/python /usr/bin/python3 bench/bench_nets_python.py [--threads N] [--seconds S]
        [--batches 1 16] [--no-train] [--native]
---native calls the extension's modules directly, without the torch.nn.Module wrappers (issue 11).
+--native calls the extension's modules directly, without the torch.nn.Module wrappers, to measure their per-call cost.
 """
 import json
 

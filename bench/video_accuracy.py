@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: BSD-3-Clause
-"""Closing-note checks of the video refinement (issue 9; docs/video.md "Accuracy protocol").
+"""Closing-note checks of the video refinement (docs/video.md "Accuracy protocol").
 
 Synthetic two-camera sequences with ground truth (`smplcap make-synthetic-data --format video`);
 2D keypoints corrupted like a detector's (pixel noise, dropped joints, frames with left and right

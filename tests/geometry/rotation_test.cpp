@@ -109,7 +109,7 @@ TEST(WeakPerspective, BothFormsMatchTheirClosedForms) {
   }
 }
 
-// Issue 9: the conversions sit on the refinement's gradient path, so their gradients must be finite
+// The conversions sit on the refinement's gradient path, so their gradients must be finite
 // everywhere, 180° included (torch::where differentiates both branches; the small-angle branch
 // divided by w = 0 there), and agree with central finite differences.
 TEST(AxisAngle, GradientFiniteAtPiAndMatchesFiniteDifferences) {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Independent checks of the pieces the trainer trusts (issue 8, "Tests the trainer stands on"):
+// Independent checks of the pieces the trainer trusts:
 // each compares against a hand computation, a closed form or a symmetry, never against the
 // module's own output.
 #include <gtest/gtest.h>
