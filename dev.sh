@@ -108,7 +108,7 @@ build() {
 
 demo() {
   local out=${1:-demo_out}
-  "$BUILD_DIR/bin/smplcap" body-demo --out "$out"
+  "$BUILD_DIR/bin/smplcap" demo --out "$out"
 }
 
 run_tests() {

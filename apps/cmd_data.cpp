@@ -37,6 +37,12 @@ void register_data_commands(CLI::App& app, GlobalOptions& global) {
         ->capture_default_str();
     cmd->add_option("--keypoint-swap", opts->keypoint_swap, "video: fraction of the frames with left/right swapped")
         ->capture_default_str();
+    cmd->add_option("--motion", opts->motion, "ipi: random or arm_raise (the paper's Section 3 task)")->capture_default_str();
+    cmd->add_option("--camera-separation", opts->camera_separation_deg, "ipi: angle between the two cameras (degrees)")
+        ->capture_default_str();
+    cmd->add_option("--camera-tilt", opts->camera_tilt_deg, "ipi: camera 1 pitched down by this (degrees)")
+        ->capture_default_str();
+    cmd->add_flag("--floor", opts->floor, "ipi: render a tiled floor");
     cmd->callback([opts, model, out]() {
       body::SMPL smpl = (*model == "synthetic" || *model == "SMPL" || model->empty())
                             ? body::SMPL(body::make_synthetic_model())

@@ -19,6 +19,7 @@ void register_train_commands(CLI::App& app, GlobalOptions& global, int argc, cha
 namespace smplcap::cli {
 void register_video_commands(CLI::App& app, GlobalOptions& global);  // cmd_video.cpp
 void register_keypoints_commands(CLI::App& app, GlobalOptions& global);  // cmd_keypoints.cpp
+void register_demo_commands(CLI::App& app, GlobalOptions& global);  // cmd_demo.cpp
 }
 
 int main(int argc, char** argv) {
@@ -47,6 +48,7 @@ int main(int argc, char** argv) {
   smplcap::cli::register_train_commands(app, global, argc, argv);
   smplcap::cli::register_video_commands(app, global);
   smplcap::cli::register_keypoints_commands(app, global);
+  smplcap::cli::register_demo_commands(app, global);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

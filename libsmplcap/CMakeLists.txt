@@ -12,6 +12,11 @@ endforeach()
 list(REMOVE_DUPLICATES SMPLCAP_MODULE_NAMES)
 set(SMPLCAP_MODULE_NAMES ${SMPLCAP_MODULE_NAMES} PARENT_SCOPE)
 
+# The demo's generator config (configs/synthetic_small.yaml), embedded in the library.
+file(READ ${PROJECT_SOURCE_DIR}/configs/synthetic_small.yaml SMPLCAP_DEMO_CONFIG)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/synthetic_small.yaml)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/demo/demo_config.h.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated_private/demo_config.h @ONLY)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/core/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/smplcap/core/version_config.h @ONLY)
 
@@ -29,7 +34,8 @@ target_include_directories(smplcap
     $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE
-    ${CMAKE_CURRENT_SOURCE_DIR}/src)
+    ${CMAKE_CURRENT_SOURCE_DIR}/src
+    ${CMAKE_CURRENT_BINARY_DIR}/generated_private)
 # Torch is public: the API takes and returns at::Tensor. OpenCV: the components the sources include
 # (core, imgproc, imgcodecs; videoio for io/frames.cpp and mocap/outputs.cpp).
 target_link_libraries(smplcap

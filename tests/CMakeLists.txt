@@ -87,6 +87,12 @@ if(SMPLCAP_BUILD_PYTHON)
   add_test(NAME pytest
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
             SMPLCAP_SAMPLES=${SMPLCAP_SAMPLES} SMPLCAP_EXTERNAL_DATA=${SMPLCAP_EXTERNAL_DATA} SMPLCAP_BIN=${_smplcap_bin}
-            /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+            /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
+            --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_demo.py)
   set_tests_properties(pytest PROPERTIES LABELS python TIMEOUT 1800)
+  # `smplcap demo --quick` (python/tests/test_demo.py) on its own, so ctest runs it beside the rest.
+  add_test(NAME demo_quick
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
+            /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_demo.py)
+  set_tests_properties(demo_quick PROPERTIES LABELS python TIMEOUT 1200)
 endif()

@@ -26,13 +26,15 @@ def fuse(results, weights=None, out=None, *, reference=0, frame_offsets=None, ex
     return f
 
 
-def compare(result, reference, *, body=None, joint="right_wrist", measures=None, max_offset=5.0, ref_unit=0.0, focal=0.0):
+def compare(result, reference, *, body=None, joint="right_wrist", measures=None, max_offset=5.0, ref_unit=0.0, focal=0.0,
+            time_offset=None):
     """The paper's comparison of a capture result with a reference BVH: time offset
     (cross-correlation), floors, and max/mean/variance of |ours − reference| for the right wrist's
     height (cm) and the right knee's angle (deg); MPJPE/PA-MPJPE/accel error (mm) with LSP-14.
+    ``time_offset`` (s, ours at t = reference at t + offset) when known; None estimates it.
     Returns a dict (``measures`` by name with the series; ``text``; ``json``)."""
     return _C.compare(_arg(result), str(reference), _arg(body), joint, list(measures or []), float(max_offset),
-                      float(ref_unit), float(focal))
+                      float(ref_unit), float(focal), None if time_offset is None else float(time_offset))
 
 
 def write_motion_outputs(result, video_or_frames="", out_dir=".", *, model="", order="ZXY", unit="cm", overlay=True,

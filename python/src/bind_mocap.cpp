@@ -123,7 +123,8 @@ void bind_mocap(py::module_& parent) {
   m.def(
       "compare",
       [](const py::object& result, const std::string& reference, py::object body, const std::string& joint,
-         std::vector<std::string> measures, double max_offset, double ref_unit, double focal) {
+         std::vector<std::string> measures, double max_offset, double ref_unit, double focal,
+         const py::object& time_offset) {
         io::CaptureResult r = as_capture_result(result);
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
@@ -131,6 +132,7 @@ void bind_mocap(py::module_& parent) {
         mocap::CompareOptions o;
         o.joint(joint).max_offset_s(max_offset).reference_unit(ref_unit).root(mocap::RootMotionOptions().focal(focal));
         if (!measures.empty()) o.measures(measures);
+        if (!time_offset.is_none()) o.time_offset_s(time_offset.cast<double>());
         mocap::Comparison c = mocap::compare_to_reference(model, r, io::read_bvh(reference), o);
         py::dict d;
         d["time_offset_s"] = c.time_offset_s;
@@ -164,7 +166,9 @@ void bind_mocap(py::module_& parent) {
       },
       py::arg("result"), py::arg("reference"), py::arg("body") = py::none(), py::arg("joint") = "right_wrist",
       py::arg("measures") = std::vector<std::string>{}, py::arg("max_offset") = 5.0, py::arg("ref_unit") = 0.0,
-      py::arg("focal") = 0.0, "Compares a capture result with a reference BVH (paper Section 3); returns a dict.");
+      py::arg("focal") = 0.0, py::arg("time_offset") = py::none(),
+      "Compares a capture result with a reference BVH (paper Section 3); returns a dict. time_offset (s): known\n"
+      "offset (ours at t = reference at t + offset); None estimates it.");
   m.def(
       "render_overlay_frame",
       [](const body::SMPL& model, const py::object& result, int64_t k, py::object image, double alpha) {

@@ -50,7 +50,75 @@ at::Tensor sample_plausible_poses(int64_t n, std::mt19937_64& rng) {
   return pose.reshape({n, 72}).to(torch::kFloat);
 }
 
+at::Tensor arm_raise_motion(int64_t T) {
+  SMPLCAP_CHECK(T >= 60, ConfigError, "arm_raise motion: needs at least 60 frames, got ", T);
+  const double k = static_cast<double>(T) / 264.0;  // the full script is 264 frames at 30 fps
+  const int64_t hold = std::max<int64_t>(20, std::llround(30 * k)), lower = std::max<int64_t>(6, std::llround(15 * k));
+  const int64_t fast = std::max<int64_t>(8, std::llround(24 * k));
+  const int64_t rest = std::max<int64_t>(4, std::llround(15 * k));
+  const int64_t slow = std::max<int64_t>(12, (T - hold - lower - fast - rest) / 3);
+  constexpr double kDown = 1.2, kUp = -0.35;  // shoulder z rotation (rad): arm at the side, 20° above horizontal
+  at::Tensor pose = torch::zeros({T, 24, 3});
+  auto p = pose.accessor<float, 3>();
+  auto ease = [](double a) { return 0.5 - 0.5 * std::cos(M_PI * std::clamp(a, 0.0, 1.0)); };
+  for (int64_t t = 0; t < T; ++t) {
+    double left = kDown, right = kDown;
+    if (t < hold) {
+      left = right = 0;
+    } else if (t < hold + lower) {
+      left = right = kDown * ease(static_cast<double>(t - hold) / static_cast<double>(lower));
+    } else {
+      const int64_t u = t - hold - lower;
+      double phase = -1;  // 0..1 within a raise (up and down again), −1 = at rest
+      if (u < 3 * slow) phase = static_cast<double>(u % slow) / static_cast<double>(slow);
+      else if (u < 3 * slow + fast) phase = static_cast<double>(u - 3 * slow) / static_cast<double>(fast);
+      if (phase >= 0) right = kDown + (kUp - kDown) * (0.5 - 0.5 * std::cos(2 * M_PI * phase));
+    }
+    p[t][16][2] = static_cast<float>(-left);  // left shoulder lowers about −z, right about +z
+    p[t][17][2] = static_cast<float>(right);
+    // A slight natural bend of the elbows once the arms are down, and a small sway of the spine.
+    const double down = std::clamp(left / kDown, 0.0, 1.0);
+    p[t][18][1] = static_cast<float>(-0.15 * down);
+    p[t][19][1] = static_cast<float>(0.15 * std::clamp(right / kDown, 0.0, 1.0));
+    p[t][3][2] = static_cast<float>(0.03 * std::sin(0.07 * static_cast<double>(t)));
+  }
+  return pose.reshape({T, 72});
+}
+
 namespace {
+
+// A plain background: a soft vertical gradient (the demo's studio wall).
+cv::Mat plain_background(int W, int H) {
+  cv::Mat img(H, W, CV_8UC3);
+  for (int y = 0; y < H; ++y) {
+    const double t = static_cast<double>(y) / std::max(1, H - 1);
+    const auto v = static_cast<uint8_t>(200 - 40 * t);
+    img.row(y).setTo(cv::Scalar(v, v, static_cast<uint8_t>(std::min(255.0, v + 10.0))));
+  }
+  return img;
+}
+
+// A tiled floor around (cx, cz) at y = 0 (world, y up): vertices [V, 3], faces [F, 3], colours [F, 3].
+struct FloorMesh {
+  at::Tensor vertices, faces, colors;
+};
+FloorMesh floor_mesh(double cx, double cz, double half, int tiles) {
+  std::vector<double> v;
+  std::vector<int64_t> f;
+  std::vector<float> col;
+  const double step = 2 * half / tiles;
+  for (int i = 0; i <= tiles; ++i)
+    for (int j = 0; j <= tiles; ++j) v.insert(v.end(), {cx - half + step * j, 0.0, cz - half + step * i});
+  for (int i = 0; i < tiles; ++i)
+    for (int j = 0; j < tiles; ++j) {
+      const int64_t a = i * (tiles + 1) + j, b = a + 1, c = a + tiles + 1, d = c + 1;
+      const float g = ((i + j) % 2) ? 0.55f : 0.45f;
+      f.insert(f.end(), {a, c, b, b, c, d});
+      for (int k = 0; k < 2; ++k) col.insert(col.end(), {g, g, g});
+    }
+  return {torch::tensor(v, torch::kDouble).view({-1, 3}), torch::tensor(f, torch::kLong).view({-1, 3}),
+          torch::tensor(col).view({-1, 3})};
+}
 
 // Background: a two-colour gradient with a few random shapes, so the network cannot learn "body =
 // the only thing in the image".
@@ -372,6 +440,8 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
                 o.sequences);
   SMPLCAP_CHECK(model.num_joints() == 24, ConfigError,
                 "make-synthetic-data --format ipi needs a 24-joint SMPL model, got ", model.num_joints(), " joints");
+  SMPLCAP_CHECK(o.motion == "random" || o.motion == "arm_raise", ConfigError,
+                "make-synthetic-data --format ipi: motion must be 'random' or 'arm_raise', got '", o.motion, "'");
   fs::create_directories(out_dir);
   std::mt19937_64 rng(o.seed);
   const int64_t T = o.count, S = o.sequences;
@@ -406,10 +476,12 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
       std::normal_distribution<double> g(0, 0.7);
       for (int k = 0; k < 10; ++k) betas[0][k] = std::clamp(g(rng), -2.0, 2.0);
     }
-    at::Tensor pose = smooth_motion(T, rng);
+    const bool arm_raise = o.motion == "arm_raise";
+    at::Tensor pose = arm_raise ? arm_raise_motion(T) : smooth_motion(T, rng);
     const double phase = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
-    for (int64_t t = 0; t < T; ++t)
-      pose[t].narrow(0, 0, 3).copy_(torch::tensor({0.0, 0.3 * std::sin(0.05 * static_cast<double>(t) + phase), 0.0}));
+    if (!arm_raise)
+      for (int64_t t = 0; t < T; ++t)
+        pose[t].narrow(0, 0, 3).copy_(torch::tensor({0.0, 0.3 * std::sin(0.05 * static_cast<double>(t) + phase), 0.0}));
     body::SMPLInput rest_in;
     rest_in.betas = betas.to(model.dtype());
     body::SMPLOutput rest = model.forward(rest_in);
@@ -418,7 +490,7 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     const double floor_y = -rest_verts.select(1, 1).min().item<double>();
     at::Tensor transl = torch::zeros({T, 3}, torch::kDouble);
     for (int64_t t = 0; t < T; ++t) {
-      transl[t][0] = 0.3 * std::sin(0.03 * static_cast<double>(t));
+      transl[t][0] = arm_raise ? 0.0 : 0.3 * std::sin(0.03 * static_cast<double>(t));
       transl[t][1] = floor_y;
     }
     body::SMPLInput in;
@@ -485,10 +557,16 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     nlohmann::json cams = nlohmann::json::array();
     at::Tensor height = model.height(betas.to(model.dtype())).to(torch::kDouble);
     for (int c = 0; c < kCams; ++c) {
-      const double phi = c * 40.0 * M_PI / 180.0;
+      const double phi = c * o.camera_separation_deg * M_PI / 180.0;
       at::Tensor z = torch::tensor({-std::sin(phi), 0.0, -std::cos(phi)}, torch::kDouble);
       at::Tensor y = torch::tensor({0.0, -1.0, 0.0}, torch::kDouble);
       at::Tensor R = torch::stack({torch::cross(y, z, 0), y, z});
+      if (c == 1 && o.camera_tilt_deg != 0) {  // pitched down about the camera's own x axis
+        const double a = o.camera_tilt_deg * M_PI / 180.0;
+        at::Tensor pitch = torch::tensor({1.0, 0.0, 0.0, 0.0, std::cos(a), -std::sin(a), 0.0, std::sin(a), std::cos(a)},
+                                         torch::kDouble).view({3, 3});
+        R = torch::matmul(pitch, R);
+      }
       at::Tensor P = c0 - d * z;
       at::Tensor t = -torch::matmul(R, P);
       all_R[s][c].copy_(R);
@@ -510,8 +588,16 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     write_file_atomically((dir / "subject.json").string(), subject.dump(2) + "\n");
     // Frames and the labels read_ipi must give back, camera by camera.
     std::vector<cv::Mat> backgrounds;
-    for (int c = 0; c < kCams; ++c) backgrounds.push_back(make_background(W, H, rng));
+    for (int c = 0; c < kCams; ++c) backgrounds.push_back(arm_raise ? plain_background(W, H) : make_background(W, H, rng));
     at::Tensor vertices = out.vertices.to(torch::kDouble);
+    // The floor (y = 0 around the subject) is drawn with the body as one mesh, so it is occluded right.
+    FloorMesh floor;
+    at::Tensor faces = model.faces(), face_colors = colors;
+    if (o.floor) {
+      floor = floor_mesh(transl[0][0].item<double>(), transl[0][2].item<double>(), 2.5, 10);
+      faces = torch::cat({model.faces().to(torch::kLong), floor.faces + model.num_vertices()});
+      face_colors = torch::cat({colors.to(torch::kFloat), floor.colors});
+    }
     for (int c = 0; c < kCams; ++c) {
       at::Tensor R = all_R[s][c], t = all_t[s][c];
       at::Tensor Xc = torch::matmul(world.narrow(2, 0, 3), R.t()) + t;  // [T, 19, 3]
@@ -524,9 +610,9 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
       gt3.push_back(torch::cat({Xc * present, present}, 2));
       gt2.push_back(torch::cat({uv * v2, v2}, 2));
       for (int64_t f = 0; f < T; ++f) {
-        at::Tensor v = torch::matmul(vertices[f], R.t()) + t;
+        at::Tensor v = torch::matmul(o.floor ? torch::cat({vertices[f], floor.vertices}) : vertices[f], R.t()) + t;
         render::RenderOutput r =
-            render::render_mesh(to_tensor_rgb(backgrounds[static_cast<size_t>(c)]), v, model.faces(), colors, cam);
+            render::render_mesh(to_tensor_rgb(backgrounds[static_cast<size_t>(c)]), v, faces, face_colors, cam);
         std::snprintf(name, sizeof(name), "frame_%06lld.jpg", static_cast<long long>(f + kFirstFrame));
         write_jpeg((dir / "frames" / ("cam" + std::to_string(c)) / name).string(), r.image, o.jpeg_quality);
         if (c == kCams - 1) progress.advance();

@@ -46,7 +46,23 @@ struct SyntheticDataOptions {
   double keypoint_drop = 0;
   /// ... and this fraction of the frames with left and right swapped (a detector's typical flip).
   double keypoint_swap = 0;
+  /// ipi: "random" (smooth motion through sampled key poses, a sideways sway) or "arm_raise" (the
+  /// paper's Section 3 task, arm_raise_motion(): T-pose, then the right arm raised laterally three
+  /// times slowly and once fast; plain background; frames scaled to `count`).
+  std::string motion = "random";
+  /// ipi: angle between the two cameras about the vertical through the body centre (degrees).
+  double camera_separation_deg = 40;
+  /// ipi: camera 1 pitched down by this much (degrees; 0 = level, as camera 0 always is).
+  double camera_tilt_deg = 0;
+  /// ipi: render a grey tiled floor under the subject (y = 0).
+  bool floor = false;
 };
+
+/// The paper's arm-raise task as SMPL poses [T, 72] (global orientation and legs zero; the body
+/// faces +z, y up): a T-pose for the first 30·T/264 frames (at least 20, i.e. 2/3 s at 30 fps),
+/// both arms lowered, the right arm raised laterally from the side to 20° above horizontal and back
+/// three times (2 s each at T = 264), once fast (0.8 s), then rest. T ≥ 60.
+at::Tensor arm_raise_motion(int64_t T);
 
 /// Samples `n` plausible SMPL body poses [n, 72] (global orientation zero): per-joint ranges that
 /// keep limbs in natural bends, arms between T-pose and down.
@@ -68,9 +84,9 @@ std::string make_synthetic_data(const body::SMPL& model, const std::string& out_
 std::string make_synthetic_video(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& options);
 
 /// An iPi-style set (docs/datasets.md) that read_ipi reads back: `sequences` subjects, each with
-/// its own betas and a smooth motion of `count` frames (feet on the floor y = 0, a slow sway
-/// sideways) seen by two cameras, frontal and 40° to the side, looking horizontally at the body
-/// centre from (distance_min + distance_max)/2. The 3D labels are SMPL's kinematic joints.
+/// its own betas and a motion of `count` frames (options.motion; feet on the floor y = 0) seen by
+/// two cameras, frontal and camera_separation_deg to the side (camera 1 pitched down by
+/// camera_tilt_deg), looking at the body centre from (distance_min + distance_max)/2. The 3D labels are SMPL's kinematic joints.
 /// The BVH (cm, y up) has iPi joint names (Hip, LThigh, LShin, LFoot, LToe, LowerSpine,
 /// MiddleSpine, Chest, Neck, Head, L/RClavicle, L/RShoulder, L/RForearm, L/RHand) for the SMPL
 /// joints, offsets = shaped rest joints minus their parent, Euler angles of SMPL's local rotations
