@@ -25,7 +25,6 @@ import smplcap
 from cli_util import cli  # noqa: E402
 
 E = smplcap
-REPO = pathlib.Path(__file__).resolve().parents[2]
 
 
 # --------------------------------------------------------------------------------------------------
