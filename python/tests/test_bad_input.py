@@ -472,7 +472,7 @@ CASES += [
      ["{name}:1: expected HIERARCHY, got '{'"]),
     ("bvh", "wrong shape", _bvh_lines(lambda l, m: l.__setitem__(m + 3, " ".join(l[m + 3].split()[:-5]))), "bvh",
      E.FormatError, ["bad.bvh:", "frame 0 has 70 values, expected 75 (the channels of the HIERARCHY)"]),
-    ("bvh", "NaN/Inf", _bvh_lines(_bvh_value("x")), "bvh", E.FormatError, ["bad.bvh:", "not a number: 'x'"]),
+    ("bvh", "wrong type", _bvh_lines(_bvh_value("x")), "bvh", E.FormatError, ["bad.bvh:", "not a number: 'x'"]),
     ("bvh", "huge", _bvh_lines(lambda l, m: l.__setitem__(m + 1, "Frames: 99999999999999")), "bvh", E.FormatError,
      ["bad.bvh:", "'Frames: 99999999999999' but the file ends after 10 frame lines"]),
     ("bvh", "mismatched", _bvh_lines(lambda l, m: l.__setitem__(m + 1, "Frames: 20")), "bvh", E.FormatError,
