@@ -6,8 +6,11 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <string>
 
 #include "smplcap/core/error.h"
@@ -16,6 +19,7 @@
 #include "smplcap/io/mat.h"
 #include "smplcap/io/npy.h"
 #include "smplcap/io/pickle.h"
+#include "test_util.h"
 
 namespace smplcap {
 namespace {
@@ -41,6 +45,26 @@ std::string format_error(const std::function<void()>& f) {
 }
 
 #define EXPECT_HAS(msg, part) EXPECT_NE((msg).find(part), std::string::npos) << "message: " << (msg)
+
+/// A copy of the MAT reproducer `p` under the test's scratch folder, padded with zero bytes to the
+/// size its one variable's tag declares. The reproducers were cut short by the fuzzer, which
+/// read_mat_variable now refuses first ("truncated MAT file"); padded, they still reach the checks
+/// they were found for.
+std::string padded_mat(const std::string& p) {
+  std::string bytes;
+  {
+    std::ifstream in(p, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  EXPECT_GE(bytes.size(), 136u) << p;
+  if (bytes.size() < 136) return p;
+  uint32_t declared = 0;
+  std::memcpy(&declared, bytes.data() + 132, 4);  // little-endian file, little-endian host
+  const std::string out = smplcap::testing::temp_dir("fuzz_mat_padded") + "/" + std::filesystem::path(p).filename().string();
+  if (bytes.size() < 136 + size_t(declared)) bytes.resize(136 + size_t(declared), '\0');
+  std::ofstream(out, std::ios::binary) << bytes;
+  return out;
+}
 
 // ---- BVH -------------------------------------------------------------------------------------------
 
@@ -115,7 +139,9 @@ TEST(FuzzRegressions, PickleContainerHoldingItself) {
 
 TEST(FuzzRegressions, MatCharacterDataOfUnknownType) {
   // Was: heap-buffer-overflow in MatValue::string() (0-byte elements read as 2-byte ones).
-  const std::string p = reproducer("mat/char_field_of_unknown_type.mat");
+  const std::string cut = reproducer("mat/char_field_of_unknown_type.mat");
+  EXPECT_HAS(format_error([&] { io::read_mat_variable(cut, "annolist"); }), cut + ": truncated MAT file");
+  const std::string p = padded_mat(cut);
   io::MatVariable var = io::read_mat_variable(p, "annolist");
   io::MatValue name = var.value().field("name");
   ASSERT_TRUE(name.is_char());
@@ -127,7 +153,9 @@ TEST(FuzzRegressions, MatCharacterDataOfUnknownType) {
 
 TEST(FuzzRegressions, MatFieldDeclaringMoreThanTheFileHolds) {
   // Was: a timeout (matio allocating and clearing 13 GB for a 587-byte file).
-  const std::string p = reproducer("mat/struct_field_declares_1.6e9_doubles.mat");
+  const std::string cut = reproducer("mat/struct_field_declares_1.6e9_doubles.mat");
+  EXPECT_HAS(format_error([&] { io::read_mat_variable(cut, "annolist"); }), cut + ": truncated MAT file");
+  const std::string p = padded_mat(cut);
   const std::string m = format_error([&] { io::read_mat_variable(p, "annolist"); });
   EXPECT_HAS(m, p + ": 'annolist': declares 1627389955 elements, more than the file's data can hold");
 }

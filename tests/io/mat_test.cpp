@@ -69,3 +69,34 @@ TEST(Mat, ErrorsNameTheFileAndVariable) {
   { std::ofstream(bad) << "not a mat file"; }
   EXPECT_THROW(io::read_mat_variable(bad, "joints"), IoError);
 }
+
+// libmatio reads a compressed variable whose zlib stream is cut short as zeros, without an error
+// (docs/bad_input.md, LSP truncated): the variables' declared byte counts are checked against the
+// file's size first.
+TEST(Mat, TruncatedFileIsRefusedNotReadAsZeros) {
+  const std::string dir = smplcap::testing::temp_dir("mat_truncated");
+  const std::string p = dir + "/joints.mat";
+  io::write_mat_array(p, "joints", torch::rand({4, 14, 3}, torch::kDouble) + 1);
+  std::string bytes;
+  {
+    std::ifstream in(p, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GT(bytes.size(), 140u);
+  // Every cut after the variable's 8-byte tag (byte 136) up to the last byte is refused.
+  for (size_t cut : {size_t(136), size_t(137), size_t(200), bytes.size() / 2, bytes.size() - 1}) {
+    const std::string c = dir + "/cut.mat";
+    { std::ofstream(c, std::ios::binary) << bytes.substr(0, cut); }
+    try {
+      io::read_mat_variable(c, "joints");
+      FAIL() << "no error for a cut at byte " << cut;
+    } catch (const FormatError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("cut.mat: truncated MAT file: the compressed variable at byte 128 declares"), std::string::npos)
+          << m;
+      EXPECT_NE(m.find(std::to_string(cut) + " bytes in all"), std::string::npos) << m;
+    }
+  }
+  // The whole file still reads.
+  EXPECT_EQ(io::read_mat_variable(p, "joints").value().numel(), 4 * 14 * 3);
+}

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
@@ -74,6 +75,46 @@ void check_declared(matvar_t* v, uint64_t budget, const std::string& where, int 
       for (unsigned f = 0; f < nf; ++f) check_declared(Mat_VarGetStructFieldByIndex(v, f, i), budget, where, depth + 1);
   } else if (v->class_type == MAT_C_CELL && v->data) {
     for (uint64_t i = 0; i < n && i <= INT32_MAX; ++i) check_declared(Mat_VarGetCell(v, static_cast<int>(i)), budget, where, depth + 1);
+  }
+}
+
+// A MAT 5 file (the 128-byte header, then one data element per variable, each with an 8-byte tag
+// giving its type and byte count) whose last element ends past the end of the file: it was cut
+// short. libmatio reads a cut compressed variable without an error, as zeros, so the elements'
+// declared sizes are checked against the file's size here. MAT 4 and 7.3 (HDF5) files are left to
+// their readers.
+void check_mat5_not_truncated(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;  // open_mat reports it
+  in.seekg(0, std::ios::end);
+  const std::streamoff end = in.tellg();
+  if (end < 128) return;
+  unsigned char header[128];
+  in.seekg(0);
+  if (!in.read(reinterpret_cast<char*>(header), sizeof(header))) return;
+  const bool little = header[126] == 'I' && header[127] == 'M';  // written "IM" by a little-endian host
+  const bool big = header[126] == 'M' && header[127] == 'I';
+  if (!little && !big) return;
+  auto u16 = [&](const unsigned char* b) { return little ? b[0] | (b[1] << 8) : (b[0] << 8) | b[1]; };
+  if (u16(header + 124) != 0x0100) return;  // 0x0200: MAT 7.3 (HDF5)
+  auto u32 = [&](const unsigned char* b) {
+    return little ? uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24
+                  : uint32_t(b[3]) | uint32_t(b[2]) << 8 | uint32_t(b[1]) << 16 | uint32_t(b[0]) << 24;
+  };
+  std::streamoff pos = 128;
+  // Fewer than 8 bytes left is not an element (padding); matio stops there too.
+  while (end - pos >= 8) {
+    unsigned char tag[8];
+    in.seekg(pos);
+    if (!in.read(reinterpret_cast<char*>(tag), sizeof(tag))) return;
+    const uint32_t type = u32(tag);
+    if (type != 14 && type != 15) return;  // not miMATRIX or miCOMPRESSED: left to matio
+    const std::streamoff bytes = u32(tag + 4);
+    SMPLCAP_CHECK(bytes <= end - pos - 8, FormatError, path, ": truncated MAT file: the ",
+                  type == 15 ? "compressed " : "", "variable at byte ", pos, " declares ", bytes,
+                  " bytes of data, but the file ends ", end - pos - 8, " bytes after its tag (",
+                  end, " bytes in all; cut short?)");
+    pos += 8 + bytes;
   }
 }
 
@@ -188,6 +229,12 @@ std::vector<std::string> mat_variable_names(const std::string& path) {
 
 MatVariable read_mat_variable(const std::string& path, const std::string& name) {
   mat_t* mat = open_mat(path);
+  try {
+    check_mat5_not_truncated(path);
+  } catch (...) {
+    Mat_Close(mat);
+    throw;
+  }
   if (matvar_t* info = Mat_VarReadInfo(mat, name.c_str())) {
     std::error_code ec;
     const uint64_t bytes = std::filesystem::file_size(path, ec);
