@@ -331,6 +331,45 @@ TEST(Bvh, MalformedFilesNameFileAndLine) {
   EXPECT_THROW(read_bvh(dir + "/missing.bvh"), IoError);
 }
 
+// NaN and infinity parse as numbers (std::from_chars reads "nan", "inf"): they are refused with the
+// frame and the joint's channel, and a frame time must be a positive finite number.
+TEST(Bvh, NonFiniteValuesAndFrameTimeAreRefused) {
+  auto replace = [](std::string s, const std::string& from, const std::string& to) {
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  std::string m;
+  m = parse_error(replace(kSmall, "1 2 3 0 0 0 0 0 90", "1 2 3 0 0 0 0 0 nan"));
+  EXPECT_NE(m.find("bad.bvh:20: frame 1, channel 8 (Spine Yrotation): not a finite number: 'nan'"), std::string::npos)
+      << m;
+  m = parse_error(replace(kSmall, "0 0 0 0 0 0 0 0 0", "0 -inf 0 0 0 0 0 0 0"));
+  EXPECT_NE(m.find("bad.bvh:19: frame 0, channel 1 (Hips Yposition): not a finite number: '-inf'"), std::string::npos)
+      << m;
+  m = parse_error(replace(kSmall, "1 2 3 0 0 0 0 0 90", "1 2 3 0 INF 0 0 0 90"));
+  EXPECT_NE(m.find("frame 1, channel 4 (Hips Xrotation): not a finite number: 'INF'"), std::string::npos) << m;
+  for (const char* t : {"0", "0.0", "-0.04", "nan", "inf"}) {
+    m = parse_error(replace(kSmall, "Frame Time: 0.04", std::string("Frame Time: ") + t));
+    EXPECT_NE(m.find("bad.bvh:18:"), std::string::npos) << t << ": " << m;
+    EXPECT_TRUE(m.find("must be > 0 seconds, got '" + std::string(t) + "'") != std::string::npos ||
+                m.find("got '" + std::string(t) + "' (not a finite number)") != std::string::npos)
+        << t << ": " << m;
+  }
+  m = parse_error(replace(kSmall, "    OFFSET 0 10 0\n", "    OFFSET 0 nan 0\n"));
+  EXPECT_NE(m.find("bad.bvh:8: expected 3 OFFSET values of joint 'Spine', got 'nan' (not a finite number)"),
+            std::string::npos)
+      << m;
+  // Through a file, the path is named.
+  const std::string dir = smplcap::testing::temp_dir("bvh_nonfinite");
+  write_file_atomically(dir + "/nan.bvh", replace(kSmall, "1 2 3 0 0 0 0 0 90", "1 2 nan 0 0 0 0 0 90"));
+  try {
+    read_bvh(dir + "/nan.bvh");
+    FAIL();
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("nan.bvh:20: frame 1, channel 2 (Hips Zposition)"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Bvh, WriterChecksTheStructure) {
   const std::string dir = smplcap::testing::temp_dir("bvh_write");
   Bvh b = chain(1, 1, {0, 0, 0, 0, 0, 0, 0});

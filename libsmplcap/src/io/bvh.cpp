@@ -78,6 +78,7 @@ class Lexer {
     Token t = need(expected);
     double v = 0;
     if (!parse_double(t.text, &v)) fail(t.line, "expected ", expected, ", got '", t.text, "'");
+    if (!std::isfinite(v)) fail(t.line, "expected ", expected, ", got '", t.text, "' (not a finite number)");
     return v;
   }
   int line() const { return line_; }
@@ -136,6 +137,15 @@ struct Parser {
   Bvh bvh;
 
   Parser(const std::string& text, const std::string& what) : lex(text, what) {}
+
+  // "Hips Zrotation": the joint and channel of column k of a frame line (file order).
+  std::string channel_label(int64_t k) const {
+    for (const BvhJoint& j : bvh.joints) {
+      if (k < static_cast<int64_t>(j.channels.size())) return j.name + " " + j.channels[static_cast<size_t>(k)];
+      k -= static_cast<int64_t>(j.channels.size());
+    }
+    return "?";
+  }
 
   // After ROOT/JOINT: the name is every token up to `{` on the keyword's line.
   std::string joint_name(int line) {
@@ -264,7 +274,11 @@ struct Parser {
     if (!keyword(t.text, "Frame") || !(keyword(t2.text, "Time:") || keyword(t2.text, "Time")))
       lex.fail(t.line, "expected 'Frame Time:', got '", t.text, " ", t2.text, "'");
     if (keyword(t2.text, "Time") && lex.peek().text == ":") lex.next();
+    const Lexer::Token ft = lex.peek();
     bvh.frame_time = lex.number("the frame time (seconds) after 'Frame Time:'");
+    // A frame time of 0 or less gives every frame the same (or a negative) time stamp.
+    if (!(bvh.frame_time > 0))
+      lex.fail(ft.line, "the frame time after 'Frame Time:' must be > 0 seconds, got '", ft.text, "'");
     const int64_t C = bvh.num_channels();
     bvh.num_frames = static_cast<int64_t>(frames);
     // Nothing is allocated from the declared frame count: the values grow with the data present
@@ -290,6 +304,9 @@ struct Parser {
         double x = 0;
         if (!Lexer::parse_double(v.text, &x))
           lex.fail(v.line, "frame ", f, ", channel ", k, ": not a number: '", v.text, "'");
+        if (!std::isfinite(x))
+          lex.fail(v.line, "frame ", f, ", channel ", k, " (", channel_label(k), "): not a finite number: '", v.text,
+                   "'");
         values.push_back(x);
         ++k;
       }
