@@ -507,7 +507,15 @@ CASES += [
      ["{name}", "'fps' must be finite and >= 0 (0 = unknown), got nan"]),
     ("result.h5", "NaN/Inf",
      lambda g, d: _h5_edit(g.result, d, "nan.h5", lambda f: f["theta"].__setitem__((3, 10), np.nan)), "result",
-     E.FormatError, ["{name}", "'poses' differs from its columns of 'theta' (3..74)"]),
+     E.FormatError, ["{name}: dataset 'theta' holds a non-finite value (nan) at frame 3, column 10 (1 of 10 frames); "
+                     "expected finite SMPL parameters"]),
+    ("result.h5", "NaN/Inf",
+     lambda g, d: _h5_edit(g.result, d, "posenan.h5", lambda f: [f[k].__setitem__((4, c), np.nan)
+                                                                 for k, c in (("theta", 13), ("poses", 10))]),
+     "result", E.FormatError, ["{name}: dataset 'theta' holds a non-finite value (nan) at frame 4, column 13"]),
+    ("result.h5", "NaN/Inf",
+     lambda g, d: _h5_edit(g.result, d, "caminf.h5", lambda f: f["cameras"].__setitem__((3, 0), np.inf)), "result",
+     E.FormatError, ["{name}: dataset 'cameras' holds a non-finite value (inf) at frame 3, column 0"]),
     ("result.h5", "huge", _huge_h5(lambda g: g.result, "huge.h5", "theta", (2 ** 36, 85)), "result", E.FormatError,
      ["{name}", "'/theta': its shape needs ", " bytes, but the file stores 0 bytes"]),
     ("result.h5", "mismatched",
@@ -696,6 +704,11 @@ CLI_CASES = [
                    str(d / "o.bvh")], lambda g, d: ["shape.h5: dataset 'theta' must be [N, 85], has [10, 80]"]),
     ("result.h5", "wrong type", lambda g, d: ["fuse", g.result, _copy(g.model["h5"], d, "model.h5"), "--out",
                                               str(d / "f.h5")], lambda g, d: ["model.h5: a capture result needs"]),
+    ("result.h5", "NaN/Inf",
+     lambda g, d: ["export-bvh", _h5_edit(g.result, d, "nan.h5", lambda f: [f[k].__setitem__((6, c), np.nan)
+                                                                        for k, c in (("theta", 13), ("poses", 10))]),
+                   str(d / "o.bvh")],
+     lambda g, d: ["nan.h5: dataset 'theta' holds a non-finite value (nan) at frame 6, column 13"]),
     ("result.h5", "truncated",
      lambda g, d: ["motion-outputs", _w(d, "cut.h5", _cut(g.result)), "--out", str(d / "o"), "--no-overlay"],
      lambda g, d: ["cut.h5: cannot open the HDF5 file"]),

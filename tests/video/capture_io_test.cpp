@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "smplcap/core/error.h"
 #include "smplcap/body/joint_sets.h"
@@ -246,4 +247,45 @@ TEST(CaptureResult, EitherFormOfTheParametersAndMetaFromOnePlace) {
   EXPECT_EQ(s.num_frames(), 2);
   EXPECT_TRUE(torch::equal(s.frame_index, torch::tensor({1, 2}, torch::kLong)));
   EXPECT_THROW(d.slice_frames(3, 2), ConfigError);
+}
+
+TEST(CaptureResult, NonFiniteParametersAreRefusedOnRead) {
+  // A NaN or an infinity in the SMPL parameters names the file, the dataset and the first bad frame
+  // (docs/bad_input.md, capture result NaN/Inf), instead of reaching the BVH export or fuse unnamed.
+  const auto dir = smplcap::testing::temp_dir("capture_result_nonfinite");
+  const int64_t N = 6;
+  const at::Tensor theta = torch::randn({N, 85}, torch::kDouble);
+  struct Case {
+    const char* dataset;
+    int64_t row, col;
+    double value;
+    const char* shown;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  for (const Case& c : {Case{"theta", 3, 50, nan, "nan"}, Case{"poses", 2, 10, inf, "inf"},
+                        Case{"cameras", 4, 0, -inf, "-inf"}, Case{"betas", 0, 9, nan, "nan"},
+                        Case{"theta_init", 4, 84, inf, "inf"}, Case{"poses_init", 1, 0, nan, "nan"}}) {
+    const std::string name = c.dataset;
+    const std::string path = dir + "/" + name + ".h5";
+    io::H5File::create_atomic(path, [&](io::H5File& h) {
+      at::Tensor t = name.rfind("theta", 0) == 0 ? theta.clone()
+                     : name.rfind("poses", 0) == 0 ? theta.narrow(1, 3, 72).contiguous()
+                     : name == "betas"              ? theta.narrow(1, 75, 10).contiguous()
+                                                    : theta.narrow(1, 0, 3).contiguous();
+      t[c.row][c.col] = c.value;
+      t[N - 1][0] = c.value;  // a later bad frame too: the first is named
+      h.write(c.dataset, t);
+      if (name != "theta") h.write("theta", theta);  // the split parts need theta beside them
+    });
+    try {
+      io::read_capture_result(path);
+      ADD_FAILURE() << name << ": no error";
+    } catch (const FormatError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(path + ": dataset '" + name + "' holds a non-finite value (" + c.shown + ") at frame " +
+                       std::to_string(c.row) + ", column " + std::to_string(c.col) + " (2 of 6 frames); expected finite SMPL parameters"),
+                std::string::npos)
+          << m;
+    }
+  }
 }

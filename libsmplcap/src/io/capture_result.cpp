@@ -56,6 +56,28 @@ constexpr ParameterSet kParameterSets[2] = {
      "_init"},
 };
 
+// The SMPL parameters (theta, cameras, poses, betas and their _init) must be finite: a NaN or an
+// infinity in one frame otherwise reaches the BVH export, the fused result or the overlay unnamed.
+bool is_parameter(const std::string& name) {
+  for (const char* p : {"theta", "cameras", "poses", "betas"})
+    if (name == p || name == std::string(p) + "_init") return true;
+  return false;
+}
+
+// FormatError naming the file, the dataset and the first frame (row) of `t` [N, ...] that holds a
+// non-finite value.
+void check_finite(const at::Tensor& t, const std::string& path, const std::string& name) {
+  if (t.numel() == 0) return;
+  const at::Tensor rows = t.reshape({t.size(0), -1});
+  const at::Tensor bad = torch::isfinite(rows).logical_not();
+  if (!bad.any().item<bool>()) return;
+  const at::Tensor first = bad.nonzero()[0];  // row-major order: the first bad frame, then column
+  const int64_t row = first[0].item<int64_t>(), col = first[1].item<int64_t>();
+  throw FormatError(str(path, ": dataset '", name, "' holds a non-finite value (", rows[row][col].item<double>(),
+                        ") at frame ", row, ", column ", col, " (", bad.any(1).sum().item<int64_t>(), " of ",
+                        t.size(0), " frames); expected finite SMPL parameters"));
+}
+
 bool shape_ok(const at::Tensor& t, const std::vector<int64_t>& tail) {
   if (t.dim() != int64_t(tail.size()) + 1) return false;
   for (size_t i = 0; i < tail.size(); ++i)
@@ -230,6 +252,7 @@ CaptureResult read_capture_result(const std::string& path) {
     const bool one_row = (name == "betas" || name == "betas_init") && t.dim() == 2 && t.size(0) == 1;
     SMPLCAP_CHECK(shape_ok(t, f.tail) || one_row, FormatError, path, ": dataset '", f.name, "' must be ",
                   shape_text(f.tail), ", has ", t.sizes());
+    if (is_parameter(name)) check_finite(t, path, name);
     r.*(f.member) = t;
   }
   SMPLCAP_CHECK(h.has("theta") || (h.has("poses") && h.has("betas") && h.has("cameras")), FormatError, path,
