@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <filesystem>
+#include <functional>
 #include <set>
 
 #include "smplcap/core/error.h"
@@ -140,6 +142,48 @@ TEST(Readers, MpiiH5RoundTrip) {
   EXPECT_EQ(back.image_paths, src.image_paths);
   EXPECT_TRUE(torch::allclose(back.keypoints2d, src.keypoints2d));
   EXPECT_TRUE(torch::allclose(back.center, src.center));
+}
+
+// center and scale: one finite row per row of 'part' (docs/bad_input.md, MPII .h5 NaN/Inf and
+// mismatched rows), with the file, the key and the sample named.
+TEST(Readers, MpiiH5CenterAndScaleAreCheckedRowsAndFiniteness) {
+  const Annotations src = read_mpii_h5(smplcap::testing::shared_data("mpii/valid.h5")).select(torch::arange(4));
+  const std::string dir = smplcap::testing::temp_dir("mpii_center_scale");
+  auto error_of = [&](const std::string& name, const std::function<void(Annotations&)>& change) {
+    Annotations a = src;
+    a.center = src.center.clone();
+    a.scale = src.scale.clone();
+    change(a);
+    const std::string p = dir + "/" + name;
+    write_mpii_h5(a, p);
+    try {
+      read_mpii_h5(p);
+    } catch (const FormatError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string img1 = src.image_paths[1];
+  std::string m = error_of("center_inf.h5", [](Annotations& a) { a.center[1][0] = INFINITY; });
+  EXPECT_NE(m.find(dir + "/center_inf.h5: 'center' row 1 (" + img1 + ") is (inf, "), std::string::npos) << m;
+  EXPECT_NE(m.find("; expected finite numbers (1 of 4 rows are not)"), std::string::npos) << m;
+  m = error_of("scale_nan.h5", [](Annotations& a) {
+    a.scale[1] = NAN;
+    a.scale[3] = NAN;
+  });
+  EXPECT_NE(m.find("scale_nan.h5: 'scale' row 1 (" + img1 + ") is nan; expected finite numbers (2 of 4 rows are not)"),
+            std::string::npos)
+      << m;
+  m = error_of("center_rows.h5", [](Annotations& a) { a.center = a.center.narrow(0, 0, 3).contiguous(); });
+  EXPECT_NE(m.find("center_rows.h5: 'center' has shape [3, 2], expected [N, 2] with N = 4 (the rows of 'part')"),
+            std::string::npos)
+      << m;
+  m = error_of("scale_rows.h5", [](Annotations& a) { a.scale = torch::ones({5}); });
+  EXPECT_NE(m.find("scale_rows.h5: 'scale' has shape [5], expected [N] with N = 4 (the rows of 'part')"),
+            std::string::npos)
+      << m;
+  m = error_of("center_t.h5", [](Annotations& a) { a.center = a.center.t().contiguous(); });  // [2, 4]: 8 values
+  EXPECT_NE(m.find("center_t.h5: 'center' has shape [2, 4], expected [N, 2]"), std::string::npos) << m;
 }
 
 TEST(Readers, CocoRealFile) {

@@ -31,9 +31,9 @@ Annotations read_mpii_h5(const std::string& path, const ReaderOptions& options) 
       detail::resolve_file(path, {"annot/train.h5", "annot/valid.h5", "train.h5", "valid.h5"}, "MPII");
   io::H5File h5(file);
   at::Tensor part = h5.read("part").to(torch::kDouble);
-  const int64_t n = part.size(0);
   SMPLCAP_CHECK(part.dim() == 3 && part.size(1) == 16 && part.size(2) == 2, FormatError, file,
                 ": 'part' has shape ", part.sizes(), ", expected [N, 16, 2]");
+  const int64_t n = part.size(0);
   std::vector<std::string> names = h5.read_strings("imgname");
   SMPLCAP_CHECK(static_cast<int64_t>(names.size()) == n, FormatError, file, ": 'imgname' has ", names.size(),
                 " entries, 'part' ", n);
@@ -47,8 +47,27 @@ Annotations read_mpii_h5(const std::string& path, const ReaderOptions& options) 
   at::Tensor annotated = (part != 0).any(-1, true).to(torch::kDouble);
   at::Tensor src = torch::cat({part * annotated, annotated}, -1).to(torch::kFloat);
   ann.keypoints2d = map_joints(src, joint_map("mpii"));
-  if (h5.has("center")) ann.center = h5.read("center").to(torch::kDouble).reshape({n, 2}).to(torch::kFloat);
-  if (h5.has("scale")) ann.scale = h5.read("scale").to(torch::kDouble).reshape({n}).to(torch::kFloat);
+  // center [N, 2] (pixels) and scale [N] (or [N, 1]): one row per row of 'part', finite.
+  auto read_rows = [&](const char* key, int64_t cols, const char* expected) {
+    at::Tensor t = h5.read(key).to(torch::kDouble);
+    const bool shape_ok = t.dim() >= 1 && t.size(0) == n && t.numel() == n * cols &&
+                          (cols == 1 ? t.dim() <= 2 : t.dim() == 2);
+    SMPLCAP_CHECK(shape_ok, FormatError, file, ": '", key, "' has shape ", t.sizes(), ", expected ", expected,
+                  " with N = ", n, " (the rows of 'part')");
+    t = t.reshape({n, cols});
+    const at::Tensor bad = torch::isfinite(t).all(1).logical_not();
+    if (bad.any().item<bool>()) {
+      const int64_t i = bad.nonzero()[0][0].item<int64_t>();
+      std::string row = cols > 1 ? "(" : "";
+      for (int64_t c = 0; c < cols; ++c) row += str(c ? ", " : "", t[i][c].item<double>());
+      if (cols > 1) row += ")";
+      throw FormatError(str(file, ": '", key, "' row ", i, " (", ann.image_paths[static_cast<size_t>(i)], ") is ", row,
+                            "; expected finite numbers (", bad.sum().item<int64_t>(), " of ", n, " rows are not)"));
+    }
+    return t;
+  };
+  if (h5.has("center")) ann.center = read_rows("center", 2, "[N, 2]").to(torch::kFloat);
+  if (h5.has("scale")) ann.scale = read_rows("scale", 1, "[N]").reshape({n}).to(torch::kFloat);
   ann.has_2d = annotated.squeeze(-1).sum(1) > 0;
   return detail::finish(std::move(ann), options);
 }
