@@ -196,6 +196,15 @@ def _lsp_poison(v):
     return f
 
 
+def _nan_checkpoint(g, d):
+    """The good checkpoint with one NaN in its first generator parameter."""
+    h = smplcap.Hmr.load(g.checkpoint)
+    next(h.parameters()).data.view(-1)[0] = float("nan")
+    p = str(d / "nan.pt")
+    smplcap.save_checkpoint(p, h)
+    return p
+
+
 def _coco(name, fn):
     def make(g, d):
         c = json.loads(pathlib.Path(g.sets["coco"]).read_text())
@@ -539,6 +548,9 @@ CASES += [
      ["cannot open checkpoint", "{name}", "no such file"]),
     ("checkpoint.pt", "empty", lambda g, d: _w(d, "empty.pt", b""), "checkpoint", E.FormatError,
      ["{name}", "not a smplcap checkpoint", "not a ZIP archive"]),
+    ("checkpoint.pt", "NaN/Inf", _nan_checkpoint, "checkpoint", E.FormatError,
+     ["{name}: checkpoint 'generator' parameter '", "holds 1 non-finite value (first: nan at flat index 0); "
+      "expected finite weights"]),
     ("checkpoint.pt", "truncated", lambda g, d: _w(d, "cut.pt", _cut(g.checkpoint, 0.9)), "checkpoint", E.FormatError,
      ["{name}", "not a smplcap checkpoint", "failed finding central directory"]),
     ("checkpoint.pt", "wrong type", lambda g, d: _copy(g.model["npz"], d, "model.pt"), "checkpoint", E.FormatError,
@@ -733,6 +745,10 @@ CLI_CASES = [
      lambda g, d: ["predict", "--checkpoint", _w(d, "cut.pt", _cut(g.checkpoint)), "--model", g.model["h5"], "--image",
                    str(pathlib.Path(g.frames) / "frame_000000.jpg"), "--out", str(d / "o")],
      lambda g, d: ["cut.pt: not a smplcap checkpoint"]),
+    ("checkpoint.pt", "NaN/Inf",
+     lambda g, d: ["predict", "--checkpoint", _nan_checkpoint(g, d), "--model", g.model["h5"], "--image",
+                   str(pathlib.Path(g.frames) / "frame_000000.jpg"), "--out", str(d / "o")],
+     lambda g, d: ["nan.pt: checkpoint 'generator' parameter '", "holds 1 non-finite value"]),
     ("checkpoint.pt", "wrong type",
      lambda g, d: _capture_args(g, d, g.frames, g.openpose, checkpoint=_copy(g.model["npz"], d, "model.pt")),
      lambda g, d: ["model.pt: not a smplcap checkpoint"]),

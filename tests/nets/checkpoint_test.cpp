@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -83,4 +84,59 @@ TEST(Checkpoint, ClearErrors) {
   }
   std::ofstream(dir + "/junk.pt") << "not a checkpoint";
   EXPECT_THROW(read_checkpoint_info(dir + "/junk.pt"), FormatError);
+}
+
+// NaN or infinite weights (a diverged run, a damaged file) are refused on load, naming the file,
+// the section and the parameter, instead of a network that predicts NaN (docs/bad_input.md).
+TEST(Checkpoint, NonFiniteWeightsAreRefused) {
+  const auto dir = smplcap::testing::temp_dir("checkpoint_nan");
+  Hmr hmr(HmrOptions().depth(18).input_size(64));
+  Discriminator disc;
+  std::string pname, bname;
+  {
+    torch::NoGradGuard no_grad;
+    auto params = hmr->named_parameters();
+    pname = params.begin()->key();
+    params.begin()->value().view(-1)[5] = NAN;
+    params.begin()->value().view(-1)[7] = NAN;
+    auto dp = disc->named_parameters();
+    bname = dp.begin()->key();
+  }
+  const auto path = dir + "/nan.pt";
+  save_checkpoint(path, *hmr);
+  const std::string want = path + ": checkpoint 'generator' parameter '" + pname + "' ";
+  try {
+    load_checkpoint(path, *Hmr(HmrOptions().depth(18).input_size(64)));
+    ADD_FAILURE() << "no error";
+  } catch (const FormatError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(want), std::string::npos) << m;
+    EXPECT_NE(m.find(" holds 2 non-finite values (first: nan at flat index 5); expected finite weights"),
+              std::string::npos)
+        << m;
+  }
+  try {
+    HmrImpl::load(path);
+    ADD_FAILURE() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+  }
+  // The discriminator's weights too (an infinity in a finite generator's checkpoint).
+  Hmr good(HmrOptions().depth(18).input_size(64));
+  {
+    torch::NoGradGuard no_grad;
+    disc->named_parameters().begin()->value().view(-1)[0] = -INFINITY;
+  }
+  const auto dpath = dir + "/disc_inf.pt";
+  save_checkpoint(dpath, *good, disc.get());
+  EXPECT_NO_THROW(load_checkpoint(dpath, *Hmr(HmrOptions().depth(18).input_size(64))));  // generator only
+  try {
+    Discriminator d2;
+    load_checkpoint(dpath, *Hmr(HmrOptions().depth(18).input_size(64)), d2.get());
+    ADD_FAILURE() << "no error";
+  } catch (const FormatError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(dpath + ": checkpoint 'discriminator' parameter '" + bname + "' "), std::string::npos) << m;
+    EXPECT_NE(m.find("holds 1 non-finite value (first: -inf at flat index 0)"), std::string::npos) << m;
+  }
 }

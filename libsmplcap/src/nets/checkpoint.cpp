@@ -27,7 +27,19 @@ StateDict read_dict(torch::serialize::InputArchive& ar, const std::string& key, 
   StateDict d;
   for (const auto& k : sub.keys()) {
     at::Tensor t;
-    if (sub.try_read(k, t)) d[k] = t;
+    if (!sub.try_read(k, t)) continue;
+    // NaN or infinite weights (a diverged run, a damaged file) would load and predict NaN.
+    if (t.is_floating_point() && t.numel() > 0) {
+      const at::Tensor bad = torch::isfinite(t).logical_not().reshape({-1});
+      const int64_t nbad = bad.sum().item<int64_t>();
+      if (nbad > 0) {
+        const int64_t i = bad.nonzero()[0][0].item<int64_t>();
+        throw FormatError(::smplcap::str(path, ": checkpoint '", key, "' parameter '", k, "' ", t.sizes(), " holds ", nbad,
+                              " non-finite value", nbad == 1 ? "" : "s", " (first: ", t.reshape({-1})[i].item<double>(),
+                              " at flat index ", i, "); expected finite weights (a diverged training run?)"));
+      }
+    }
+    d[k] = t;
   }
   return d;
 }
