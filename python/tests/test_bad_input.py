@@ -582,6 +582,8 @@ CASES += [
      E.ConfigError, ["{name}", "config key 'data.batch_size': expected an integer, got '99999999999999999999'"]),
     ("config.yaml", "huge", _yaml("neg.yaml", "batch_size: 4", "batch_size: -3"), "config", E.ConfigError,
      ["{name}", "config key 'data.batch_size': must be > 0, got -3"]),
+    ("config.yaml", "huge", _yaml("big.yaml", "batch_size: 4", "batch_size: 2000000000"), "config", E.ConfigError,
+     ["{name}", "config key 'data.batch_size': must be <= 65536 (the images of one training step), got 2000000000"]),
 
     ("movenet", "missing", lambda g, d: str(d / "none"), "movenet", E.IoError,
      ["none/movenet-lightning.json does not exist", "tools/fetch_models.sh"]),
@@ -762,6 +764,9 @@ CLI_CASES = [
     ("config.yaml", "NaN/Inf",
      lambda g, d: ["train", "--config", g.config, "--set", "optim.lr_generator=.nan", "--set", f"run.dir={d / 'run'}"],
      lambda g, d: ["config key 'optim.lr_generator': must be a finite number > 0, got nan"]),
+    ("config.yaml", "huge",
+     lambda g, d: ["train", "--config", g.config, "--set", "data.batch_size=2000000000", "--set", f"run.dir={d / 'run'}"],
+     lambda g, d: ["config key 'data.batch_size': must be <= 65536 (the images of one training step), got 2000000000"]),
     ("movenet", "truncated",
      lambda g, d: ["detect", g.frames, "--out", str(d / "kp"), "--models", _movenet(bin_bytes=lambda b: b[:1000])(g, d)],
      lambda g, d: ["movenet-lightning.json: weight '", "but the weight shards hold only 1000 bytes"]),

@@ -166,6 +166,8 @@ TEST(TrainConfig, EveryRangeCheckHasACase) {
       {{"dist.master_port=0"}, "dist.master_port"},
       {{"dist.master_port=65536"}, "dist.master_port"},
       {{"data.batch_size=0"}, "data.batch_size"},
+      {{"data.batch_size=65537"}, "data.batch_size"},
+      {{"data.batch_size=2000000000"}, "data.batch_size"},
       {{"data.mocap_factor=-1"}, "data.mocap_factor"},
       {{"data.num_workers=-1"}, "data.num_workers"},
       {{"data.val_max_samples=-1"}, "data.val_max_samples"},
@@ -185,7 +187,7 @@ TEST(TrainConfig, EveryRangeCheckHasACase) {
        {std::vector<std::string>{"model.dropout=0"}, {"model.dropout=0.99"}, {"optim.sgd_momentum=0"},
         {"optim.sgd_momentum=0.99"}, {"model.input_size=32"}, {"dist.world_size=2", "data.batch_size=64"},
         {"dist.master_port=65535"}, {"optim.epochs_adam=0", "optim.epochs_sgd=1"}, {"loss.height=0"},
-        {"run.keep_checkpoints=0"}})
+        {"run.keep_checkpoints=0"}, {"data.batch_size=65536"}})
     EXPECT_NO_THROW(parse_config("", ok)) << ok[0];
 }
 

@@ -284,6 +284,11 @@ void validate(const TrainConfig& c) {
   SMPLCAP_CHECK(c.dropout >= 0 && c.dropout < 1, ConfigError, "config key 'model.dropout': must be in [0, 1), got ", c.dropout);
   SMPLCAP_CHECK(c.master_port > 0 && c.master_port < 65536, ConfigError, "config key 'dist.master_port': must be in [1, 65535], got ", c.master_port);
   positive(c.batch_size, "data.batch_size");
+  // An upper bound well above any real batch (the images of one step are allocated at once): a
+  // typo like 2000000000 is named here instead of failing in the allocator after run.dir is made.
+  constexpr int64_t kMaxBatchSize = 65536;
+  SMPLCAP_CHECK(c.batch_size <= kMaxBatchSize, ConfigError, "config key 'data.batch_size': must be <= ", kMaxBatchSize,
+                " (the images of one training step), got ", c.batch_size);
   non_negative(static_cast<double>(c.mocap_factor), "data.mocap_factor");
   non_negative(static_cast<double>(c.num_workers), "data.num_workers");
   non_negative(static_cast<double>(c.val_max_samples), "data.val_max_samples");
