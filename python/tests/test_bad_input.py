@@ -874,3 +874,18 @@ def test_capture_with_mismatched_frame_counts_warns_and_uses_the_shorter(good, t
             f"{frames} has 2 frames, {kp} has 4 keypoint files; pairing them in order")
     assert f"[smplcap warning] {want}" in err, err
     assert smplcap.io.read_capture_result(str(tmp_path / "out" / "result.h5")).num_frames == 2
+
+
+def test_fuse_of_different_frame_counts_warns_and_uses_the_shared_frames(good, tmp_path):
+    short = _copy(good.result, tmp_path, "short.h5")
+    with h5py.File(short, "a") as f:
+        for k in list(f.keys()):
+            if isinstance(f[k], h5py.Dataset) and f[k].ndim >= 1 and f[k].shape[0] == 10:
+                _replace(f, k, f[k][:6])
+    r = run_cli(["fuse", good.result, short, "--out", str(tmp_path / "f.h5")])
+    err = r.stderr.decode()
+    assert r.returncode == 0, err
+    want = (f"[smplcap warning] fuse: the results have different frame counts ({good.result}: 10, {short}: 6); "
+            "fusing only the 6 frames they share (reference frames 0..5)")
+    assert want in err, err
+    assert smplcap.io.read_capture_result(str(tmp_path / "f.h5")).num_frames == 6

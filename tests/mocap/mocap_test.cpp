@@ -15,6 +15,7 @@
 #include "smplcap/io/capture_result.h"
 #include "smplcap/mocap/compare.h"
 #include "smplcap/io/bvh.h"
+#include "smplcap/core/log.h"
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
 #include "smplcap/mocap/outputs.h"
@@ -186,7 +187,12 @@ TEST(Fuse, TwoNoisyCamerasBeatEachAlone) {
   at::Tensor RA = mocap::synthetic_camera_rotation(camA), RB = mocap::synthetic_camera_rotation(camB);
   EXPECT_LT((rep.relative_rotations[1] - torch::matmul(RA, RB.t())).abs().max().item<double>(), 0.05);
   // Noise-free inputs fuse to the ground truth; given extrinsics give the same.
+  std::vector<std::string> warnings;
+  set_log_sink([&](LogLevel l, const std::string& m) {
+    if (l == LogLevel::Warning) warnings.push_back(m);
+  });
   io::CaptureResult exact = mocap::fuse_results(model(), {gtA, gtB}, mocap::FuseOptions().extrinsics(torch::stack({RA, RB})));
+  EXPECT_TRUE(warnings.empty()) << warnings[0];  // same frame counts: nothing to say
   EXPECT_LT((exact.joints - gtA.joints).abs().max().item<double>(), 1e-9);
   // Frame offsets: B starting 5 frames later fuses on the overlap.
   io::CaptureResult late = gtB.slice_frames(5, T - 5);
@@ -194,6 +200,15 @@ TEST(Fuse, TwoNoisyCamerasBeatEachAlone) {
   late.frame_index = torch::arange(T - 5, torch::kLong);
   mocap::FuseReport rep2;
   io::CaptureResult f2 = mocap::fuse_results(model(), {gtA, late}, mocap::FuseOptions().frame_offsets({0, -5}), &rep2);
+  set_log_sink(nullptr);
+  // Different frame counts are fused over the shared frames, with a warning naming both counts.
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("fuse: the results have different frame counts ("), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find(": " + std::to_string(T) + ", "), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find(": " + std::to_string(T - 5) + "); fusing only the " + std::to_string(T - 5) +
+                             " frames they share (reference frames 5.." + std::to_string(T - 1) + ")"),
+            std::string::npos)
+      << warnings[0];
   EXPECT_EQ(rep2.first_frame, 5);
   EXPECT_EQ(f2.num_frames(), T - 5);
   EXPECT_LT((f2.joints - gtA.joints.narrow(0, 5, T - 5)).abs().max().item<double>(), 1e-6);

@@ -79,6 +79,25 @@ io::CaptureResult fuse_results(const body::SMPL& model, const std::vector<io::Ca
   hi = std::min(hi, results[static_cast<size_t>(ref)].num_frames());
   SMPLCAP_CHECK(hi > lo, ConfigError, "fuse: the results share no frames with these frame offsets");
   const int64_t n = hi - lo;
+  // Results of different lengths (or offsets) are fused over the frames they share only: say so.
+  bool partial = false;
+  for (const auto& r : results) partial = partial || r.num_frames() != n;
+  if (partial) {
+    std::string counts;
+    for (int64_t k = 0; k < K; ++k) {
+      const auto& r = results[static_cast<size_t>(k)];
+      counts += smplcap::str(k ? ", " : "", r.source.empty() ? smplcap::str("result ", k) : r.source, ": ",
+                             r.num_frames());
+    }
+    bool differ = false;
+    for (const auto& r : results) differ = differ || r.num_frames() != results[0].num_frames();
+    if (differ)
+      log_warning("fuse: the results have different frame counts (", counts, "); fusing only the ", n,
+                  " frames they share (reference frames ", lo, "..", hi - 1, ")");
+    else
+      log_warning("fuse: with these frame offsets the results (", counts, ") share ", n,
+                  " frames; fusing only those (reference frames ", lo, "..", hi - 1, ")");
+  }
   auto slice = [&](int64_t k, const at::Tensor& t) {
     const int64_t d = off[static_cast<size_t>(k)] - off[static_cast<size_t>(ref)];
     return t.size(0) == 1 ? t.expand({n, t.size(1)}) : t.narrow(0, lo + d, n);
