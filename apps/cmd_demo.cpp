@@ -25,7 +25,7 @@ void register_demo_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--detector", o->detector(), "MoveNet variant: lightning or thunder")->capture_default_str();
   cmd->add_option("--models", o->models_dir(), "folder of movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
   cmd->add_option("--iterations", o->iterations(), "refinement iterations per window (default 100, the paper's)");
-  cmd->add_option("--lr", o->lr(), "refinement learning rate")->capture_default_str();
+  cmd->add_option("--lr", o->lr(), "refinement learning rate (the paper's is 0.001; docs/demo.md)")->capture_default_str();
   cmd->add_flag_function("--no-overlay", [o](int64_t) { o->overlay(false); }, "skip the overlay videos");
   cmd->callback([o, &global]() {
     o->progress(!global.quiet);

@@ -27,7 +27,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
     double height = std::numeric_limits<double>::quiet_NaN();
     int64_t tpose_frame = -1, iterations = 100, window = 1000, overlap = 100, max_frames = 0, batch = 32;
     double lr = 1e-3, fps = 0.0;
-    bool recompute_weights = false, no_overlay = false;
+    bool recompute_weights = false, no_overlay = false, keep_left_right = false;
     std::string projection = "eq3";
   };
   auto a = std::make_shared<Args>();
@@ -51,6 +51,9 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--projection", a->projection, "weak perspective: eq3 (paper) or hmr");
   cmd->add_flag("--recompute-weights", a->recompute_weights, "recompute w_t every iteration");
   cmd->add_option("--fps", a->fps, "frame rate of the input (default: the video's; an image folder's is unknown, stored as 0, and the outputs use 30)");
+  cmd->add_flag("--keep-left-right", a->keep_left_right,
+                "use the 2D keypoints as given (default: frames that fit the single-frame prediction better with left "
+                "and right swapped are swapped)");
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, &global]() {
     SMPLCAP_CHECK(a->projection == "eq3" || a->projection == "hmr", ConfigError,
@@ -71,7 +74,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .recompute_weights(a->recompute_weights)
         .projection(a->projection == "eq3" ? camera::WeakPerspective::Paper : camera::WeakPerspective::Hmr)
         .progress(!global.quiet);
-    o.max_frames(a->max_frames).model_path(a->model).detector(a->detector).models_dir(a->models);
+    o.max_frames(a->max_frames).model_path(a->model).detector(a->detector).models_dir(a->models).fix_left_right(!a->keep_left_right);
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
     if (a->fps > 0) result.fps = a->fps;  // else the video's; 0 (unknown) for an image folder
     fs::create_directories(a->out);

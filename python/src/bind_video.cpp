@@ -26,7 +26,7 @@ c10::Device device_of(const py::handle& obj) {
 }
 
 /// Applies keyword options to RefineOptions; ConfigError naming an unknown one.
-void apply_options(video::RefineOptions& o, const py::kwargs& kw) {
+void apply_options(video::RefineOptions& o, const py::dict& kw) {
   for (const auto& item : kw) {
     const auto k = item.first.cast<std::string>();
     const py::handle v = item.second;
@@ -182,7 +182,13 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
         SMPLCAP_CHECK(openpose.is_none() || keypoints.is_none(), ConfigError,
                       "capture: give openpose= (a folder) or keypoints= (a [N, 19, 3] array), not both");
         video::CaptureOptions o;
-        apply_options(o.refine(), kw);
+        py::dict refine_kw;
+        for (const auto& item : kw) {
+          const auto k = item.first.cast<std::string>();
+          if (k == "fix_left_right") o.fix_left_right(item.second.cast<bool>());
+          else refine_kw[item.first] = item.second;
+        }
+        apply_options(o.refine(), refine_kw);
         o.max_frames(max_frames).model_path(model_path).detector(detector).models_dir(models_dir);
         const std::string folder = openpose.is_none() ? std::string() : py::str(openpose).cast<std::string>();
         const at::Tensor kp = keypoints.is_none() ? at::Tensor() : to_tensor(keypoints, "keypoints");
@@ -206,7 +212,9 @@ openpose: the folder of OpenPose *_keypoints.json files (BODY_25 or COCO-18; fra
 pairs with the i-th file by name order, the shorter one sets N); keypoints= one person's [N, 19, 3]
 array (x px, y px, confidence) with openpose=None; openpose=None alone: the built-in MoveNet detector (detector='lightning' or
 'thunder', files from ./dev.sh deps in models_dir or $SMPLCAP_MODELS). result.keypoints_source says
-which was used. With height= and no tpose_frame=, the T-pose is found in the 2D keypoints. hmr: an smplcap.Hmr (e.g. smplcap.Hmr.load("generator.pt")); body: an
+which was used. With height= and no tpose_frame=, the T-pose is found in the 2D keypoints.
+fix_left_right=True (default): frames whose detections fit the single-frame prediction better with
+left and right swapped are swapped first (detectors confuse them). hmr: an smplcap.Hmr (e.g. smplcap.Hmr.load("generator.pt")); body: an
 smplcap.SMPL. One person is followed through the frames, cropped (the network's input size), encoded
 once, and the latent codes refined (Eq. 11-17). max_frames: at most this many frames (0 = all);
 model_path: stored in the result's `model`. Keyword options are VideoRefiner's (iterations=100,

@@ -5,8 +5,11 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <tuple>
 
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/core/progress.h"
@@ -65,6 +68,23 @@ RefineOptions with_tpose(RefineOptions r, const at::Tensor& det, double fps, con
 }
 
 }  // namespace
+
+at::Tensor left_right_swapped(const at::Tensor& detections, const at::Tensor& predicted, double margin) {
+  SMPLCAP_CHECK(detections.dim() == 3 && detections.size(1) == 19 && detections.size(2) == 3 && predicted.dim() == 3 &&
+                    predicted.size(0) == detections.size(0) && predicted.size(1) == 19 && predicted.size(2) == 2,
+                ConfigError, "left_right_swapped: detections [N, 19, 3] and predicted [N, 19, 2] expected, got ",
+                detections.sizes(), " and ", predicted.sizes());
+  const auto perm = torch::tensor(body::keypoint_flip_permutation(), torch::kLong);
+  auto det = detections.to(torch::kDouble), pred = predicted.to(torch::kDouble);
+  auto fit = [&](const at::Tensor& d) {
+    auto c = d.select(2, 2).clamp_min(0);
+    auto dist = (d.narrow(2, 0, 2) - pred).norm(2, -1);
+    return std::make_pair((c * dist).sum(1) / c.sum(1).clamp_min(1e-9), (c > 0).sum(1));
+  };
+  auto [as_given, n] = fit(det);
+  auto [swapped, n_swapped] = fit(det.index_select(1, perm));
+  return (swapped < (1.0 - margin) * as_given) & (n >= 4);
+}
 
 io::CaptureResult capture_from_keypoints(const std::string& video, const at::Tensor& detections, nets::Hmr hmr,
                                          const body::SMPL& body, const CaptureOptions& o, const at::Tensor& frame_index,
@@ -125,9 +145,28 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   auto z = torch::cat(zs, 0);
 
   // Detections in the normalised crop frame; undetected joints get confidence 0.
-  auto conf = det.select(2, 2).clamp_min(0);
-  auto x = io::image_to_crop_points(det.narrow(2, 0, 2).contiguous(), A);
-  x = torch::where(conf.unsqueeze(-1) > 0, x, torch::zeros_like(x));
+  auto to_crop = [&](const at::Tensor& d) {
+    auto conf = d.select(2, 2).clamp_min(0);
+    auto x = io::image_to_crop_points(d.narrow(2, 0, 2).contiguous(), A);
+    return std::make_pair(torch::where(conf.unsqueeze(-1) > 0, x, torch::zeros_like(x)), conf);
+  };
+  auto [x, conf] = to_crop(det);
+  if (o.fix_left_right()) {
+    // The single-frame prediction arbitrates the detector's left/right (a decoding, no optimisation).
+    auto probe = refine_options;
+    probe.iterations(0).progress(false).height(std::numeric_limits<double>::quiet_NaN()).tpose_frame(-1);
+    auto init = VideoRefiner(hmr, body, probe).refine(z, x, conf);
+    auto in_crop = torch::cat({x, conf.unsqueeze(-1)}, 2);
+    auto swap = left_right_swapped(in_crop, init.keypoints_2d_init, o.left_right_margin());
+    const int64_t n_swap = swap.sum().item<int64_t>();
+    if (n_swap > 0) {
+      const auto perm = torch::tensor(body::keypoint_flip_permutation(), torch::kLong);
+      det = torch::where(swap.view({-1, 1, 1}), det.index_select(1, perm), det);
+      std::tie(x, conf) = to_crop(det);
+      log_info(video, ": left and right of the 2D keypoints swapped in ", n_swap, " of ", N,
+               " frames (they fit the single-frame prediction better swapped)");
+    }
+  }
   VideoRefiner refiner(hmr, body, refine_options);
   auto r = refiner.refine(z, x, conf);
   auto fi = frame_index.defined() ? frame_index.to(torch::kCPU, torch::kLong).narrow(0, 0, N)

@@ -14,7 +14,8 @@
 ///    synthetic renders by configs/synthetic_small.yaml (embedded here); trained on the first run
 ///    and cached (cache_dir()/generator.pt), or given with `checkpoint`. It only knows synthetic
 ///    renders: docs/training.md trains the paper's ResNet-50 on real data with a real SMPL file.
-/// 4. Video refinement per camera (Eq. 11–17) with the subject's height; the T-pose frame is found
+/// 4. Video refinement per camera (Eq. 11–17) with the subject's height, after the detections'
+///    left/right check against the single-frame prediction (video::CaptureOptions::fix_left_right); the T-pose frame is found
 ///    in the 2D keypoints (video/tpose.h), in the camera's own view or, where that view does not
 ///    show it clearly, in the other (synchronised) camera's. Then the two cameras are fused
 ///    (mocap/fuse.h).
@@ -56,9 +57,11 @@ struct DemoOptions {
   /// MoveNet variant ("lightning" or "thunder") and the folder of its files ("" = the default cache).
   TORCH_ARG(std::string, detector) = "lightning";
   TORCH_ARG(std::string, models_dir) = "";
-  /// Refinement: SGD iterations per window (0 = 100, the paper's) and learning rate.
+  /// Refinement: SGD iterations per window (0 = 100, the paper's) and learning rate: 0.01, ten
+  /// times the paper's, since with our loss scale 100 iterations at 0.001 lower the 2D term by under
+  /// 2 % (docs/demo.md measures both).
   TORCH_ARG(int64_t, iterations) = 0;
-  TORCH_ARG(double, lr) = 1e-3;
+  TORCH_ARG(double, lr) = 1e-2;
   /// Write overlay.mp4 for each camera.
   TORCH_ARG(bool, overlay) = true;
   /// Progress lines for every stage.

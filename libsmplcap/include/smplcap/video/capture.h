@@ -42,6 +42,12 @@ struct CaptureOptions {
   TORCH_ARG(std::string, models_dir) = "";
   /// The detector's score threshold (keypoints below it get confidence 0).
   TORCH_ARG(double, min_score) = 0.2;
+  /// Detectors often confuse a person's left and right (MoveNet does on whole runs of frames): a
+  /// frame whose detections, swapped left for right, fit the single-frame prediction's projected 2D
+  /// keypoints better (confidence-weighted mean distance, by more than `left_right_margin` of it)
+  /// is swapped before the refinement. false: the detections are used as given.
+  TORCH_ARG(bool, fix_left_right) = true;
+  TORCH_ARG(double, left_right_margin) = 0.2;
   /// With refine().height() set and refine().tpose_frame() < 0: find the T-pose in the 2D
   /// keypoints (video/tpose.h) and use its middle frame; ConfigError when none lasts long enough.
   TORCH_ARG(TPoseOptions, tpose) = {};
@@ -68,9 +74,16 @@ io::CaptureResult capture(const std::string& video, const std::string& openpose_
 
 /// The pipeline from one person's 2D keypoints already in hand: `detections` [N, 19, 3] (x px,
 /// y px, confidence; 0 = undetected), row t for the video's t-th frame; `frame_index` [N] (undefined:
-/// 0..N−1); `source` is stored as the result's keypoints_source ("" = "given").
+/// 0..N−1); `source` is stored as the result's keypoints_source ("" = "given"). The result's
+/// `detections` are the ones the refinement used (after the left/right check of options).
 io::CaptureResult capture_from_keypoints(const std::string& video, const at::Tensor& detections, nets::Hmr hmr,
                                          const body::SMPL& body, const CaptureOptions& options = {},
                                          const at::Tensor& frame_index = {}, const std::string& source = "");
+
+/// The left/right check of CaptureOptions::fix_left_right on its own: `detections` [N, 19, 3] and
+/// `predicted` [N, 19, 2] (the single-frame projection, same frame as the detections) → which
+/// frames [N] bool fit `predicted` better swapped (by more than `margin` of the unswapped
+/// confidence-weighted mean distance). Frames with fewer than 4 confident joints are kept.
+at::Tensor left_right_swapped(const at::Tensor& detections, const at::Tensor& predicted, double margin = 0.2);
 
 }  // namespace smplcap::video
