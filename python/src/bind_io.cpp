@@ -409,8 +409,8 @@ CaptureResult(d) builds one from a dict of these fields; to_dict() returns that 
       .def_readwrite("projection", &io::CaptureResult::projection)
       .def_readwrite("model", &io::CaptureResult::model)
       .def_readwrite("keypoints_source", &io::CaptureResult::keypoints_source,
-                     "Where detections came from: 'openpose:<folder>', 'movenet-lightning', 'movenet-thunder', 'given', "
-                     "'' unknown.")
+                     "The 2D source of detections, one of 'movenet-lightning', 'movenet-thunder', 'given', or 'openpose' "
+                     "and the folder after a colon; empty when unknown.")
       .def_readwrite("smplcap_version", &io::CaptureResult::smplcap_version)
       .def_readwrite("source", &io::CaptureResult::source)
       .def_property_readonly("num_frames", &io::CaptureResult::num_frames)

@@ -818,14 +818,15 @@ UTF8_CASES = [
                                      _bytes_copy(g.model["npz"], d, b"m", b".npz"), b"--out",
                                      os.path.join(os.fsencode(str(d)), b"out" + NON_UTF8), b"--iterations", b"1",
                                      b"--no-overlay"]),
-    # Without --out: with it, comparison.json fails on the non-UTF-8 input names (docs/bad_input.md, known gaps).
+    # comparison.json names the inputs: their non-UTF-8 bytes are written as U+FFFD.
     ("bvh+result", lambda g, d: [b"compare", _bytes_copy(g.result, d, b"r", b".h5"),
-                                 _bytes_copy(g.bvh, d, b"b", b".bvh")]),
+                                 _bytes_copy(g.bvh, d, b"b", b".bvh"), b"--out",
+                                 os.path.join(os.fsencode(str(d)), b"cmp" + NON_UTF8)]),
     ("result.h5", lambda g, d: [b"export-bvh", _bytes_copy(g.result, d, b"r", b".h5"),
                                 os.path.join(os.fsencode(str(d)), b"o" + NON_UTF8 + b".bvh")]),
-    # The config's name only: a non-UTF-8 run.dir fails after training (docs/bad_input.md, known gaps).
+    # The config's name and the run folder (the log and the checkpoint's JSON write U+FFFD for the bytes).
     ("config.yaml", lambda g, d: [b"train", b"--config", _bytes_copy(g.config, d, b"c", b".yaml"), b"--set",
-                                  b"run.dir=" + os.fsencode(str(d / "run"))]),
+                                  b"run.dir=" + os.path.join(os.fsencode(str(d)), b"run" + NON_UTF8)]),
     ("movenet", lambda g, d: [b"detect", g.frames, b"--out", str(d / "kp"), b"--max-frames", b"1", b"--models",
                               _bytes_copy(movenet_dir(), d, b"models")]),
 ]
@@ -851,6 +852,7 @@ def test_detect_on_frames_without_a_person_then_capture_says_so(good, tmp_path):
     frames = _grey_frames(tmp_path)
     r = run_cli(["detect", frames, "--out", str(tmp_path / "kp")])
     assert r.returncode == 0, r.stderr.decode()
+    assert "no person detected in 2 of 2 frames" in r.stderr.decode(), r.stderr.decode()
     files = sorted((tmp_path / "kp").glob("*_keypoints.json"))
     assert len(files) == 2
     for f in files:  # COCO-18: one person whose 18 keypoints all are 0, 0, 0 (never NaN)

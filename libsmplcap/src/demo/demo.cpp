@@ -139,7 +139,14 @@ GeneratorCheckpoint demo_generator(const DemoOptions& o) {
   make_set("mocap", 2000, 4, "mocap");
   const fs::path run = dir / (ckpt.stem().string() + "_run");
   fs::remove_all(run);  // a run killed before it finished: start it again
-  auto quoted = [](const fs::path& p) { return nlohmann::json(p.string()).dump(); };
+  auto quoted = [](const fs::path& p) {
+    try {
+      return nlohmann::json(p.string()).dump();
+    } catch (const nlohmann::json::type_error&) {
+      throw ConfigError(smplcap::str("demo: the cache folder ", p.string(),
+                                     " is not valid UTF-8; give another with --cache (SMPLCAP_CACHE)"));
+    }
+  };
   std::vector<std::string> overrides = {
       "run.dir=" + quoted(run),
       "run.threads=0",
@@ -326,7 +333,7 @@ std::string DemoReport::to_json() const {
                   {"knee_angle_mean_deg", num(r.knee_mean_deg)},
                   {"knee_angle_max_deg", num(r.knee_max_deg)}});
   j["rows"] = rs;
-  return j.dump(2);
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 }  // namespace smplcap::demo

@@ -13,6 +13,7 @@
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/core/allocator.h"
 #include "smplcap/core/error.h"
+#include "smplcap/core/log.h"
 #include "smplcap/core/progress.h"
 #include "smplcap/io/frames.h"
 #include "smplcap/io/tfjs_graph.h"
@@ -268,7 +269,12 @@ Detections detect_video(MoveNet net, const std::string& video, const DetectVideo
   }
   if (progress) progress->finish();
   SMPLCAP_CHECK(!keypoints.empty(), IoError, video, ": no frames to detect keypoints in");
-  return {torch::stack(keypoints), torch::stack(coco), torch::stack(crops)};
+  Detections d{torch::stack(keypoints), torch::stack(coco), torch::stack(crops)};
+  const int64_t nobody = (d.keypoints.select(2, 2) > 0).sum(1).eq(0).sum().item<int64_t>();
+  if (nobody > 0)
+    log_warning(video, ": no person detected in ", nobody, " of ", d.keypoints.size(0),
+                " frames (every keypoint scored below ", options.detect().min_score(), "); their keypoints are 0");
+  return d;
 }
 
 }  // namespace smplcap::keypoints

@@ -269,7 +269,7 @@ std::string Comparison::to_json(bool series) const {
     ms.push_back(x);
   }
   j["measures"] = ms;
-  return j.dump(2);
+  return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);  // source paths may hold non-UTF-8 bytes
 }
 
 }  // namespace smplcap::mocap

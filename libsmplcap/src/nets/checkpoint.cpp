@@ -59,7 +59,7 @@ std::string hmr_options_to_json(const HmrOptions& o) {
                       {"mean_params", o.mean_params()},
                       {"fused_inference", o.fused_inference()},
                       {"projection", projection_name(o.projection())}};
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);  // paths may hold non-UTF-8 bytes
 }
 
 HmrOptions hmr_options_from_json(const std::string& text) {

@@ -36,7 +36,7 @@ void write_prediction(const Prediction& p, int64_t index, const std::string& bas
                       {"crop_scale", p.crop_scale[index].item<double>()},
                       {"theta_layout", "s tx ty | global_orient 3 | body_pose 69 | betas 10"}};
   if (p.crop_to_image.defined()) j["crop_to_image"] = vec(p.crop_to_image[index]);
-  write_file_atomically(base + "_smpl.json", j.dump(2));
+  write_file_atomically(base + "_smpl.json", j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
   io::H5File::create_atomic(base + "_smpl.h5", [&](io::H5File& f) {
     f.write("theta", one(p.theta));
     f.write("cam", one(p.cam));

@@ -634,7 +634,7 @@ void Trainer::summaries(const Metrics& metrics) {
   }
   // One write per line: a kill leaves at most one torn last line, which resume drops.
   std::ofstream out((fs::path(s.config.run_dir) / "log.jsonl").string(), std::ios::app);
-  out << j.dump() << "\n";
+  out << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
   out.flush();
   SMPLCAP_CHECK(out.good(), IoError, (fs::path(s.config.run_dir) / "log.jsonl").string(), ": cannot append to the log");
 }
@@ -692,7 +692,7 @@ void Trainer::save_checkpoint(const std::string& extra_name) {
   nets::CheckpointMeta meta;
   meta.epoch = s.step / s.spe;
   meta.step = s.step;
-  meta.extra_json = state.dump();
+  meta.extra_json = state.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   const fs::path dir = fs::path(s.config.run_dir) / "checkpoints";
   const std::string latest = (dir / "latest.pt").string();
   nets::save_checkpoint(latest, *s.hmr, s.disc.get(), s.opt_g.get(), s.opt_d.get(), meta);

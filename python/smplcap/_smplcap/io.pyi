@@ -24,7 +24,7 @@ class CaptureResult:
     keypoints_2d: object
     keypoints_2d_init: object
     keypoints_init: object
-    keypoints_source: Where detections came from
+    keypoints_source: str
     loss: dict
     model: str
     poses: object
