@@ -22,6 +22,7 @@ import pytest
 import torch
 
 import smplcap
+from models_util import require_movenet
 from cli_util import cli  # noqa: E402
 
 E = smplcap
@@ -74,15 +75,8 @@ def good(tmp_path_factory, synthetic_model_path):
 
 
 def movenet_dir():
-    """The folder of movenet-lightning.json/.bin (fetched by ./dev.sh deps); as test_keypoints.py:
-    a skip naming the fetch command, a failure where SMPLCAP_REQUIRE_MODELS asks for the models."""
-    path = smplcap.keypoints.movenet_model_path("lightning")
-    if not os.path.exists(path):
-        msg = f"MoveNet lightning model not found ({path}); fetch it with ./dev.sh deps (or tools/fetch_models.sh)"
-        if os.environ.get("SMPLCAP_REQUIRE_MODELS") in ("1", "all"):
-            pytest.fail(msg)
-        pytest.skip(msg)
-    return os.path.dirname(path)
+    """The folder of movenet-lightning.json/.bin (fetched by ./dev.sh deps; models_util.require_movenet)."""
+    return os.path.dirname(require_movenet("lightning"))
 
 
 # --------------------------------------------------------------------------------------------------

@@ -10,28 +10,18 @@ The run's generator is cached (~/.cache/smplcap/demo, or $SMPLCAP_CACHE/demo): t
 it (about a minute), later runs reuse it.
 """
 import json
-import os
-import pathlib
 
 import numpy as np
 import pytest
 
 import smplcap
+from models_util import require_movenet
 from cli_util import run
-
-
-def _require_lightning():
-    path = smplcap.keypoints.movenet_model_path("lightning")
-    if not os.path.exists(path):
-        msg = f"MoveNet lightning model not found ({path}); fetch it with ./dev.sh deps (or tools/fetch_models.sh)"
-        if os.environ.get("SMPLCAP_REQUIRE_MODELS") in ("1", "all"):
-            pytest.fail(msg)
-        pytest.skip(msg)
 
 
 @pytest.fixture(scope="module")
 def demo_out(tmp_path_factory):
-    _require_lightning()
+    require_movenet("lightning")
     out = tmp_path_factory.mktemp("demo") / "out"
     r = run("demo", "--quick", "--out", out)
     return out, r.stdout

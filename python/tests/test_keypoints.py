@@ -1,20 +1,11 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """smplcap.keypoints: MoveNet as a torch.nn.Module (C++ keypoints::MoveNet behind it)."""
-import os
 
 import pytest
 import torch
 
 import smplcap
-
-
-def _require_lightning():
-    path = smplcap.keypoints.movenet_model_path("lightning")
-    if not os.path.exists(path):
-        msg = f"MoveNet lightning model not found ({path}); fetch it with ./dev.sh deps (or tools/fetch_models.sh)"
-        if os.environ.get("SMPLCAP_REQUIRE_MODELS") in ("1", "all"):
-            pytest.fail(msg)
-        pytest.skip(msg)
+from models_util import require_movenet
 
 
 def test_missing_model_names_the_fetch_command(tmp_path):
@@ -37,7 +28,7 @@ def test_coco_to_keypoints_neck_and_head_top():
 
 
 def test_movenet_module_forward_and_detect():
-    _require_lightning()
+    require_movenet("lightning")
     net = smplcap.keypoints.MoveNet(variant="lightning")
     assert isinstance(net, torch.nn.Module)
     assert net.input_size == 192 and "lightning" in repr(net)
