@@ -155,18 +155,24 @@ def test_local_ranks_listen_on_loopback_only(sets, tmp_path):
     cfg = tiny(sets, tmp_path / "run", epochs_adam=0, epochs_sgd=1, steps_per_epoch=12)
     path = tmp_path / "cfg.json"
     path.write_text(json.dumps(cfg))
-    env = dict(os.environ, MASTER_PORT=str(21000 + os.getpid() % 20000))
-    p = subprocess.Popen([cli(), "train", "--config", str(path), "--nproc", "2", "--set", "run.threads=1"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    seen = set()
     import time
-    while p.poll() is None:
-        seen |= _listening(_children(p.pid))
-        time.sleep(0.02)
-    out, err = p.communicate()
-    if "no distributed support" in err:
-        pytest.skip("built without gloo (libgloo-dev)")
-    assert p.returncode == 0, err
+    # Gloo's pair sockets listen only while the ranks connect (well under a second), so a 20 ms
+    # sampler can miss them: a run where none was seen is repeated (at most 3 runs).
+    for attempt in range(3):
+        env = dict(os.environ, MASTER_PORT=str(21000 + (os.getpid() + 97 * attempt) % 20000))
+        p = subprocess.Popen([cli(), "train", "--config", str(path), "--nproc", "2", "--set", "run.threads=1",
+                              "--set", f"run.dir={tmp_path / f'run{attempt}'}"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        seen = set()
+        while p.poll() is None:
+            seen |= _listening(_children(p.pid))
+            time.sleep(0.005)
+        out, err = p.communicate()
+        if "no distributed support" in err:
+            pytest.skip("built without gloo (libgloo-dev)")
+        assert p.returncode == 0, err
+        if seen:
+            break
     loopback = {a for a in seen if a.startswith("0100007F:") or a.startswith("00000000000000000000000001000000:")}
     assert seen, "no listening socket seen: Gloo's pairs listen while the ranks connect"
     assert seen == loopback, f"ranks listened beyond the loopback device: {sorted(seen - loopback)}"
