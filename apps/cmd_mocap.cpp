@@ -20,7 +20,7 @@ namespace smplcap::cli {
 
 namespace {
 struct ExportArgs {
-  std::string result, out, model, order = "ZXY", unit = "cm";
+  std::string result, out, model, order = "ZXY", unit = "cm", up = "body";
   double focal = 0;
   int precision = 6;
 };
@@ -35,6 +35,7 @@ struct CompareArgs {
   std::string result, reference, model, out, joint = "right_wrist";
   std::vector<std::string> measures;
   double max_offset = 5, ref_unit = 0, focal = 0;
+  std::string align = "heading", up = "body";
 };
 struct OutputsArgs {
   std::string result, video, out, model, order = "ZXY", unit = "cm";
@@ -55,11 +56,14 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--focal", a->focal, "focal length (px) for the root depth; 0 = max(image width, height)")
         ->capture_default_str();
     cmd->add_option("--precision", a->precision, "decimals")->capture_default_str();
+    cmd->add_option("--up", a->up, "the vertical: body (estimated from the standing subject) or camera (level)")
+        ->check(CLI::IsMember({"body", "camera"}))
+        ->capture_default_str();
     cmd->callback([a]() {
       io::CaptureResult r = io::read_capture_result(a->result);
       body::SMPL model = mocap::load_result_model(r, a->model);
       io::Bvh b = mocap::capture_result_to_bvh(model, r, mocap::BvhExportOptions().order(a->order).unit(a->unit).precision(a->precision),
-                                               mocap::RootMotionOptions().focal(a->focal));
+                                               mocap::RootMotionOptions().focal(a->focal).up(a->up));
       io::write_bvh(b, a->out, io::BvhWriteOptions{a->precision});
       std::cout << a->out << ": " << b.joints.size() << " joints, " << b.num_frames << " frames at " << 1.0 / b.frame_time
                 << " fps" << std::endl;
@@ -96,13 +100,21 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--ref-unit", a->ref_unit, "metres per reference unit (0 = guess cm/m)")->capture_default_str();
     cmd->add_option("--focal", a->focal, "focal length (px) for our root depth; 0 = max(W, H)")->capture_default_str();
     cmd->add_option("--model", a->model, "body model file");
+    cmd->add_option("--align", a->align, "world alignment before the 3D metrics: heading (turn about the vertical + "
+                                         "horizontal shift, least squares) or none")
+        ->check(CLI::IsMember({"heading", "none"}))
+        ->capture_default_str();
+    cmd->add_option("--up", a->up, "our vertical: body (estimated from the standing subject) or camera (level)")
+        ->check(CLI::IsMember({"body", "camera"}))
+        ->capture_default_str();
     cmd->add_option("--out", a->out, "folder for comparison.txt, comparison.json and one figure per measure");
     cmd->callback([a]() {
       io::CaptureResult r = io::read_capture_result(a->result);
       body::SMPL model = mocap::load_result_model(r, a->model);
       io::Bvh ref = io::read_bvh(a->reference);
       mocap::CompareOptions o;
-      o.joint(a->joint).max_offset_s(a->max_offset).reference_unit(a->ref_unit).root(mocap::RootMotionOptions().focal(a->focal));
+      o.joint(a->joint).max_offset_s(a->max_offset).reference_unit(a->ref_unit).align(a->align);
+      o.root(mocap::RootMotionOptions().focal(a->focal).up(a->up));
       if (!a->measures.empty()) o.measures(a->measures);
       mocap::Comparison c = mocap::compare_to_reference(model, r, ref, o);
       std::cout << c.to_text();

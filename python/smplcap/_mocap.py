@@ -27,14 +27,20 @@ def fuse(results, weights=None, out=None, *, reference=0, frame_offsets=None, ex
 
 
 def compare(result, reference, *, body=None, joint="right_wrist", measures=None, max_offset=5.0, ref_unit=0.0, focal=0.0,
-            time_offset=None):
+            time_offset=None, align="heading", up="body"):
     """The paper's comparison of a capture result with a reference BVH: time offset
     (cross-correlation), floors, and max/mean/variance of |ours − reference| for the right wrist's
-    height (cm) and the right knee's angle (deg); MPJPE/PA-MPJPE/accel error (mm) with LSP-14.
+    height (cm) and the right knee's angle (deg); MPJPE, PA-MPJPE, world MPJPE (mm) and the
+    root-relative acceleration error (mm/frame²) with LSP-14.
     ``time_offset`` (s, ours at t = reference at t + offset) when known; None estimates it.
+    ``align``: "heading" turns and shifts ours about the vertical onto the reference before the 3D
+    metrics (least squares; ``heading_deg``, ``shift_x_m``, ``shift_z_m``), "none" does not.
+    ``up``: our vertical, "body" (estimated from the standing subject, a tilted camera corrected) or
+    "camera" (level). Frames are matched by time (frame_index / fps).
     Returns a dict (``measures`` by name with the series; ``text``; ``json``)."""
     return _C.compare(_arg(result), str(reference), _arg(body), joint, list(measures or []), float(max_offset),
-                      float(ref_unit), float(focal), None if time_offset is None else float(time_offset))
+                      float(ref_unit), float(focal), None if time_offset is None else float(time_offset), str(align),
+                      str(up))
 
 
 def write_motion_outputs(result, video_or_frames="", out_dir=".", *, model="", order="ZXY", unit="cm", overlay=True,

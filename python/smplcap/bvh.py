@@ -53,13 +53,14 @@ def read(path):
 
 
 def write(path, result=None, *, body=None, betas=None, poses=None, transl=None, fps=30.0, order="ZXY", unit="cm",
-          precision=6, focal=0.0):
+          precision=6, focal=0.0, up="body"):
     """Writes a BVH file atomically.
 
     Either ``result`` (a path to RESULT.h5, a ``smplcap.io.CaptureResult``, or a dict of its fields:
     theta or poses, betas, cameras, ...; ``body`` optional: an SMPL or a model path, default the one the
     result names) with the root motion recovered from the weak-perspective camera (``focal`` px,
-    0 = max(image width, height)); or SMPL motion given directly: ``body`` (SMPL), ``betas`` [1|T, 10],
+    0 = max(image width, height); ``up`` "body" estimates the vertical from the standing subject,
+    "camera" takes the camera as level); or SMPL motion given directly: ``body`` (SMPL), ``betas`` [1|T, 10],
     ``poses`` [T, 72], ``transl`` [T, 3] (metres, optional), ``fps``. Tensors or numpy arrays.
     """
     if not isinstance(path, (str, _os.PathLike)):
@@ -75,7 +76,7 @@ def write(path, result=None, *, body=None, betas=None, poses=None, transl=None, 
         if poses is not None or betas is not None or transl is not None:
             raise TypeError("smplcap.bvh.write: give either a capture result or body/betas/poses/transl, not both")
         _C.write_result_bvh(path, str(result) if hasattr(result, "__fspath__") else result, body, order, unit, focal,
-                            precision)
+                            precision, str(up))
         return path
     if body is None or poses is None or betas is None:
         raise TypeError("smplcap.bvh.write: needs body=, betas= and poses= (or a capture result)")

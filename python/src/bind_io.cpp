@@ -417,6 +417,13 @@ CaptureResult(d) builds one from a dict of these fields; to_dict() returns that 
       .def("frame_rate", &io::CaptureResult::frame_rate, "fps when known (> 0), else 30 (io::kDefaultFps).")
       .def("derive_parameters", &io::CaptureResult::derive_parameters, py::return_value_policy::reference_internal,
            "Fills theta from cameras/poses/betas or the reverse (and for *_init); returns self.")
+      .def("slice_frames", &io::CaptureResult::slice_frames, py::arg("start"), py::arg("count"),
+           "Frames [start, start + count) of every per-frame tensor (loss curves and metadata kept).")
+      .def(
+          "select_frames", [](const io::CaptureResult& r, py::object rows) { return r.select_frames(to_tensor(rows, "rows")); },
+          py::arg("rows"),
+          "The frames at these rows (int [M]) of every per-frame tensor; frame_index goes with them, so the\n"
+          "kept frames keep their numbers and times (compare matches frames by time).")
       .def("validate", &io::CaptureResult::validate, py::arg("what") = "capture result",
            "ConfigError naming the field when a shape, fps or projection is wrong.")
       .def("__repr__", [](const io::CaptureResult& r) {

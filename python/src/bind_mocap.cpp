@@ -26,25 +26,29 @@ void bind_mocap(py::module_& parent) {
   m.def(
       "synthetic_result",
       [](const body::SMPL& model, py::object poses, py::object betas, py::object transl, double focal, int64_t width,
-         int64_t height, double yaw_deg, double distance, double camera_height, double fps) {
+         int64_t height, double yaw_deg, double distance, double camera_height, double fps, double pitch_deg) {
         return mocap::synthetic_capture_result(
             model, to_tensor(poses, "poses").to(torch::kDouble), to_tensor(betas, "betas").to(torch::kDouble),
             to_tensor(transl, "transl").to(torch::kDouble),
             mocap::SyntheticCameraOptions().focal(focal).width(width).height(height).yaw_deg(yaw_deg).distance(distance)
-                .camera_height(camera_height).fps(fps));
+                .camera_height(camera_height).fps(fps).pitch_deg(pitch_deg));
       },
       py::arg("body"), py::arg("poses"), py::arg("betas"), py::arg("transl"), py::arg("focal") = 1000.0,
       py::arg("width") = 640, py::arg("height") = 480, py::arg("yaw_deg") = 0.0, py::arg("distance") = 4.0,
-      py::arg("camera_height") = 1.0, py::arg("fps") = 30.0,
+      py::arg("camera_height") = 1.0, py::arg("fps") = 30.0, py::arg("pitch_deg") = 0.0,
       "The capture result (smplcap.io.CaptureResult, float64) a perfect weak-perspective fit of a world motion\n"
-      "(poses [T,72], betas [1|T,10], transl [T,3], y up) gives in a level camera yaw_deg around the vertical.");
+      "(poses [T,72], betas [1|T,10], transl [T,3], y up) gives in a camera yaw_deg around the vertical,\n"
+      "tilted down by pitch_deg.");
   m.def("synthetic_camera_rotation",
-        [](double yaw_deg) { return mocap::synthetic_camera_rotation(mocap::SyntheticCameraOptions().yaw_deg(yaw_deg)); },
-        py::arg("yaw_deg") = 0.0, "World→camera rotation [3, 3] of synthetic_result's camera.");
+        [](double yaw_deg, double pitch_deg) {
+          return mocap::synthetic_camera_rotation(mocap::SyntheticCameraOptions().yaw_deg(yaw_deg).pitch_deg(pitch_deg));
+        },
+        py::arg("yaw_deg") = 0.0, py::arg("pitch_deg") = 0.0, "World→camera rotation [3, 3] of synthetic_result's camera.");
   m.def(
       "world_motion",
-      [](const body::SMPL& model, const py::object& r, double focal, bool ground, bool center) {
-        mocap::WorldMotion w = mocap::world_motion(model, as_capture_result(r), mocap::RootMotionOptions().focal(focal).ground(ground).center(center));
+      [](const body::SMPL& model, const py::object& r, double focal, bool ground, bool center, const std::string& up) {
+        mocap::WorldMotion w = mocap::world_motion(
+            model, as_capture_result(r), mocap::RootMotionOptions().focal(focal).ground(ground).center(center).up(up));
         py::dict d;
         d["poses"] = w.poses;
         d["betas"] = w.betas;
@@ -56,10 +60,16 @@ void bind_mocap(py::module_& parent) {
         d["floor"] = w.floor;
         d["metric"] = w.metric;
         d["fps"] = w.fps;
+        d["up"] = w.up;
+        d["tilt_deg"] = w.tilt_deg;
+        d["up_frames"] = w.up_frames;
         return d;
       },
       py::arg("body"), py::arg("result"), py::arg("focal") = 0.0, py::arg("ground") = true, py::arg("center") = true,
-      "Root motion of a capture result in the world frame (y up, floor y = 0): dict of poses, betas, transl, joints, ...");
+      py::arg("up") = "body",
+      "Root motion of a capture result in the world frame (y up, floor y = 0): dict of poses, betas, transl, joints, ...\n"
+      "up: 'body' estimates the vertical from the standing subject (a tilted camera corrected: tilt_deg,\n"
+      "up_frames), 'camera' takes the camera as level.");
   m.def("unwrap_euler", [](py::object d) { return mocap::unwrap_euler(to_tensor(d, "degrees")); }, py::arg("degrees"),
         "Euler angles [T, 3] (degrees) made continuous across frames.");
   m.def(
@@ -86,17 +96,17 @@ void bind_mocap(py::module_& parent) {
   m.def(
       "write_result_bvh",
       [](const std::string& path, const py::object& result, py::object body, const std::string& order, const std::string& unit,
-         double focal, int precision) {
+         double focal, int precision, const std::string& up) {
         io::CaptureResult r = as_capture_result(result);
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
                                                            : body.cast<body::SMPL>();
         io::Bvh b = mocap::capture_result_to_bvh(model, r, mocap::BvhExportOptions().order(order).unit(unit).precision(precision),
-                                                 mocap::RootMotionOptions().focal(focal));
+                                                 mocap::RootMotionOptions().focal(focal).up(up));
         io::write_bvh(b, path, io::BvhWriteOptions{precision});
       },
       py::arg("path"), py::arg("result"), py::arg("body") = py::none(), py::arg("order") = "ZXY", py::arg("unit") = "cm",
-      py::arg("focal") = 0.0, py::arg("precision") = 6, "Writes a capture result's motion as BVH (root motion included).");
+      py::arg("focal") = 0.0, py::arg("precision") = 6, py::arg("up") = "body", "Writes a capture result's motion as BVH (root motion included).");
   m.def("rotation_average", [](py::object R, py::object w) { return mocap::rotation_average(to_tensor(R, "rotations"), to_tensor(w, "weights")); },
         py::arg("rotations"), py::arg("weights"), "Weighted chordal L2 mean: [K, ..., 3, 3], [K] → [..., 3, 3].");
   m.def(
@@ -124,13 +134,14 @@ void bind_mocap(py::module_& parent) {
       "compare",
       [](const py::object& result, const std::string& reference, py::object body, const std::string& joint,
          std::vector<std::string> measures, double max_offset, double ref_unit, double focal,
-         const py::object& time_offset) {
+         const py::object& time_offset, const std::string& align, const std::string& up) {
         io::CaptureResult r = as_capture_result(result);
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
                                                            : body.cast<body::SMPL>();
         mocap::CompareOptions o;
-        o.joint(joint).max_offset_s(max_offset).reference_unit(ref_unit).root(mocap::RootMotionOptions().focal(focal));
+        o.joint(joint).max_offset_s(max_offset).reference_unit(ref_unit).align(align);
+        o.root(mocap::RootMotionOptions().focal(focal).up(up));
         if (!measures.empty()) o.measures(measures);
         if (!time_offset.is_none()) o.time_offset_s(time_offset.cast<double>());
         mocap::Comparison c = mocap::compare_to_reference(model, r, io::read_bvh(reference), o);
@@ -145,6 +156,12 @@ void bind_mocap(py::module_& parent) {
         d["mpjpe_mm"] = c.mpjpe_mm;
         d["pa_mpjpe_mm"] = c.pa_mpjpe_mm;
         d["accel_error_mm"] = c.accel_error_mm;
+        d["accel_frames"] = c.accel_frames;
+        d["world_mpjpe_mm"] = c.world_mpjpe_mm;
+        d["align"] = c.align;
+        d["heading_deg"] = c.heading_deg;
+        d["shift_x_m"] = c.shift_x_m;
+        d["shift_z_m"] = c.shift_z_m;
         d["text"] = c.to_text();
         d["json"] = c.to_json();
         py::dict ms;
@@ -166,9 +183,11 @@ void bind_mocap(py::module_& parent) {
       },
       py::arg("result"), py::arg("reference"), py::arg("body") = py::none(), py::arg("joint") = "right_wrist",
       py::arg("measures") = std::vector<std::string>{}, py::arg("max_offset") = 5.0, py::arg("ref_unit") = 0.0,
-      py::arg("focal") = 0.0, py::arg("time_offset") = py::none(),
+      py::arg("focal") = 0.0, py::arg("time_offset") = py::none(), py::arg("align") = "heading", py::arg("up") = "body",
       "Compares a capture result with a reference BVH (paper Section 3); returns a dict. time_offset (s): known\n"
-      "offset (ours at t = reference at t + offset); None estimates it.");
+      "offset (ours at t = reference at t + offset); None estimates it. align: 'heading' turns and shifts ours\n"
+      "about the vertical onto the reference before the 3D metrics (heading_deg, shift_x_m, shift_z_m), 'none'\n"
+      "does not. up: world_motion's. accel_error_mm is root-relative, mm/frame^2.");
   m.def(
       "render_overlay_frame",
       [](const body::SMPL& model, const py::object& result, int64_t k, py::object image, double alpha) {

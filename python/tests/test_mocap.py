@@ -188,15 +188,59 @@ def test_compare_cli_recovers_the_shift(tmp_path, body):
     rp, rt = motion(330, fps=60.0, shift=0.5)
     ref = smplcap.bvh.write(tmp_path / "ref.bvh", body=body, betas=betas, poses=rp, transl=rt, fps=60, unit="m")
     out = tmp_path / "cmp"
-    res = run("compare", tmp_path / "result.h5", ref, "--out", out)
+    # The camera is level by construction (--up camera); the default estimates the vertical from
+    # the body, which this motion's periodically bent right knee tilts by 0.7 degrees (below).
+    res = run("compare", tmp_path / "result.h5", ref, "--up", "camera", "--out", out)
     j = json.loads((out / "comparison.json").read_text())
     assert abs(j["time_offset_s"] - 0.5) < 0.01, res.stdout
     ms = {m["name"]: m for m in j["measures"]}
     assert ms["height"]["max"] < 0.1 and ms["knee_angle"]["max"] < 0.1
+    w = smplcap.mocap.world_motion(body, r)
+    assert 0 < w["tilt_deg"] < 1.5 and w["up_frames"] > 10
+    body_up = smplcap.compare(str(tmp_path / "result.h5"), ref)
+    assert body_up["measures"]["height"]["max"] < 1.5
     assert j["has_lsp14"] and j["mpjpe_mm"] < 2
     assert (out / "height.png").exists() and (out / "knee_angle.png").exists()
     d = smplcap.compare(str(tmp_path / "result.h5"), ref, measures=["knee_angle"])
     assert abs(d["time_offset_s"] - 0.5) < 0.01 and list(d["measures"]) == ["knee_angle"]
+
+
+def test_compare_aligns_the_world_and_corrects_a_tilted_camera(tmp_path, body):
+    """A camera 45 degrees round the subject and pitched 8 degrees down; straight legs. Expected:
+    the heading found (45 degrees), the 3D errors those of a perfect fit, the wrist height unbiased
+    by the tilt with up='body' and biased with up='camera'; frames dropped are matched by time."""
+    T = 120
+    poses, transl = motion(T)
+    poses = poses.clone().view(T, 24, 3)
+    poses[:, 5] = 0  # right knee straight
+    poses = poses.view(T, 72)
+    betas = torch.zeros(1, 10, dtype=torch.float64)
+    ref = smplcap.bvh.write(tmp_path / "ref.bvh", body=body, betas=betas, poses=poses, transl=transl, fps=30)
+    r = smplcap.mocap.synthetic_result(body, poses, betas, transl, yaw_deg=45, pitch_deg=8)
+    w = smplcap.mocap.world_motion(body, r, focal=1000)
+    assert w["up_frames"] == T and abs(w["tilt_deg"] - 8) < 0.05
+    d = smplcap.compare(r, ref, time_offset=0, focal=1000)
+    assert abs(abs(d["heading_deg"]) - 45) < 0.2, d["text"]
+    assert d["mpjpe_mm"] < 1 and d["world_mpjpe_mm"] < 1 and d["accel_frames"] == T - 2, d["text"]
+    assert d["measures"]["height"]["max"] < 0.1
+    level = smplcap.compare(r, ref, time_offset=0, focal=1000, up="camera")
+    assert level["measures"]["height"]["max"] > 2, level["text"]
+    raw = smplcap.compare(r, ref, time_offset=0, focal=1000, align="none")
+    assert raw["mpjpe_mm"] > 50 and raw["align"] == "none"
+    keep = torch.cat([torch.arange(0, 40), torch.arange(50, T)])
+    g = smplcap.compare(r.select_frames(keep), ref, time_offset=0, focal=1000)
+    assert g["frames"] == T - 10 and g["accel_frames"] == (40 - 2) + (T - 50 - 2)
+    assert g["mpjpe_mm"] < 1, g["text"]
+    with pytest.raises(smplcap.ConfigError, match="align"):
+        smplcap.compare(r, ref, align="scale")
+    # The CLI takes the same choices.
+    smplcap.io.write_capture_result(str(tmp_path / "r.h5"), r)
+    out = tmp_path / "cmp"
+    run("compare", tmp_path / "r.h5", ref, "--focal", "1000", "--up", "camera", "--align", "none", "--out", out)
+    j = json.loads((out / "comparison.json").read_text())
+    assert j["align"] == "none" and j["accel_error_unit"].startswith("mm/frame^2")
+    level_raw = smplcap.compare(r, ref, focal=1000, up="camera", align="none")
+    assert abs(j["mpjpe_mm"] - level_raw["mpjpe_mm"]) < 1e-6 and level_raw["mpjpe_mm"] > raw["mpjpe_mm"]
 
 
 def test_write_motion_outputs(tmp_path, body):

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "smplcap/camera/projection.h"
+#include "smplcap/core/error.h"
 #include "smplcap/geometry/procrustes.h"
 #include "smplcap/geometry/rotation.h"
 
@@ -94,6 +95,63 @@ TEST(Procrustes, ZeroWeightsLeaveThosePointsOut) {
   // Uniform weights are the unweighted fit.
   EXPECT_LT(max_abs(geometry::procrustes_align(X, Y, 3.0 * torch::ones({2, 12}, torch::kDouble)).aligned,
                     geometry::procrustes_align(X, Y).aligned), 1e-10);
+}
+
+TEST(HeadingAlign, RecoversATurnAboutTheVerticalAndAShift) {
+  // Y = R_y(0.9)·X + t, plus noise of zero weight on some points; and against a brute-force search.
+  auto X = torch::randn({5, 14, 3}, torch::kDouble);
+  const double a = 0.9;
+  auto R = torch::tensor({std::cos(a), 0.0, std::sin(a), 0.0, 1.0, 0.0, -std::sin(a), 0.0, std::cos(a)}, torch::kDouble).view({3, 3});
+  auto t = torch::tensor({0.4, -0.2, 1.5}, torch::kDouble);
+  auto Y = torch::matmul(X, R.t()) + t;
+  auto h = geometry::heading_align(X, Y);
+  EXPECT_NEAR(h.angle, a, 1e-12);
+  EXPECT_LT(max_abs(h.translation, t), 1e-12);
+  EXPECT_LT(max_abs(h.aligned, Y), 1e-12);
+  auto flat = geometry::heading_align(X, Y, {}, /*vertical_translation=*/false);
+  EXPECT_NEAR(flat.translation[1].item<double>(), 0.0, 0.0);
+  EXPECT_NEAR(flat.translation[0].item<double>(), 0.4, 1e-12);
+  // Noisy target with a tilt the fit cannot follow: the closed form is the best angle of a fine grid.
+  auto Yn = torch::matmul(X, geometry::batch_rodrigues(torch::tensor({0.1, 0.9, -0.05}, torch::kDouble)).t()) + t +
+            0.05 * torch::randn({5, 14, 3}, torch::kDouble);
+  auto hn = geometry::heading_align(X, Yn);
+  auto cost = [&](double th) {
+    auto Rt = torch::tensor({std::cos(th), 0.0, std::sin(th), 0.0, 1.0, 0.0, -std::sin(th), 0.0, std::cos(th)}, torch::kDouble).view({3, 3});
+    auto P = torch::matmul(X, Rt.t());
+    auto tt = (Yn - P).reshape({-1, 3}).mean(0);
+    return (P + tt - Yn).pow(2).sum().item<double>();
+  };
+  double best = 0, best_cost = 1e300;
+  for (int k = 0; k < 20000; ++k) {
+    const double th = -M_PI + 2 * M_PI * k / 20000.0;
+    if (cost(th) < best_cost) best_cost = cost(th), best = th;
+  }
+  EXPECT_NEAR(hn.angle, best, 2 * M_PI / 20000.0);
+  EXPECT_LE(cost(hn.angle), best_cost + 1e-9);
+  // Zero weights leave points out.
+  auto w = torch::ones({5, 14}, torch::kDouble);
+  w.narrow(1, 10, 4).zero_();
+  auto Yc = Y.clone();
+  Yc.narrow(1, 10, 4).add_(3.0);
+  EXPECT_NEAR(geometry::heading_align(X, Yc, w).angle, a, 1e-12);
+  EXPECT_THROW(geometry::heading_align(X, Y.narrow(1, 0, 3)), ConfigError);
+}
+
+TEST(RotationBetween, TakesOneDirectionOntoAnother) {
+  auto a = torch::randn({50, 3}, torch::kDouble), b = torch::randn({50, 3}, torch::kDouble);
+  b[0] = -2.0 * a[0];                          // opposite
+  b[1] = 3.0 * a[1];                           // equal
+  b[2] = torch::tensor({-1.0, 0.0, 0.0}, torch::kDouble);  // opposite, along x
+  a[2] = torch::tensor({2.0, 0.0, 0.0}, torch::kDouble);
+  auto R = geometry::rotation_between(a, b);
+  auto an = a / a.norm(2, -1, true), bn = b / b.norm(2, -1, true);
+  EXPECT_LT(max_abs(torch::matmul(R, an.unsqueeze(2)).squeeze(2), bn), 1e-10);
+  EXPECT_LT(max_abs(torch::matmul(R, R.transpose(1, 2)), torch::eye(3, torch::kDouble).expand({50, 3, 3})), 1e-10);
+  EXPECT_LT(max_abs(torch::linalg_det(R), torch::ones({50}, torch::kDouble)), 1e-10);
+  EXPECT_LT(max_abs(R[1], torch::eye(3, torch::kDouble)), 1e-10);
+  // Smallest: the rotation angle is the angle between the two directions.
+  auto angle = geometry::rotation_matrix_to_axis_angle(R).norm(2, -1);
+  EXPECT_LT(max_abs(angle, torch::acos((an * bn).sum(-1).clamp(-1, 1))), 1e-6);
 }
 
 TEST(WeakPerspective, BothFormsMatchTheirClosedForms) {

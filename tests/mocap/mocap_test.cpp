@@ -137,6 +137,48 @@ TEST(BvhExport, CaptureResultRootMotionIsMetric) {
   EXPECT_THROW(io::read_capture_result(smplcap::testing::temp_dir("capture_bvh_missing") + "/none.h5"), IoError);
 }
 
+TEST(RootMotion, EstimatesTheVerticalUnderATiltedCamera) {
+  // Straight legs, the right arm raising, the subject turning a little: seen by a camera pitched
+  // 10 degrees down. The world motion must be the ground truth's up to a shift (heights included)
+  // with up "body"; with "camera" (level assumed) the raised wrist's height is off by centimetres.
+  const int64_t T = 60;
+  at::Tensor t = torch::arange(T, f64) / 30.0;
+  auto [poses, transl] = motion_at(t, 0.3);
+  poses.narrow(1, 2 * 3, 3).zero_();  // right hip
+  poses.narrow(1, 5 * 3, 3).zero_();  // right knee
+  at::Tensor betas = smplcap::testing::random_betas(1, 10, 11) * 0.5;
+  body::SMPLInput in;
+  in.pose = poses;
+  in.betas = betas.expand({T, 10});
+  in.transl = transl;
+  at::Tensor gt = model().forward_joints(in).joints;
+  for (double pitch : {10.0, -6.0}) {
+    io::CaptureResult r = mocap::synthetic_capture_result(model(), poses, betas, transl,
+                                                          mocap::SyntheticCameraOptions().pitch_deg(pitch));
+    const auto root = mocap::RootMotionOptions().focal(1000).center(false);
+    mocap::WorldMotion w = mocap::world_motion(model(), r, root);
+    EXPECT_EQ(w.up_frames, T);
+    EXPECT_NEAR(w.tilt_deg, std::abs(pitch), 0.05);
+    at::Tensor d = w.joints - gt;
+    EXPECT_LT((d - d[0][0]).abs().max().item<double>(), 1e-6) << "pitch " << pitch;
+    mocap::WorldMotion level = mocap::world_motion(model(), r, mocap::RootMotionOptions(root).up("camera"));
+    EXPECT_EQ(level.up_frames, 0);
+    EXPECT_NEAR(level.tilt_deg, 0.0, 1e-9);
+    at::Tensor hw = level.joints.select(1, 21).select(1, 1), hg = gt.select(1, 21).select(1, 1);
+    at::Tensor dh = (hw - hg) - (hw - hg)[0];
+    EXPECT_GT(dh.abs().max().item<double>(), 0.02) << "pitch " << pitch;
+  }
+  // Kneeling throughout: no standing frame, the camera is taken as level.
+  at::Tensor bent = poses.clone();
+  bent.select(1, 4 * 3).fill_(1.2);
+  bent.select(1, 5 * 3).fill_(1.2);
+  io::CaptureResult k = mocap::synthetic_capture_result(model(), bent, betas, transl, mocap::SyntheticCameraOptions().pitch_deg(10));
+  mocap::WorldMotion wk = mocap::world_motion(model(), k, mocap::RootMotionOptions().focal(1000));
+  EXPECT_EQ(wk.up_frames, 0);
+  EXPECT_NEAR(wk.tilt_deg, 0.0, 1e-9);
+  EXPECT_THROW(mocap::world_motion(model(), k, mocap::RootMotionOptions().up("sky")), ConfigError);
+}
+
 TEST(Fuse, RotationAverageClosedForms) {
   // Two rotations about one axis: the chordal mean with equal weights is the half-angle rotation.
   at::Tensor a = io::bvh_euler_to_matrix(torch::tensor({{10.0, 0.0, 0.0}}, f64), "ZXY");
@@ -234,7 +276,10 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   rt.select(1, 1).add_(e);
   io::Bvh ref = mocap::smpl_motion_to_bvh(model(), betas, rp, rt, mocap::BvhExportOptions().fps(60));
   ref.source = "reference";
-  mocap::Comparison c = mocap::compare_to_reference(model(), ours, ref);
+  // The camera is level here; the right knee bends, so the body's plumb line would tilt the frame
+  // by a fraction of a degree (RootMotionOptions::up): measure against the level camera.
+  const auto level = mocap::RootMotionOptions().up("camera").focal(1000);
+  mocap::Comparison c = mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions().root(level));
   EXPECT_NEAR(c.time_offset_s, tau, 0.005);
   EXPECT_GT(c.correlation, 0.99);
   // Expected wrist-height deviation: e at the reference time minus the floor shift min e (the left
@@ -255,6 +300,8 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   EXPECT_TRUE(c.has_lsp14);
   EXPECT_LT(c.mpjpe_mm, 5.0);
   EXPECT_LT(c.pa_mpjpe_mm, 5.0);
+  EXPECT_LT(c.world_mpjpe_mm, 25.0);  // the reference's root is raised by 3 + 2 sin cm (floors matched)
+  EXPECT_NEAR(c.heading_deg, 0.0, 0.5);
   // The standard metrics are smplcap::eval's.
   EXPECT_NEAR(c.mpjpe_mm,
               eval::mpjpe(c.ours_lsp14, c.reference_lsp14, eval::MetricOptions().root_joints(eval::kLspMidHip))
@@ -265,12 +312,15 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   {
     // A given offset of 1 s puts our last frames past the reference's end: the acceleration error
     // counts only the frames whose three neighbours are on the overlap (eval::accel_error's valid).
-    mocap::Comparison late = mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions().time_offset_s(1.0));
+    mocap::Comparison late =
+        mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions().time_offset_s(1.0).root(level));
     ASSERT_LT(late.frames, t.size(0));
     ASSERT_GE(late.frames, 3);
     EXPECT_TRUE(std::isfinite(late.accel_error_mm));
-    EXPECT_NEAR(late.accel_error_mm, eval::finite_mean(eval::accel_error(late.ours_lsp14, late.reference_lsp14)) * 1000.0,
-                1e-9);
+    auto centred = [](const at::Tensor& x) { return x - x.index_select(1, torch::tensor(eval::kLspMidHip)).mean(1, true); };
+    EXPECT_NEAR(late.accel_error_mm,
+                eval::finite_mean(eval::accel_error(centred(late.ours_lsp14), centred(late.reference_lsp14))) * 1000.0, 1e-9);
+    EXPECT_EQ(late.accel_frames, late.frames - 2);
   }
   EXPECT_NE(c.to_json().find("time_offset_s"), std::string::npos);
   std::printf("%s", c.to_text().c_str());
@@ -278,6 +328,70 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   render::write_image(dir + "/wrist.png", render::plot_comparison(h.time, h.ours, h.reference,
                                                                   render::PlotOptions().title("right wrist height").ylabel("cm")));
   EXPECT_THROW(mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions().joint("tail")), ConfigError);
+}
+
+TEST(Compare, AlignsTheWorldHeadingAndMatchesFramesByTime) {
+  // Ours seen by a camera 60 degrees round the subject: our world frame (the camera's, turned y up)
+  // differs from the reference's by a turn about the vertical and a horizontal shift.
+  const int64_t T = 120;
+  at::Tensor t = torch::arange(T, f64) / 30.0;
+  auto [poses, transl] = motion_at(t, 0.4);
+  at::Tensor betas = smplcap::testing::random_betas(1, 10, 5) * 0.5;
+  io::Bvh ref = mocap::smpl_motion_to_bvh(model(), betas, poses, transl, mocap::BvhExportOptions().fps(30));
+  ref.source = "reference";
+  // Jitter on the right elbow of ours only (a known, non-zero acceleration error).
+  at::Tensor noisy = poses.clone();
+  at::Tensor jitter = 0.05 * torch::sin(2.4 * torch::arange(T, f64));
+  noisy.select(1, 19 * 3 + 1).add_(jitter);
+  io::CaptureResult ours = mocap::synthetic_capture_result(model(), noisy, betas, transl,
+                                                           mocap::SyntheticCameraOptions().yaw_deg(60));
+  ours.source = "ours";
+  const auto given = mocap::CompareOptions().time_offset_s(0).root(mocap::RootMotionOptions().focal(1000));
+  mocap::Comparison c = mocap::compare_to_reference(model(), ours, ref, given);
+  EXPECT_NEAR(std::abs(c.heading_deg), 60.0, 0.5);
+  EXPECT_LT(c.mpjpe_mm, 15.0);
+  EXPECT_LT(c.world_mpjpe_mm, 15.0);
+  mocap::Comparison raw = mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions(given).align("none"));
+  EXPECT_GT(raw.mpjpe_mm, 3 * c.mpjpe_mm);  // the 60 degree turn is what the alignment removes
+  EXPECT_NEAR(raw.measures[0].mean, c.measures[0].mean, 1e-9);  // heights do not depend on it
+  EXPECT_THROW(mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions(given).align("scale")), ConfigError);
+
+  // Frames 50..59 missing from ours (frame_index keeps the original numbers): matched by time, the
+  // 3D error stays that of the full result; accelerations across the gap are left out.
+  at::Tensor keep = torch::cat({torch::arange(0, 50), torch::arange(60, T)});
+  io::CaptureResult gap = ours.select_frames(keep);
+  ASSERT_EQ(gap.frame_index[50].item<int64_t>(), 60);
+  mocap::Comparison g = mocap::compare_to_reference(model(), gap, ref, given);
+  ASSERT_EQ(g.frames, T - 10);
+  EXPECT_NEAR(g.heading_deg, c.heading_deg, 0.05);
+  EXPECT_NEAR(g.mpjpe_mm, c.mpjpe_mm, 1.0);
+  EXPECT_EQ(g.accel_frames, (50 - 2) + (60 - 2));
+  // Second implementation: root-relative second differences at frames with both neighbours present.
+  auto A = g.ours_lsp14.accessor<double, 3>();
+  auto B = g.reference_lsp14.accessor<double, 3>();
+  auto F = g.frame_index.accessor<int64_t, 1>();
+  double sum = 0;
+  int64_t n = 0;
+  for (int64_t k = 1; k + 1 < g.frames; ++k) {
+    if (F[k - 1] != F[k] - 1 || F[k + 1] != F[k] + 1) continue;
+    double e = 0;
+    for (int j = 0; j < 14; ++j) {
+      double d2 = 0;
+      for (int x = 0; x < 3; ++x) {
+        auto acc = [&](auto& P, int64_t i) { return P[i][j][x] - 0.5 * (P[i][2][x] + P[i][3][x]); };
+        const double a = acc(A, k - 1) - 2 * acc(A, k) + acc(A, k + 1);
+        const double b = acc(B, k - 1) - 2 * acc(B, k) + acc(B, k + 1);
+        d2 += (a - b) * (a - b);
+      }
+      e += std::sqrt(d2) / 14.0;
+    }
+    sum += e;
+    ++n;
+  }
+  ASSERT_EQ(n, g.accel_frames);
+  EXPECT_NEAR(g.accel_error_mm, 1000.0 * sum / static_cast<double>(n), 1e-6);
+  EXPECT_GT(g.accel_error_mm, 0.5);  // the jitter is seen
+  EXPECT_NEAR(g.accel_error_mm, c.accel_error_mm, 0.15 * c.accel_error_mm);
 }
 
 TEST(Fuse, KeepsEveryFieldOfTheReferenceThroughTheFile) {

@@ -3,6 +3,7 @@
 
 #include <torch/torch.h>
 
+#include <cmath>
 #include <limits>
 
 #include "smplcap/core/error.h"
@@ -46,6 +47,45 @@ SimilarityTransform procrustes_align(const at::Tensor& source, const at::Tensor&
   auto aligned = scale.view({-1, 1, 1}) * torch::matmul(X, Rm.transpose(1, 2)) + t.unsqueeze(1);
   if (unbatched) return {scale.squeeze(0), Rm.squeeze(0), t.squeeze(0), aligned.squeeze(0)};
   return {scale, Rm, t, aligned};
+}
+
+}  // namespace smplcap::geometry
+
+namespace smplcap::geometry {
+
+HeadingTransform heading_align(const at::Tensor& source, const at::Tensor& target, const at::Tensor& weights,
+                               bool vertical_translation) {
+  SMPLCAP_CHECK(source.defined() && target.defined() && source.sizes() == target.sizes() && source.dim() >= 1 &&
+                    source.size(-1) == 3,
+                ConfigError, "heading_align: expected source and target [..., 3] of one shape, got ",
+                source.defined() ? source.sizes() : at::IntArrayRef{}, " and ",
+                target.defined() ? target.sizes() : at::IntArrayRef{});
+  auto common = at::promote_types(source.scalar_type(), target.scalar_type());
+  if (!at::isFloatingType(common)) common = at::kDouble;
+  at::Tensor X = source.to(common).reshape({-1, 3}), Y = target.to(common).reshape({-1, 3});
+  at::Tensor w;
+  if (weights.defined()) {
+    SMPLCAP_CHECK(weights.numel() == X.size(0), ConfigError, "heading_align: weights must have ", X.size(0),
+                  " entries (one per point), got ", weights.sizes());
+    w = weights.to(X.options()).reshape({-1, 1});
+  } else {
+    w = torch::ones({X.size(0), 1}, X.options());
+  }
+  const at::Tensor wsum = w.sum();
+  SMPLCAP_CHECK(wsum.item<double>() > 0, ConfigError, "heading_align: the weights sum to zero (no point to fit)");
+  at::Tensor mx = (w * X).sum(0) / wsum, my = (w * Y).sum(0) / wsum;
+  at::Tensor P = X - mx, Q = Y - my;
+  auto col = [](const at::Tensor& m, int k) { return m.select(1, k); };
+  const double sn = (w.squeeze(1) * (col(Q, 0) * col(P, 2) - col(Q, 2) * col(P, 0))).sum().item<double>();
+  const double cs = (w.squeeze(1) * (col(Q, 0) * col(P, 0) + col(Q, 2) * col(P, 2))).sum().item<double>();
+  HeadingTransform h;
+  h.angle = std::atan2(sn, cs);
+  const double c = std::cos(h.angle), s = std::sin(h.angle);
+  h.rotation = torch::tensor({c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c}, X.options()).view({3, 3});
+  h.translation = my - torch::matmul(h.rotation, mx);
+  if (!vertical_translation) h.translation[1] = 0;
+  h.aligned = (torch::matmul(X, h.rotation.t()) + h.translation).view(source.sizes());
+  return h;
 }
 
 }  // namespace smplcap::geometry

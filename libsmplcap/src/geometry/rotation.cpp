@@ -19,6 +19,25 @@ at::Tensor skew(const at::Tensor& v) {
   return rows.view(shape);
 }
 
+at::Tensor rotation_between(const at::Tensor& from, const at::Tensor& to) {
+  SMPLCAP_CHECK(from.defined() && to.defined() && from.dim() >= 1 && from.size(-1) == 3 && from.sizes() == to.sizes(),
+                ConfigError, "rotation_between: expected two [..., 3] directions of one shape, got ",
+                from.defined() ? from.sizes() : at::IntArrayRef{}, " and ", to.defined() ? to.sizes() : at::IntArrayRef{});
+  auto a = from / from.norm(2, -1, true), b = to / to.norm(2, -1, true);
+  auto axis = torch::cross(a, b, -1);
+  auto sn = axis.norm(2, -1, true), cs = (a * b).sum(-1, true);
+  // Opposite directions: any axis perpendicular to `a` (a × x, or a × y when a is along x).
+  auto ex = torch::zeros_like(a);
+  ex.select(-1, 0).fill_(1);
+  auto ey = torch::zeros_like(a);
+  ey.select(-1, 1).fill_(1);
+  auto perp = torch::cross(a, ex, -1);
+  perp = torch::where(perp.norm(2, -1, true) < 1e-6, torch::cross(a, ey, -1), perp);
+  const double tiny = 1e-12;
+  auto unit = torch::where(sn > tiny, axis / sn.clamp_min(tiny), perp / perp.norm(2, -1, true));
+  return batch_rodrigues(unit * torch::atan2(sn, cs));
+}
+
 at::Tensor batch_rodrigues(const at::Tensor& rot_vecs) {
   SMPLCAP_CHECK(rot_vecs.dim() >= 1 && rot_vecs.size(-1) == 3, ConfigError,
                 "batch_rodrigues: expected axis-angle [..., 3], got ", rot_vecs.sizes());

@@ -213,6 +213,23 @@ CaptureResult CaptureResult::slice_frames(int64_t start, int64_t count) const {
   return r;
 }
 
+CaptureResult CaptureResult::select_frames(const at::Tensor& rows) const {
+  const int64_t n = num_frames();
+  const std::string what = smplcap::str("capture result", source.empty() ? std::string() : " " + source);
+  SMPLCAP_CHECK(rows.defined() && rows.dim() == 1 && !at::isFloatingType(rows.scalar_type()), ConfigError, what,
+                ": select_frames expects an integer [M] tensor of rows");
+  at::Tensor idx = rows.to(torch::kCPU, torch::kLong);
+  SMPLCAP_CHECK(idx.numel() == 0 || (idx.min().item<int64_t>() >= 0 && idx.max().item<int64_t>() < n), ConfigError, what,
+                ": select_frames rows out of range for ", n, " frames");
+  CaptureResult r = *this;
+  if (!r.frame_index.defined()) r.frame_index = torch::arange(n, torch::kLong);
+  for (const auto& f : fields()) {
+    at::Tensor& t = r.*(f.member);
+    if (t.defined()) t = t.index_select(0, idx.to(t.device()));
+  }
+  return r;
+}
+
 void write_capture_result(const std::string& path, const CaptureResult& in) {
   CaptureResult r = in;
   r.derive_parameters();

@@ -13,6 +13,7 @@
 #include "smplcap/core/log.h"
 #include "smplcap/data/bvh_keypoints.h"
 #include "smplcap/eval/metrics.h"
+#include "smplcap/geometry/procrustes.h"
 
 namespace smplcap::mocap {
 
@@ -123,6 +124,8 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
   const std::string ref_what = reference.source.empty() ? std::string("reference BVH") : reference.source;
   SMPLCAP_CHECK(!o.measures().empty(), ConfigError, "compare: no measures requested");
   lsp_index(o.joint());
+  SMPLCAP_CHECK(o.align() == "heading" || o.align() == "none", ConfigError, "compare: unknown align \"", o.align(),
+                "\" (expected heading or none)");
   for (const auto& m : o.measures())
     SMPLCAP_CHECK(m == "height" || m == "knee_angle", ConfigError, "compare: unknown measure \"", m,
                   "\" (expected height or knee_angle)");
@@ -137,8 +140,12 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
   at::Tensor ours = torch::zeros({N, 14, 3}, f64);
   for (int k = 0; k < 14; ++k)
     ours.select(1, k).copy_(kLspFromSmpl[k] >= 0 ? w.joints.select(1, kLspFromSmpl[k]) : w.keypoints.select(1, 13));
-  at::Tensor t_ours = (result.frame_index.defined() ? result.frame_index.to(f64) : torch::arange(N, f64)) /
-                      result.frame_rate();
+  const at::Tensor fidx = result.frame_index.defined() && result.frame_index.numel() == N
+                             ? result.frame_index.to(torch::kLong).contiguous()
+                             : torch::arange(N, torch::kLong);
+  SMPLCAP_CHECK(N < 2 || (fidx.diff() > 0).all().item<bool>(), FormatError, result.source,
+                ": 'frame_index' must increase for a comparison by time");
+  at::Tensor t_ours = fidx.to(f64) / result.frame_rate();
   // Reference: LSP keypoints by name, metres.
   data::BvhKeypointMap map = data::resolve_bvh_keypoints(reference, ref_what);
   double unit = o.reference_unit();
@@ -191,20 +198,45 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
     m.variance = m.abs_diff.var(/*unbiased=*/false).item<double>();
     c.measures.push_back(m);
   }
-  // Floor-aligned 3D joints for the standard metrics (smplcap::eval).
+  // Floor-aligned reference; ours turned and shifted onto it about the vertical (step 5).
   const double shift = c.floor_ours_m - c.floor_reference_m;
-  at::Tensor r_aligned = r_sel.clone();
-  r_aligned.select(2, 1).add_(shift);
+  at::Tensor ref_all = ref_at.clone();
+  ref_all.select(2, 1).add_(shift);
+  at::Tensor r_aligned = ref_all.index_select(0, idx);
+  at::Tensor ours_all = ours;
+  c.align = o.align();
+  if (o.align() == "heading") {
+    // The turn from the root-centred joints (body orientations, not the root trajectory, whose
+    // depth a monocular capture knows least), then the mean horizontal offset of the roots.
+    const at::Tensor mid = torch::tensor(eval::kLspMidHip);
+    auto root = [&](const at::Tensor& x) { return x.index_select(1, mid).mean(1, true); };  // [M, 1, 3]
+    geometry::HeadingTransform h =
+        geometry::heading_align(o_sel - root(o_sel), r_aligned - root(r_aligned), {}, /*vertical_translation=*/false);
+    at::Tensor shift_xz = (root(r_aligned) - torch::matmul(root(o_sel), h.rotation.t())).mean(at::IntArrayRef{0, 1});
+    shift_xz[1] = 0;
+    c.heading_deg = h.angle * 180.0 / M_PI;
+    c.shift_x_m = shift_xz[0].item<double>();
+    c.shift_z_m = shift_xz[2].item<double>();
+    ours_all = torch::matmul(ours, h.rotation.t()) + shift_xz;
+    o_sel = ours_all.index_select(0, idx);
+  }
   c.ours_lsp14 = o_sel;
   c.reference_lsp14 = r_aligned;
+  c.frame_index = fidx.index_select(0, idx);
   if (c.has_lsp14) {
     c.mpjpe_mm = eval::mpjpe(o_sel, r_aligned, eval::MetricOptions().root_joints(eval::kLspMidHip)).mean().item<double>() * 1000.0;
     c.pa_mpjpe_mm = eval::pa_mpjpe(o_sel, r_aligned).mean().item<double>() * 1000.0;
-    // Second differences over our consecutive frames: only those whose three frames are in the overlap.
+    c.world_mpjpe_mm = eval::mpjpe(o_sel, r_aligned).mean().item<double>() * 1000.0;
+    // VIBE's acceleration error: both root-relative (mid-hip), second differences over frames one
+    // frame_index apart whose three frames are all on the overlap.
     if (N >= 3) {
-      at::Tensor ref_all = ref_at.clone();
-      ref_all.select(2, 1).add_(shift);
-      c.accel_error_mm = eval::finite_mean(eval::accel_error(ours, ref_all, valid)) * 1000.0;
+      auto centred = [](const at::Tensor& x) { return x - x.index_select(1, torch::tensor(eval::kLspMidHip)).mean(1, true); };
+      at::Tensor err = eval::accel_error(centred(ours_all), centred(ref_all), valid);  // [N - 2], entry k: frame k + 1
+      at::Tensor step = fidx.diff();                                                 // [N - 1]
+      at::Tensor consecutive = (step.narrow(0, 0, N - 2) == 1).logical_and(step.narrow(0, 1, N - 2) == 1);
+      err = torch::where(consecutive, err, torch::full_like(err, std::numeric_limits<double>::quiet_NaN()));
+      c.accel_frames = torch::isfinite(err).sum().item<int64_t>();
+      c.accel_error_mm = eval::finite_mean(err) * 1000.0;
     }
   }
   return c;
@@ -227,9 +259,18 @@ std::string Comparison::to_text() const {
                   m.max, m.mean, m.variance);
     os << buf;
   }
+  if (align == "heading") {
+    std::snprintf(buf, sizeof(buf), "world alignment: ours turned %+.2f deg about the vertical, shifted (%+.4f, %+.4f) m in x, z\n",
+                  heading_deg, shift_x_m, shift_z_m);
+    os << buf;
+  } else {
+    os << "world alignment: none\n";
+  }
   if (has_lsp14) {
-    std::snprintf(buf, sizeof(buf), "MPJPE %.2f mm, PA-MPJPE %.2f mm, acceleration error %.3f mm/frame^2 (LSP-14)\n",
-                  mpjpe_mm, pa_mpjpe_mm, accel_error_mm);
+    std::snprintf(buf, sizeof(buf),
+                  "MPJPE %.2f mm, PA-MPJPE %.2f mm, world MPJPE %.2f mm, acceleration error %.3f mm/frame^2 "
+                  "(root-relative, %lld frames) (LSP-14)\n",
+                  mpjpe_mm, pa_mpjpe_mm, world_mpjpe_mm, accel_error_mm, static_cast<long long>(accel_frames));
     os << buf;
   } else {
     os << "MPJPE / PA-MPJPE: the reference lacks some LSP-14 joints\n";
@@ -253,6 +294,13 @@ std::string Comparison::to_json(bool series) const {
   j["mpjpe_mm"] = num(mpjpe_mm);
   j["pa_mpjpe_mm"] = num(pa_mpjpe_mm);
   j["accel_error_mm"] = num(accel_error_mm);
+  j["accel_error_unit"] = "mm/frame^2 (root-relative)";
+  j["accel_frames"] = accel_frames;
+  j["world_mpjpe_mm"] = num(world_mpjpe_mm);
+  j["align"] = align;
+  j["heading_deg"] = heading_deg;
+  j["shift_x_m"] = shift_x_m;
+  j["shift_z_m"] = shift_z_m;
   nlohmann::json ms = nlohmann::json::array();
   for (const auto& m : measures) {
     nlohmann::json x{{"name", m.name}, {"unit", m.unit}, {"joint", m.joint}, {"max", m.max}, {"mean", m.mean},

@@ -75,9 +75,68 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   body::SMPLOutput rest = model.forward(rest_in);
   at::Tensor J0 = rest.joints[0][0].to(f64);
   const double sole = (rest.joints[0].select(1, 1).min() - rest.vertices[0].select(1, 1).min()).to(f64).item<double>();
+  SMPLCAP_CHECK(o.up() == "body" || o.up() == "camera", ConfigError, "root motion: unknown up \"", o.up(),
+                "\" (expected body or camera)");
   at::Tensor F = flip();
   at::Tensor R0 = rodrigues(r.poses.narrow(1, 0, 3));
   at::Tensor R0w = torch::matmul(F, R0);
+  // The vertical (file comment): plumb lines ankles → neck of the standing frames.
+  w.up = torch::tensor({0.0, 1.0, 0.0}, f64);
+  if (o.up() == "body" && n > 0) {
+    body::SMPLInput pin;
+    pin.pose = r.poses.clone();
+    pin.pose.narrow(1, 0, 3).copy_(geometry::rotation_matrix_to_axis_angle(R0w));
+    pin.pose = pin.pose.to(model.dtype());
+    pin.betas = betas.expand({n, betas.size(1)}).to(model.dtype());
+    at::Tensor J = model.forward_joints(pin).joints.to(f64);  // [n, 24, 3], y up
+    auto straight = [&](int hip, int knee, int ankle) {
+      at::Tensor a = J.select(1, hip) - J.select(1, knee), b = J.select(1, ankle) - J.select(1, knee);
+      at::Tensor c = (a * b).sum(-1) / (a.norm(2, -1) * b.norm(2, -1)).clamp_min(1e-12);
+      return c < std::cos((180.0 - 15.0) * M_PI / 180.0);  // interior angle above 165°
+    };
+    auto plumb = [](const at::Tensor& j) {  // [.., 24, 3] → unit ankles-to-neck [.., 3]
+      at::Tensor v = j.select(-2, 12) - 0.5 * (j.select(-2, 7) + j.select(-2, 8));
+      return v / v.norm(2, -1, true).clamp_min(1e-12);
+    };
+    at::Tensor v = plumb(J);
+    // Each leg (hip → ankle) at its rest-pose angle to the plumb line, within 5°: a swinging leg
+    // moves the mid-ankle point and tilts the line.
+    at::Tensor Jr = rest.joints[0].to(f64);
+    at::Tensor vr = plumb(Jr);
+    auto leg_angle = [](const at::Tensor& j, const at::Tensor& p, int hip, int ankle) {
+      at::Tensor l = j.select(-2, hip) - j.select(-2, ankle);
+      at::Tensor c = (l * p).sum(-1) / l.norm(2, -1).clamp_min(1e-12);
+      return c.clamp(-1, 1).acos();
+    };
+    auto leg_still = [&](int hip, int ankle) {
+      const double rest_angle = leg_angle(Jr, vr, hip, ankle).item<double>();
+      return (leg_angle(J, v, hip, ankle) - rest_angle).abs() < 5.0 * M_PI / 180.0;
+    };
+    at::Tensor standing = straight(1, 4, 7)
+                              .logical_and(straight(2, 5, 8))
+                              .logical_and(leg_still(1, 7))
+                              .logical_and(leg_still(2, 8))
+                              .logical_and(v.select(1, 1) > std::cos(M_PI / 6));
+    w.up_frames = standing.sum().item<int64_t>();
+    if (w.up_frames > 0) {
+      // The rest pose's own lean: D takes its plumb line u₀ onto the model's +y; frame t's
+      // correction is R_t·D·R_tᵀ with R_t its global orientation (exact for a straight, unposed body).
+      at::Tensor u0 = vr;
+      at::Tensor D = geometry::rotation_between(u0, torch::tensor({0.0, 1.0, 0.0}, f64));
+      at::Tensor Rt = R0w.index_select(0, standing.nonzero().squeeze(1));
+      at::Tensor corr = torch::matmul(torch::matmul(Rt, D), Rt.transpose(1, 2));
+      at::Tensor ups = torch::matmul(corr, v.index_select(0, standing.nonzero().squeeze(1)).unsqueeze(2)).squeeze(2);
+      at::Tensor up = ups.mean(0);
+      w.up = up / up.norm();
+    } else {
+      log_info("root motion", r.source.empty() ? std::string() : " (" + r.source + ")",
+               ": no frame with the subject standing straight; the camera is taken as level");
+    }
+  }
+  w.tilt_deg = std::acos(std::clamp(w.up[1].item<double>(), -1.0, 1.0)) * 180.0 / M_PI;
+  at::Tensor L = geometry::rotation_between(w.up, torch::tensor({0.0, 1.0, 0.0}, f64));  // level ← tilted
+  F = torch::matmul(L, F);
+  R0w = torch::matmul(F, R0);
   at::Tensor go = geometry::rotation_matrix_to_axis_angle(R0w);
   w.poses = r.poses.clone();
   w.poses.narrow(1, 0, 3).copy_(go);
@@ -231,6 +290,9 @@ io::Bvh capture_result_to_bvh(const body::SMPL& model, const io::CaptureResult& 
   if (!w.metric)
     log_info("BVH export: subject height unknown; the root motion is in the body model's units (metres "
              "if the recovered shape is right), focal ", w.focal, " px");
+  if (w.up_frames > 0)
+    log_info("BVH export: the vertical estimated from ", w.up_frames, " standing frames; camera tilt ", w.tilt_deg,
+             " deg corrected");
   options.fps(w.fps);
   return smpl_motion_to_bvh(model, w.betas, w.poses, w.transl, options);
 }
@@ -245,7 +307,12 @@ at::Tensor synthetic_camera_rotation(const SyntheticCameraOptions& c) {
   at::Tensor Ry = torch::tensor({std::cos(phi), 0.0, -std::sin(phi), 0.0, 1.0, 0.0, std::sin(phi), 0.0, std::cos(phi)},
                                 torch::kDouble)
                       .view({3, 3});
-  return torch::matmul(torch::diag(torch::tensor({1.0, -1.0, -1.0}, torch::kDouble)), Ry);
+  at::Tensor level = torch::matmul(torch::diag(torch::tensor({1.0, -1.0, -1.0}, torch::kDouble)), Ry);
+  // Pitched down by p: the level camera's forward axis (0, 0, 1) is seen at (0, −sin p, cos p).
+  const double p = c.pitch_deg() * M_PI / 180.0;
+  at::Tensor Rx = torch::tensor({1.0, 0.0, 0.0, 0.0, std::cos(p), -std::sin(p), 0.0, std::sin(p), std::cos(p)}, torch::kDouble)
+                      .view({3, 3});
+  return torch::matmul(Rx, level);
 }
 
 io::CaptureResult synthetic_capture_result(const body::SMPL& model, const at::Tensor& poses_in, const at::Tensor& betas_in,

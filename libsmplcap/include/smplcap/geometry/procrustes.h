@@ -23,3 +23,26 @@ struct SimilarityTransform {
 SimilarityTransform procrustes_align(const at::Tensor& source, const at::Tensor& target, const at::Tensor& weights = {});
 
 }  // namespace smplcap::geometry
+
+namespace smplcap::geometry {
+
+/// Result of heading_align: aligned = source · Rᵀ + t with R a rotation about the y axis.
+struct HeadingTransform {
+  double angle = 0;        ///< radians, R = R_y(angle) (right-handed: +x turns towards −z)
+  at::Tensor rotation;     ///< [3, 3]
+  at::Tensor translation;  ///< [3] (t_y = 0 when vertical_translation is false)
+  at::Tensor aligned;      ///< the transformed source, source's shape
+};
+
+/// Least-squares rotation about the vertical (y) axis and translation taking `source` onto
+/// `target` (both [..., 3] of one shape, all leading dimensions flattened into points): minimises
+/// Σ_p w_p ‖R_y(θ)·x_p + t − y_p‖² in closed form: with both centred on their weighted means,
+/// θ = atan2(Σ w (q_x p_z − q_z p_x), Σ w (q_x p_x + q_z p_z)) and t = ȳ − R·x̄. With
+/// `vertical_translation` false, t_y = 0 (heights kept, e.g. when both are measured from their
+/// floors). `weights` has the points' shape (source without its last dimension), non-negative;
+/// undefined = all 1. The two world frames of a capture and its reference differ by exactly such
+/// a transform when both are y-up: this is compare's alignment (mocap/compare.h).
+HeadingTransform heading_align(const at::Tensor& source, const at::Tensor& target, const at::Tensor& weights = {},
+                               bool vertical_translation = true);
+
+}  // namespace smplcap::geometry

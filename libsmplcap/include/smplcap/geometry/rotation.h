@@ -19,4 +19,9 @@ at::Tensor rotation_matrix_to_axis_angle(const at::Tensor& rot_mats);
 /// The skew-symmetric cross-product matrix of `v` [..., 3] → [..., 3, 3].
 at::Tensor skew(const at::Tensor& v);
 
+/// The smallest rotation taking direction `from` onto direction `to` (both [..., 3], any non-zero
+/// length): axis from × to, angle atan2(‖from × to‖, from · to); for opposite directions a half
+/// turn about an axis perpendicular to `from`. → [..., 3, 3].
+at::Tensor rotation_between(const at::Tensor& from, const at::Tensor& to);
+
 }  // namespace smplcap::geometry

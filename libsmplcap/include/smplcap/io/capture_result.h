@@ -85,6 +85,9 @@ struct CaptureResult {
   CaptureResult to(at::ScalarType dtype) const;
   /// Frames [start, start + count) of every per-frame tensor (loss curves and metadata kept).
   CaptureResult slice_frames(int64_t start, int64_t count) const;
+  /// The frames at rows `rows` (int64 [M], in range) of every per-frame tensor, `frame_index` with
+  /// them (so the kept frames keep their numbers and times); loss curves and metadata kept.
+  CaptureResult select_frames(const at::Tensor& rows) const;
 };
 
 /// Writes `r` atomically (temp file + rename) with both forms of the parameters (derived where

@@ -14,7 +14,17 @@
 /// at t + τ): the lag maximising the normalised cross-correlation of the sync measure, both sampled
 /// at our frame times, refined to sub-frame by a parabola through the peak. (4) The reference is
 /// resampled at our times + τ (linear interpolation) on the overlap, and the statistics computed.
-/// Knee angle: 180° − the angle between hip−knee and ankle−knee (0 = straight leg).
+/// (5) World frames: ours is camera-centred, the reference has its own heading and origin, both y
+/// up. With `align` "heading" (the default) ours is turned about the vertical by the least-squares
+/// fit of the root-centred LSP-14 joints of every overlap frame (geometry::heading_align:
+/// Procrustes without scale, rotation restricted to the vertical axis; root-centred, so the body's
+/// orientation decides it and not the root trajectory, whose depth a single view knows least), then
+/// shifted horizontally by the mean offset of the roots (mid-hips); heights stay floor to floor.
+/// Heights and knee angles do not depend on it; the 3D metrics do. Knee angle: 180° − the angle between hip−knee and ankle−knee (0 = straight leg).
+///
+/// Clock: frame k of ours is at frame_index[k] / fps, so frames missing from a result (gaps in
+/// frame_index) are matched by time, not by row; an acceleration needs three frames one
+/// frame_index apart, other triples are left out.
 ///
 /// Example:
 /// \code
@@ -52,6 +62,8 @@ struct CompareOptions {
   TORCH_ARG(double, reference_unit) = 0;
   /// Root motion options for our side.
   TORCH_ARG(mocap::RootMotionOptions, root) = {};
+  /// World-frame alignment before the 3D metrics: "heading" (file comment, step 5) or "none".
+  TORCH_ARG(std::string, align) = "heading";
 };
 
 /// One measure over the common times.
@@ -74,15 +86,25 @@ struct Comparison {
   double reference_unit = 0.01;                    ///< metres per reference unit used
   int64_t frames = 0;                              ///< our frames on the overlap
   std::vector<MeasureComparison> measures;
-  /// When the reference has all LSP-14 (NaN otherwise), by smplcap::eval: MPJPE (mm, mid-hip
-  /// aligned) and PA-MPJPE (mm) over the overlap's frames, and the acceleration error
-  /// (mm/frame², eval::accel_error) over our frames whose three neighbours all fall in the overlap.
+  /// The world alignment applied to ours (step 5): "heading" or "none", the turn about the
+  /// vertical (degrees) and the horizontal shift (m, x and z).
+  std::string align = "heading";
+  double heading_deg = 0;
+  double shift_x_m = 0, shift_z_m = 0;
+  /// When the reference has all LSP-14 (NaN otherwise), by smplcap::eval over the overlap's frames,
+  /// after the alignment: MPJPE (mm, mid-hip aligned per frame), PA-MPJPE (mm), world MPJPE (mm, no
+  /// per-frame alignment: the trajectory counts), and the acceleration error as VIBE computes it
+  /// (root-relative: both mid-hip centred, mm/frame², eval::accel_error) over the frames whose
+  /// neighbours one frame_index away on each side are on the overlap.
   bool has_lsp14 = false;
   double mpjpe_mm = std::numeric_limits<double>::quiet_NaN();
   double pa_mpjpe_mm = std::numeric_limits<double>::quiet_NaN();
-  double accel_error_mm = std::numeric_limits<double>::quiet_NaN();
-  at::Tensor ours_lsp14;       ///< [M, 14, 3] world (m), on the overlap
+  double world_mpjpe_mm = std::numeric_limits<double>::quiet_NaN();
+  double accel_error_mm = std::numeric_limits<double>::quiet_NaN();  ///< mm/frame²
+  int64_t accel_frames = 0;  ///< frames the acceleration error averages
+  at::Tensor ours_lsp14;       ///< [M, 14, 3] world (m), on the overlap, aligned to the reference
   at::Tensor reference_lsp14;  ///< [M, 14, 3] resampled (m), floor-aligned like ours
+  at::Tensor frame_index;      ///< [M] our frame_index of those rows
   std::string result_source, reference_source;
 
   /// A readable table.

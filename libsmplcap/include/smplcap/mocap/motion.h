@@ -6,7 +6,17 @@
 /// Frames. The result's `poses` have the global orientation of the camera-aligned model frame
 /// (x right, y down, z forward: Eq. 3 projects x, y directly). The world frame of the outputs is that
 /// frame turned by 180° about x (y up, z towards the camera, right-handed), shifted so that the
-/// floor is y = 0 and the first frame's pelvis is above the origin. This assumes a level camera.
+/// floor is y = 0 and the first frame's pelvis is above the origin.
+///
+/// Up. A camera tilted by a few degrees tilts that frame, and heights far from the root move with
+/// it (10° moves a wrist 70 cm from the root by 12 cm). With RootMotionOptions::up "body" (the
+/// default) the vertical is estimated from the subject: in every frame where the person stands
+/// (both knees within 15° of straight, each leg's hip-to-ankle line within 5° of its rest-pose
+/// angle to the plumb line, the ankles-to-neck line within 30° of the camera's up),
+/// that line, corrected for the body model's own lean in its rest pose, is a plumb line; their
+/// mean is the up direction, and the frame is turned by the smallest rotation taking it to +y
+/// (pitch and roll only, the heading stays the camera's). With no standing frame, or with "camera",
+/// the camera is taken as level. The floor is then the lowest sole over the sequence along that up.
 ///
 /// Root motion (Eq. 3, x̂ = s·Π(X) + t in crop coordinates, crop_to_image A maps them to pixels):
 /// a point X of the model frame lands on pixel u = a·s·X_xy + A·t + b (a = √|det A₂ₓ₂|). A pinhole
@@ -50,6 +60,8 @@ struct RootMotionOptions {
   TORCH_ARG(bool, ground) = true;
   /// Move the first frame's pelvis above the origin (x = z = 0).
   TORCH_ARG(bool, center) = true;
+  /// The vertical: "body" (estimated from the standing subject, file comment) or "camera" (level).
+  TORCH_ARG(std::string, up) = "body";
 };
 
 /// A motion in the world frame (y up, metres).
@@ -63,6 +75,9 @@ struct WorldMotion {
   double focal = 0;   ///< the focal length used (px)
   double floor = 0;   ///< the floor's height in the level camera's up axis before grounding (m)
   bool metric = false;  ///< true when the subject's height was known
+  at::Tensor up;        ///< [3] the up direction used, in the level camera frame turned y up (0, 1, 0 = level)
+  double tilt_deg = 0;  ///< angle between that up and the camera's (the camera tilt corrected)
+  int64_t up_frames = 0;  ///< standing frames the up direction was estimated from (0: camera taken as level)
   double fps = io::kDefaultFps;  ///< the result's frame_rate()
 };
 
@@ -110,7 +125,7 @@ double unit_scale(const std::string& unit);
 
 namespace smplcap::mocap {
 
-/// A level pinhole camera on a horizontal circle around the world origin, for synthetic results.
+/// A pinhole camera on a horizontal circle around the world origin, level or pitched, for synthetic results.
 struct SyntheticCameraOptions {
   TORCH_ARG(double, focal) = 1000;     ///< px
   TORCH_ARG(int64_t, width) = 640;
@@ -119,6 +134,7 @@ struct SyntheticCameraOptions {
   TORCH_ARG(double, distance) = 4;     ///< m from the world's y axis
   TORCH_ARG(double, camera_height) = 1;  ///< m above the floor y = 0
   TORCH_ARG(double, fps) = 30;
+  TORCH_ARG(double, pitch_deg) = 0;    ///< camera tilted down by this angle about its x axis (0: level)
 };
 
 /// World→camera rotation [3, 3] of that camera (x_cam = R·(x_world − C), camera y down, z forward).
