@@ -37,7 +37,16 @@ void register_data_commands(CLI::App& app, GlobalOptions& global) {
         ->capture_default_str();
     cmd->add_option("--keypoint-swap", opts->keypoint_swap, "video: fraction of the frames with left/right swapped")
         ->capture_default_str();
-    cmd->add_option("--motion", opts->motion, "ipi: random or arm_raise (the paper's Section 3 task)")->capture_default_str();
+    cmd->add_option("--motion", opts->motion, "ipi: random, arm_raise (the paper's Section 3 task) or arm_raise_fast")
+        ->capture_default_str();
+    cmd->add_option("--subject-offset-x", opts->subject_offset_x,
+                    "ipi: subject moved from the centre point along its left (m; the paper's position task: 0.5)")
+        ->capture_default_str();
+    cmd->add_option("--subject-offset-z", opts->subject_offset_z,
+                    "ipi: subject moved from the centre point towards camera 0 (m)")
+        ->capture_default_str();
+    cmd->add_option("--subject-yaw", opts->subject_yaw_deg, "ipi: subject turned about the vertical (degrees; 90 = facing its left)")
+        ->capture_default_str();
     cmd->add_option("--camera-separation", opts->camera_separation_deg, "ipi: angle between the two cameras (degrees)")
         ->capture_default_str();
     cmd->add_option("--camera-tilt", opts->camera_tilt_deg, "ipi: camera 1 pitched down by this (degrees)")

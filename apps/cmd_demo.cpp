@@ -5,6 +5,7 @@
 #include "commands.h"
 #include "smplcap/core/log.h"
 #include "smplcap/demo/demo.h"
+#include "smplcap/demo/reproduce.h"
 
 namespace smplcap::cli {
 
@@ -32,6 +33,34 @@ void register_demo_commands(CLI::App& app, GlobalOptions& global) {
     const auto report = demo::run_demo(*o);
     std::cout << report.to_text() << std::flush;
     log_info("demo: outputs in ", report.out, " (motion.bvh, cam0/ cam1/ fused/, wrist_height.png, errors.txt)");
+  });
+
+  auto* rep = app.add_subcommand(
+      "reproduce",
+      "The paper's experiments on rendered clips with ground truth: Section 3's speed, position and orientation "
+      "tasks, the Section 2.3.1 ablation and the video-versus-single-frame comparison (docs/reproduction.md)");
+  auto r = std::make_shared<demo::ReproduceOptions>();
+  rep->add_option("--out", r->out(), "output folder (tables.md, results.json, one figure per task)")->capture_default_str();
+  rep->add_flag("--quick", r->quick(), "a reduced run (90 frames per clip, the demo's 60-step generator) for tests and CI");
+  rep->add_option("--frames", r->frames(), "frames per camera and task (default 264; --quick 90; at least 60)");
+  rep->add_option("--task", r->tasks(), "run only these tasks (repeatable): " + [] {
+    std::string all;
+    for (const auto& t : demo::reproduce_tasks()) all += (all.empty() ? "" : ", ") + t;
+    return all;
+  }());
+  rep->add_flag_function("--no-ablation", [r](int64_t) { r->ablation(false); }, "skip the ablation on the slow task");
+  rep->add_option("--checkpoint", r->checkpoint(), "generator checkpoint (default: the cached demo generator)");
+  rep->add_option("--cache", r->cache_dir(), "cache of the demo generator (default $SMPLCAP_CACHE/demo or ~/.cache/smplcap/demo)");
+  rep->add_option("--train-steps", r->train_steps(), "training steps of the demo generator (default 300; --quick 60)");
+  rep->add_option("--detector", r->detector(), "MoveNet variant: lightning or thunder")->capture_default_str();
+  rep->add_option("--models", r->models_dir(), "folder of movenet-*.json/.bin");
+  rep->add_option("--iterations", r->iterations(), "refinement iterations per window (default 100, the paper's)");
+  rep->add_option("--lr", r->lr(), "refinement learning rate (the demo's 0.01; the paper's 0.001)")->capture_default_str();
+  rep->add_flag("--keep-clips", r->keep_clips(), "keep the rendered clips under OUT/clips");
+  rep->callback([r, &global]() {
+    r->progress(!global.quiet);
+    const auto report = demo::run_reproduce(*r);
+    std::cout << report.to_markdown() << std::flush;
   });
 }
 

@@ -88,11 +88,18 @@ if(SMPLCAP_BUILD_PYTHON)
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
             SMPLCAP_SAMPLES=${SMPLCAP_SAMPLES} SMPLCAP_EXTERNAL_DATA=${SMPLCAP_EXTERNAL_DATA} SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
-            --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_demo.py)
+            --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_demo.py
+            --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_reproduce.py)
   set_tests_properties(pytest PROPERTIES LABELS python TIMEOUT 1800)
-  # `smplcap demo --quick` (python/tests/test_demo.py) on its own, so ctest runs it beside the rest.
+  # `smplcap demo --quick` and `smplcap reproduce --quick` (python/tests/test_demo.py,
+  # test_reproduce.py) on their own, so ctest runs them beside the rest. Both use the demo's cached
+  # 60-step generator: the lock runs them one after the other, so the first trains it and the
+  # second reuses it (never two writers in one cache).
   add_test(NAME demo_quick
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_demo.py)
-  set_tests_properties(demo_quick PROPERTIES LABELS python TIMEOUT 1200)
+  add_test(NAME reproduce_quick
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
+            /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_reproduce.py)
+  set_tests_properties(demo_quick reproduce_quick PROPERTIES LABELS python TIMEOUT 1200 RESOURCE_LOCK demo_cache)
 endif()

@@ -124,11 +124,15 @@ void bind_data(py::module_& parent) {
       "make_synthetic_data",
       [](const py::object& model, const std::string& out_dir, const std::string& format, int64_t count, int sequences,
          uint64_t seed, int width, int height, double focal, double keypoint_noise, double keypoint_drop,
-         double keypoint_swap) {
+         double keypoint_swap, const std::string& motion, double camera_separation_deg, double camera_tilt_deg, bool floor,
+         double subject_offset_x, double subject_offset_z, double subject_yaw_deg) {
         SyntheticDataOptions o;
         o.format = format, o.count = count, o.sequences = sequences, o.seed = seed;
         o.width = width, o.height = height, o.focal = focal;
         o.keypoint_noise = keypoint_noise, o.keypoint_drop = keypoint_drop, o.keypoint_swap = keypoint_swap;
+        o.motion = motion, o.camera_separation_deg = camera_separation_deg, o.camera_tilt_deg = camera_tilt_deg;
+        o.floor = floor, o.subject_offset_x = subject_offset_x, o.subject_offset_z = subject_offset_z;
+        o.subject_yaw_deg = subject_yaw_deg;
         const body::SMPL& smpl = unwrap_native(model).cast<const body::SMPL&>();
         py::gil_scoped_release nogil;
         return make_synthetic_data(smpl, out_dir, o);
@@ -136,11 +140,17 @@ void bind_data(py::module_& parent) {
       py::arg("model"), py::arg("out_dir"), py::arg("format") = "lsp", py::arg("count") = 100, py::arg("sequences") = 2,
       py::arg("seed") = 0, py::arg("width") = 320, py::arg("height") = 320, py::arg("focal") = 600.0,
       py::arg("keypoint_noise") = 0.0, py::arg("keypoint_drop") = 0.0, py::arg("keypoint_swap") = 0.0,
+      py::arg("motion") = "random", py::arg("camera_separation_deg") = 40.0, py::arg("camera_tilt_deg") = 0.0,
+      py::arg("floor") = false, py::arg("subject_offset_x") = 0.0, py::arg("subject_offset_z") = 0.0,
+      py::arg("subject_yaw_deg") = 0.0,
       R"doc(Renders a synthetic set in a real dataset's format (the CLI's make-synthetic-data) with `model` (an
 smplcap.SMPL) and returns the label file the readers take. format: lsp, lsp_ext, mpii, coco, h36m, mocap,
 video or ipi; count: samples (frames per camera for video and ipi). video also writes OpenPose JSON per camera
 (openpose_cam<c>/), with keypoint_noise (px), keypoint_drop (fraction of joints) and keypoint_swap (fraction
-of frames with left/right swapped) to imitate a detector.)doc");
+of frames with left/right swapped) to imitate a detector. ipi: motion ('random', 'arm_raise' or
+'arm_raise_fast'), the cameras (camera_separation_deg, camera 1 pitched down by camera_tilt_deg), a tiled
+floor, and the subject moved from the centre point (subject_offset_x along its left, subject_offset_z
+towards camera 0, m) and turned (subject_yaw_deg) as in the paper's position and orientation tasks.)doc");
   m.def("flip_smpl_pose", [](const py::object& p) { return flip_smpl_pose(to_tensor(p, "pose")); }, py::arg("pose"),
         "Mirrors SMPL axis-angle poses [..., 72] for a horizontally flipped image.");
 

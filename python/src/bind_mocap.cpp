@@ -63,6 +63,7 @@ void bind_mocap(py::module_& parent) {
         d["up"] = w.up;
         d["tilt_deg"] = w.tilt_deg;
         d["up_frames"] = w.up_frames;
+        d["shape_frame"] = w.shape_frame;
         return d;
       },
       py::arg("body"), py::arg("result"), py::arg("focal") = 0.0, py::arg("ground") = true, py::arg("center") = true,
@@ -158,6 +159,8 @@ void bind_mocap(py::module_& parent) {
         d["accel_error_mm"] = c.accel_error_mm;
         d["accel_frames"] = c.accel_frames;
         d["world_mpjpe_mm"] = c.world_mpjpe_mm;
+        d["foot_skating_mm"] = c.foot_skating_mm;
+        d["contact_steps"] = c.contact_steps;
         d["align"] = c.align;
         d["heading_deg"] = c.heading_deg;
         d["shift_x_m"] = c.shift_x_m;

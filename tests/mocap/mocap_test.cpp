@@ -179,6 +179,38 @@ TEST(RootMotion, EstimatesTheVerticalUnderATiltedCamera) {
   EXPECT_THROW(mocap::world_motion(model(), k, mocap::RootMotionOptions().up("sky")), ConfigError);
 }
 
+TEST(RootMotion, OneShapeTheHeightTermsWhenTheHeightIsKnown) {
+  // Per-frame shapes differ (as a refinement leaves them); with the height known, every frame of the
+  // world motion and the BVH takes the T-pose frame's, whose height is the subject's.
+  const int64_t T = 20;
+  at::Tensor t = torch::arange(T, f64) / 30.0;
+  auto [poses, transl] = motion_at(t, 0.0);
+  at::Tensor betas = smplcap::testing::random_betas(T, 10, 3) * 0.8;
+  io::CaptureResult r = mocap::synthetic_capture_result(model(), poses, betas, transl);
+  r.tpose_frame = 7;
+  mocap::WorldMotion mean_shape = mocap::world_motion(model(), r);
+  EXPECT_EQ(mean_shape.shape_frame, -1);  // height unknown: the mean
+  EXPECT_LT((mean_shape.betas - betas.mean(0, true)).abs().max().item<double>(), 1e-12);
+  r.height = model().height(betas.narrow(0, 7, 1)).item<double>();
+  mocap::WorldMotion w = mocap::world_motion(model(), r);
+  EXPECT_EQ(w.shape_frame, 7);
+  EXPECT_TRUE(w.metric);
+  EXPECT_LT((w.betas - betas.narrow(0, 7, 1)).abs().max().item<double>(), 1e-12);
+  EXPECT_NEAR(model().height(w.betas.to(model().dtype())).item<double>(), r.height, 1e-9);
+  // The BVH's skeleton is that shape's: its rest offsets are the T-pose frame's bones.
+  io::Bvh b = mocap::capture_result_to_bvh(model(), r);
+  body::SMPLInput rin;
+  rin.betas = betas.narrow(0, 7, 1);
+  at::Tensor J = model().forward_joints(rin).joints[0];
+  const auto idx = smpl_index(b);
+  for (size_t j = 1; j < b.joints.size(); ++j) {
+    const int64_t parent = idx[static_cast<size_t>(b.joints[j].parent)];
+    at::Tensor bone = (J[idx[j]] - J[parent]) * 100.0;
+    at::Tensor off = torch::tensor({b.joints[j].offset[0], b.joints[j].offset[1], b.joints[j].offset[2]}, f64);
+    EXPECT_LT((bone - off).abs().max().item<double>(), 1e-4) << b.joints[j].name;
+  }
+}
+
 TEST(Fuse, RotationAverageClosedForms) {
   // Two rotations about one axis: the chordal mean with equal weights is the half-angle rotation.
   at::Tensor a = io::bvh_euler_to_matrix(torch::tensor({{10.0, 0.0, 0.0}}, f64), "ZXY");
@@ -392,6 +424,35 @@ TEST(Compare, AlignsTheWorldHeadingAndMatchesFramesByTime) {
   EXPECT_NEAR(g.accel_error_mm, 1000.0 * sum / static_cast<double>(n), 1e-6);
   EXPECT_GT(g.accel_error_mm, 0.5);  // the jitter is seen
   EXPECT_NEAR(g.accel_error_mm, c.accel_error_mm, 0.15 * c.accel_error_mm);
+}
+
+TEST(Compare, FootSkatingIsOurAnkleSpeedWhileTheReferenceFootRests) {
+  // The reference stands still (arms moving); ours slides sideways by 2 mm per frame: skating 2.
+  const int64_t T = 60;
+  at::Tensor t = torch::arange(T, f64) / 30.0;
+  auto [poses, transl] = motion_at(t, 0.0);
+  poses.narrow(1, 2 * 3, 3).zero_();
+  poses.narrow(1, 5 * 3, 3).zero_();
+  transl.select(1, 0).zero_();
+  transl.select(1, 2).zero_();
+  at::Tensor betas = torch::zeros({1, 10}, f64);
+  io::Bvh ref = mocap::smpl_motion_to_bvh(model(), betas, poses, transl, mocap::BvhExportOptions().fps(30));
+  at::Tensor slide = transl.clone();
+  slide.select(1, 0).copy_(0.002 * torch::arange(T, f64));
+  io::CaptureResult ours = mocap::synthetic_capture_result(model(), poses, betas, slide);
+  const auto o = mocap::CompareOptions().time_offset_s(0).root(mocap::RootMotionOptions().focal(1000));
+  mocap::Comparison c = mocap::compare_to_reference(model(), ours, ref, o);
+  EXPECT_EQ(c.contact_steps, 2 * (T - 1));
+  EXPECT_NEAR(c.foot_skating_mm, 2.0, 0.05);
+  mocap::Comparison still = mocap::compare_to_reference(model(), mocap::synthetic_capture_result(model(), poses, betas, transl), ref, o);
+  EXPECT_LT(still.foot_skating_mm, 0.05);
+  // A reference walking on (10 mm/frame) is never in contact by this test: no steps, NaN.
+  at::Tensor walk = transl.clone();
+  walk.select(1, 2).copy_(0.01 * torch::arange(T, f64));
+  io::Bvh moving = mocap::smpl_motion_to_bvh(model(), betas, poses, walk, mocap::BvhExportOptions().fps(30));
+  mocap::Comparison w = mocap::compare_to_reference(model(), ours, moving, o);
+  EXPECT_EQ(w.contact_steps, 0);
+  EXPECT_TRUE(std::isnan(w.foot_skating_mm));
 }
 
 TEST(Fuse, KeepsEveryFieldOfTheReferenceThroughTheFile) {

@@ -50,13 +50,13 @@ at::Tensor sample_plausible_poses(int64_t n, std::mt19937_64& rng) {
   return pose.reshape({n, 72}).to(torch::kFloat);
 }
 
-at::Tensor arm_raise_motion(int64_t T) {
+at::Tensor arm_raise_motion(int64_t T, bool fast_only) {
   SMPLCAP_CHECK(T >= 60, ConfigError, "arm_raise motion: needs at least 60 frames, got ", T);
   const double k = static_cast<double>(T) / 264.0;  // the full script is 264 frames at 30 fps
   const int64_t hold = std::max<int64_t>(20, std::llround(30 * k)), lower = std::max<int64_t>(6, std::llround(15 * k));
   const int64_t fast = std::max<int64_t>(8, std::llround(24 * k));
   const int64_t rest = std::max<int64_t>(4, std::llround(15 * k));
-  const int64_t slow = std::max<int64_t>(12, (T - hold - lower - fast - rest) / 3);
+  const int64_t slow = fast_only ? fast : std::max<int64_t>(12, (T - hold - lower - fast - rest) / 3);
   constexpr double kDown = 1.2, kUp = -0.35;  // shoulder z rotation (rad): arm at the side, 20° above horizontal
   at::Tensor pose = torch::zeros({T, 24, 3});
   auto p = pose.accessor<float, 3>();
@@ -440,8 +440,12 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
                 o.sequences);
   SMPLCAP_CHECK(model.num_joints() == 24, ConfigError,
                 "make-synthetic-data --format ipi needs a 24-joint SMPL model, got ", model.num_joints(), " joints");
-  SMPLCAP_CHECK(o.motion == "random" || o.motion == "arm_raise", ConfigError,
-                "make-synthetic-data --format ipi: motion must be 'random' or 'arm_raise', got '", o.motion, "'");
+  SMPLCAP_CHECK(o.motion == "random" || o.motion == "arm_raise" || o.motion == "arm_raise_fast", ConfigError,
+                "make-synthetic-data --format ipi: motion must be 'random', 'arm_raise' or 'arm_raise_fast', got '",
+                o.motion, "'");
+  SMPLCAP_CHECK(std::isfinite(o.subject_offset_x) && std::isfinite(o.subject_offset_z) && std::isfinite(o.subject_yaw_deg) &&
+                    std::abs(o.subject_offset_x) < 0.5 * o.distance_min && std::abs(o.subject_offset_z) < 0.5 * o.distance_min,
+                ConfigError, "make-synthetic-data --format ipi: the subject offset must be finite and within half the camera distance");
   fs::create_directories(out_dir);
   std::mt19937_64 rng(o.seed);
   const int64_t T = o.count, S = o.sequences;
@@ -476,12 +480,14 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
       std::normal_distribution<double> g(0, 0.7);
       for (int k = 0; k < 10; ++k) betas[0][k] = std::clamp(g(rng), -2.0, 2.0);
     }
-    const bool arm_raise = o.motion == "arm_raise";
-    at::Tensor pose = arm_raise ? arm_raise_motion(T) : smooth_motion(T, rng);
+    const bool arm_raise = o.motion == "arm_raise" || o.motion == "arm_raise_fast";
+    at::Tensor pose = arm_raise ? arm_raise_motion(T, o.motion == "arm_raise_fast") : smooth_motion(T, rng);
     const double phase = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
-    if (!arm_raise)
-      for (int64_t t = 0; t < T; ++t)
-        pose[t].narrow(0, 0, 3).copy_(torch::tensor({0.0, 0.3 * std::sin(0.05 * static_cast<double>(t) + phase), 0.0}));
+    const double yaw = o.subject_yaw_deg * M_PI / 180.0;
+    for (int64_t t = 0; t < T; ++t) {  // the root turns about y only (arm_raise: none but the facing)
+      const double sway = arm_raise ? 0.0 : 0.3 * std::sin(0.05 * static_cast<double>(t) + phase);
+      pose[t].narrow(0, 0, 3).copy_(torch::tensor({0.0, yaw + sway, 0.0}));
+    }
     body::SMPLInput rest_in;
     rest_in.betas = betas.to(model.dtype());
     body::SMPLOutput rest = model.forward(rest_in);
@@ -492,6 +498,8 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     for (int64_t t = 0; t < T; ++t) {
       transl[t][0] = arm_raise ? 0.0 : 0.3 * std::sin(0.03 * static_cast<double>(t));
       transl[t][1] = floor_y;
+      transl[t][0] += o.subject_offset_x;
+      transl[t][2] = o.subject_offset_z;
     }
     body::SMPLInput in;
     in.pose = pose.to(model.dtype());
@@ -553,7 +561,9 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     wo.precision = 6;
     io::write_bvh(bvh, (dir / "motion.bvh").string(), wo);
     // Cameras on a horizontal circle around the body centre, looking at it (image y down).
-    at::Tensor c0 = (rest_kp.narrow(0, 0, 14).amax(0) + rest_kp.narrow(0, 0, 14).amin(0)) / 2 + transl[0];
+    // (The centre point: where the subject would stand without subject_offset.)
+    at::Tensor centre_shift = torch::tensor({o.subject_offset_x, 0.0, o.subject_offset_z}, torch::kDouble);
+    at::Tensor c0 = (rest_kp.narrow(0, 0, 14).amax(0) + rest_kp.narrow(0, 0, 14).amin(0)) / 2 + transl[0] - centre_shift;
     nlohmann::json cams = nlohmann::json::array();
     at::Tensor height = model.height(betas.to(model.dtype())).to(torch::kDouble);
     for (int c = 0; c < kCams; ++c) {

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "demo_config.h"
+#include "pipeline.h"
 #include "smplcap/body/model_data.h"
 #include "smplcap/body/smpl.h"
 #include "smplcap/body/synthetic.h"
@@ -41,44 +42,15 @@ namespace smplcap::demo {
 namespace {
 
 constexpr int64_t kFullFrames = 264, kQuickFrames = 90, kQuickSteps = 60;
-constexpr double kFps = 30.0;
-
-/// The rendered clip: 640×480, focal 650 px, cameras 3.6 m from the body centre, 75° apart.
-data::SyntheticDataOptions clip_options(int64_t frames) {
-  data::SyntheticDataOptions o;
-  o.format = "ipi";
-  o.count = frames;
-  o.sequences = 1;
-  o.seed = 7;
-  o.width = 640;
-  o.height = 480;
-  o.focal = 650;
-  o.distance_min = o.distance_max = 3.6;
-  o.motion = "arm_raise";
-  o.camera_separation_deg = 75;
-  o.camera_tilt_deg = 5;
-  o.floor = true;
-  return o;
-}
-
-/// The single-frame fit of a capture as a result of its own (the *_init fields as the fit).
-io::CaptureResult single_frame(const io::CaptureResult& r) {
-  io::CaptureResult s = r;
-  s.theta = r.theta_init;
-  s.poses = r.poses_init;
-  s.betas = r.betas_init;
-  s.cameras = r.cameras_init;
-  s.joints = r.joints_init;
-  s.keypoints = r.keypoints_init;
-  s.keypoints_2d = r.keypoints_2d_init;
-  return s;
-}
+using detail::kFps;
 
 DemoRow to_row(const std::string& name, const mocap::Comparison& c) {
   DemoRow row;
   row.name = name;
   row.mpjpe_mm = c.mpjpe_mm;
   row.pa_mpjpe_mm = c.pa_mpjpe_mm;
+  row.world_mpjpe_mm = c.world_mpjpe_mm;
+  row.heading_deg = c.heading_deg;
   row.accel_error = c.accel_error_mm;
   for (const auto& m : c.measures) {
     if (m.name == "height") row.wrist_max_cm = m.max, row.wrist_mean_cm = m.mean, row.wrist_var_cm2 = m.variance;
@@ -195,78 +167,33 @@ DemoReport run_demo(const DemoOptions& o) {
   body::save_model_data(body::make_synthetic_model(), model_path);
   const fs::path clip = out / "clip";
   fs::remove_all(clip);
-  data::make_synthetic_data(model, clip.string(), clip_options(T));
-  const fs::path subject = clip / "subject01";
-  auto gt = io::read_npz((clip / "ground_truth.npz").string());
-  const double height = gt.at("height").tensor.to(torch::kDouble)[0].item<double>();
-  const at::Tensor extrinsics = gt.at("R").tensor.to(torch::kDouble)[0];  // [2, 3, 3] world → camera
-  const io::Bvh reference = io::read_bvh((subject / "motion.bvh").string());
-
+  data::make_synthetic_data(model, clip.string(), detail::clip_options(T));
   // 2. The generator.
   log_info(stage(2, kStages, "the generator (single-frame prediction)"));
   const auto generator = demo_generator(o);
   report.checkpoint = generator.path;
   report.trained = generator.trained;
-  auto hmr = nets::HmrImpl::load(generator.path);
+  nets::Hmr hmr(nets::HmrImpl::load(generator.path));
 
-  // 3. Each camera: detection, encoding, refinement, outputs.
-  mocap::CompareOptions cmp;
-  cmp.time_offset_s(0);  // the clip's frames and its motion.bvh start together
-  std::vector<io::CaptureResult> results;
-  std::vector<mocap::Comparison> single_cmp, refined_cmp;
-  // 2D keypoints of both cameras first: the cameras are synchronised, so a T-pose found in one view
-  // serves the other when its own view does not show it clearly (e.g. seen from the side).
+  // 3.-4. Each camera: detection, encoding, refinement, outputs; then the fusion.
   keypoints::MoveNet detector(keypoints::MoveNetOptions().variant(o.detector()).models_dir(o.models_dir()));
-  std::vector<at::Tensor> detections;
-  std::vector<video::TPoseFrames> tposes;
-  for (int c = 0; c < 2; ++c) {
-    log_info(stage(3, kStages, smplcap::str("camera ", c, ": MoveNet 2D keypoints")));
-    const fs::path frames = subject / "frames" / ("cam" + std::to_string(c));
-    detections.push_back(
-        keypoints::detect_video(detector, frames.string(), keypoints::DetectVideoOptions().progress(o.progress())).keypoints);
-    tposes.push_back(video::find_tpose(detections.back(), kFps));
-    if (tposes.back().found())
-      log_info("demo: camera ", c, ": T-pose in frames [", tposes.back().start, ", ", tposes.back().end, ")");
-    else
-      log_info("demo: camera ", c, ": no T-pose found in this view");
-  }
-  const int64_t shared_tpose = tposes[0].found() ? tposes[0].frame : tposes[1].frame;
-  SMPLCAP_CHECK(shared_tpose >= 0, Error, "demo: no T-pose found in either camera's 2D keypoints");
-  for (int c = 0; c < 2; ++c) {
-    log_info(stage(3, kStages, smplcap::str("camera ", c, ": encoding and refinement")));
-    const fs::path frames = subject / "frames" / ("cam" + std::to_string(c));
-    const int64_t tpose = tposes[size_t(c)].found() ? tposes[size_t(c)].frame : shared_tpose;
-    report.tpose_frames.push_back(tpose);
-    report.tpose_sources.push_back(tposes[size_t(c)].found() ? smplcap::str("cam", c) : smplcap::str("cam", 1 - c));
-    video::CaptureOptions co;
-    co.refine().height(height).tpose_frame(tpose).iterations(iterations).lr(o.lr()).progress(o.progress());
-    co.model_path(model_path);
-    auto r = video::capture_from_keypoints(frames.string(), detections[size_t(c)], nets::Hmr(hmr), model, co, {},
-                                           "movenet-" + o.detector());
-    r.fps = kFps;  // an image folder does not know its rate; the clip is rendered at 30 fps
-    const fs::path cam_out = out / ("cam" + std::to_string(c));
-    fs::create_directories(cam_out);
-    io::write_capture_result((cam_out / "result.h5").string(), r);
-    mocap::MotionOutputOptions mo;
-    mo.model(model_path).write_overlay(o.overlay());
-    mocap::write_motion_outputs(r, frames.string(), cam_out.string(), mo);
-    single_cmp.push_back(mocap::compare_to_reference(model, single_frame(r), reference, cmp));
-    refined_cmp.push_back(mocap::compare_to_reference(model, r, reference, cmp));
-    results.push_back(std::move(r));
-  }
-
-  // 4. Fusion of the two cameras (the paper's 0.5 / 0.5, the rendered extrinsics).
-  log_info(stage(4, kStages, "fusing the two cameras"));
-  auto fused = mocap::fuse_results(model, results, mocap::FuseOptions().weights({0.5, 0.5}).extrinsics(extrinsics));
-  fused.fps = kFps;
-  const fs::path fused_out = out / "fused";
-  fs::create_directories(fused_out);
-  io::write_capture_result((fused_out / "result.h5").string(), fused);
-  mocap::MotionOutputOptions fo;
-  fo.model(model_path).write_overlay(false);
-  auto fused_files = mocap::write_motion_outputs(fused, "", fused_out.string(), fo);
-  fs::copy_file(fused_files.bvh, out / "motion.bvh", fs::copy_options::overwrite_existing);
-  const auto fused_cmp = mocap::compare_to_reference(model, fused, reference, cmp);
+  detail::ClipOptions co;
+  co.model_path = model_path;
+  co.iterations = iterations;
+  co.lr = o.lr();
+  co.detector = o.detector();
+  co.progress = o.progress();
+  co.overlay = o.overlay();
+  co.stage = [](const std::string& what) {
+    log_info(stage(what.rfind("fusing", 0) == 0 ? 4 : 3, kStages, what));
+  };
+  detail::ClipRun run = detail::run_clip(clip.string(), out.string(), model, hmr, detector, co);
+  report.tpose_frames = run.tpose_frames;
+  report.tpose_sources = run.tpose_sources;
+  const auto& single_cmp = run.single;
+  const auto& refined_cmp = run.refined;
+  const auto& fused_cmp = run.fused_cmp;
+  fs::copy_file(out / "fused" / "motion.bvh", out / "motion.bvh", fs::copy_options::overwrite_existing);
 
   // 5. Errors against the rendered ground truth, and the wrist-height figure.
   log_info(stage(5, kStages, "errors against the rendered ground truth"));
@@ -275,19 +202,7 @@ DemoReport run_demo(const DemoOptions& o) {
     report.rows.push_back(to_row(smplcap::str("cam", c, " refined"), refined_cmp[size_t(c)]));
   }
   report.rows.push_back(to_row("fused (refined)", fused_cmp));
-  {
-    const auto* gt_h = measure(refined_cmp[0], "height");
-    const auto* s_h = measure(single_cmp[0], "height");
-    const auto* f_h = measure(fused_cmp, "height");
-    if (gt_h && s_h && f_h && s_h->ours.numel() == gt_h->ours.numel() && f_h->ours.numel() == gt_h->ours.numel()) {
-      auto img = render::plot_curves(gt_h->time, {gt_h->reference, s_h->ours, gt_h->ours, f_h->ours},
-                                     {"ground truth", "single frame (cam0)", "refined (cam0)", "fused"},
-                                     render::PlotOptions().title("right wrist height above the floor").ylabel("cm"));
-      io::write_image((out / "wrist_height.png").string(), img.flip(2));  // plots are BGR, io takes RGB
-    } else {
-      log_warning("demo: the fits cover different frames; wrist_height.png not drawn");
-    }
-  }
+  detail::write_wrist_height_figure(run, (out / "wrist_height.png").string(), "right wrist height above the floor");
   write_file_atomically((out / "errors.txt").string(), report.to_text());
   write_file_atomically((out / "errors.json").string(), report.to_json() + "\n");
   return report;
@@ -302,16 +217,16 @@ std::string DemoReport::to_text() const {
   for (size_t c = 0; c < tpose_frames.size(); ++c)
     s << " cam" << c << " " << tpose_frames[c] << " (" << (c < tpose_sources.size() ? tpose_sources[c] : "?") << ")";
   s << "\nErrors against the rendered ground truth (right wrist height and right knee angle: |ours - truth|)\n";
-  std::snprintf(line, sizeof line, "%-20s %9s %9s %11s %9s %9s %10s %9s %9s\n", "fit", "MPJPE", "PA-MPJPE",
-                "accel", "wrist max", "wrist mean", "wrist var", "knee mean", "knee max");
+  std::snprintf(line, sizeof line, "%-20s %9s %9s %9s %11s %9s %9s %10s %9s %9s\n", "fit", "MPJPE", "PA-MPJPE",
+                "W-MPJPE", "accel", "wrist max", "wrist mean", "wrist var", "knee mean", "knee max");
   s << line;
-  std::snprintf(line, sizeof line, "%-20s %9s %9s %11s %9s %9s %10s %9s %9s\n", "", "mm", "mm", "mm/frame^2", "cm",
-                "cm", "cm^2", "deg", "deg");
+  std::snprintf(line, sizeof line, "%-20s %9s %9s %9s %11s %9s %9s %10s %9s %9s\n", "", "mm", "mm", "mm", "mm/frame^2",
+                "cm", "cm", "cm^2", "deg", "deg");
   s << line;
   for (const auto& r : rows) {
-    std::snprintf(line, sizeof line, "%-20s %9.1f %9.1f %11.2f %9.1f %9.2f %10.2f %9.1f %9.1f\n", r.name.c_str(),
-                  r.mpjpe_mm, r.pa_mpjpe_mm, r.accel_error, r.wrist_max_cm, r.wrist_mean_cm, r.wrist_var_cm2,
-                  r.knee_mean_deg, r.knee_max_deg);
+    std::snprintf(line, sizeof line, "%-20s %9.1f %9.1f %9.1f %11.2f %9.1f %9.2f %10.2f %9.1f %9.1f\n", r.name.c_str(),
+                  r.mpjpe_mm, r.pa_mpjpe_mm, r.world_mpjpe_mm, r.accel_error, r.wrist_max_cm, r.wrist_mean_cm,
+                  r.wrist_var_cm2, r.knee_mean_deg, r.knee_max_deg);
     s << line;
   }
   return s.str();
@@ -326,6 +241,8 @@ std::string DemoReport::to_json() const {
     rs.push_back({{"name", r.name},
                   {"mpjpe_mm", num(r.mpjpe_mm)},
                   {"pa_mpjpe_mm", num(r.pa_mpjpe_mm)},
+                  {"world_mpjpe_mm", num(r.world_mpjpe_mm)},
+                  {"heading_deg", num(r.heading_deg)},
                   {"accel_error_mm_per_frame2", num(r.accel_error)},
                   {"wrist_height_max_cm", num(r.wrist_max_cm)},
                   {"wrist_height_mean_cm", num(r.wrist_mean_cm)},
@@ -335,5 +252,142 @@ std::string DemoReport::to_json() const {
   j["rows"] = rs;
   return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
 }
+
+namespace detail {
+
+data::SyntheticDataOptions clip_options(int64_t frames) {
+  data::SyntheticDataOptions o;
+  o.format = "ipi";
+  o.count = frames;
+  o.sequences = 1;
+  o.seed = 7;
+  o.width = 640;
+  o.height = 480;
+  o.focal = 650;
+  o.distance_min = o.distance_max = 3.6;
+  o.motion = "arm_raise";
+  o.camera_separation_deg = 75;
+  o.camera_tilt_deg = 5;
+  o.floor = true;
+  return o;
+}
+
+io::CaptureResult single_frame(const io::CaptureResult& r) {
+  io::CaptureResult s = r;
+  s.theta = r.theta_init;
+  s.poses = r.poses_init;
+  s.betas = r.betas_init;
+  s.cameras = r.cameras_init;
+  s.joints = r.joints_init;
+  s.keypoints = r.keypoints_init;
+  s.keypoints_2d = r.keypoints_2d_init;
+  return s;
+}
+
+mocap::CompareOptions compare_options() {
+  mocap::CompareOptions cmp;
+  cmp.time_offset_s(0);  // the clip's frames and its motion.bvh start together
+  return cmp;
+}
+
+std::string clip_frames(const std::string& clip, int c) {
+  return (fs::path(clip) / "subject01" / "frames" / ("cam" + std::to_string(c))).string();
+}
+
+video::CaptureOptions capture_options(const ClipRun& run, int c, const ClipOptions& o) {
+  video::CaptureOptions co;
+  co.refine().height(run.height).tpose_frame(run.tpose_frames[static_cast<size_t>(c)]).iterations(o.iterations).lr(o.lr)
+      .progress(o.progress);
+  co.model_path(o.model_path);
+  return co;
+}
+
+ClipRun run_clip(const std::string& clip_dir, const std::string& out_dir, const body::SMPL& model, const nets::Hmr& hmr,
+                 keypoints::MoveNet& detector, const ClipOptions& o) {
+  auto stage = [&](const std::string& what) {
+    if (o.stage) o.stage(what);
+  };
+  const fs::path clip = clip_dir, out = out_dir;
+  const fs::path subject = clip / "subject01";
+  ClipRun run;
+  auto gt = io::read_npz((clip / "ground_truth.npz").string());
+  run.height = gt.at("height").tensor.to(torch::kDouble)[0].item<double>();
+  run.extrinsics = gt.at("R").tensor.to(torch::kDouble)[0];  // [2, 3, 3] world → camera
+  run.reference = io::read_bvh((subject / "motion.bvh").string());
+  const mocap::CompareOptions cmp = compare_options();
+  // 2D keypoints of both cameras first: the cameras are synchronised, so a T-pose found in one view
+  // serves the other when its own view does not show it clearly (e.g. seen from the side).
+  std::vector<video::TPoseFrames> tposes;
+  for (int c = 0; c < 2; ++c) {
+    stage(smplcap::str("camera ", c, ": MoveNet 2D keypoints"));
+    run.detections.push_back(
+        keypoints::detect_video(detector, clip_frames(clip_dir, c), keypoints::DetectVideoOptions().progress(o.progress))
+            .keypoints);
+    tposes.push_back(video::find_tpose(run.detections.back(), kFps));
+    if (tposes.back().found())
+      log_info("demo: camera ", c, ": T-pose in frames [", tposes.back().start, ", ", tposes.back().end, ")");
+    else
+      log_info("demo: camera ", c, ": no T-pose found in this view");
+  }
+  const bool any = tposes[0].found() || tposes[1].found();
+  const int64_t shared_tpose = tposes[0].found() ? tposes[0].frame : tposes[1].found() ? tposes[1].frame : o.fallback_tpose_frame;
+  SMPLCAP_CHECK(shared_tpose >= 0, Error, "demo: no T-pose found in either camera's 2D keypoints (", clip_dir, ")");
+  if (!any)
+    log_warning("demo: no T-pose found in either camera's 2D keypoints (", clip_dir, "); using the script's frame ",
+                shared_tpose);
+  for (int c = 0; c < 2; ++c) {
+    run.tpose_frames.push_back(tposes[size_t(c)].found() ? tposes[size_t(c)].frame : shared_tpose);
+    run.tpose_sources.push_back(tposes[size_t(c)].found() ? smplcap::str("cam", c)
+                                : any                     ? smplcap::str("cam", 1 - c)
+                                                          : std::string("script"));
+  }
+  for (int c = 0; c < 2; ++c) {
+    stage(smplcap::str("camera ", c, ": encoding and refinement"));
+    auto r = video::capture_from_keypoints(clip_frames(clip_dir, c), run.detections[size_t(c)], hmr, model,
+                                           capture_options(run, c, o), {}, "movenet-" + o.detector);
+    r.fps = kFps;  // an image folder does not know its rate; the clip is rendered at 30 fps
+    if (o.write_outputs) {
+      const fs::path cam_out = out / ("cam" + std::to_string(c));
+      fs::create_directories(cam_out);
+      io::write_capture_result((cam_out / "result.h5").string(), r);
+      mocap::MotionOutputOptions mo;
+      mo.model(o.model_path).write_overlay(o.overlay);
+      mocap::write_motion_outputs(r, clip_frames(clip_dir, c), cam_out.string(), mo);
+    }
+    run.single.push_back(mocap::compare_to_reference(model, single_frame(r), run.reference, cmp));
+    run.refined.push_back(mocap::compare_to_reference(model, r, run.reference, cmp));
+    run.results.push_back(std::move(r));
+  }
+  // The fusion of the two cameras (the paper's 0.5 / 0.5, the rendered extrinsics).
+  stage("fusing the two cameras");
+  run.fused = mocap::fuse_results(model, run.results, mocap::FuseOptions().weights({0.5, 0.5}).extrinsics(run.extrinsics));
+  run.fused.fps = kFps;
+  if (o.write_outputs) {
+    const fs::path fused_out = out / "fused";
+    fs::create_directories(fused_out);
+    io::write_capture_result((fused_out / "result.h5").string(), run.fused);
+    mocap::MotionOutputOptions fo;
+    fo.model(o.model_path).write_overlay(false);
+    mocap::write_motion_outputs(run.fused, "", fused_out.string(), fo);
+  }
+  run.fused_cmp = mocap::compare_to_reference(model, run.fused, run.reference, cmp);
+  return run;
+}
+
+void write_wrist_height_figure(const ClipRun& run, const std::string& path, const std::string& title) {
+  const auto* gt_h = measure(run.refined[0], "height");
+  const auto* s_h = measure(run.single[0], "height");
+  const auto* f_h = measure(run.fused_cmp, "height");
+  if (gt_h && s_h && f_h && s_h->ours.numel() == gt_h->ours.numel() && f_h->ours.numel() == gt_h->ours.numel()) {
+    auto img = render::plot_curves(gt_h->time, {gt_h->reference, s_h->ours, gt_h->ours, f_h->ours},
+                                   {"ground truth", "single frame (cam0)", "refined (cam0)", "fused"},
+                                   render::PlotOptions().title(title).ylabel("cm"));
+    io::write_image(path, img.flip(2));  // plots are BGR, io takes RGB
+  } else {
+    log_warning("demo: the fits cover different frames; ", path, " not drawn");
+  }
+}
+
+}  // namespace detail
 
 }  // namespace smplcap::demo

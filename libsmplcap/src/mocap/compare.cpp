@@ -239,6 +239,29 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
       c.accel_error_mm = eval::finite_mean(err) * 1000.0;
     }
   }
+  // Foot skating (ankles LSP 0 and 5) where the reference's foot rests.
+  if (c.frames >= 2) {
+    at::Tensor O = o_sel.contiguous(), R = r_aligned.contiguous();
+    auto oa = O.accessor<double, 3>();
+    auto ra = R.accessor<double, 3>();
+    auto fa = c.frame_index.accessor<int64_t, 1>();
+    double sum = 0;
+    int64_t steps = 0;
+    for (int ankle : {0, 5}) {
+      const double low = R.select(1, ankle).select(1, 1).min().item<double>();
+      for (int64_t k = 1; k < c.frames; ++k) {
+        if (fa[k] - fa[k - 1] != 1 || ra[k][ankle][1] - low > 0.03) continue;
+        double dr = 0;
+        for (int x = 0; x < 3; ++x) dr += (ra[k][ankle][x] - ra[k - 1][ankle][x]) * (ra[k][ankle][x] - ra[k - 1][ankle][x]);
+        if (std::sqrt(dr) >= 0.005) continue;
+        const double dx = oa[k][ankle][0] - oa[k - 1][ankle][0], dz = oa[k][ankle][2] - oa[k - 1][ankle][2];
+        sum += std::sqrt(dx * dx + dz * dz);
+        ++steps;
+      }
+    }
+    c.contact_steps = steps;
+    if (steps > 0) c.foot_skating_mm = 1000.0 * sum / static_cast<double>(steps);
+  }
   return c;
 }
 
@@ -272,6 +295,9 @@ std::string Comparison::to_text() const {
                   "(root-relative, %lld frames) (LSP-14)\n",
                   mpjpe_mm, pa_mpjpe_mm, world_mpjpe_mm, accel_error_mm, static_cast<long long>(accel_frames));
     os << buf;
+    std::snprintf(buf, sizeof(buf), "foot skating %.2f mm/frame over %lld ankle steps in contact\n", foot_skating_mm,
+                  static_cast<long long>(contact_steps));
+    os << buf;
   } else {
     os << "MPJPE / PA-MPJPE: the reference lacks some LSP-14 joints\n";
   }
@@ -297,6 +323,8 @@ std::string Comparison::to_json(bool series) const {
   j["accel_error_unit"] = "mm/frame^2 (root-relative)";
   j["accel_frames"] = accel_frames;
   j["world_mpjpe_mm"] = num(world_mpjpe_mm);
+  j["foot_skating_mm_per_frame"] = num(foot_skating_mm);
+  j["contact_steps"] = contact_steps;
   j["align"] = align;
   j["heading_deg"] = heading_deg;
   j["shift_x_m"] = shift_x_m;

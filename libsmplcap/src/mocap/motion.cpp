@@ -69,7 +69,11 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   w.camera_translation = T;
 
   // Mean shape, world orientation, SMPL translation (the root rotates about J₀).
-  at::Tensor betas = r.betas.mean(0, true);
+  // One subject, one shape: the height term's β (its T-pose frame) when the height was given,
+  // else the mean over frames.
+  const bool tpose_shape = w.metric && r.tpose_frame >= 0 && r.tpose_frame < n;
+  at::Tensor betas = tpose_shape ? r.betas.narrow(0, r.tpose_frame, 1).clone() : r.betas.mean(0, true);
+  w.shape_frame = tpose_shape ? r.tpose_frame : -1;
   body::SMPLInput rest_in;
   rest_in.betas = betas.to(model.dtype());
   body::SMPLOutput rest = model.forward(rest_in);

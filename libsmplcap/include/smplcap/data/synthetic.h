@@ -46,10 +46,18 @@ struct SyntheticDataOptions {
   double keypoint_drop = 0;
   /// ... and this fraction of the frames with left and right swapped (a detector's typical flip).
   double keypoint_swap = 0;
-  /// ipi: "random" (smooth motion through sampled key poses, a sideways sway) or "arm_raise" (the
+  /// ipi: "random" (smooth motion through sampled key poses, a sideways sway), "arm_raise" (the
   /// paper's Section 3 task, arm_raise_motion(): T-pose, then the right arm raised laterally three
-  /// times slowly and once fast; plain background; frames scaled to `count`).
+  /// times slowly and once fast; plain background; frames scaled to `count`) or "arm_raise_fast"
+  /// (the same with every raise fast, the paper's speed task).
   std::string motion = "random";
+  /// ipi: the subject moved from the cameras' centre point by this much (m) along the subject's
+  /// left (+x) and front (+z, towards camera 0): the paper's position task (±0.5). The cameras keep
+  /// looking at the centre point.
+  double subject_offset_x = 0, subject_offset_z = 0;
+  /// ipi: the subject turned about the vertical by this much (degrees; 90 = facing its left, the
+  /// paper's orientation task).
+  double subject_yaw_deg = 0;
   /// ipi: angle between the two cameras about the vertical through the body centre (degrees).
   double camera_separation_deg = 40;
   /// ipi: camera 1 pitched down by this much (degrees; 0 = level, as camera 0 always is).
@@ -61,8 +69,9 @@ struct SyntheticDataOptions {
 /// The paper's arm-raise task as SMPL poses [T, 72] (global orientation and legs zero; the body
 /// faces +z, y up): a T-pose for the first 30·T/264 frames (at least 20, i.e. 2/3 s at 30 fps),
 /// both arms lowered, the right arm raised laterally from the side to 20° above horizontal and back
-/// three times (2 s each at T = 264), once fast (0.8 s), then rest. T ≥ 60.
-at::Tensor arm_raise_motion(int64_t T);
+/// three times (2 s each at T = 264), once fast (0.8 s), then rest. `fast`: all four raises fast
+/// (0.8 s each at T = 264), then rest. T ≥ 60.
+at::Tensor arm_raise_motion(int64_t T, bool fast = false);
 
 /// Samples `n` plausible SMPL body poses [n, 72] (global orientation zero): per-joint ranges that
 /// keep limbs in natural bends, arms between T-pose and down.

@@ -73,7 +73,9 @@ struct DemoRow {
   std::string name;  ///< e.g. "cam0 single frame", "cam0 refined", "fused"
   double mpjpe_mm = std::numeric_limits<double>::quiet_NaN();
   double pa_mpjpe_mm = std::numeric_limits<double>::quiet_NaN();
-  double accel_error = std::numeric_limits<double>::quiet_NaN();  ///< mm/frame²
+  double world_mpjpe_mm = std::numeric_limits<double>::quiet_NaN();  ///< after the heading alignment, no per-frame one
+  double heading_deg = 0;  ///< compare's turn about the vertical onto the ground truth's frame
+  double accel_error = std::numeric_limits<double>::quiet_NaN();  ///< mm/frame², root-relative (VIBE's)
   double wrist_max_cm = std::numeric_limits<double>::quiet_NaN();  ///< |right-wrist height − truth|
   double wrist_mean_cm = std::numeric_limits<double>::quiet_NaN();
   double wrist_var_cm2 = std::numeric_limits<double>::quiet_NaN();

@@ -67,7 +67,11 @@ struct RootMotionOptions {
 /// A motion in the world frame (y up, metres).
 struct WorldMotion {
   at::Tensor poses;   ///< [T, 72] axis-angle, global orientation in the world frame
-  at::Tensor betas;   ///< [1, 10] the mean shape (one skeleton for the whole motion)
+  /// [1, 10] one shape for the whole motion (one skeleton): with the subject's height known, the
+  /// height term's β, i.e. the result's T-pose frame's (so `metric` holds for every frame);
+  /// otherwise the mean over frames.
+  at::Tensor betas;
+  int64_t shape_frame = -1;  ///< the frame whose β is used; -1 = the mean over frames
   at::Tensor transl;  ///< [T, 3] SMPL translation (world)
   at::Tensor joints;  ///< [T, 24, 3] SMPL joints (world)
   at::Tensor keypoints;  ///< [T, 19, 3] LSP-14 + 5 face (world)

@@ -1,0 +1,128 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""`smplcap reproduce --quick`: the paper's Section 3 tasks and Section 2.3 comparisons on rendered
+clips, at a reduced size (90 frames, the demo's 60-step generator).
+
+Checked: every task and fit is in tables.md and results.json with finite numbers; the paper's
+values sit beside ours in the paper's columns only; each task's capture results are written and
+their numbers are recomputed here, independently of the run, from the result files and the
+ground-truth BVH through smplcap.compare (the refined fit and the single-frame fit from the
+*_init fields); the ablation's rows and the video-versus-single-frame changes follow from their
+own numbers. And the clip options the tasks use (subject offset, turn, fast raises) put the
+rendered subject where they say.
+"""
+import json
+
+import numpy as np
+import pytest
+
+import smplcap
+from cli_util import run
+from models_util import require_movenet
+
+TASKS = ["slow", "fast", "left", "right", "front", "rear", "turned_left", "turned_right", "back"]
+
+
+@pytest.fixture(scope="module")
+def repro(tmp_path_factory):
+    require_movenet("lightning")
+    out = tmp_path_factory.mktemp("reproduce") / "out"
+    r = run("reproduce", "--quick", "--out", out)
+    return out, r.stdout
+
+
+@pytest.fixture(scope="module")
+def body(synthetic_model_path):
+    return smplcap.SMPL(synthetic_model_path, dtype="float64")
+
+
+def test_tables_and_json_cover_every_task(repro):
+    out, stdout = repro
+    md = (out / "tables.md").read_text()
+    assert md in stdout
+    for section in ("Section 3.3", "Section 2.3.1", "Section 2.3.2"):
+        assert section in md
+    j = json.loads((out / "results.json").read_text())
+    assert j["frames"] == 90
+    rows = j["rows"]
+    assert [r["task"] for r in rows[::5]] == TASKS
+    for r in rows:
+        assert r["fit"] in ("cam0 single", "cam0", "cam1 single", "cam1", "fused")
+        assert np.isfinite([r["wrist_height_mean_cm"], r["wrist_height_max_cm"], r["mpjpe_mm"],
+                            r["accel_error_mm_per_frame2"]]).all(), r
+        assert r["wrist_height_max_cm"] >= r["wrist_height_mean_cm"] >= 0
+        # The paper's values only in the paper's column, and only for the fused rows its text gives.
+        if r["paper_mean_cm"] is not None:
+            assert r["fit"] == "fused" and r["task"] in ("right", "front", "turned_right", "back")
+    paper = {(r["task"]): r["paper_mean_cm"] for r in rows if r["fit"] == "fused"}
+    assert paper["right"] == 5.17 and paper["front"] == 2.55 and paper["back"] == 4.97
+    for t in TASKS:
+        assert (out / t / "wrist_height.png").stat().st_size > 1000
+        assert len(j["tpose"]) == len(TASKS)
+
+
+def test_numbers_recomputed_from_the_result_files(repro):
+    out, _ = repro
+    body = str(out / "synthetic_smpl.h5")  # the body model the run wrote and its results name
+    j = json.loads((out / "results.json").read_text())
+    rows = {(r["task"], r["fit"]): r for r in j["rows"]}
+    for task in ("slow", "back"):
+        truth = str(out / task / "truth.bvh")
+        refined = smplcap.io.read_capture_result(str(out / task / "cam0.h5"))
+        d = smplcap.compare(refined, truth, body=body, time_offset=0)
+        row = rows[(task, "cam0")]
+        assert abs(d["measures"]["height"]["mean"] - row["wrist_height_mean_cm"]) < 1e-3
+        assert abs(d["mpjpe_mm"] - row["mpjpe_mm"]) < 1e-2
+        single = refined.to_dict()
+        for k in ("theta", "poses", "betas", "cameras", "joints", "keypoints", "keypoints_2d"):
+            single[k] = single[k + "_init"]
+        s = smplcap.compare(single, truth, body=body, time_offset=0)
+        assert abs(s["measures"]["height"]["mean"] - rows[(task, "cam0 single")]["wrist_height_mean_cm"]) < 1e-3
+        fused = smplcap.io.read_capture_result(str(out / task / "fused.h5"))
+        f = smplcap.compare(fused, truth, body=body, time_offset=0)
+        assert abs(f["measures"]["height"]["mean"] - rows[(task, "fused")]["wrist_height_mean_cm"]) < 1e-3
+
+
+def test_ablation_and_video_rows_follow_from_their_numbers(repro):
+    out, _ = repro
+    j = json.loads((out / "results.json").read_text())
+    ab = j["ablation"]
+    assert [a["removed"] for a in ab] == ["", "2d", "3d_init", "smooth", "height"]
+    assert [a["paper_change_pct"] for a in ab[1:]] == [24.3, 3.6, 8.9, 10.5]
+    full = ab[0]["wrist_height_mean_cm"]
+    rows = {(r["task"], r["fit"]): r for r in j["rows"]}
+    assert abs(full - rows[("slow", "cam0")]["wrist_height_mean_cm"]) < 1e-9
+    for a in ab[1:]:
+        assert abs(a["change_pct"] - 100 * (a["wrist_height_mean_cm"] - full) / full) < 1e-6
+    v = j["video_vs_single"]
+    assert [x["paper_change_pct"] for x in v] == [-22.7, -41.7]
+    for c, x in enumerate(v):
+        s, r = rows[("slow", f"cam{c} single")], rows[("slow", f"cam{c}")]
+        want = 100 * (r["wrist_height_mean_cm"] - s["wrist_height_mean_cm"]) / s["wrist_height_mean_cm"]
+        assert abs(x["wrist_mean_change_pct"] - want) < 1e-6
+
+
+def test_task_clips_put_the_subject_where_they_say(tmp_path, body):
+    """Offset and turn against the centre clip: the same motion moved by (0.5, 0, -0.5) m and turned by
+    90 degrees; the cameras stay where they were. The fast clip raises the arm four times as often."""
+    def clip(name, **kw):
+        d = tmp_path / name
+        smplcap.data.make_synthetic_data(body, str(d), format="ipi", count=264, sequences=1, seed=7, width=160,
+                                         height=120, motion=kw.pop("motion", "arm_raise"), **kw)
+        return smplcap.io.read_npz(str(d / "ground_truth.npz"))
+    centre = clip("centre")
+    moved = clip("moved", subject_offset_x=0.5, subject_offset_z=-0.5, subject_yaw_deg=90)
+    shift = (moved["transl"] - centre["transl"]).numpy()[0]
+    assert np.allclose(shift, [0.5, 0.0, -0.5], atol=1e-6)
+    assert np.allclose(moved["pose"].numpy()[0, :, :3], [0.0, np.pi / 2, 0.0], atol=1e-5)
+    assert np.allclose(moved["pose"].numpy()[0, :, 3:], centre["pose"].numpy()[0, :, 3:], atol=1e-6)
+    assert np.allclose(moved["R"].numpy(), centre["R"].numpy()) and np.allclose(moved["t"].numpy(), centre["t"].numpy())
+    fast = clip("fast", motion="arm_raise_fast")
+    def raises(g):  # right shoulder z rotation crossing the middle of its range upwards
+        z = g["pose"].numpy()[0, :, 17 * 3 + 2]
+        mid = 0.5 * (z.max() + z.min())
+        return int(((z[:-1] > mid) & (z[1:] <= mid)).sum())
+    assert raises(centre) == 4 and raises(fast) == 4
+    zc, zf = centre["pose"].numpy()[0, :, 53], fast["pose"].numpy()[0, :, 53]
+    assert (zf < 0.5 * (zf.max() + zf.min())).sum() < (zc < 0.5 * (zc.max() + zc.min())).sum()
+    with pytest.raises(smplcap.ConfigError, match="motion"):
+        clip("bad", motion="cartwheel")
