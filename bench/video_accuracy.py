@@ -72,7 +72,7 @@ def main():
     ap.add_argument("--lr", type=float, default=1e-3)
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--weight-height", type=float, default=25.0,
-                    help="height term weight (25 = the paper's, with heights in metres)")
+                    help="height term weight (25 = the paper's; the term is (100·Δh)², in cm², Eq. 16 of docs/video.md)")
     args = ap.parse_args()
     smplcap.set_num_threads(args.threads)
     torch.manual_seed(0)
