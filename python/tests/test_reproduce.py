@@ -19,7 +19,8 @@ import smplcap
 from cli_util import run
 from models_util import require_movenet
 
-TASKS = ["slow", "fast", "left", "right", "front", "rear", "turned_left", "turned_right", "back"]
+TASKS = ["slow", "fast", "left", "right", "front", "rear", "turned_left", "turned_right", "back",
+         "crossing_arms", "kneel", "jump", "walk"]
 
 
 @pytest.fixture(scope="module")
@@ -53,6 +54,9 @@ def test_tables_and_json_cover_every_task(repro):
         # The paper's values only in the paper's column, and only for the fused rows its text gives.
         if r["paper_mean_cm"] is not None:
             assert r["fit"] == "fused" and r["task"] in ("right", "front", "turned_right", "back")
+        if r["paper_note"]:
+            assert r["fit"] == "fused" and r["group"] == "complex"
+        assert np.isfinite([r["knee_angle_mean_deg"], r["knee_angle_max_deg"]]).all(), r
     paper = {(r["task"]): r["paper_mean_cm"] for r in rows if r["fit"] == "fused"}
     assert paper["right"] == 5.17 and paper["front"] == 2.55 and paper["back"] == 4.97
     for t in TASKS:
@@ -126,3 +130,34 @@ def test_task_clips_put_the_subject_where_they_say(tmp_path, body):
     assert (zf < 0.5 * (zf.max() + zf.min())).sum() < (zc < 0.5 * (zc.max() + zc.min())).sum()
     with pytest.raises(smplcap.ConfigError, match="motion"):
         clip("bad", motion="cartwheel")
+
+
+def test_complex_motions_touch_the_floor(tmp_path, body):
+    """The complex tasks' clips: the lowest vertex on the floor (y = 0) in every frame but a jump's
+    flight; kneeling lowers the pelvis by a third of the height or more; the jump leaves the floor
+    by up to 20 cm; the walk goes 1.2 m and back, turning round; the right knee bends in the walk."""
+    def clip(motion):
+        d = tmp_path / motion
+        smplcap.data.make_synthetic_data(body, str(d), format="ipi", count=264, sequences=1, seed=7, width=96,
+                                         height=72, motion=motion)
+        g = smplcap.io.read_npz(str(d / "ground_truth.npz"))
+        pose, transl, betas = g["pose"][0], g["transl"][0], g["betas"][0:1]
+        out = body(betas=betas.expand(264, 10), body_pose=pose[:, 3:], global_orient=pose[:, :3], transl=transl)
+        return out.vertices[:, :, 1].amin(1).numpy(), out.joints.numpy(), pose.numpy()
+    for motion in ("crossing_arms", "kneel", "walk"):
+        low, joints, _ = clip(motion)
+        assert np.abs(low).max() < 1e-4, motion
+    low, joints, _ = clip("jump")
+    assert low.min() > -1e-4 and 0.15 < low.max() < 0.21 and (low > 0.01).sum() >= 10
+    low, joints, _ = clip("kneel")
+    pelvis = joints[:, 0, 1]
+    assert pelvis.min() < pelvis[0] - 0.3
+    low, joints, pose = clip("walk")
+    z = joints[:, 0, 2]
+    assert 1.1 < z.max() - z.min() < 1.4
+    yaw = pose[:, 1]
+    assert abs(yaw.max() - np.pi) < 0.05 or yaw.max() > np.pi  # turned round at least once
+    rk = joints[:, 2] - joints[:, 5], joints[:, 8] - joints[:, 5]
+    cosang = (rk[0] * rk[1]).sum(1) / (np.linalg.norm(rk[0], axis=1) * np.linalg.norm(rk[1], axis=1))
+    bend = 180 - np.degrees(np.arccos(np.clip(cosang, -1, 1)))
+    assert bend.max() > 40 and bend[:20].max() < 5  # bends in the walk; the T-pose has the rest pose's 4 degrees

@@ -85,6 +85,150 @@ at::Tensor arm_raise_motion(int64_t T, bool fast_only) {
   return pose.reshape({T, 72});
 }
 
+const std::vector<std::string>& complex_motions() {
+  static const std::vector<std::string> names{"crossing_arms", "kneel", "jump", "walk"};
+  return names;
+}
+
+ScriptedMotion complex_motion(const std::string& name, int64_t T) {
+  SMPLCAP_CHECK(T >= 60, ConfigError, "complex motion: needs at least 60 frames, got ", T);
+  const auto& names = complex_motions();
+  SMPLCAP_CHECK(std::find(names.begin(), names.end(), name) != names.end(), ConfigError, "complex motion: unknown \"",
+                name, "\" (expected crossing_arms, kneel, jump or walk)");
+  const double k = static_cast<double>(T) / 264.0;
+  auto frames = [&](double seconds, int64_t at_least) { return std::max<int64_t>(at_least, std::llround(30.0 * seconds * k)); };
+  const int64_t hold = frames(1.0, 20), lower = frames(0.5, 6);
+  constexpr double kDown = 1.2;
+  auto ease = [](double a) { return 0.5 - 0.5 * std::cos(M_PI * std::clamp(a, 0.0, 1.0)); };
+  const auto f64 = torch::kDouble;
+  // A joint's local rotation as axis-angle from a product of rotations about x, y and z (applied right to left).
+  auto rot = [&](char axis, double a) {
+    at::Tensor v = torch::zeros({3}, f64);
+    v[axis - 'x'] = a;
+    return geometry::batch_rodrigues(v);
+  };
+  auto aa = [](const at::Tensor& R) { return geometry::rotation_matrix_to_axis_angle(R); };
+  ScriptedMotion m;
+  at::Tensor pose = torch::zeros({T, 24, 3}, f64);
+  m.path = torch::zeros({T, 3}, f64);
+  m.lift = torch::zeros({T}, f64);
+  // Arms: `down` in [0, 1] lowers both from the T-pose (about z), as in the arm raise.
+  auto arms_down = [&](int64_t t, double down, double swing_r = 0, double swing_l = 0) {
+    pose[t][17].copy_(aa(torch::matmul(rot('x', swing_r), rot('z', kDown * down))));
+    pose[t][16].copy_(aa(torch::matmul(rot('x', swing_l), rot('z', -kDown * down))));
+    pose[t][19][1] = 0.15 * down;
+    pose[t][18][1] = -0.15 * down;
+  };
+  for (int64_t t = 0; t < T; ++t) {
+    if (t < hold) continue;  // the T-pose
+    if (t < hold + lower) {
+      arms_down(t, ease(static_cast<double>(t - hold) / static_cast<double>(lower)));
+      continue;
+    }
+    const int64_t u = t - hold - lower;
+    if (name == "crossing_arms") {
+      const int64_t move = frames(1.0, 8), keep = frames(1.0, 8), cycle = 3 * move;
+      double c = 0;  // 0 = arms down, 1 = crossed
+      if (u < 3 * cycle) {
+        const int64_t v = u % cycle;
+        c = v < move ? ease(static_cast<double>(v) / move) : v < move + keep ? 1.0 : 1.0 - ease(static_cast<double>(v - move - keep) / move);
+      }
+      // Crossed: the upper arm forward and a little down (z, then a swing about the vertical), the
+      // forearm folded across the chest (elbow about y); the right arm above the left.
+      auto arm = [&](double sign, double drop, double swing, double fold) {
+        at::Tensor down = rot('z', sign * kDown), crossed = torch::matmul(rot('y', sign * swing), rot('z', sign * drop));
+        // Blend the two by slerp on the axis-angle of down⁻¹·crossed.
+        at::Tensor rel = aa(torch::matmul(down.t(), crossed));
+        return std::make_pair(aa(torch::matmul(down, geometry::batch_rodrigues(c * rel))), sign * (0.15 + c * (fold - 0.15)));
+      };
+      auto [r, re] = arm(1.0, 0.35, 1.3, 1.6);
+      auto [l, le] = arm(-1.0, 0.5, 1.3, 1.6);
+      pose[t][17].copy_(r);
+      pose[t][16].copy_(l);
+      pose[t][19][1] = re;
+      pose[t][18][1] = le;
+    } else if (name == "kneel") {
+      const int64_t go = frames(1.0, 8), stay = frames(2.0, 12);
+      const double c = u < go ? ease(static_cast<double>(u) / go)
+                       : u < go + stay ? 1.0
+                       : 1.0 - ease(static_cast<double>(u - go - stay) / go);
+      pose[t][2][0] = -1.7 * c;  // right hip: thigh forward, horizontal
+      pose[t][5][0] = 1.9 * c;   // right knee: shank down, the foot flat in front
+      pose[t][1][0] = -0.15 * c; // left hip: thigh nearly vertical
+      pose[t][4][0] = 1.65 * c;  // left knee on the floor, the shank back
+      pose[t][7][0] = 0.6 * c;   // left ankle: toes on the floor
+      pose[t][3][0] = 0.45 * c;  // spine bent forward
+      pose[t][6][0] = 0.3 * c;
+      pose[t][9][0] = 0.2 * c;
+      // The arms hang, swung forward towards the right foot.
+      arms_down(t, 1.0, -1.1 * c, -0.6 * c);
+    } else if (name == "jump") {
+      const int64_t squat = frames(0.4, 4), air = frames(0.4, 4), land = frames(0.3, 3), stand = frames(0.4, 4);
+      const int64_t cycle = squat + air + land + stand;
+      double bend = 0;
+      if (u < 2 * cycle) {
+        const int64_t v = u % cycle;
+        if (v < squat) {
+          bend = std::sin(M_PI * static_cast<double>(v) / squat);  // down and up again into the push-off
+        } else if (v < squat + air) {
+          const double a = static_cast<double>(v - squat) / air;
+          m.lift[t] = 4 * 0.2 * a * (1 - a);
+          bend = 0.1;
+        } else if (v < squat + air + land) {
+          bend = std::sin(M_PI * static_cast<double>(v - squat - air) / land);
+        }
+      }
+      for (int side : {1, 2}) pose[t][side][0] = -0.9 * bend;  // hips
+      for (int side : {4, 5}) pose[t][side][0] = 1.5 * bend;   // knees
+      for (int side : {7, 8}) pose[t][side][0] = -0.5 * bend;  // ankles
+      pose[t][3][0] = 0.35 * bend;
+      arms_down(t, 1.0, 0.6 * bend, 0.6 * bend);  // the arms swing back into the squat
+    } else {  // walk
+      const int64_t walk = frames(2.0, 16), turn = frames(0.8, 6);
+      const double step = 1.2 / static_cast<double>(walk);  // m per frame: 0.6 m/s at T = 264
+      // Phases: walk +z, turn, walk −z, turn, walk +z (until the end).
+      int64_t v = u;
+      double z = 0, yaw = 0, dir = 1;
+      bool walking = true;
+      double phase_time = 0;
+      for (;;) {
+        if (v < walk) {
+          z += dir * step * static_cast<double>(v);
+          phase_time = static_cast<double>(v);
+          walking = true;
+          break;
+        }
+        z += dir * step * static_cast<double>(walk);
+        v -= walk;
+        if (v < turn) {
+          yaw += M_PI * ease(static_cast<double>(v) / turn);
+          walking = false;
+          break;
+        }
+        v -= turn;
+        yaw += M_PI;
+        dir = -dir;
+      }
+      m.path[t][2] = z;
+      pose[t][0][1] = yaw;
+      if (walking) {
+        // Gait: a cycle of 1 s (0.6 m); right hip flexes while sin φ > 0, its knee bends in swing.
+        const double phi = 2 * M_PI * phase_time / (30.0 * k);
+        const double sr = std::sin(phi), sl = -sr;
+        pose[t][2][0] = -0.45 * sr;
+        pose[t][1][0] = -0.45 * sl;
+        pose[t][5][0] = 0.1 + 0.9 * std::pow(std::max(0.0, std::sin(phi + 0.5)), 2.0);
+        pose[t][4][0] = 0.1 + 0.9 * std::pow(std::max(0.0, std::sin(phi + 0.5 + M_PI)), 2.0);
+        arms_down(t, 1.0, 0.35 * sr, 0.35 * sl);
+      } else {
+        arms_down(t, 1.0);
+      }
+    }
+  }
+  m.pose = pose.reshape({T, 72});
+  return m;
+}
+
 namespace {
 
 // A plain background: a soft vertical gradient (the demo's studio wall).
@@ -440,9 +584,10 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
                 o.sequences);
   SMPLCAP_CHECK(model.num_joints() == 24, ConfigError,
                 "make-synthetic-data --format ipi needs a 24-joint SMPL model, got ", model.num_joints(), " joints");
-  SMPLCAP_CHECK(o.motion == "random" || o.motion == "arm_raise" || o.motion == "arm_raise_fast", ConfigError,
-                "make-synthetic-data --format ipi: motion must be 'random', 'arm_raise' or 'arm_raise_fast', got '",
-                o.motion, "'");
+  const bool scripted = std::find(complex_motions().begin(), complex_motions().end(), o.motion) != complex_motions().end();
+  SMPLCAP_CHECK(o.motion == "random" || o.motion == "arm_raise" || o.motion == "arm_raise_fast" || scripted, ConfigError,
+                "make-synthetic-data --format ipi: motion must be 'random', 'arm_raise', 'arm_raise_fast', "
+                "'crossing_arms', 'kneel', 'jump' or 'walk', got '", o.motion, "'");
   SMPLCAP_CHECK(std::isfinite(o.subject_offset_x) && std::isfinite(o.subject_offset_z) && std::isfinite(o.subject_yaw_deg) &&
                     std::abs(o.subject_offset_x) < 0.5 * o.distance_min && std::abs(o.subject_offset_z) < 0.5 * o.distance_min,
                 ConfigError, "make-synthetic-data --format ipi: the subject offset must be finite and within half the camera distance");
@@ -480,13 +625,19 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
       std::normal_distribution<double> g(0, 0.7);
       for (int k = 0; k < 10; ++k) betas[0][k] = std::clamp(g(rng), -2.0, 2.0);
     }
-    const bool arm_raise = o.motion == "arm_raise" || o.motion == "arm_raise_fast";
-    at::Tensor pose = arm_raise ? arm_raise_motion(T, o.motion == "arm_raise_fast") : smooth_motion(T, rng);
+    // Scripted tasks (the arm raise and the complex ones) on a plain background; "random" elsewhere.
+    const bool arm_raise = o.motion == "arm_raise" || o.motion == "arm_raise_fast" || scripted;
+    ScriptedMotion script;
+    if (scripted) script = complex_motion(o.motion, T);
+    at::Tensor pose = scripted    ? script.pose.to(torch::kFloat)
+                      : arm_raise ? arm_raise_motion(T, o.motion == "arm_raise_fast")
+                                  : smooth_motion(T, rng);
     const double phase = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
     const double yaw = o.subject_yaw_deg * M_PI / 180.0;
     for (int64_t t = 0; t < T; ++t) {  // the root turns about y only (arm_raise: none but the facing)
       const double sway = arm_raise ? 0.0 : 0.3 * std::sin(0.05 * static_cast<double>(t) + phase);
-      pose[t].narrow(0, 0, 3).copy_(torch::tensor({0.0, yaw + sway, 0.0}));
+      const double own = scripted ? script.pose[t][1].item<double>() : 0.0;  // a scripted turn (walk)
+      pose[t].narrow(0, 0, 3).copy_(torch::tensor({0.0, yaw + sway + own, 0.0}));
     }
     body::SMPLInput rest_in;
     rest_in.betas = betas.to(model.dtype());
@@ -500,6 +651,21 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
       transl[t][1] = floor_y;
       transl[t][0] += o.subject_offset_x;
       transl[t][2] = o.subject_offset_z;
+    }
+    if (scripted) {
+      // The script's path (turned with the subject) and floor contact: in every frame the lowest
+      // vertex on the floor, raised by the script's lift (a jump's flight).
+      const double c = std::cos(yaw), sn = std::sin(yaw);
+      body::SMPLInput pin;
+      pin.pose = pose.to(model.dtype());
+      pin.betas = betas.expand({T, 10}).to(model.dtype());
+      at::Tensor low = model.forward(pin).vertices.select(2, 1).amin(1).to(torch::kDouble);  // [T]
+      for (int64_t t = 0; t < T; ++t) {
+        const double px = script.path[t][0].item<double>(), pz = script.path[t][2].item<double>();
+        transl[t][0] = o.subject_offset_x + c * px + sn * pz;
+        transl[t][2] = o.subject_offset_z - sn * px + c * pz;
+        transl[t][1] = -low[t].item<double>() + script.lift[t].item<double>();
+      }
     }
     body::SMPLInput in;
     in.pose = pose.to(model.dtype());

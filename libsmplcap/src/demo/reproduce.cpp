@@ -34,6 +34,7 @@ struct Task {
   const char* motion;
   double x, z, yaw;   // subject offset (m: its left, towards camera 0) and turn (degrees)
   double paper_mean;  // the paper's mean wrist-height deviation (cm) where its text gives one
+  const char* paper_note = "";  // what the paper's text says of the task otherwise
 };
 
 // Section 3.3: speeds, positions (50 cm), orientations (90°). The paper's text gives the extremes
@@ -49,6 +50,13 @@ const Task kTasks[] = {
     {"orientation", "turned_left", "arm_raise", 0, 0, 90, kNaN},
     {"orientation", "turned_right", "arm_raise", 0, 0, -90, 2.53},
     {"orientation", "back", "arm_raise", 0, 0, 180, 4.97},
+    // 3.3.4: "the mean distance deviation between the right wrist and the ground ... does not exceed
+    // 5 cm, and the mean angular deviation of the knee joint does not exceed 5°"; walking's maximum
+    // knee deviation 21.52°. Walking is measured by the right knee's angle.
+    {"complex", "crossing_arms", "crossing_arms", 0, 0, 0, kNaN, "wrist mean <= 5 cm"},
+    {"complex", "kneel", "kneel", 0, 0, 0, kNaN, "wrist mean <= 5 cm"},
+    {"complex", "jump", "jump", 0, 0, 0, kNaN, "wrist mean <= 5 cm"},
+    {"complex", "walk", "walk", 0, 0, 0, kNaN, "knee mean <= 5 deg, max 21.52 deg"},
 };
 
 // Section 2.3.1: the mean error rose by these when one term was removed.
@@ -72,6 +80,9 @@ ReproduceRow row_of(const Task& t, const std::string& fit, const mocap::Comparis
   r.task = t.name;
   r.fit = fit;
   if (const auto* h = height_of(c)) r.wrist_max_cm = h->max, r.wrist_mean_cm = h->mean, r.wrist_var_cm2 = h->variance;
+  for (const auto& m : c.measures)
+    if (m.name == "knee_angle") r.knee_max_deg = m.max, r.knee_mean_deg = m.mean, r.knee_var_deg2 = m.variance;
+  if (fit == "fused") r.paper_note = t.paper_note;
   r.mpjpe_mm = c.mpjpe_mm;
   r.pa_mpjpe_mm = c.pa_mpjpe_mm;
   r.accel_error = c.accel_error_mm;
@@ -224,19 +235,22 @@ std::string ReproduceReport::to_markdown() const {
   std::ostringstream s;
   s << "# smplcap reproduce\n\n" << frames << " frames per camera and task at 30 fps; generator `" << checkpoint
     << "`. Ground truth: the rendered motion. Wrist height: |ours − truth| of the right wrist's height above the "
-       "floor (cm); MPJPE and PA-MPJPE (mm) after compare's heading alignment; accel: root-relative, mm/frame²; foot "
+       "floor (cm); knee: |ours − truth| of the right knee's angle (degrees; walking's measure in the paper); MPJPE and PA-MPJPE (mm) after compare's heading alignment; accel: root-relative, mm/frame²; foot "
        "skating: our ankle's horizontal speed while the true foot rests, mm/frame.\n\n";
   s << "T-pose frames (the view they were found in; \"script\": neither view showed one MoveNet found, the clip's "
        "hold was used):\n\n";
   for (const auto& t : tpose) s << "- " << t << "\n";
   s << "\n## Section 3.3: tasks\n\n";
-  s << "| group | task | fit | wrist max | wrist mean | wrist var | paper mean | MPJPE | PA-MPJPE | accel | foot skating |\n";
-  s << "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& r : rows)
+  s << "| group | task | fit | wrist max | wrist mean | wrist var | paper mean | knee max | knee mean | MPJPE | PA-MPJPE | "
+       "accel | foot skating |\n";
+  s << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : rows) {
+    const std::string paper = !r.paper_note.empty() ? r.paper_note : fmt(r.paper_mean_cm);
     s << "| " << r.group << " | " << r.task << " | " << r.fit << " | " << fmt(r.wrist_max_cm) << " | "
-      << fmt(r.wrist_mean_cm) << " | " << fmt(r.wrist_var_cm2) << " | " << fmt(r.paper_mean_cm) << " | "
-      << fmt(r.mpjpe_mm, "%.1f") << " | " << fmt(r.pa_mpjpe_mm, "%.1f") << " | " << fmt(r.accel_error) << " | "
-      << fmt(r.foot_skating) << " |\n";
+      << fmt(r.wrist_mean_cm) << " | " << fmt(r.wrist_var_cm2) << " | " << paper << " | " << fmt(r.knee_max_deg, "%.1f")
+      << " | " << fmt(r.knee_mean_deg, "%.1f") << " | " << fmt(r.mpjpe_mm, "%.1f") << " | " << fmt(r.pa_mpjpe_mm, "%.1f")
+      << " | " << fmt(r.accel_error) << " | " << fmt(r.foot_skating) << " |\n";
+  }
   if (!video_change_pct.empty()) {
     s << "\n## Section 2.3.2: video versus single frame (slow task)\n\n";
     s << "| camera | wrist mean change | paper | MPJPE change |\n|---|---|---|---|\n";
@@ -263,7 +277,9 @@ std::string ReproduceReport::to_json() const {
   for (const auto& r : rows)
     rs.push_back({{"group", r.group}, {"task", r.task}, {"fit", r.fit}, {"wrist_height_max_cm", num(r.wrist_max_cm)},
                   {"wrist_height_mean_cm", num(r.wrist_mean_cm)}, {"wrist_height_var_cm2", num(r.wrist_var_cm2)},
-                  {"paper_mean_cm", num(r.paper_mean_cm)}, {"mpjpe_mm", num(r.mpjpe_mm)}, {"pa_mpjpe_mm", num(r.pa_mpjpe_mm)},
+                  {"paper_mean_cm", num(r.paper_mean_cm)}, {"paper_note", r.paper_note},
+                  {"knee_angle_max_deg", num(r.knee_max_deg)}, {"knee_angle_mean_deg", num(r.knee_mean_deg)},
+                  {"knee_angle_var_deg2", num(r.knee_var_deg2)}, {"mpjpe_mm", num(r.mpjpe_mm)}, {"pa_mpjpe_mm", num(r.pa_mpjpe_mm)},
                   {"accel_error_mm_per_frame2", num(r.accel_error)}, {"foot_skating_mm_per_frame", num(r.foot_skating)}});
   j["rows"] = rs;
   nlohmann::json ab = nlohmann::json::array();

@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "smplcap/body/smpl.h"
 
@@ -49,7 +50,9 @@ struct SyntheticDataOptions {
   /// ipi: "random" (smooth motion through sampled key poses, a sideways sway), "arm_raise" (the
   /// paper's Section 3 task, arm_raise_motion(): T-pose, then the right arm raised laterally three
   /// times slowly and once fast; plain background; frames scaled to `count`) or "arm_raise_fast"
-  /// (the same with every raise fast, the paper's speed task).
+  /// (the same with every raise fast, the paper's speed task), or one of complex_motion()'s
+  /// (crossing_arms, kneel, jump, walk: the paper's complex tasks; the lowest point of the body
+  /// touches the floor in every frame, but in a jump's flight).
   std::string motion = "random";
   /// ipi: the subject moved from the cameras' centre point by this much (m) along the subject's
   /// left (+x) and front (+z, towards camera 0): the paper's position task (±0.5). The cameras keep
@@ -72,6 +75,26 @@ struct SyntheticDataOptions {
 /// three times (2 s each at T = 264), once fast (0.8 s), then rest. `fast`: all four raises fast
 /// (0.8 s each at T = 264), then rest. T ≥ 60.
 at::Tensor arm_raise_motion(int64_t T, bool fast = false);
+
+/// The paper's complex tasks (Section 3.3.4) as scripted SMPL motions, each starting like the arm
+/// raise (the T-pose held, then the arms lowered; the body facing +z, y up). `name`:
+/// - "crossing_arms": three times, the arms brought in front of the chest and crossed (1 s), held
+///   (1 s) and lowered (1 s);
+/// - "kneel": down on the left knee with the right foot flat and the right hand reaching for it, as
+///   to tie a shoe (1 s down, 2 s there, 1 s up);
+/// - "jump": two jumps with both feet (a squat, 0.4 s in the air, up to 20 cm, a landing squat);
+/// - "walk": walking forward (+z) 1.2 m at 0.6 m/s, turning round in place (0.8 s), walking back,
+///   turning again; the arms swing.
+/// All times at T = 264 (8.8 s at 30 fps), scaled with T. `pose` [T, 72] (the root's turn about y in
+/// it), `path` [T, 3] the root's horizontal path (y = 0; m), `lift` [T] the height of the lowest
+/// point above the floor (m; > 0 only in a jump's flight). T ≥ 60.
+struct ScriptedMotion {
+  at::Tensor pose, path, lift;
+};
+ScriptedMotion complex_motion(const std::string& name, int64_t T);
+
+/// The names complex_motion takes.
+const std::vector<std::string>& complex_motions();
 
 /// Samples `n` plausible SMPL body poses [n, 72] (global orientation zero): per-joint ranges that
 /// keep limbs in natural bends, arms between T-pose and down.

@@ -8,7 +8,9 @@
 /// - speed: the arm raise slow (3 × 2 s) and fast (4 × 0.8 s);
 /// - position: the subject 50 cm from the centre point to its left, right, front (towards camera
 ///   0) and rear (the centre is the slow task);
-/// - orientation: the subject turned 90° left, 90° right and 180° (front is the slow task).
+/// - orientation: the subject turned 90° left, 90° right and 180° (front is the slow task);
+/// - complex: crossing the arms, kneeling as to tie a shoe, jumping, walking back and forth
+///   (data::complex_motion); walking is measured by the right knee's angle, as in the paper.
 /// Each runs the demo's pipeline (MoveNet 2D keypoints, the single-frame generator, refinement
 /// with the height, fusion) and is compared with its ground truth by mocap::compare_to_reference:
 /// the paper's measure (right-wrist height above the floor: max, mean, variance of the absolute
@@ -46,7 +48,8 @@ struct ReproduceOptions {
   TORCH_ARG(bool, quick) = false;
   /// Frames per camera and task (0 = 264; quick: 90). At least 60.
   TORCH_ARG(int64_t, frames) = 0;
-  /// Tasks to run ("" = all): slow, fast, left, right, front, rear, turned_left, turned_right, back.
+  /// Tasks to run ("" = all): slow, fast, left, right, front, rear, turned_left, turned_right, back,
+  /// crossing_arms, kneel, jump, walk.
   TORCH_ARG(std::vector<std::string>, tasks) = {};
   /// Run the ablation on the slow task (needs "slow").
   TORCH_ARG(bool, ablation) = true;
@@ -66,7 +69,7 @@ struct ReproduceOptions {
 
 /// One fit of one task against its ground truth.
 struct ReproduceRow {
-  std::string group;  ///< speed, position, orientation
+  std::string group;  ///< speed, position, orientation, complex
   std::string task;   ///< slow, fast, left, ...
   std::string fit;    ///< "cam0 single", "cam0", "cam1 single", "cam1", "fused"
   double wrist_max_cm = std::numeric_limits<double>::quiet_NaN();
@@ -77,6 +80,10 @@ struct ReproduceRow {
   double accel_error = std::numeric_limits<double>::quiet_NaN();  ///< mm/frame², root-relative
   double foot_skating = std::numeric_limits<double>::quiet_NaN();  ///< mm/frame
   double paper_mean_cm = std::numeric_limits<double>::quiet_NaN();  ///< the paper's mean, where its text gives it
+  std::string paper_note;  ///< what the paper's text says otherwise (the complex tasks' bounds)
+  double knee_max_deg = std::numeric_limits<double>::quiet_NaN();  ///< |right-knee angle − truth|
+  double knee_mean_deg = std::numeric_limits<double>::quiet_NaN();
+  double knee_var_deg2 = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One line of the ablation: the refinement without `removed` ("" = all terms).
