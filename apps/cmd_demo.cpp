@@ -41,8 +41,8 @@ void register_demo_commands(CLI::App& app, GlobalOptions& global) {
       "tasks, the Section 2.3.1 ablation and the video-versus-single-frame comparison (docs/reproduction.md)");
   auto r = std::make_shared<demo::ReproduceOptions>();
   rep->add_option("--out", r->out(), "output folder (tables.md, results.json, one figure per task)")->capture_default_str();
-  rep->add_flag("--quick", r->quick(), "a reduced run (90 frames per clip, the demo's 60-step generator) for tests and CI");
-  rep->add_option("--frames", r->frames(), "frames per camera and task (default 264; --quick 90; at least 60)");
+  rep->add_flag("--quick", r->quick(), "a reduced run (60 frames per clip, the demo's 60-step generator) for tests and CI");
+  rep->add_option("--frames", r->frames(), "frames per camera and task (default 264; --quick 60; at least 60)");
   rep->add_option("--task", r->tasks(), "run only these tasks (repeatable): " + [] {
     std::string all;
     for (const auto& t : demo::reproduce_tasks()) all += (all.empty() ? "" : ", ") + t;

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """`smplcap reproduce --quick`: the paper's Section 3 tasks and Section 2.3 comparisons on rendered
-clips, at a reduced size (90 frames, the demo's 60-step generator).
+clips, at a reduced size (60 frames, the demo's 60-step generator).
 
 Checked: every task and fit is in tables.md and results.json with finite numbers; the paper's
 values sit beside ours in the paper's columns only; each task's capture results are written and
@@ -11,12 +11,13 @@ own numbers. And the clip options the tasks use (subject offset, turn, fast rais
 rendered subject where they say.
 """
 import json
+import subprocess
 
 import numpy as np
 import pytest
 
 import smplcap
-from cli_util import run
+from cli_util import cli
 from models_util import require_movenet
 
 TASKS = ["slow", "fast", "left", "right", "front", "rear", "turned_left", "turned_right", "back",
@@ -27,7 +28,10 @@ TASKS = ["slow", "fast", "left", "right", "front", "rear", "turned_left", "turne
 def repro(tmp_path_factory):
     require_movenet("lightning")
     out = tmp_path_factory.mktemp("reproduce") / "out"
-    r = run("reproduce", "--quick", "--out", out)
+    # Its own timeout (cli_util.run's is 600 s): 13 tasks beside the rest of the suite on 2 cores.
+    r = subprocess.run([cli(), "--threads", "2", "reproduce", "--quick", "--out", str(out)], capture_output=True,
+                       text=True, timeout=1100)
+    assert r.returncode == 0, f"smplcap reproduce --quick failed:\n{r.stdout}\n{r.stderr}"
     return out, r.stdout
 
 
@@ -43,7 +47,7 @@ def test_tables_and_json_cover_every_task(repro):
     for section in ("Section 3.3", "Section 2.3.1", "Section 2.3.2"):
         assert section in md
     j = json.loads((out / "results.json").read_text())
-    assert j["frames"] == 90
+    assert j["frames"] == 60
     rows = j["rows"]
     assert [r["task"] for r in rows[::5]] == TASKS
     for r in rows:

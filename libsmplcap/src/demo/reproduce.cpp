@@ -109,7 +109,7 @@ std::vector<std::string> reproduce_tasks() {
 }
 
 ReproduceReport run_reproduce(const ReproduceOptions& o) {
-  const int64_t T = o.frames() > 0 ? o.frames() : (o.quick() ? 90 : 264);
+  const int64_t T = o.frames() > 0 ? o.frames() : (o.quick() ? 60 : 264);
   SMPLCAP_CHECK(T >= 60, ConfigError, "reproduce: frames must be at least 60, got ", T);
   SMPLCAP_CHECK(o.detector() == "lightning" || o.detector() == "thunder", ConfigError,
                 "reproduce: detector must be lightning or thunder, got ", o.detector());

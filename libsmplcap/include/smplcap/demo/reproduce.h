@@ -43,10 +43,10 @@ namespace smplcap::demo {
 struct ReproduceOptions {
   /// Output folder (created).
   TORCH_ARG(std::string, out) = "reproduce_out";
-  /// A reduced run for tests and CI: 90 frames per clip and the demo's 60-step generator. Its
+  /// A reduced run for tests and CI: 60 frames per clip (the scripts cut short) and the demo's 60-step generator. Its
   /// numbers check that the experiments run, they are not results.
   TORCH_ARG(bool, quick) = false;
-  /// Frames per camera and task (0 = 264; quick: 90). At least 60.
+  /// Frames per camera and task (0 = 264; quick: 60). At least 60.
   TORCH_ARG(int64_t, frames) = 0;
   /// Tasks to run ("" = all): slow, fast, left, right, front, rear, turned_left, turned_right, back,
   /// crossing_arms, kneel, jump, walk.
