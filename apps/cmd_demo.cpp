@@ -9,6 +9,19 @@
 
 namespace smplcap::cli {
 
+namespace {
+void add_pipeline_options(CLI::App* cmd, demo::PipelineOptions& p) {
+  cmd->add_option("--checkpoint", p.checkpoint(),
+                  "generator checkpoint (default: the cached demo generator, trained on the first run)");
+  cmd->add_option("--cache", p.cache_dir(), "cache of the demo generator (default $SMPLCAP_CACHE/demo or ~/.cache/smplcap/demo)");
+  cmd->add_option("--train-steps", p.train_steps(), "training steps of the demo generator (default 300; --quick 60)");
+  cmd->add_option("--detector", p.detector(), "MoveNet variant: lightning or thunder")->capture_default_str();
+  cmd->add_option("--models", p.models_dir(), "folder of movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
+  cmd->add_option("--iterations", p.iterations(), "refinement iterations per window (default 100, the paper's)");
+  cmd->add_option("--lr", p.lr(), "refinement learning rate (the demo's 0.01; the paper's 0.001; docs/demo.md)")->capture_default_str();
+}
+}  // namespace
+
 void register_demo_commands(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
       "demo",
@@ -19,14 +32,7 @@ void register_demo_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--out", o->out(), "output folder")->capture_default_str();
   cmd->add_flag("--quick", o->quick(), "a reduced run (90 frames, a 60-step generator) for tests");
   cmd->add_option("--frames", o->frames(), "frames per camera (default 264; --quick 90; at least 60)");
-  cmd->add_option("--checkpoint", o->checkpoint(),
-                  "generator checkpoint (default: the cached demo generator, trained on the first run)");
-  cmd->add_option("--cache", o->cache_dir(), "cache of the demo generator (default $SMPLCAP_CACHE/demo or ~/.cache/smplcap/demo)");
-  cmd->add_option("--train-steps", o->train_steps(), "training steps of the demo generator (default 300; --quick 60)");
-  cmd->add_option("--detector", o->detector(), "MoveNet variant: lightning or thunder")->capture_default_str();
-  cmd->add_option("--models", o->models_dir(), "folder of movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
-  cmd->add_option("--iterations", o->iterations(), "refinement iterations per window (default 100, the paper's)");
-  cmd->add_option("--lr", o->lr(), "refinement learning rate (the paper's is 0.001; docs/demo.md)")->capture_default_str();
+  add_pipeline_options(cmd, o->pipeline());
   cmd->add_flag_function("--no-overlay", [o](int64_t) { o->overlay(false); }, "skip the overlay videos");
   cmd->callback([o, &global]() {
     o->progress(!global.quiet);
@@ -49,13 +55,7 @@ void register_demo_commands(CLI::App& app, GlobalOptions& global) {
     return all;
   }());
   rep->add_flag_function("--no-ablation", [r](int64_t) { r->ablation(false); }, "skip the ablation on the slow task");
-  rep->add_option("--checkpoint", r->checkpoint(), "generator checkpoint (default: the cached demo generator)");
-  rep->add_option("--cache", r->cache_dir(), "cache of the demo generator (default $SMPLCAP_CACHE/demo or ~/.cache/smplcap/demo)");
-  rep->add_option("--train-steps", r->train_steps(), "training steps of the demo generator (default 300; --quick 60)");
-  rep->add_option("--detector", r->detector(), "MoveNet variant: lightning or thunder")->capture_default_str();
-  rep->add_option("--models", r->models_dir(), "folder of movenet-*.json/.bin");
-  rep->add_option("--iterations", r->iterations(), "refinement iterations per window (default 100, the paper's)");
-  rep->add_option("--lr", r->lr(), "refinement learning rate (the demo's 0.01; the paper's 0.001)")->capture_default_str();
+  add_pipeline_options(rep, r->pipeline());
   rep->add_flag("--keep-clips", r->keep_clips(), "keep the rendered clips under OUT/clips");
   rep->callback([r, &global]() {
     r->progress(!global.quiet);

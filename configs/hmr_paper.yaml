@@ -58,7 +58,7 @@ optim:
 loss:
   reproject: 60
   three_d: 60
-  height: 100
+  height: 1              # the paper's w_h is 100, with no unit; ours is on (Δh in cm)², where 100 swamped the rest (docs/training.md)
   adversarial: 1
 dist:                    # torchrun-style; RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT win when set
   world_size: 1

@@ -27,6 +27,7 @@ void bind_eval(py::module_& m);
 void bind_keypoints(py::module_& m);
 void bind_mocap(py::module_& m);
 void bind_train(py::module_& m);
+void bind_demo(py::module_& m);
 
 /// Accepts a torch tensor or anything numpy can turn into an array (lists, numpy arrays) and
 /// returns a tensor; None → undefined tensor. `name` appears in the error message.

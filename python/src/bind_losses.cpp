@@ -23,7 +23,7 @@ void bind_losses(py::module_& root) {
         "Eq. 5: pred [B, ≥J, 3], gt [B, J, 3] (LSP order) → [B], after aligning both at the mid-hip.");
   m.def("smpl_params", &smpl_params, py::arg("pred_pose"), py::arg("pred_betas"), py::arg("gt_pose"), py::arg("gt_betas"),
         "Eq. 6: ‖[β; R(θ)] − [β*; R(θ*)]‖² → [B]; poses [B, 72] axis-angle or [B, 24, 3, 3].");
-  m.def("height", &height, py::arg("pred"), py::arg("gt"), "Eq. 7: (f_h − h*)², [B] → [B].");
+  m.def("height", &height, py::arg("pred"), py::arg("gt"), "Eq. 7: (f_h − h*)² with the difference in cm; pred, gt [B] in metres → [B] in cm².");
   m.def("generator_adversarial", &generator_adversarial, py::arg("d_fake"),
         "Eq. 9: Σ_i (D_i(G(I)) − 1)², [B, 25] → [B].");
   m.def("discriminator_adversarial", &discriminator_adversarial, py::arg("d_real"), py::arg("d_fake"),
@@ -49,7 +49,7 @@ Call with theta [B, 85] and keyword targets; returns a dict of scalar terms and 
              return HmrLoss(unwrap_native(smpl).cast<const body::SMPL&>(), o);
            }),
            py::arg("smpl"), py::arg("w_reproject") = 60.0, py::arg("w_3d") = 60.0, py::arg("w_adversarial") = 1.0,
-           py::arg("w_height") = 100.0, py::arg("align_pelvis") = true, py::arg("projection") = "paper")
+           py::arg("w_height") = LossWeights{}.height, py::arg("align_pelvis") = true, py::arg("projection") = "paper")
       .def("__call__",
            [](const HmrLoss& loss, const at::Tensor& theta, py::object keypoints2d, py::object visibility,
               py::object joints3d_, py::object joints3d_visibility, py::object pose, py::object betas,

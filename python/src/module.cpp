@@ -64,4 +64,5 @@ PYBIND11_MODULE(_smplcap, m) {
   smplcap::python::bind_mocap(m);
   smplcap::python::bind_video(m);
   smplcap::python::bind_train(m);
+  smplcap::python::bind_demo(m);
 }

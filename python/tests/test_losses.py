@@ -15,7 +15,8 @@ def test_hand_computed():
     pred = torch.tensor([[[0.0, 0.0], [1.0, 1.0]]])
     gt = torch.tensor([[[1.0, 0.0], [1.0, 3.0]]])
     assert losses.reprojection(pred, gt, torch.ones(1, 2)).item() == 3.0
-    assert losses.height(torch.tensor([1.7]), torch.tensor([1.8])).item() == pytest.approx(0.01, rel=1e-5)
+    # (Δh in cm)²: 10 cm → 100
+    assert losses.height(torch.tensor([1.7]), torch.tensor([1.8])).item() == pytest.approx(100.0, rel=1e-5)
     half = torch.full((2, 25), 0.5)
     assert losses.generator_adversarial(half)[0].item() == 6.25
     assert losses.discriminator_adversarial(half, half).item() == 12.5

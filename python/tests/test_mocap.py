@@ -243,6 +243,40 @@ def test_compare_aligns_the_world_and_corrects_a_tilted_camera(tmp_path, body):
     assert abs(j["mpjpe_mm"] - level_raw["mpjpe_mm"]) < 1e-6 and level_raw["mpjpe_mm"] > raw["mpjpe_mm"]
 
 
+def test_a_rendered_tilted_camera_is_levelled(tmp_path, body):
+    """The demo's scene rendered by the data generator with camera 1 pitched 10 degrees down (its own
+    camera code, data/synthetic.cpp), fitted perfectly in that camera's frame. Expected: the
+    renderer's camera and synthetic_result's are one convention (two implementations); up='body'
+    finds the 10 degrees from the standing frames and the right wrist's height above the floor is
+    the rendered truth's; up='camera' leaves the tilt in it (0.7 m from the root x sin 10 degrees is
+    about 12 cm, more than the paper's 2.5-5 cm errors)."""
+    out = tmp_path / "clip"
+    smplcap.data.make_synthetic_data(body, str(out), format="ipi", count=90, sequences=1, seed=3, width=160,
+                                     height=120, focal=140, motion="arm_raise", camera_separation_deg=75,
+                                     camera_tilt_deg=10, floor=True)
+    subject = json.loads((out / "subject01" / "subject.json").read_text())
+    R1 = torch.tensor(subject["cameras"][1]["R"], dtype=torch.float64)
+    assert torch.allclose(R1, smplcap.mocap.synthetic_camera_rotation(75, 10), atol=1e-6)
+    level = torch.tensor(subject["cameras"][0]["R"], dtype=torch.float64)
+    assert torch.allclose(level, smplcap.mocap.synthetic_camera_rotation(0, 0), atol=1e-6)
+    gt = np.load(out / "ground_truth.npz")
+    pose = torch.from_numpy(gt["pose"][0]).double()
+    r = smplcap.mocap.synthetic_result(body, pose, torch.from_numpy(gt["betas"][:1]).double(),
+                                       torch.from_numpy(gt["transl"][0]).double(), focal=140, width=160, height=120,
+                                       yaw_deg=75, pitch_deg=10)
+    # The fit's global orientation is the rendered camera's rotation times the body's.
+    R_body = smplcap.geometry.batch_rodrigues(pose[:, :3])
+    R_fit = smplcap.geometry.batch_rodrigues(r.poses[:, :3])
+    assert torch.allclose(R_fit, R1 @ R_body, atol=1e-6)
+    w = smplcap.mocap.world_motion(body, r, focal=140)
+    assert abs(w["tilt_deg"] - 10) < 0.1 and w["up_frames"] > 10, (w["tilt_deg"], w["up_frames"])
+    truth = out / "subject01" / "motion.bvh"
+    d = smplcap.compare(r, truth, time_offset=0, focal=140)
+    assert d["measures"]["height"]["max"] < 0.5, d["text"]
+    flat = smplcap.compare(r, truth, time_offset=0, focal=140, up="camera")
+    assert flat["measures"]["height"]["max"] > 8, flat["text"]
+
+
 def test_write_motion_outputs(tmp_path, body):
     poses, transl = motion(6)
     r = smplcap.mocap.synthetic_result(body, poses, torch.zeros(1, 10, dtype=torch.float64), transl, width=160,

@@ -94,8 +94,8 @@ def test_ablation_and_video_rows_follow_from_their_numbers(repro):
     out, _ = repro
     j = json.loads((out / "results.json").read_text())
     ab = j["ablation"]
-    assert [a["removed"] for a in ab] == ["", "2d", "3d_init", "smooth", "height"]
-    assert [a["paper_change_pct"] for a in ab[1:]] == [24.3, 3.6, 8.9, 10.5]
+    assert [a["removed"] for a in ab] == ["", "2d", "3d_init", "smooth", "height", "height_m2"]
+    assert [a["paper_change_pct"] for a in ab[1:5]] == [24.3, 3.6, 8.9, 10.5] and ab[5]["paper_change_pct"] is None
     full = ab[0]["wrist_height_mean_cm"]
     rows = {(r["task"], r["fit"]): r for r in j["rows"]}
     assert abs(full - rows[("slow", "cam0")]["wrist_height_mean_cm"]) < 1e-9
@@ -165,3 +165,24 @@ def test_complex_motions_touch_the_floor(tmp_path, body):
     cosang = (rk[0] * rk[1]).sum(1) / (np.linalg.norm(rk[0], axis=1) * np.linalg.norm(rk[1], axis=1))
     bend = 180 - np.degrees(np.arccos(np.clip(cosang, -1, 1)))
     assert bend.max() > 40 and bend[:20].max() < 5  # bends in the walk; the T-pose has the rest pose's 4 degrees
+
+
+def test_python_runs_the_same_experiments(repro, tmp_path):
+    """smplcap.demo.run_reproduce is the CLI's run: the same task gives the same numbers, and the
+    dict it returns is the results.json it writes."""
+    out, _ = repro
+    assert smplcap.demo.reproduce_tasks() == TASKS
+    py_out = tmp_path / "py"
+    d = smplcap.demo.run_reproduce(out=py_out, quick=True, tasks=["jump"], ablation=False, progress=False)
+    assert "Section 3.3" in d["markdown"] and d["frames"] == 60
+    assert d["markdown"] == (py_out / "tables.md").read_text()
+    written = json.loads((py_out / "results.json").read_text())
+    assert written == {k: v for k, v in d.items() if k != "markdown"}
+    cli_rows = {(r["task"], r["fit"]): r for r in json.loads((out / "results.json").read_text())["rows"]}
+    assert [r["fit"] for r in d["rows"]] == ["cam0 single", "cam0", "cam1 single", "cam1", "fused"]
+    for r in d["rows"]:
+        c = cli_rows[("jump", r["fit"])]
+        assert abs(r["mpjpe_mm"] - c["mpjpe_mm"]) < 0.5, (r, c)
+        assert abs(r["wrist_height_mean_cm"] - c["wrist_height_mean_cm"]) < 0.2, (r, c)
+    with pytest.raises(smplcap.ConfigError, match="task"):
+        smplcap.demo.run_reproduce(out=tmp_path / "bad", tasks=["moonwalk"])

@@ -186,7 +186,8 @@ def test_shipped_configs_parse():
     assert paper["optim"]["epochs_adam"] == 50 and paper["optim"]["epochs_sgd"] == 10
     assert paper["optim"]["lr_generator"] == 1e-4 and paper["optim"]["lr_discriminator"] == 1e-5
     assert paper["optim"]["weight_decay"] == 1e-4 and paper["model"]["depth"] == 50
-    assert [paper["loss"][k] for k in ("reproject", "three_d", "height", "adversarial")] == [60, 60, 100, 1]
+    # w_h is 1 on (Δh in cm)² (docs/training.md "The height term's units"), the paper's others as they are
+    assert [paper["loss"][k] for k in ("reproject", "three_d", "height", "adversarial")] == [60, 60, 1, 1]
     assert len(paper["data"]["train"]) == 7 and len(paper["data"]["mocap"]) == 3
     small = yaml.safe_load(smplcap.resolve_config(root / "synthetic_small.yaml", ["run.device=cpu"]))
     assert small["model"]["depth"] == 18 and small["model"]["input_size"] == 128

@@ -54,7 +54,8 @@ TEST(Losses, SmplParamsHandComputed) {
 }
 
 TEST(Losses, HeightAndAdversarial) {
-  EXPECT_NEAR(height(torch::tensor({1.7f}), torch::tensor({1.8f}))[0].item<float>(), 0.01f, 1e-6);
+  // (Δh in cm)²: 10 cm → 100.
+  EXPECT_NEAR(height(torch::tensor({1.7f}), torch::tensor({1.8f}))[0].item<float>(), 100.f, 1e-3);
   auto half = torch::full({3, 25}, 0.5f);
   EXPECT_FLOAT_EQ(generator_adversarial(half)[1].item<float>(), 6.25f);  // Eq. 9: 25 · 0.25
   EXPECT_FLOAT_EQ(discriminator_adversarial(torch::ones({6, 25}), torch::zeros({3, 25})).item<float>(), 0.f);
@@ -101,7 +102,8 @@ TEST(HmrLoss, TermsMasksAndTotal) {
   EXPECT_NEAR(terms.smpl.item<float>(),
               smpl_params(nets::theta_pose(theta), nets::theta_betas(theta), t.pose, t.betas)[1].item<float>(), 1e-4);
   auto h = smpl.height(nets::theta_betas(theta));
-  EXPECT_NEAR(terms.height.item<float>(), std::pow(h[2].item<float>() - 1.75f, 2.f), 1e-5);
+  EXPECT_NEAR(terms.height.item<float>(), std::pow(100.f * (h[2].item<float>() - 1.75f), 2.f),
+              1e-4 * std::max(1.f, terms.height.item<float>()));
 
   // Masks off: terms are 0 and give no gradient.
   LossTargets off = t;

@@ -95,7 +95,7 @@ TEST(TrainConfig, DefaultsArePapersAndYamlRoundTrips) {
   EXPECT_DOUBLE_EQ(d.weight_decay, 1e-4);
   EXPECT_DOUBLE_EQ(d.weights.reproject, 60);
   EXPECT_DOUBLE_EQ(d.weights.three_d, 60);
-  EXPECT_DOUBLE_EQ(d.weights.height, 100);
+  EXPECT_DOUBLE_EQ(d.weights.height, 1);  // on (Δh in cm)² (losses.h)
   EXPECT_DOUBLE_EQ(d.weights.adversarial, 1);
   const TrainConfig c = parse_config("model: {depth: 18}\ndata:\n  train: [{path: a.h5, weight: 2.5}]\n",
                                      {"optim.lr_generator=3e-4", "data.train.0.format=h36m", "run.seed=12"});

@@ -75,12 +75,12 @@ std::string cache_dir() {
   return (fs::path(home && *home ? home : ".") / ".cache" / "smplcap" / "demo").string();
 }
 
-GeneratorCheckpoint demo_generator(const DemoOptions& o) {
+GeneratorCheckpoint demo_generator(const PipelineOptions& o, bool quick) {
   if (!o.checkpoint().empty()) {
     SMPLCAP_CHECK(fs::exists(o.checkpoint()), IoError, o.checkpoint(), ": no such checkpoint (demo --checkpoint)");
     return {o.checkpoint(), false};
   }
-  const int64_t steps = o.train_steps() > 0 ? o.train_steps() : (o.quick() ? kQuickSteps : 0);
+  const int64_t steps = o.train_steps() > 0 ? o.train_steps() : (quick ? kQuickSteps : 0);
   const fs::path dir = o.cache_dir().empty() ? fs::path(cache_dir()) : fs::path(o.cache_dir());
   const fs::path ckpt = dir / (steps > 0 ? smplcap::str("generator_", steps, "steps.pt") : std::string("generator.pt"));
   if (fs::exists(ckpt)) {
@@ -150,9 +150,9 @@ GeneratorCheckpoint demo_generator(const DemoOptions& o) {
 DemoReport run_demo(const DemoOptions& o) {
   const int64_t T = o.frames() > 0 ? o.frames() : (o.quick() ? kQuickFrames : kFullFrames);
   SMPLCAP_CHECK(T >= 60, ConfigError, "demo: frames must be at least 60, got ", T);
-  SMPLCAP_CHECK(o.detector() == "lightning" || o.detector() == "thunder", ConfigError,
-                "demo: detector must be lightning or thunder, got ", o.detector());
-  const int64_t iterations = o.iterations() > 0 ? o.iterations() : 100;  // the paper's
+  SMPLCAP_CHECK(o.pipeline().detector() == "lightning" || o.pipeline().detector() == "thunder", ConfigError,
+                "demo: detector must be lightning or thunder, got ", o.pipeline().detector());
+  const int64_t iterations = o.pipeline().iterations() > 0 ? o.pipeline().iterations() : 100;  // the paper's
   const fs::path out = o.out();
   fs::create_directories(out);
   constexpr int kStages = 5;
@@ -170,18 +170,18 @@ DemoReport run_demo(const DemoOptions& o) {
   data::make_synthetic_data(model, clip.string(), detail::clip_options(T));
   // 2. The generator.
   log_info(stage(2, kStages, "the generator (single-frame prediction)"));
-  const auto generator = demo_generator(o);
+  const auto generator = demo_generator(o.pipeline(), o.quick());
   report.checkpoint = generator.path;
   report.trained = generator.trained;
   nets::Hmr hmr(nets::HmrImpl::load(generator.path));
 
   // 3.-4. Each camera: detection, encoding, refinement, outputs; then the fusion.
-  keypoints::MoveNet detector(keypoints::MoveNetOptions().variant(o.detector()).models_dir(o.models_dir()));
+  keypoints::MoveNet detector(keypoints::MoveNetOptions().variant(o.pipeline().detector()).models_dir(o.pipeline().models_dir()));
   detail::ClipOptions co;
   co.model_path = model_path;
   co.iterations = iterations;
-  co.lr = o.lr();
-  co.detector = o.detector();
+  co.lr = o.pipeline().lr();
+  co.detector = o.pipeline().detector();
   co.progress = o.progress();
   co.overlay = o.overlay();
   co.stage = [](const std::string& what) {

@@ -64,7 +64,9 @@ struct Ablated {
   const char* removed;
   double paper_pct;
 };
-const Ablated kAblation[] = {{"2d", 24.3}, {"3d_init", 3.6}, {"smooth", 8.9}, {"height", 10.5}};
+// "height_m2" keeps the height term at the paper's weight but on (Δh in m)² instead of cm²: the units
+// decision of losses::height measured on the video side (docs/training.md).
+const Ablated kAblation[] = {{"2d", 24.3}, {"3d_init", 3.6}, {"smooth", 8.9}, {"height", 10.5}, {"height_m2", kNaN}};
 // Section 2.3.2: video versus single frame, left and right camera.
 constexpr double kPaperVideoPct[2] = {-22.7, -41.7};
 
@@ -111,8 +113,8 @@ std::vector<std::string> reproduce_tasks() {
 ReproduceReport run_reproduce(const ReproduceOptions& o) {
   const int64_t T = o.frames() > 0 ? o.frames() : (o.quick() ? 60 : 264);
   SMPLCAP_CHECK(T >= 60, ConfigError, "reproduce: frames must be at least 60, got ", T);
-  SMPLCAP_CHECK(o.detector() == "lightning" || o.detector() == "thunder", ConfigError,
-                "reproduce: detector must be lightning or thunder, got ", o.detector());
+  SMPLCAP_CHECK(o.pipeline().detector() == "lightning" || o.pipeline().detector() == "thunder", ConfigError,
+                "reproduce: detector must be lightning or thunder, got ", o.pipeline().detector());
   std::vector<const Task*> tasks;
   for (const auto& name : o.tasks()) {
     const Task* found = nullptr;
@@ -136,17 +138,15 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
   const body::SMPL model(body::make_synthetic_model());
   const std::string model_path = (out / "synthetic_smpl.h5").string();
   body::save_model_data(body::make_synthetic_model(), model_path);
-  DemoOptions d;
-  d.quick(o.quick()).checkpoint(o.checkpoint()).cache_dir(o.cache_dir()).train_steps(o.train_steps());
-  const auto generator = demo_generator(d);
+  const auto generator = demo_generator(o.pipeline(), o.quick());
   rep.checkpoint = generator.path;
   nets::Hmr hmr(nets::HmrImpl::load(generator.path));
-  keypoints::MoveNet detector(keypoints::MoveNetOptions().variant(o.detector()).models_dir(o.models_dir()));
+  keypoints::MoveNet detector(keypoints::MoveNetOptions().variant(o.pipeline().detector()).models_dir(o.pipeline().models_dir()));
   detail::ClipOptions co;
   co.model_path = model_path;
-  co.iterations = o.iterations() > 0 ? o.iterations() : 100;
-  co.lr = o.lr();
-  co.detector = o.detector();
+  co.iterations = o.pipeline().iterations() > 0 ? o.pipeline().iterations() : 100;
+  co.lr = o.pipeline().lr();
+  co.detector = o.pipeline().detector();
   co.progress = o.progress();
   co.write_outputs = false;
   co.overlay = false;
@@ -199,15 +199,18 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
         full.mpjpe_mm = run.refined[0].mpjpe_mm;
         rep.ablation.push_back(full);
         for (const auto& a : kAblation) {
-          log_info("reproduce: ablation on the slow task, camera 0, without the ", a.removed, " term");
+          log_info("reproduce: ablation on the slow task, camera 0, ",
+                   std::string(a.removed) == "height_m2" ? std::string("the height term in m^2")
+                                                         : smplcap::str("without the ", a.removed, " term"));
           video::CaptureOptions cap = detail::capture_options(run, 0, co);
           const std::string removed = a.removed;
           if (removed == "2d") cap.refine().weight_2d(0);
           if (removed == "3d_init") cap.refine().weight_init(0);
           if (removed == "smooth") cap.refine().weight_smooth(0);
           if (removed == "height") cap.refine().weight_height(0);
+          if (removed == "height_m2") cap.refine().weight_height(cap.refine().weight_height() * 1e-4);  // (Δh cm)² = 1e4 (Δh m)²
           auto r = video::capture_from_keypoints(detail::clip_frames(clip.string(), 0), run.detections[0], hmr, model, cap, {},
-                                                 "movenet-" + o.detector());
+                                                 "movenet-" + o.pipeline().detector());
           r.fps = detail::kFps;
           const auto cmp = mocap::compare_to_reference(model, r, run.reference, detail::compare_options());
           AblationRow row;
@@ -263,7 +266,11 @@ std::string ReproduceReport::to_markdown() const {
     s << "\n## Section 2.3.1: ablation (slow task, camera 0)\n\n";
     s << "| removed term | wrist mean (cm) | change | paper change | MPJPE (mm) |\n|---|---|---|---|---|\n";
     for (const auto& a : ablation)
-      s << "| " << (a.removed.empty() ? "none (full refinement)" : a.removed) << " | " << fmt(a.wrist_mean_cm) << " | "
+      s << "| "
+        << (a.removed.empty()              ? std::string("none (full refinement)")
+            : a.removed == "height_m2"     ? std::string("none, the height term in m² (w_h 25 on (Δh in m)²)")
+                                           : a.removed)
+        << " | " << fmt(a.wrist_mean_cm) << " | "
         << (a.removed.empty() ? std::string("–") : fmt(a.change_pct, "%+.1f %%")) << " | "
         << fmt(a.paper_change_pct, "%+.1f %%") << " | " << fmt(a.mpjpe_mm, "%.1f") << " |\n";
   }

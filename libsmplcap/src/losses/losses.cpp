@@ -69,7 +69,7 @@ at::Tensor smpl_params(const at::Tensor& pred_pose, const at::Tensor& pred_betas
 at::Tensor height(const at::Tensor& pred, const at::Tensor& gt) {
   SMPLCAP_CHECK(pred.dim() == 1 && gt.sizes() == pred.sizes(), ConfigError, "height: pred and gt must be [B], got ",
                 pred.sizes(), " and ", gt.sizes());
-  return (pred - gt.to(pred.scalar_type())).pow(2);  // Eq. (7)
+  return (100.0 * (pred - gt.to(pred.scalar_type()))).pow(2);  // Eq. (7), (Δh in cm)²
 }
 
 at::Tensor generator_adversarial(const at::Tensor& d_fake) {

@@ -12,6 +12,7 @@
 #include "smplcap/core/fs.h"
 #include "smplcap/core/progress.h"
 #include "smplcap/geometry/rotation.h"
+#include "smplcap/losses/losses.h"
 #include "smplcap/nets/theta.h"
 
 namespace smplcap::video {
@@ -269,18 +270,21 @@ RefineResult VideoRefiner::refine(const at::Tensor& z_in, const at::Tensor& keyp
       sgd.zero_grad();
       auto dec = body_of(body, decode_with(d, z, o.shared_first_layer()), form);
       if (o.recompute_weights()) ww = frame_weights(dec.kp2d, xw, cw);
-      // Eq. (12): confidence-weighted L1 reprojection error.
+      // Eq. (11): confidence-weighted L1 reprojection error.
       auto l2d = (cw.unsqueeze(-1) * (xw - dec.kp2d).abs()).sum();
-      // Eq. (13): stay near the initial decoding's rotations, trusted where it fitted the 2D well.
+      // Eq. (12): stay near the initial decoding's rotations, weighted by w_t (Eq. 13-14): trusted where
+      // it fitted the 2D well.
       auto linit = (ww.view({n, 1, 1, 1}) * (dec.rot - R0w).pow(2)).sum();
       // Eq. (15): 3D keypoints smooth in time.
       auto lsmooth = n > 1 ? (dec.keypoints.narrow(0, 1, n - 1) - dec.keypoints.narrow(0, 0, n - 1)).pow(2).sum()
                            : torch::zeros({}, z.options());
-      // Eq. (16): height of the T-pose frame's shape. **decision**: the difference in centimetres
-      // (heights are given in metres). In m² the paper's weight 25 made the term ~1e4 times weaker
-      // than the 2D term and it moved f_h by < 0.1 mm; in cm² it brings f_h within 0.2 cm of the
-      // given height (bench/video_accuracy.py, docs/video.md).
-      auto lh = tpose >= 0 ? (100.0 * (body.height(dec.betas.narrow(0, tpose, 1)) - o.height())).pow(2).sum()
+      // Eq. (16): height of the T-pose frame's shape, Eq. (7)'s loss (the difference in cm; heights
+      // are given in metres). In m² the paper's weight 25 made the term ~1e4 times weaker than the
+      // 2D term and it moved f_h by < 0.1 mm; in cm² it brings f_h within 0.2 cm of the given
+      // height (bench/video_accuracy.py, docs/video.md).
+      auto lh = tpose >= 0 ? losses::height(body.height(dec.betas.narrow(0, tpose, 1)).reshape({1}),
+                                            torch::full({1}, o.height(), z.options()))
+                                 .sum()
                            : torch::zeros({}, z.options());
       auto total = o.weight_2d() * l2d + o.weight_init() * linit + o.weight_smooth() * lsmooth;
       if (tpose >= 0) total = total + o.weight_height() * lh;

@@ -40,14 +40,8 @@
 
 namespace smplcap::demo {
 
-struct DemoOptions {
-  /// Output folder (created).
-  TORCH_ARG(std::string, out) = "demo_out";
-  /// A reduced run for tests: 90 frames and a 60-step generator. Its
-  /// numbers check that the pipeline works, they are not results.
-  TORCH_ARG(bool, quick) = false;
-  /// Frames per camera (0 = 264, 8.8 s at 30 fps; quick: 90). At least 60.
-  TORCH_ARG(int64_t, frames) = 0;
+/// The per-clip pipeline's settings, shared by the demo and `reproduce` (ReproduceOptions).
+struct PipelineOptions {
   /// Generator checkpoint ("" = the cached demo generator, trained on the first run).
   TORCH_ARG(std::string, checkpoint) = "";
   /// Cache of the demo generator and its training data ("" = cache_dir()).
@@ -62,6 +56,18 @@ struct DemoOptions {
   /// 2 % (docs/demo.md measures both).
   TORCH_ARG(int64_t, iterations) = 0;
   TORCH_ARG(double, lr) = 1e-2;
+};
+
+struct DemoOptions {
+  /// Output folder (created).
+  TORCH_ARG(std::string, out) = "demo_out";
+  /// A reduced run for tests: 90 frames and a 60-step generator. Its
+  /// numbers check that the pipeline works, they are not results.
+  TORCH_ARG(bool, quick) = false;
+  /// Frames per camera (0 = 264, 8.8 s at 30 fps; quick: 90). At least 60.
+  TORCH_ARG(int64_t, frames) = 0;
+  /// The generator, the detector and the refinement.
+  TORCH_ARG(PipelineOptions, pipeline) = {};
   /// Write overlay.mp4 for each camera.
   TORCH_ARG(bool, overlay) = true;
   /// Progress lines for every stage.
@@ -101,13 +107,14 @@ struct DemoReport {
 std::string cache_dir();
 
 /// The generator the demo uses: options.checkpoint() when given; else the cached one for the step
-/// count, trained first (synthetic sets rendered into the cache, then configs/synthetic_small.yaml)
-/// when absent. `trained` says whether it was trained now.
+/// count (options.train_steps(), else 300, or 60 when `quick`), trained first (synthetic sets
+/// rendered into the cache, then configs/synthetic_small.yaml) when absent. `trained` says whether
+/// it was trained now.
 struct GeneratorCheckpoint {
   std::string path;
   bool trained = false;
 };
-GeneratorCheckpoint demo_generator(const DemoOptions& options);
+GeneratorCheckpoint demo_generator(const PipelineOptions& options, bool quick = false);
 
 /// Runs the demo (file comment). ConfigError for bad options; IoError when the MoveNet files are
 /// missing (naming `./dev.sh deps`).

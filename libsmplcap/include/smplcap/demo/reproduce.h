@@ -38,6 +38,8 @@
 #include <string>
 #include <vector>
 
+#include "smplcap/demo/demo.h"
+
 namespace smplcap::demo {
 
 struct ReproduceOptions {
@@ -53,15 +55,8 @@ struct ReproduceOptions {
   TORCH_ARG(std::vector<std::string>, tasks) = {};
   /// Run the ablation on the slow task (needs "slow").
   TORCH_ARG(bool, ablation) = true;
-  /// As demo::DemoOptions: generator checkpoint, its cache and training steps, the detector, the
-  /// refinement's iterations and learning rate.
-  TORCH_ARG(std::string, checkpoint) = "";
-  TORCH_ARG(std::string, cache_dir) = "";
-  TORCH_ARG(int64_t, train_steps) = 0;
-  TORCH_ARG(std::string, detector) = "lightning";
-  TORCH_ARG(std::string, models_dir) = "";
-  TORCH_ARG(int64_t, iterations) = 0;
-  TORCH_ARG(double, lr) = 1e-2;
+  /// The demo's pipeline: the generator, the detector and the refinement (demo/demo.h).
+  TORCH_ARG(PipelineOptions, pipeline) = {};
   /// Keep each task's rendered clip under out/clips/ (removed after the task otherwise).
   TORCH_ARG(bool, keep_clips) = false;
   TORCH_ARG(bool, progress) = true;
@@ -88,7 +83,9 @@ struct ReproduceRow {
 
 /// One line of the ablation: the refinement without `removed` ("" = all terms).
 struct AblationRow {
-  std::string removed;  ///< "", "2d", "3d_init", "smooth", "height"
+  /// "", "2d", "3d_init", "smooth", "height"; "height_m2": no term removed, the height term at its
+  /// weight on (Δh in m)² instead of cm² (the units decision measured, docs/training.md).
+  std::string removed;
   double wrist_mean_cm = std::numeric_limits<double>::quiet_NaN();
   double mpjpe_mm = std::numeric_limits<double>::quiet_NaN();
   double change_pct = 0;  ///< of wrist_mean_cm against the full refinement

@@ -36,7 +36,10 @@ at::Tensor joints3d(const at::Tensor& pred, const at::Tensor& gt, const at::Tens
 at::Tensor smpl_params(const at::Tensor& pred_pose, const at::Tensor& pred_betas, const at::Tensor& gt_pose,
                        const at::Tensor& gt_betas);
 
-/// Eq. (7) per sample: (f_h − height*)². pred, gt [B] (metres) → [B].
+/// Eq. (7) per sample: (f_h − height*)² with the difference in centimetres. pred, gt [B] in
+/// metres → [B] in cm². **decision**: centimetres in training and in video (Eq. 16 is this same
+/// function), so the paper's weights w_h = 100 (Eq. 1) and 25 (Eq. 17) act on one unit; in m² both
+/// terms were too weak to move the height (docs/training.md "The height term's units").
 at::Tensor height(const at::Tensor& pred, const at::Tensor& gt);
 
 /// Eq. (9) per sample (least squares): Σ_i (D_i(G(I)) − 1)² over the K + 2 outputs.
@@ -56,7 +59,11 @@ struct LossWeights {
   double reproject = 60.0;    ///< w_r
   double three_d = 60.0;      ///< w_3d, applied to L_3d_joints and L_3d_smpl (Eq. 4)
   double adversarial = 1.0;   ///< w_a
-  double height = 100.0;      ///< w_h
+  /// w_h on (Δh in cm)². **decision**: 1, not the paper's 100: in this loss scale (L_reproject sums
+  /// the L1 error of 19 joints in crop units) 100 made the height term ~20× the rest and raised the
+  /// validation MPJPE from 148 to 222 mm; 1 is the largest weight measured harmless
+  /// (bench/height_units.py, docs/training.md "The height term's units").
+  double height = 1.0;
 };
 
 /// Labels of one generator batch. Undefined tensors mean "no such label in this batch".

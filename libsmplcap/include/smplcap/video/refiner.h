@@ -7,11 +7,11 @@
 /// 2D detections while staying close to the initial decoding and smooth in time:
 ///
 ///   loss = w_2d·loss_2d + w_init·loss_3d_init + w_smooth·loss_smooth + 1_h·w_h·loss_height   (Eq. 17)
-///   loss_2d      = Σ_t Σ_j c_tj·|x̂_tj − Π[J_j(f_d(z_t))]|₁                                (Eq. 12)
-///   loss_3d_init = Σ_t w_t·‖R(θ̂_t) − R([f_d(z_t)]_θ)‖²,  w_t = exp(−δ_t),
-///                  δ_t = Σ_j c_tj·‖x̂_tj − Π J_j(f_d(ẑ_t))‖²                                (Eq. 13–14)
+///   loss_2d      = Σ_t Σ_j c_tj·|x̂_tj − Π[J_j(f_d(z_t))]|₁                                (Eq. 11)
+///   loss_3d_init = Σ_t w_t·‖R(θ̂_t) − R([f_d(z_t)]_θ)‖²                                    (Eq. 12)
+///     with w_t = exp(−δ_t), δ_t = Σ_j c_tj·‖x̂_tj − Π J_j(f_d(ẑ_t))‖²                       (Eq. 13–14)
 ///   loss_smooth  = Σ_t Σ_j ‖J_j(f_d(z_t)) − J_j(f_d(z_{t+1}))‖²                              (Eq. 15)
-///   loss_height  = (f_h(β(f_d(z_tpose))) − height*)²                                         (Eq. 16)
+///   loss_height  = (f_h(β(f_d(z_tpose))) − height*)², Δh in cm (losses::height, Eq. 7)      (Eq. 16)
 ///
 /// J_j are the 19 keypoints (LSP-14 + 5 face) of the joints-only SMPL path (no full mesh), Π the
 /// weak-perspective camera of Eq. (3), R(·) Rodrigues' rotation matrices of the 24 joints.
