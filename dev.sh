@@ -11,7 +11,7 @@ JOBS=${JOBS:-$(nproc)}
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config ccache
-  libtorch-dev pybind11-dev libopencv-dev libhdf5-dev libgtest-dev libbenchmark-dev
+  libtorch-dev pybind11-dev libopencv-dev libeigen3-dev libhdf5-dev libgtest-dev libbenchmark-dev
   libmatio-dev libzip-dev zipcmp zipmerge ziptool nlohmann-json3-dev libyaml-cpp-dev libcli11-dev libgloo-dev libopenblas0-openmp
   python3-dev python3-torch python3-torchvision python3-numpy python3-h5py python3-scipy python3-pytest python3-yaml
   python3-nbclient python3-nbformat python3-ipykernel python3-venv python3-setuptools python3-wheel python3-mypy git

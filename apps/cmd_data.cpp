@@ -53,9 +53,7 @@ void register_data_commands(CLI::App& app, GlobalOptions& global) {
         ->capture_default_str();
     cmd->add_flag("--floor", opts->floor, "ipi: render a tiled floor");
     cmd->callback([opts, model, out]() {
-      body::SMPL smpl = (*model == "synthetic" || *model == "SMPL" || model->empty())
-                            ? body::SMPL(body::make_synthetic_model())
-                            : body::SMPL(*model);
+      body::SMPL smpl = body::load_body_model(*model == "SMPL" || model->empty() ? "synthetic" : *model);
       std::cout << data::make_synthetic_data(smpl, *out, *opts) << std::endl;
     });
   }

@@ -9,3 +9,5 @@ find_package(libzip REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(Threads REQUIRED)
+# Eigen (headers only): the Eigen face, smplcap/eigen/eigen.h, for apps that do not use torch types.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -39,7 +39,7 @@ target_include_directories(smplcap
 # Torch is public: the API takes and returns at::Tensor. OpenCV: the components the sources include
 # (core, imgproc, imgcodecs; videoio for io/frames.cpp and mocap/outputs.cpp).
 target_link_libraries(smplcap
-  PUBLIC torch
+  PUBLIC torch Eigen3::Eigen
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio hdf5::hdf5
           nlohmann_json::nlohmann_json yaml-cpp libzip::zip PkgConfig::MATIO Threads::Threads)
 target_compile_options(smplcap PRIVATE -Wall -Wextra -Wno-unused-parameter)

@@ -734,6 +734,13 @@ at::Tensor dense_rows(const std::vector<Row>& rows, int64_t n) {
 
 }  // namespace
 
+bool is_synthetic_model_name(const std::string& name) { return name == "synthetic" || name == "<synthetic>"; }
+
+SMPL load_body_model(const std::string& path_or_synthetic, int64_t num_betas, c10::ScalarType dtype, c10::Device device) {
+  if (is_synthetic_model_name(path_or_synthetic)) return SMPL(make_synthetic_model(), num_betas, dtype, device);
+  return SMPL(path_or_synthetic, num_betas, dtype, device);
+}
+
 ModelData make_synthetic_model(const SyntheticModelOptions& opts) {
   check_options(opts);
   const Mesh& m = mesh();

@@ -24,11 +24,11 @@ at::Tensor rodrigues(const at::Tensor& aa) { return geometry::batch_rodrigues(aa
 
 body::SMPL load_result_model(const io::CaptureResult& r, const std::string& path) {
   std::string p = path.empty() ? r.model : path;
-  if (p.empty() || p == "<synthetic>" || p == "synthetic") {
-    if (p.empty()) log_warning("no body model given or named by the result: using the synthetic model");
-    return body::SMPL(body::make_synthetic_model(), 10, torch::kDouble);
+  if (p.empty()) {
+    log_warning("no body model given or named by the result: using the synthetic model");
+    p = "synthetic";
   }
-  return body::SMPL(p, 10, torch::kDouble);
+  return body::load_body_model(p, 10, torch::kDouble);
 }
 
 double unit_scale(const std::string& unit) {

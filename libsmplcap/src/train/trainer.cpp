@@ -85,9 +85,8 @@ data::Annotations read_set(const DatasetEntry& e, const std::string& key, bool s
 }
 
 body::SMPL make_body(const std::string& which, c10::Device device) {
-  if (which == "synthetic") return body::SMPL(body::make_synthetic_model(), 10, torch::kFloat, device);
   try {
-    return body::SMPL(which, 10, torch::kFloat, device);
+    return body::load_body_model(which, 10, torch::kFloat, device);
   } catch (const Error& e) {
     throw ConfigError(str("config key 'model.body_model': ", e.what()));
   }

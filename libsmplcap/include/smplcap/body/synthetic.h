@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "smplcap/body/model_data.h"
+#include "smplcap/body/smpl.h"
 
 namespace smplcap::body {
 
@@ -45,6 +46,14 @@ struct SyntheticModelOptions {
 ///   cocoplus_regressor [19, 6890] (LSP-14 + nose, eyes, ears).
 /// Throws ConfigError for num_betas outside [0, 300] or a non-positive / non-finite height_m.
 ModelData make_synthetic_model(const SyntheticModelOptions& opts = {});
+
+/// True for the names that mean the synthetic model: "synthetic" and "<synthetic>" (its `source`).
+bool is_synthetic_model_name(const std::string& name);
+
+/// The body model a user names: the synthetic model for is_synthetic_model_name(), else the model
+/// file at `path_or_synthetic` (.pkl, .npz, .h5; see SMPL's constructor).
+SMPL load_body_model(const std::string& path_or_synthetic, int64_t num_betas = 10, c10::ScalarType dtype = c10::kFloat,
+                     c10::Device device = c10::kCPU);
 
 /// The designed rest joint centres [24, 3] (float64) for these options; equal to
 /// `J_regressor · v_template` of make_synthetic_model(opts) up to rounding.
