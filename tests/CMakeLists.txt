@@ -90,7 +90,10 @@ if(SMPLCAP_BUILD_PYTHON)
             /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
             --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_demo.py
             --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_reproduce.py)
-  set_tests_properties(pytest PROPERTIES LABELS python TIMEOUT 1800)
+  # COST: ctest starts the long tests first (a fresh build has no timing history), so they run beside
+  # the short ones instead of after them: demo_quick (it trains the cached generator), then
+  # reproduce_quick as soon as the lock frees, each beside pytest.
+  set_tests_properties(pytest PROPERTIES LABELS python TIMEOUT 1800 COST 900)
   # `smplcap demo --quick` and `smplcap reproduce --quick` (python/tests/test_demo.py,
   # test_reproduce.py) on their own, so ctest runs them beside the rest. Both use the demo's cached
   # 60-step generator: the lock runs them one after the other, so the first trains it and the
@@ -102,4 +105,6 @@ if(SMPLCAP_BUILD_PYTHON)
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_reproduce.py)
   set_tests_properties(demo_quick reproduce_quick PROPERTIES LABELS python TIMEOUT 1200 RESOURCE_LOCK demo_cache)
+  set_tests_properties(demo_quick PROPERTIES COST 800)
+  set_tests_properties(reproduce_quick PROPERTIES COST 700)
 endif()

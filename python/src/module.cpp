@@ -2,6 +2,8 @@
 // The `smplcap._smplcap` extension: one bind_<module>() per file, registered in a fixed order.
 #include <torch/torch.h>
 
+#include <cstring>
+
 #include "bind.h"
 #include "smplcap/core/error.h"
 
@@ -37,16 +39,29 @@ PYBIND11_MODULE(_smplcap, m) {
   static py::handle config_error = make("ConfigError", py::make_tuple(py::reinterpret_borrow<py::object>(error), builtins.attr("ValueError")),
                                         "An argument or option is invalid.").release();
   py::register_exception_translator([](std::exception_ptr p) {
+    // A message may hold bytes that are not UTF-8 (a file name, a line of a Latin-1 file):
+    // PyErr_SetString would then raise with an empty message, so undecodable bytes are shown as
+    // \xNN escapes instead.
+    auto set = [](py::handle type, const char* what) {
+      PyObject* msg = PyUnicode_DecodeUTF8(what, static_cast<Py_ssize_t>(std::strlen(what)), "backslashreplace");
+      if (!msg) {
+        PyErr_Clear();
+        PyErr_SetString(type.ptr(), "(the error message could not be decoded)");
+        return;
+      }
+      PyErr_SetObject(type.ptr(), msg);
+      Py_DECREF(msg);
+    };
     try {
       if (p) std::rethrow_exception(p);
     } catch (const smplcap::IoError& e) {
-      PyErr_SetString(io_error.ptr(), e.what());
+      set(io_error, e.what());
     } catch (const smplcap::FormatError& e) {
-      PyErr_SetString(format_error.ptr(), e.what());
+      set(format_error, e.what());
     } catch (const smplcap::ConfigError& e) {
-      PyErr_SetString(config_error.ptr(), e.what());
+      set(config_error, e.what());
     } catch (const smplcap::Error& e) {
-      PyErr_SetString(error.ptr(), e.what());
+      set(error, e.what());
     }
   });
 

@@ -885,3 +885,47 @@ def test_fuse_of_different_frame_counts_warns_and_uses_the_shared_frames(good, t
             "fusing only the 6 frames they share (reference frames 0..5)")
     assert want in err, err
     assert smplcap.io.read_capture_result(str(tmp_path / "f.h5")).num_frames == 6
+
+
+# --------------------------------------------------------------------------------------------------
+# Gaps closed after the matrix was written (docs/bad_input.md keeps their numbers).
+
+def test_non_utf8_bytes_in_a_message_reach_python_escaped(tmp_path):
+    """GAP-13: a message that quotes bytes which are not UTF-8 used to arrive as an empty str(e)."""
+    p = tmp_path / "x.bvh"
+    p.write_bytes(b"\xff garbage\n")
+    with pytest.raises(smplcap.FormatError) as e:
+        smplcap.io.read_bvh(str(p))
+    msg = str(e.value)
+    assert str(p) in msg and "HIERARCHY" in msg and "\\xff" in msg, msg
+
+
+def test_overlay_on_a_shorter_video_warns(good, tmp_path):
+    """GAP-9: the result has 10 frames, the frame folder 4: the overlay says which are missing."""
+    logs = []
+    smplcap.set_log_sink(lambda level, msg: logs.append(msg))
+    try:
+        body64 = smplcap.SMPL(good.model["h5"], dtype="float64")
+        smplcap.mocap.write_overlay_video(body64, good.result, good.frames, str(tmp_path / "o.mp4"), side_view=False)
+    finally:
+        smplcap.set_log_sink(None)
+    hits = [m for m in logs if "has no frame 4 and 5 more of the result's 10 frames" in m]
+    assert len(hits) == 1 and good.frames in hits[0], logs
+
+
+def test_a_folder_given_as_a_checkpoint_is_named_as_one(tmp_path):
+    """GAP-14: a folder used to give libtorch's 'failed finding central directory'."""
+    with pytest.raises(smplcap.IoError, match="is a folder, expected a checkpoint file"):
+        smplcap.Hmr.load(tmp_path)
+
+
+@pytest.mark.parametrize("bbox, what", [([1, 2], "bbox of 2 values"), ("wide", "bbox of 1 values"),
+                                        ([0, 0, -5, 10], "width and height >= 0")])
+def test_coco_bbox_must_be_x_y_width_height(good, tmp_path, bbox, what):
+    """GAP-14: COCO 'bbox: [1, 2]' used to be accepted (and the person's box taken as none)."""
+    j = json.loads(pathlib.Path(good.sets["coco"]).read_text())
+    j["annotations"][1]["bbox"] = bbox
+    p = tmp_path / "person_keypoints.json"
+    p.write_text(json.dumps(j))
+    with pytest.raises(smplcap.FormatError, match=f"annotation 1 .*{what}"):
+        smplcap.data.read_annotations(str(p), format="coco")

@@ -2,6 +2,7 @@
 // COCO person keypoints JSON (FORMATS.md §3) through nlohmann_json.
 #include <torch/torch.h>
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <unordered_map>
@@ -62,8 +63,17 @@ Annotations read_coco(const std::string& path, const ReaderOptions& options, int
       for (size_t i = 0; i < 17; ++i) labelled += r.kp[3 * i + 2] > 0;
       if (labelled < min_keypoints) continue;
       r.bbox = {0, 0, 0, 0};
-      if (a.contains("bbox") && a["bbox"].size() == 4)
-        for (size_t i = 0; i < 4; ++i) r.bbox[i] = a["bbox"][i].get<float>();
+      if (a.contains("bbox")) {
+        const auto& b = a["bbox"];
+        SMPLCAP_CHECK(b.is_array() && b.size() == 4, FormatError, file, ": annotation ", k - 1, " (id ",
+                      a.value("id", -1), ") has a bbox of ", b.is_array() ? b.size() : 1,
+                      " values, expected [x, y, width, height]");
+        for (size_t i = 0; i < 4; ++i) r.bbox[i] = b[i].get<float>();
+        SMPLCAP_CHECK(std::isfinite(r.bbox[0]) && std::isfinite(r.bbox[1]) && std::isfinite(r.bbox[2]) &&
+                          std::isfinite(r.bbox[3]) && r.bbox[2] >= 0 && r.bbox[3] >= 0,
+                      FormatError, file, ": annotation ", k - 1, " (id ", a.value("id", -1),
+                      ") has a bbox that is not finite x, y and a width and height >= 0");
+      }
       auto it = names.find(a.at("image_id").get<int64_t>());
       SMPLCAP_CHECK(it != names.end(), FormatError, file, ": annotation ", k - 1, " refers to unknown image_id ",
                     a.at("image_id").get<int64_t>());

@@ -159,9 +159,11 @@ std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult
   std::string written;
   const std::string tmp_suffix = ".partial";
   Progress progress("overlay", n, "frame");
+  int64_t missing = 0, first_missing = -1;  // result frames the video or folder does not have
   for (int64_t k = 0; k < n; ++k) {
     const int64_t fi = r.frame_index[k].item<int64_t>();
     at::Tensor img = src.frame(fi);
+    if (!frames.empty() && !img.defined() && missing++ == 0) first_missing = fi;
     OverlayFrame of = render_overlay_frame(model, r, k, img, o);
     at::Tensor composed = of.image;
     if (o.side_view()) {
@@ -212,6 +214,9 @@ std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult
   }
   progress.finish();
   writer.release();
+  if (missing > 0)
+    log_warning("overlay: ", frames, " has no frame ", first_missing, " and ", missing - 1, " more of the result's ", n,
+                " frames (a shorter video?); those overlay frames are drawn on grey");
   // Rename the temporary file onto its final name.
   const fs::path tmp(written);
   const std::string final_name = tmp.filename().string().substr(5);

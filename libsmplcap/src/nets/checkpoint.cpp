@@ -123,6 +123,7 @@ struct Opened {
 
 void open_checkpoint(const std::string& path, Opened& o) {
   SMPLCAP_CHECK(std::filesystem::exists(path), IoError, "cannot open checkpoint ", path, ": no such file");
+  SMPLCAP_CHECK(!std::filesystem::is_directory(path), IoError, path, ": is a folder, expected a checkpoint file (.pt)");
   try {
     o.ar.load_from(path);
   } catch (const c10::Error& e) {
