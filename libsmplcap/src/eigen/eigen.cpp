@@ -124,9 +124,8 @@ Motion read_capture_result(const std::string& path) {
   m.poses = to_matrix<RowMatrix>(c.poses, n, 72);
   m.betas = to_matrix<RowMatrix>(c.betas.expand({n, c.betas.size(-1)}), n, c.betas.size(-1));
   m.cameras = to_matrix<RowMatrix>(c.cameras, n, 3);
-  if (c.joints.defined() && c.joints.numel() > 0) m.joints = to_matrix<RowMatrix>(c.joints, n, c.joints.numel() / std::max<int64_t>(1, n));
-  if (c.keypoints_2d.defined() && c.keypoints_2d.numel() > 0)
-    m.keypoints_2d = to_matrix<RowMatrix>(c.keypoints_2d, n, c.keypoints_2d.numel() / std::max<int64_t>(1, n));
+  if (c.joints.defined() && c.joints.numel() > 0) m.joints = to_matrix<RowMatrix>(c.joints);
+  if (c.keypoints_2d.defined() && c.keypoints_2d.numel() > 0) m.keypoints_2d = to_matrix<RowMatrix>(c.keypoints_2d);
   at::Tensor fi = c.frame_index.defined() ? c.frame_index.to(torch::kLong).contiguous() : torch::arange(n, torch::kLong);
   m.frame_index.assign(fi.data_ptr<int64_t>(), fi.data_ptr<int64_t>() + fi.numel());
   m.fps = c.frame_rate();
