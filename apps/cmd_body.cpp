@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Body-model subcommands: convert-model, make-synthetic-model, body-demo.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <filesystem>
 #include <fstream>

@@ -20,11 +20,26 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/demo/demo_config.h.in
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/core/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/smplcap/core/version_config.h @ONLY)
 
+# Two groups of units, each with its own precompiled header (docs/build.md): loading a PCH costs
+# in proportion to its size, and most units only use tensors. Those include <torch/types.h> (a
+# 320 MB PCH, src/pch.h); the units that use libtorch's nn, optim or serialize API include
+# <torch/torch.h> (570 MB, src/pch_torch.h) and are compiled as an object library whose objects
+# join libsmplcap. The group follows from the unit's own #include: no list to keep.
+set(SMPLCAP_TORCH_SOURCES)
+foreach(f IN LISTS SMPLCAP_SOURCES)
+  file(STRINGS ${f} _full REGEX "^#include <torch/torch.h>")
+  if(_full)
+    list(APPEND SMPLCAP_TORCH_SOURCES ${f})
+  endif()
+endforeach()
+list(REMOVE_ITEM SMPLCAP_SOURCES ${SMPLCAP_TORCH_SOURCES})
+add_library(smplcap_torch_units OBJECT ${SMPLCAP_TORCH_SOURCES})
+
 option(SMPLCAP_SHARED "Build libsmplcap as a shared library" ON)
 if(SMPLCAP_SHARED)
-  add_library(smplcap SHARED ${SMPLCAP_SOURCES})
+  add_library(smplcap SHARED ${SMPLCAP_SOURCES} $<TARGET_OBJECTS:smplcap_torch_units>)
 else()
-  add_library(smplcap STATIC ${SMPLCAP_SOURCES})
+  add_library(smplcap STATIC ${SMPLCAP_SOURCES} $<TARGET_OBJECTS:smplcap_torch_units>)
 endif()
 add_library(smplcap::smplcap ALIAS smplcap)
 target_compile_features(smplcap PUBLIC cxx_std_17)
@@ -32,17 +47,22 @@ target_include_directories(smplcap
   PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
-    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE
-    ${CMAKE_CURRENT_SOURCE_DIR}/src
-    ${CMAKE_CURRENT_BINARY_DIR}/generated_private)
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Torch is public: the API takes and returns at::Tensor. OpenCV: the components the sources include
 # (core, imgproc, imgcodecs; videoio for io/frames.cpp and mocap/outputs.cpp).
-target_link_libraries(smplcap
-  PUBLIC torch Eigen3::Eigen
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio hdf5::hdf5
-          nlohmann_json::nlohmann_json yaml-cpp libzip::zip PkgConfig::MATIO Threads::Threads)
-target_compile_options(smplcap PRIVATE -Wall -Wextra -Wno-unused-parameter)
+target_link_libraries(smplcap PUBLIC torch Eigen3::Eigen)
+set(_private_libs opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio hdf5::hdf5
+    nlohmann_json::nlohmann_json yaml-cpp libzip::zip PkgConfig::MATIO Threads::Threads)
+foreach(t smplcap smplcap_torch_units)
+  target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_BINARY_DIR}/generated_private)
+  target_link_libraries(${t} PRIVATE ${_private_libs})
+  target_compile_options(${t} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+endforeach()
+# The object library gets the library's public usage requirements (its headers, torch, Eigen).
+target_include_directories(smplcap_torch_units PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(smplcap_torch_units PRIVATE torch Eigen3::Eigen)
+target_compile_features(smplcap_torch_units PRIVATE cxx_std_17)
 set_target_properties(smplcap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                                          EXPORT_NAME smplcap)
 # Distributed training (train/distributed.cpp): libtorch's c10d ProcessGroupGloo is exported by
@@ -58,7 +78,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/train/distributed.cpp)
 endif()
 if(SMPLCAP_USE_PCH)
   target_precompile_headers(smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/pch.h)
-  # Units that include no torch header: loading the torch PCH would cost them ~14 s of CPU each
+  target_precompile_headers(smplcap_torch_units PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/pch_torch.h)
+  # Units that include no torch header: loading the torch PCH would cost them ~5-14 s of CPU each
   # against ~1 s without it (docs/build.md).
   set_source_files_properties(src/core/log.cpp src/core/progress.cpp src/core/version.cpp src/io/zip.cpp src/train/launch.cpp
                               PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

@@ -38,15 +38,27 @@ function(smplcap_add_test_module mod)
     SMPLCAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
     SMPLCAP_CLI="${_cli}")
   if(SMPLCAP_USE_PCH)
-    # One precompiled header (torch + gtest) for every test executable: the first module's target
-    # builds it, the others reuse it (each PCH of torch/torch.h costs tens of CPU seconds).
-    get_property(_owner GLOBAL PROPERTY SMPLCAP_TEST_PCH_OWNER)
+    # Two precompiled headers for all the test executables (docs/build.md): gtest with
+    # <torch/types.h> (test_pch.h), or with <torch/torch.h> (test_pch_torch.h) for a module where a
+    # test includes <torch/torch.h> (nn, optim, serialize). The first module of each kind builds
+    # it, the others reuse it (each PCH of torch costs tens of CPU seconds).
+    set(_kind light)
+    foreach(f IN LISTS _src)
+      file(STRINGS ${f} _full REGEX "^#include <torch/torch.h>")
+      if(_full)
+        set(_kind torch)
+      endif()
+    endforeach()
+    get_property(_owner GLOBAL PROPERTY SMPLCAP_TEST_PCH_OWNER_${_kind})
     target_compile_options(test_${mod} PRIVATE -Winvalid-pch)
     if(_owner)
       target_precompile_headers(test_${mod} REUSE_FROM ${_owner})
+    elseif(_kind STREQUAL "torch")
+      target_precompile_headers(test_${mod} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/test_pch_torch.h)
+      set_property(GLOBAL PROPERTY SMPLCAP_TEST_PCH_OWNER_${_kind} test_${mod})
     else()
       target_precompile_headers(test_${mod} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/test_pch.h)
-      set_property(GLOBAL PROPERTY SMPLCAP_TEST_PCH_OWNER test_${mod})
+      set_property(GLOBAL PROPERTY SMPLCAP_TEST_PCH_OWNER_${_kind} test_${mod})
     endif()
   endif()
   gtest_discover_tests(test_${mod} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${mod})

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // smplcap.SMPL with smplx's names: body = smplcap.SMPL(path); out = body(betas=..., body_pose=...).
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "bind.h"
 #include "smplcap/body/joint_sets.h"

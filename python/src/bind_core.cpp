@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <torch/csrc/autograd/python_variable.h>
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // smplcap._smplcap.data: dataset readers, preprocessing and the mixed loader (C++ smplcap::data).
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "bind.h"
 #include "smplcap/data/joints.h"

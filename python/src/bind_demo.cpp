@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // smplcap.demo: the demo and the paper's experiments (smplcap/demo/demo.h, reproduce.h), the same
 // runs as `smplcap demo` and `smplcap reproduce`.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "bind.h"
 #include "smplcap/demo/demo.h"

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // smplcap.io: model files (.pkl via the restricted unpickler, .npz, .h5), npz/pickle helpers, BVH,
 // the capture result (io::CaptureResult as smplcap.io.CaptureResult, with its reader and writer).
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <torch/csrc/autograd/python_variable.h>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Python bindings of smplcap::losses as the submodule `losses` (paper Eq. 1–10). Every function takes
 // and returns torch tensors with autograd.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "bind.h"
 #include "smplcap/body/smpl.h"

@@ -3,7 +3,7 @@
 // mocap/compare.h, render/plot.h) of smplcap.io.CaptureResult (bound in bind_io.cpp; every `result`
 // argument also takes a path or a dict, as_capture_result). The friendly wrappers smplcap.bvh /
 // smplcap.fuse live in Python.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "bind.h"
 #include "smplcap/core/error.h"

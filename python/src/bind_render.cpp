@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // smplcap.render: the rasteriser and the overlay pictures (render/rasterizer.h, render/overlay.h).
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "bind.h"
 #include "smplcap/core/error.h"

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // smplcap._smplcap.train: the C++ trainer (smplcap::train) — the same code `smplcap train` runs.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "bind.h"
 #include "smplcap/train/config.h"

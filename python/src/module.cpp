@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The `smplcap._smplcap` extension: one bind_<module>() per file, registered in a fixed order.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cstring>
 

@@ -2,7 +2,8 @@
 // SMPL forward against independent expectations: the template at zero input, the regressor on the
 // shaped template, rigid subtree motion, finite differences, the reference lbs() decomposition.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/autograd.h>
+#include <torch/types.h>
 
 #include "body/body_fixture.h"
 #include "smplcap/body/lbs.h"

@@ -2,7 +2,7 @@
 // The caching CPU allocator: blocks are reused after a free, small blocks bypass it, it can be
 // switched off again, and tensors computed through it hold the same values.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <c10/core/CPUAllocator.h>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // iPi-style sets (BVH + subject.json + frames) and MPI-INF-3DHP camera calibration files.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // A keypoint drawn into the image lands where its transformed label says, after every transform.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <opencv2/imgcodecs.hpp>
 

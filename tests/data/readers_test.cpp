@@ -2,7 +2,7 @@
 // Readers against the real sample files (tests/samples; LSP-ext from SMPLCAP_EXTERNAL_DATA, else
 // the test skips naming the file) and synthetic round trips.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cmath>
 #include <filesystem>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Synthetic sets round-trip: written by the generator in each real format, read by the readers.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cmath>
 #include <filesystem>

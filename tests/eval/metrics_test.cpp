@@ -2,7 +2,7 @@
 // Metrics against closed forms: a known offset, a known similarity transform, points at known
 // distances, and a trajectory with a known second difference.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cmath>
 #include <limits>

@@ -4,7 +4,7 @@
 // what was expected, instead of the crash, leak, undefined behaviour or unbounded allocation it
 // caused. tools/fuzz.sh replays the same files through the fuzz targets.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cstring>
 #include <filesystem>

@@ -2,7 +2,7 @@
 // io/image.h: RGB order checked against OpenCV's own decoder (BGR), lossless round trips, grey
 // input, errors that name the file, and atomic writes.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <filesystem>
 #include <fstream>

@@ -3,7 +3,7 @@
 // parts, errors. The dataset readers on top are checked against scipy.io.loadmat in pytest
 // (python/tests/test_data.py) on the real LSP-extended file.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <filesystem>
 #include <fstream>

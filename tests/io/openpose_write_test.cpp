@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // io::write_openpose_file: what it writes, read_openpose_file + openpose_to_keypoints read back.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <nlohmann/json.hpp>
 

@@ -4,7 +4,7 @@
 #include "smplcap/io/tfjs_graph.h"
 
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cmath>
 #include <cstring>

@@ -3,7 +3,7 @@
 // passes through ±90° (gimbal lock of ZXY's middle axis). The channels must stay continuous (no
 // 360° jumps, no flips at the singularity) and the BVH's joints must equal SMPL's.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <cmath>

@@ -3,7 +3,7 @@
 // overlays. Expectations come from the SMPL forward (lbs) against the BVH reader's own forward kinematics,
 // closed forms, and independent error statistics computed here.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <filesystem>
 

@@ -4,7 +4,7 @@
 // 217 × 1095 keypoint sub-mesh); a column-sliced loop keeps each output slice in L2, skips zero
 // coefficients (rest-pose joints) and splits the columns over the cores.
 #include <ATen/Parallel.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 

@@ -4,7 +4,8 @@
 // dozens of tiny ops per call, which dominates at small batch sizes; these loops do the same
 // arithmetic in one pass. Tests compare both formulations and finite differences.
 #include <ATen/Parallel.h>
-#include <torch/torch.h>
+#include <torch/csrc/autograd/custom_function.h>
+#include <torch/types.h>
 
 #include <cmath>
 

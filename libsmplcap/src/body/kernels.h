@@ -3,7 +3,7 @@
 // computes (tests compare them), with fused CPU loops where that pays off.
 #pragma once
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <tuple>
 #include <vector>

@@ -3,7 +3,7 @@
 // same values; tests compare the two.
 #include "smplcap/body/lbs.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "smplcap/core/error.h"
 #include "smplcap/geometry/rotation.h"

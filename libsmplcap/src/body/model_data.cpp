@@ -3,7 +3,7 @@
 // array-dict readers for .pkl / .npz / .h5.
 #include "smplcap/body/model_data.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <map>
 

@@ -4,7 +4,8 @@
 // batch 1024); here each vertex's 3×4 blend is formed in registers from its nonzero weights only
 // (SMPL rows have a handful of nonzeros), so memory traffic is just v_posed in and v out.
 #include <ATen/Parallel.h>
-#include <torch/torch.h>
+#include <torch/csrc/autograd/custom_function.h>
+#include <torch/types.h>
 
 #include "body/kernels.h"
 #include "smplcap/core/error.h"

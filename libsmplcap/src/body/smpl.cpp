@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "smplcap/body/smpl.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "body/kernels.h"
 #include "body/smpl_impl.h"

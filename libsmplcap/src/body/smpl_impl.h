@@ -2,7 +2,7 @@
 // Private: the buffers SMPL holds, including the precomputed products used by the fast paths.
 #pragma once
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "body/kernels.h"
 #include "smplcap/body/smpl.h"

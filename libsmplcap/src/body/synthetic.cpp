@@ -3,7 +3,7 @@
 // a handful of tube profiles; nothing is fitted to or copied from SMPL.
 #include "smplcap/body/synthetic.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <array>

@@ -2,7 +2,7 @@
 // BVH skeleton → 19 keypoints by joint name (the table in bvh_keypoints.h).
 #include "smplcap/data/bvh_keypoints.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cctype>
 

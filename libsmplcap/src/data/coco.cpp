@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // COCO person keypoints JSON (FORMATS.md §3) through nlohmann_json.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cmath>
 #include <filesystem>

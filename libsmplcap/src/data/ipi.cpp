@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // iPi-style mocap sets (docs/datasets.md): BVH mocap + subject.json (height, cameras) + frames, per
 // sequence folder.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <cstdio>

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // LSP / LSP-extended `joints.mat` through io/mat.h (FORMATS.md §1).
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cstdio>
 #include <filesystem>

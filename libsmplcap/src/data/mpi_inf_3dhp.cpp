@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // MPI-INF-3DHP training `annot.mat` (FORMATS.md §5): per camera cells of (N, 56) 2D and (N, 84)
 // 3D values (28 joints, mm), read through io/mat.h (libmatio); intrinsics from `camera.calibration`.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <charconv>
 #include <cstdio>

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // MPII Human Pose: the stacked-hourglass HDF5 layout and the official release .mat (FORMATS.md §2).
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cmath>
 #include <filesystem>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // SPIN-style preprocessed sets (.npz), the HMR/SPIN-style Human3.6M HDF5 layout, mocap parameter
 // sets, and format dispatch (FORMATS.md §4).
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <filesystem>
 #include <tuple>

@@ -2,7 +2,7 @@
 // BVH reading, writing and forward kinematics (FORMATS.md §8).
 #include "smplcap/io/bvh.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <cctype>

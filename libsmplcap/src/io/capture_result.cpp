@@ -2,7 +2,7 @@
 // The capture result (io/capture_result.h): the one in-memory type, its HDF5 reader and writer.
 #include "smplcap/io/capture_result.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <type_traits>
 #include <utility>

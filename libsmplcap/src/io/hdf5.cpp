@@ -2,7 +2,7 @@
 #include "smplcap/io/hdf5.h"
 
 #include <hdf5.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <filesystem>
 #include <mutex>

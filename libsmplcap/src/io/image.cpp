@@ -2,7 +2,7 @@
 // Image files (RGB): the one reader and writer of smplcap (io/image.h, io/image_cv.h).
 #include "smplcap/io/image.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>

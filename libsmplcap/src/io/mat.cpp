@@ -3,7 +3,7 @@
 #include "smplcap/io/mat.h"
 
 #include <matio.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cstdint>
 #include <filesystem>

@@ -2,7 +2,7 @@
 // OpenPose JSON keypoints, person tracking, boxes and crop transforms (io/openpose.h).
 #include "smplcap/io/openpose.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <cctype>

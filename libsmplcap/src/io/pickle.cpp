@@ -3,7 +3,7 @@
 // the opcode reference) that builds PyValue trees and never calls anything outside the allowlist.
 #include "smplcap/io/pickle.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cmath>
 #include <cstring>

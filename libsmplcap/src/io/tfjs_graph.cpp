@@ -2,7 +2,7 @@
 // TensorFlow.js graph-model reader (io/tfjs_graph.h).
 #include "smplcap/io/tfjs_graph.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cstring>
 #include <filesystem>

@@ -2,7 +2,7 @@
 // The TF.js graph executor (keypoints/graph.h): node → step compilation, constant folding, run.
 #include "smplcap/keypoints/graph.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <cctype>

@@ -2,7 +2,7 @@
 // Paper Eq. (1)–(10) (SPEC.md §5).
 #include "smplcap/losses/losses.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "smplcap/camera/theta.h"
 #include "smplcap/core/error.h"

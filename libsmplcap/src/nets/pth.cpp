@@ -6,7 +6,7 @@
 // Read with the restricted unpickler: only these globals are allowed, nothing executes.
 #include "nets/pth.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cstring>
 

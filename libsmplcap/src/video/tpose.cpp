@@ -2,7 +2,7 @@
 // The T-pose finder (video/tpose.h).
 #include "smplcap/video/tpose.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <array>
