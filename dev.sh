@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # smplcap developer entry point (see README.md):
 #   ./dev.sh demo    install what is missing, build (Release) only the CLI it runs, run the main job on the embedded default
-#   ./dev.sh test    install what is missing, build, run every test (GoogleTest via ctest, and pytest)
+#   ./dev.sh test    install what is missing, build, run every test (GoogleTest via ctest, and pytest),
+#                    then the io/body/data tests under ASan+UBSan and every fuzz target for 30 s
 #   ./dev.sh deps | build | bench | fuzz [SECONDS]   (fuzz: ASan+UBSan io tests, then each fuzz target)
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -119,7 +120,7 @@ case "${1:-}" in
   deps) deps ;;
   build) deps && build ;;
   demo) deps && build smplcap_cli && demo "${2:-demo_out}" ;;
-  test) deps && build && run_tests ;;
+  test) deps && build && run_tests && fuzz "${SMPLCAP_FUZZ_SECONDS:-30}" ;;
   fuzz) deps && fuzz "${2:-30}" ;;
   bench) deps && build bench_body _smplcap && "$BUILD_DIR/bin/bench_body" --benchmark_counters_tabular=true &&
          PYTHONPATH="$BUILD_DIR/python" /usr/bin/python3 bench/bench_body_baseline.py ;;

@@ -1,9 +1,10 @@
 # SPDX-License-Identifier: BSD-3-Clause
-# Fuzzing and sanitizers for the io readers (docs/fuzzing.md). A small project of its own, built with
-# clang by tools/fuzz.sh and tools/sanitize.sh: it compiles only core, io (less the files that need
-# OpenCV or other modules) and camera/crop.cpp (openpose.cpp's crop transforms) into one static
+# Fuzzing and sanitizers for the readers of user files (docs/fuzzing.md). A small project of its
+# own, built with clang by tools/fuzz.sh and tools/sanitize.sh: it compiles the modules that read
+# files and what they stand on (core, geometry, camera, io, body, render, data, nets,
+# train/config.cpp for the YAML configs, video/track.cpp for OpenPose tracking) into one static
 # library with ASan + UBSan + libFuzzer coverage, then one libFuzzer target per parser and, with
-# SMPLCAP_FUZZ_TESTS=ON, the io unit tests against the same sanitized library.
+# SMPLCAP_FUZZ_TESTS=ON, the io, body and data unit tests against the same sanitized library.
 cmake_minimum_required(VERSION 3.18)
 project(smplcap_fuzz LANGUAGES C CXX)
 
@@ -30,6 +31,8 @@ configure_file(${SMPLCAP_ROOT}/libsmplcap/src/core/version.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/smplcap/core/version_config.h @ONLY)
 
 find_package(Torch REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(yaml-cpp REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json REQUIRED)
 find_package(libzip REQUIRED)
@@ -41,21 +44,40 @@ find_package(Threads REQUIRED)
 set(SMPLCAP_SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 # vptr needs RTTI of every polymorphic type it sees; libtorch's headers are fine with it.
 
-# The readers and what they need: core, io less capture_result.cpp (HDF5 results, rewritten
-# elsewhere), frames.cpp and image.cpp (OpenCV), and camera/crop.cpp (ATen only).
+# The readers and what they stand on. Two precompiled headers, as in the main build (docs/build.md):
+# <torch/types.h> for most units, <torch/torch.h> for those that include it themselves (nets).
 set(_src ${SMPLCAP_ROOT}/libsmplcap/src)
-file(GLOB SMPLCAP_FUZZ_LIB_SOURCES CONFIGURE_DEPENDS ${_src}/core/*.cpp ${_src}/io/*.cpp)
-list(REMOVE_ITEM SMPLCAP_FUZZ_LIB_SOURCES ${_src}/io/capture_result.cpp ${_src}/io/frames.cpp ${_src}/io/image.cpp)
-list(APPEND SMPLCAP_FUZZ_LIB_SOURCES ${_src}/camera/crop.cpp)
-
-add_library(smplcap_io_san STATIC ${SMPLCAP_FUZZ_LIB_SOURCES})
-target_include_directories(smplcap_io_san
-  PUBLIC ${SMPLCAP_ROOT}/libsmplcap/include ${CMAKE_CURRENT_BINARY_DIR}/generated
-  PRIVATE ${_src})
-target_compile_options(smplcap_io_san PRIVATE -O1 -g -fsanitize=fuzzer-no-link ${SMPLCAP_SAN_FLAGS})
-target_link_libraries(smplcap_io_san
-  PUBLIC torch hdf5::hdf5 nlohmann_json::nlohmann_json libzip::zip PkgConfig::MATIO Threads::Threads)
-target_link_options(smplcap_io_san INTERFACE ${SMPLCAP_SAN_FLAGS})
+set(_light)
+set(_heavy)
+foreach(m core geometry camera io body render data nets)
+  file(GLOB _m CONFIGURE_DEPENDS ${_src}/${m}/*.cpp)
+  list(APPEND _all ${_m})
+endforeach()
+list(APPEND _all ${_src}/train/config.cpp ${_src}/video/track.cpp)
+foreach(f IN LISTS _all)
+  file(STRINGS ${f} _full REGEX "^#include <torch/torch.h>")
+  if(_full)
+    list(APPEND _heavy ${f})
+  else()
+    list(APPEND _light ${f})
+  endif()
+endforeach()
+set(_private_libs opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio hdf5::hdf5 nlohmann_json::nlohmann_json
+    yaml-cpp libzip::zip PkgConfig::MATIO Threads::Threads)
+add_library(smplcap_san_torch_units OBJECT ${_heavy})
+add_library(smplcap_san STATIC ${_light} $<TARGET_OBJECTS:smplcap_san_torch_units>)
+target_include_directories(smplcap_san PUBLIC ${SMPLCAP_ROOT}/libsmplcap/include ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(smplcap_san PUBLIC torch PRIVATE ${_private_libs})
+target_link_options(smplcap_san INTERFACE ${SMPLCAP_SAN_FLAGS})
+target_include_directories(smplcap_san_torch_units PRIVATE ${SMPLCAP_ROOT}/libsmplcap/include
+                           ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(smplcap_san_torch_units PRIVATE torch ${_private_libs})
+foreach(t smplcap_san smplcap_san_torch_units)
+  target_include_directories(${t} PRIVATE ${_src})
+  target_compile_options(${t} PRIVATE -O1 -g -fsanitize=fuzzer-no-link ${SMPLCAP_SAN_FLAGS})
+endforeach()
+target_precompile_headers(smplcap_san PRIVATE ${_src}/pch.h)
+target_precompile_headers(smplcap_san_torch_units PRIVATE ${_src}/pch_torch.h)
 
 # One libFuzzer target per parser: fuzz_<name> from targets/<name>.cpp.
 file(GLOB _targets CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/targets/*.cpp)
@@ -66,7 +88,7 @@ foreach(f IN LISTS _targets)
   target_compile_options(fuzz_${_name} PRIVATE -O1 -g -fsanitize=fuzzer ${SMPLCAP_SAN_FLAGS})
   target_link_options(fuzz_${_name} PRIVATE -fsanitize=fuzzer)
   target_include_directories(fuzz_${_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/targets)
-  target_link_libraries(fuzz_${_name} PRIVATE smplcap_io_san)
+  target_link_libraries(fuzz_${_name} PRIVATE smplcap_san)
   list(APPEND SMPLCAP_FUZZ_TARGETS fuzz_${_name})
 endforeach()
 add_custom_target(fuzz_targets DEPENDS ${SMPLCAP_FUZZ_TARGETS})
@@ -74,26 +96,28 @@ add_custom_target(fuzz_targets DEPENDS ${SMPLCAP_FUZZ_TARGETS})
 # Seed generator: writes seed corpora with the library's own writers (no binary blobs committed).
 add_executable(fuzz_make_seeds ${CMAKE_CURRENT_SOURCE_DIR}/make_seeds.cpp)
 target_compile_options(fuzz_make_seeds PRIVATE -O1 -g ${SMPLCAP_SAN_FLAGS})
-target_link_libraries(fuzz_make_seeds PRIVATE smplcap_io_san)
+target_link_libraries(fuzz_make_seeds PRIVATE smplcap_san)
 target_link_options(fuzz_make_seeds PRIVATE -fsanitize=fuzzer-no-link)
 
-# The io unit tests, sanitized (tools/sanitize.sh): every tests/io/*_test.cpp that needs only
-# core and io (image_test.cpp needs OpenCV and io/image.cpp: left out).
-option(SMPLCAP_FUZZ_TESTS "Build the io unit tests with ASan + UBSan" ON)
+# The io, body and data unit tests, sanitized (tools/sanitize.sh), in one executable.
+option(SMPLCAP_FUZZ_TESTS "Build the io, body and data unit tests with ASan + UBSan" ON)
 if(SMPLCAP_FUZZ_TESTS)
   find_package(GTest REQUIRED)
   get_filename_component(_ext "${SMPLCAP_ROOT}/../shared/data" ABSOLUTE)
   set(SMPLCAP_FUZZ_EXTERNAL_DATA "${_ext}" CACHE PATH "Folder with sample files that are not shipped")
-  file(GLOB _tests CONFIGURE_DEPENDS ${SMPLCAP_ROOT}/tests/io/*_test.cpp)
-  list(REMOVE_ITEM _tests ${SMPLCAP_ROOT}/tests/io/image_test.cpp)
-  add_executable(test_io_san ${_tests} ${SMPLCAP_ROOT}/tests/test_main.cpp)
-  target_compile_options(test_io_san PRIVATE -O1 -g ${SMPLCAP_SAN_FLAGS})
-  target_link_options(test_io_san PRIVATE -fsanitize=fuzzer-no-link)
-  target_include_directories(test_io_san PRIVATE ${SMPLCAP_ROOT}/tests ${_src})
-  target_link_libraries(test_io_san PRIVATE smplcap_io_san GTest::gtest)
-  target_compile_definitions(test_io_san PRIVATE
+  file(GLOB _tests CONFIGURE_DEPENDS ${SMPLCAP_ROOT}/tests/io/*_test.cpp ${SMPLCAP_ROOT}/tests/body/*_test.cpp
+       ${SMPLCAP_ROOT}/tests/data/*_test.cpp)
+  add_executable(test_san ${_tests} ${SMPLCAP_ROOT}/tests/test_main.cpp)
+  target_compile_options(test_san PRIVATE -O1 -g ${SMPLCAP_SAN_FLAGS})
+  target_link_options(test_san PRIVATE -fsanitize=fuzzer-no-link)
+  target_include_directories(test_san PRIVATE ${SMPLCAP_ROOT}/tests ${_src})
+  target_link_libraries(test_san PRIVATE smplcap_san GTest::gtest opencv_core opencv_imgproc opencv_imgcodecs hdf5::hdf5
+                        nlohmann_json::nlohmann_json)
+  target_precompile_headers(test_san PRIVATE ${SMPLCAP_ROOT}/tests/test_pch.h)
+  target_compile_definitions(test_san PRIVATE
     SMPLCAP_SAMPLES="${SMPLCAP_ROOT}/tests/samples"
     SMPLCAP_EXTERNAL_DATA="${SMPLCAP_FUZZ_EXTERNAL_DATA}"
     SMPLCAP_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+    SMPLCAP_CLI=""
     SMPLCAP_FUZZ_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
 endif()

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Writes the seed corpora of the fuzz targets with the library's own writers, so that no binary
 // seed is committed: fuzz_make_seeds OUT_DIR writes OUT_DIR/<target>/<seed> for pickle, model_pkl,
-// npy, npz, hdf5, mat, openpose and bvh. tools/fuzz.sh adds the sample files of tests/samples and
+// npy, npz, hdf5, mat, openpose, bvh, tfjs_graph, coco,
+// datasets, config and checkpoint. tools/fuzz.sh adds the sample files of tests/samples and
 // and the numpy/scipy pickles of tests/io/make_pickles.py.
 #include <matio.h>
 #include <torch/torch.h>
@@ -11,6 +12,7 @@
 #include <iostream>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "smplcap/io/array_dict.h"
 #include "smplcap/io/bvh.h"
@@ -18,6 +20,10 @@
 #include "smplcap/io/mat.h"
 #include "smplcap/io/npy.h"
 #include "smplcap/io/pickle.h"
+#include "smplcap/data/readers.h"
+#include "smplcap/nets/checkpoint.h"
+#include "smplcap/nets/weights.h"
+#include "smplcap/train/config.h"
 
 namespace fs = std::filesystem;
 using namespace smplcap::io;
@@ -151,5 +157,113 @@ int main(int argc, char** argv) {
   put(out / "openpose" / "no_people.json", "{\"version\":1.3,\"people\":[]}");
   put(out / "openpose" / "empty_and_one.json",
       "{\"people\":[{\"pose_keypoints_2d\":[]}," + person(25, 5, "pose_keypoints_2d") + "]}");
+  // TF.js graph model (fuzz/targets/tfjs_graph.cpp's layout: 4-byte length, model.json, shards):
+  // every weight kind the reader decodes and a node with each attribute kind.
+  auto tfjs = [&](const std::string& name, const std::string& json_text, const std::string& shards) {
+    const uint32_t n = static_cast<uint32_t>(json_text.size());
+    std::string head(4, '\0');
+    for (int b = 0; b < 4; ++b) head[size_t(b)] = static_cast<char>((n >> (8 * b)) & 0xFF);
+    put(out / "tfjs_graph" / name, head + json_text + shards);
+  };
+  const std::string manifest =
+      R"({"format":"graph-model","generatedBy":"2.x","convertedBy":"fuzz_make_seeds",)"
+      R"("modelTopology":{"node":[{"name":"input","op":"Placeholder","attr":{"dtype":{"type":"DT_INT32"},)"
+      R"("shape":{"shape":{"dim":[{"size":"1"},{"size":"-1"}]}}}},)"
+      R"({"name":"conv","op":"_FusedConv2D","input":["input","w:0","^input"],"attr":{"padding":{"s":"U0FNRQ=="},)"
+      R"("strides":{"list":{"i":["1","2","2","1"]}},"epsilon":{"f":0.001},"T":{"type":"DT_FLOAT"},)"
+      R"("fused_ops":{"list":{"s":["Qmlhc0FkZA=="]}},"use_cudnn_on_gpu":{"b":true}}}]},)"
+      R"("signature":{"inputs":{"input:0":{"name":"input:0"}},"outputs":{"Identity:0":{"name":"Identity:0"}}},)"
+      R"("weightsManifest":[{"paths":["group1-shard1of1.bin"],"weights":[)"
+      R"({"name":"f32","shape":[2],"dtype":"float32"},{"name":"i32","shape":[3],"dtype":"int32"},)"
+      R"({"name":"b","shape":[2],"dtype":"bool"},)"
+      R"({"name":"f16","shape":[2,1],"dtype":"float32","quantization":{"dtype":"float16","original_dtype":"float32"}},)"
+      R"({"name":"u8","shape":[3],"dtype":"float32","quantization":{"dtype":"uint8","scale":0.5,"min":-1.0}},)"
+      R"({"name":"u16","shape":[2],"dtype":"int32","quantization":{"dtype":"uint16","scale":0.25,"min":1.0}}]}]})";
+  auto raw = [](const auto& v) { return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0])); };
+  tfjs("every_kind", manifest,
+       raw(std::vector<float>{1.5f, -2.f}) + raw(std::vector<int32_t>{7, -8, 9}) + std::string("\x01\x00", 2) +
+           raw(std::vector<uint16_t>{0x3C00, 0xC000}) + raw(std::vector<uint8_t>{0, 3, 255}) + raw(std::vector<uint16_t>{2, 5}));
+  tfjs("empty_graph", R"({"format":"graph-model","modelTopology":{"node":[]},"weightsManifest":[]})", "");
+  // Datasets: a small labelled set through each dataset writer; fuzz/targets/datasets.cpp takes a
+  // first byte that picks the reader, coco.cpp the JSON alone.
+  auto ann = smplcap::data::Annotations::zeros(3);
+  ann.dataset = "fuzz";
+  ann.image_paths = {"a.jpg", "b/c.jpg", "d.png"};
+  ann.keypoints2d = torch::rand({3, 19, 3}) * 100;
+  ann.keypoints2d.select(2, 2).fill_(1);
+  ann.keypoints3d = torch::rand({3, 19, 4});
+  ann.keypoints3d.select(2, 3).fill_(1);
+  ann.pose = torch::randn({3, 72}) * 0.1;
+  ann.betas = torch::randn({3, 10});
+  ann.center = torch::rand({3, 2}) * 100;
+  ann.scale = torch::rand({3}) + 0.5;
+  ann.has_2d.fill_(true);
+  ann.has_3d.fill_(true);
+  ann.has_smpl.fill_(true);
+  const fs::path tmp = out / "tmp";
+  fs::create_directories(tmp);
+  smplcap::data::write_coco(ann, (out / "coco" / "three.json").string(), {640, 480, 320, 240, 100, 100});
+  put(out / "coco" / "crowd_and_empty.json",
+      R"({"images":[{"id":1,"file_name":"x.jpg","width":10,"height":10}],"annotations":[)"
+      R"({"id":1,"image_id":1,"category_id":1,"iscrowd":1,"num_keypoints":0,"bbox":[0,0,5,5],"keypoints":[]},)"
+      R"({"id":2,"image_id":1,"category_id":1,"iscrowd":0,"num_keypoints":1,"bbox":[1,1,4,4],)"
+      R"("keypoints":[1,2,2,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0]}],)"
+      R"("categories":[{"id":1,"name":"person"}]})");
+  auto dataset_seed = [&](const std::string& name, uint8_t which, const fs::path& file) {
+    put(out / "datasets" / name, std::string(1, char(which)) + slurp(file));
+  };
+  smplcap::data::write_lsp(ann, (tmp / "lsp.mat").string(), false);
+  dataset_seed("lsp", 0, tmp / "lsp.mat");
+  smplcap::data::write_lsp(ann, (tmp / "lsp_ext.mat").string(), true);
+  dataset_seed("lsp_ext", 0, tmp / "lsp_ext.mat");
+  smplcap::data::write_mpii_h5(ann, (tmp / "mpii.h5").string());
+  dataset_seed("mpii_h5", 1, tmp / "mpii.h5");
+  dataset_seed("mpii_release_like", 2, out / "mat" / "struct.mat");
+  smplcap::data::write_spin_npz(ann, (tmp / "spin.npz").string());
+  dataset_seed("spin", 3, tmp / "spin.npz");
+  smplcap::data::write_h36m_h5(ann, (tmp / "h36m.h5").string());
+  dataset_seed("h36m", 4, tmp / "h36m.h5");
+  std::string calib = "Skeletool Camera Calibration File V1.0\n";
+  for (int c = 0; c < 2; ++c)
+    calib += "name          " + std::to_string(c) +
+             "\n  sensor      10 10\n  size        2048 2048\n  animated    0\n"
+             "  intrinsic   1500 0 1024 0 0 1500 1024 0 0 0 1 0 0 0 0 1\n"
+             "  extrinsic   1 0 0 0 0 1 0 0 0 0 1 3000 0 0 0 1\n  radial      0\n";
+  put(tmp / "camera.calibration", calib);
+  dataset_seed("calibration", 5, tmp / "camera.calibration");
+  smplcap::data::MocapSet mocap;
+  mocap.source = "fuzz";
+  mocap.pose = torch::randn({4, 72}) * 0.1;
+  mocap.betas = torch::randn({4, 10});
+  smplcap::data::write_mocap(mocap, (tmp / "mocap.npz").string());
+  dataset_seed("mocap_npz", 6, tmp / "mocap.npz");
+  smplcap::data::write_mocap(mocap, (tmp / "mocap.h5").string());
+  dataset_seed("mocap_h5", 7, tmp / "mocap.h5");
+
+  // Training configs: the defaults as config_to_yaml writes them (tools/fuzz.sh adds configs/*.yaml).
+  put(out / "config" / "defaults.yaml", smplcap::train::config_to_yaml(smplcap::train::parse_config("")));
+
+  // Weights and checkpoints (fuzz/targets/checkpoint.cpp: first byte 0 .pth, 1 .npz, 2 checkpoint).
+  smplcap::nets::StateDict sd = {{"conv1.weight", torch::randn({2, 3, 1, 1})}, {"bn1.running_mean", torch::zeros({2})},
+                                 {"bn1.num_batches_tracked", torch::tensor(int64_t(3))}};
+  smplcap::nets::save_state_dict((tmp / "weights.pt").string(), sd);
+  put(out / "checkpoint" / "state_dict_archive", std::string(1, '\0') + slurp(tmp / "weights.pt"));
+  smplcap::nets::save_state_dict((tmp / "weights.npz").string(), sd);
+  put(out / "checkpoint" / "state_dict_npz", std::string(1, '\1') + slurp(tmp / "weights.npz"));
+  {
+    // The checkpoint's header records without the (large) generator: what read_checkpoint_info reads.
+    torch::serialize::OutputArchive ar;
+    ar.write("format", c10::IValue(std::string("smplcap-hmr-checkpoint")));
+    ar.write("format_version", c10::IValue(smplcap::nets::kCheckpointVersion));
+    ar.write("hmr_options", c10::IValue(smplcap::nets::hmr_options_to_json(smplcap::nets::HmrOptions().depth(18))));
+    ar.write("epoch", c10::IValue(int64_t(2)));
+    ar.write("step", c10::IValue(int64_t(40)));
+    ar.write("extra", c10::IValue(std::string("{}")));
+    ar.write("discriminator_options", c10::IValue(std::string(
+        R"({"num_joints":23,"num_betas":10,"joint_hidden":32,"pose_hidden":1024,"sigmoid":false})")));
+    ar.save_to((tmp / "header.pt").string());
+    put(out / "checkpoint" / "checkpoint_header", std::string(1, '\2') + slurp(tmp / "header.pt"));
+  }
+  fs::remove_all(tmp);
   return 0;
 }

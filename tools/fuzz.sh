@@ -47,7 +47,7 @@ export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/fuzz/lsan.supp:print_supp
 SEEDS=$BUILD/seeds
 rm -rf "$SEEDS"
 "$BUILD/fuzz_make_seeds" "$SEEDS" >/dev/null
-mkdir -p "$SEEDS"/{pickle,model_pkl,npy,npz,hdf5,mat,openpose,bvh}
+mkdir -p "$SEEDS"/{pickle,model_pkl,npy,npz,hdf5,mat,openpose,bvh,tfjs_graph,coco,datasets,config,checkpoint}
 if /usr/bin/python3 -c 'import numpy, scipy' 2>/dev/null; then
   py=$BUILD/seeds_py
   rm -rf "$py" && mkdir -p "$py"
@@ -61,6 +61,11 @@ fi
 S=$ROOT/tests/samples
 cp "$S/h36m/test_h36m.npz" "$S/smpl_mean/smpl_mean_params.npz" "$SEEDS/npz/"
 cp "$S/bvh/bvh_test2.bvh" "$SEEDS/bvh/"   # 47 kB; the larger two only slow every execution down
+cp "$S/coco/test_coco.json" "$SEEDS/coco/"
+cp "$ROOT"/configs/*.yaml "$SEEDS/config/"
+# datasets.cpp: the first byte picks the reader (3 = SPIN .npz; mpii/valid.h5, 1.3 MB, would only
+# slow every execution down).
+{ printf '\x03'; cat "$S/h36m/test_h36m.npz"; } >"$SEEDS/datasets/sample_h36m_spin"
 
 if [[ $# -gt 0 ]]; then
   targets=("$@")
@@ -75,17 +80,20 @@ third_party_frame() {
   awk '/^    #[0-9]+ 0x/ {
          line = $0
          if (line ~ /(__asan|__sanitizer|__interceptor|__ubsan|fuzzer::|libc\.so|__libc_|sysdeps\/|in (malloc|calloc|realloc|free|memcpy|memmove|memset|strlen|posix_memalign) )/) next
-         if (match(line, /lib(hdf5[a-z_]*|matio|zip|z|sz)\.so[.0-9]*/)) print substr(line, RSTART, RLENGTH)
+         if (match(line, /lib(hdf5[a-z_]*|matio|zip|z|sz|torch_cpu|c10|yaml-cpp)\.so[.0-9]*/)) print substr(line, RSTART, RLENGTH)
          exit
        }' "$1"
 }
 
-declare -A dict=([pickle]=pickle [model_pkl]=pickle [npy]=npy [npz]=npy [bvh]=bvh [openpose]=openpose)
-status=0
-summary=()
+declare -A dict=([pickle]=pickle [model_pkl]=pickle [npy]=npy [npz]=npy [bvh]=bvh [openpose]=openpose [tfjs_graph]=tfjs_graph)
 for t in "${targets[@]}"; do
+  [[ -x $BUILD/fuzz_$t ]] || { echo "fuzz: no target fuzz_$t" >&2; exit 2; }
+done
+# One target: regressions, then the bounded run. Writes its summary line to $BUILD/logs/<t>/summary
+# and returns 1 on a finding or a failing regression.
+fuzz_one() {
+  local t=$1 status=0
   exe=$BUILD/fuzz_$t
-  [[ -x $exe ]] || { echo "fuzz: no target fuzz_$t" >&2; exit 2; }
   logs=$BUILD/logs/$t findings=$BUILD/findings/$t corpus=$BUILD/corpus/$t
   rm -rf "$logs" "$findings" "$corpus"
   mkdir -p "$logs" "$findings" "$corpus"
@@ -149,8 +157,21 @@ for t in "${targets[@]}"; do
   line=$(printf '%-10s execs %-9s cov %-6s ft %-6s corpus %-5s regressions %-3s %s' "$t" "${execs:-?}" \
          "${cov:-?}" "${ft:-?}" "$(find "$corpus" -type f | wc -l)" "$nreg" "$result")
   echo "fuzz: $line"
-  summary+=("$line")
+  echo "$line" >"$logs/summary"
+  return $status
+}
+
+# SMPLCAP_FUZZ_PARALLEL targets at a time (default: the number of cores, at most 2), each one process.
+par=${SMPLCAP_FUZZ_PARALLEL:-$(( $(nproc) < 2 ? 1 : 2 ))}
+status=0
+pids=()
+for t in "${targets[@]}"; do
+  while [[ $(jobs -rp | wc -l) -ge $par ]]; do wait -n || status=1; done
+  fuzz_one "$t" &
 done
+while [[ $(jobs -rp | wc -l) -gt 0 ]]; do wait -n || status=1; done
+summary=()
+for t in "${targets[@]}"; do summary+=("$(cat "$BUILD/logs/$t/summary" 2>/dev/null || echo "$t: no summary")"); done
 t2=$(date +%s)
 echo
 echo "fuzz: summary (${SECS} s per target, build $((t1 - t0)) s, runs $((t2 - t1)) s; logs in $BUILD/logs)"

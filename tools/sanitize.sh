@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
-# The io unit tests (tests/io/*_test.cpp but image_test.cpp, which needs OpenCV) built with
-# AddressSanitizer + UndefinedBehaviorSanitizer against the sanitized io/core library of fuzz/,
+# The io, body and data unit tests (tests/{io,body,data}/*_test.cpp) built with
+# AddressSanitizer + UndefinedBehaviorSanitizer against the sanitized library of fuzz/,
 # and run; exit non-zero on a failing test or any sanitizer report (every report aborts).
 #
 #   tools/sanitize.sh [GTEST_FILTER]
@@ -16,17 +16,17 @@ t0=$(date +%s)
 if [[ ! -f $BUILD/build.ninja ]]; then
   CC=${CC:-clang} CXX=${CXX:-clang++} cmake -G Ninja -S "$ROOT/fuzz" -B "$BUILD" -DCMAKE_BUILD_TYPE=Debug >/dev/null
 fi
-ninja -C "$BUILD" -j "$JOBS" test_io_san
+ninja -C "$BUILD" -j "$JOBS" test_san
 t1=$(date +%s)
 echo "sanitize: build $((t1 - t0)) s"
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1:strict_string_checks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/fuzz/lsan.supp:print_suppressions=0}
-log=$BUILD/logs/test_io_san.log
+log=$BUILD/logs/test_san.log
 mkdir -p "$(dirname "$log")"
 set +e
-"$BUILD/test_io_san" --gtest_filter="${1:-*}" 2>&1 | tee "$log" | grep -E '^\[ *(PASSED|FAILED|SKIPPED) *\]|^\[==========\]|ERROR: |runtime error:|SUMMARY: '
+"$BUILD/test_san" --gtest_filter="${1:-*}" 2>&1 | tee "$log" | grep -E '^\[ *(PASSED|FAILED|SKIPPED) *\]|^\[==========\]|ERROR: |runtime error:|SUMMARY: '
 rc=${PIPESTATUS[0]}
 set -e
 t2=$(date +%s)

@@ -8,21 +8,28 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <string>
 
 #include "smplcap/core/error.h"
 
 namespace smplcap::fuzz {
 
-/// Writes data to <dir>/smplcap_fuzz_<pid><ext> and returns the path (the same for the whole run).
+/// Writes data to <dir>/smplcap_fuzz_<pid><ext> and returns the path (one file per extension for
+/// the whole run, removed at exit).
 inline const std::string& input_file(const uint8_t* data, size_t size, const char* ext) {
-  static const std::string path = [ext] {
-    const char* dir = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : (getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
-    return std::string(dir) + "/smplcap_fuzz_" + std::to_string(getpid()) + ext;
-  }();
+  static std::map<std::string, std::string> paths;
   static struct Cleanup {
-    ~Cleanup() { std::remove(path.c_str()); }
+    ~Cleanup() {
+      for (const auto& [e, p] : paths) std::remove(p.c_str());
+    }
   } cleanup;
+  auto it = paths.find(ext);
+  if (it == paths.end()) {
+    const char* dir = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : (getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
+    it = paths.emplace(ext, std::string(dir) + "/smplcap_fuzz_" + std::to_string(getpid()) + ext).first;
+  }
+  const std::string& path = it->second;
   FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) std::abort();
   if (size && std::fwrite(data, 1, size, f) != size) std::abort();
