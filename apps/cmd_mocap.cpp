@@ -82,11 +82,10 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
       std::vector<io::CaptureResult> rs;
       for (const auto& p : a->inputs) rs.push_back(io::read_capture_result(p));
       body::SMPL model = mocap::load_result_model(rs[0], a->model);
-      mocap::FuseReport rep;
-      io::CaptureResult f = mocap::fuse_results(
-          model, rs, mocap::FuseOptions().weights(a->weights).frame_offsets(a->offsets).reference(a->reference), &rep);
-      io::write_capture_result(a->out, f);
-      std::cout << a->out << ": " << rep.num_frames << " frames fused from " << rs.size() << " results" << std::endl;
+      const mocap::FuseResult f = mocap::fuse_results(
+          model, rs, mocap::FuseOptions().weights(a->weights).frame_offsets(a->offsets).reference(a->reference));
+      io::write_capture_result(a->out, f.result);
+      std::cout << a->out << ": " << f.num_frames << " frames fused from " << rs.size() << " results" << std::endl;
     });
   }
   {
@@ -119,14 +118,7 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
       mocap::Comparison c = mocap::compare_to_reference(model, r, ref, o);
       std::cout << c.to_text();
       if (!a->out.empty()) {
-        std::filesystem::create_directories(a->out);
-        write_file_atomically(a->out + "/comparison.txt", c.to_text());
-        write_file_atomically(a->out + "/comparison.json", c.to_json(true));
-        for (const auto& m : c.measures) {
-          const std::string title = m.name == "height" ? m.joint + " height above the floor" : m.joint + " angle";
-          render::write_image(a->out + "/" + m.name + ".png",
-                              render::plot_comparison(m.time, m.ours, m.reference, render::PlotOptions().title(title).ylabel(m.unit)));
-        }
+        mocap::write_comparison(c, a->out);
         std::cout << "written to " << a->out << std::endl;
       }
     });

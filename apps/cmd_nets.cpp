@@ -97,7 +97,7 @@ void register_nets_commands(CLI::App& app, GlobalOptions& global) {
       else hint = nets::PersonHint::from_box(0, 0, double(image.size(1)), double(image.size(0)));
       auto hmr = nets::HmrImpl::load(a->checkpoint);
       body::SMPL smpl(a->model);
-      auto p = hmr->predict({image}, {hint}, &smpl, a->vertices);
+      auto p = hmr->predict({image}, {hint}, nets::PredictOptions().smpl(&smpl).vertices(a->vertices));
       const auto base = (fs::path(a->out) / fs::path(a->image).stem()).string();
       nets::write_prediction(p, 0, base, a->image);
       // Overlay: projected keypoints (green) and LSP-14 bones, drawn on the BGR image.

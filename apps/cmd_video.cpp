@@ -8,6 +8,7 @@
 
 #include "commands.h"
 #include "smplcap/body/smpl.h"
+#include "smplcap/camera/projection.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/io/capture_result.h"
@@ -28,7 +29,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
     int64_t tpose_frame = -1, iterations = 100, window = 1000, overlap = 100, max_frames = 0, batch = 32;
     double lr = 1e-3, fps = 0.0;
     bool recompute_weights = false, no_overlay = false, keep_left_right = false;
-    std::string projection = "eq3";
+    std::string projection = "paper";
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("VIDEO", a->video, "video file or folder of frame images")->required();
@@ -48,7 +49,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--overlap", a->overlap, "frames shared by consecutive windows (100)");
   cmd->add_option("--max-frames", a->max_frames, "use at most this many frames (0 = all)");
   cmd->add_option("--batch", a->batch, "frames per encoder batch (32)");
-  cmd->add_option("--projection", a->projection, "weak perspective: eq3 (paper) or hmr");
+  cmd->add_option("--projection", a->projection, "weak perspective: paper (Eq. 3: s*X + t) or hmr (s*(X + t))");
   cmd->add_flag("--recompute-weights", a->recompute_weights, "recompute w_t every iteration");
   cmd->add_option("--fps", a->fps, "frame rate of the input (default: the video's; an image folder's is unknown, stored as 0, and the outputs use 30)");
   cmd->add_flag("--keep-left-right", a->keep_left_right,
@@ -56,8 +57,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
                 "and right swapped are swapped)");
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, &global]() {
-    SMPLCAP_CHECK(a->projection == "eq3" || a->projection == "hmr", ConfigError,
-                  "--projection must be eq3 or hmr, got ", a->projection);
+    const auto projection = camera::projection_from_name(a->projection, "--projection");
     SMPLCAP_CHECK(a->detector == "lightning" || a->detector == "thunder", ConfigError,
                   "--detector must be lightning or thunder, got ", a->detector);
     auto hmr = nets::HmrImpl::load(a->checkpoint);
@@ -72,11 +72,10 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .overlap(std::min(a->overlap, a->window - 1))
         .encode_batch(a->batch)
         .recompute_weights(a->recompute_weights)
-        .projection(a->projection == "eq3" ? camera::WeakPerspective::Paper : camera::WeakPerspective::Hmr)
+        .projection(projection)
         .progress(!global.quiet);
-    o.max_frames(a->max_frames).model_path(a->model).detector(a->detector).models_dir(a->models).fix_left_right(!a->keep_left_right);
+    o.max_frames(a->max_frames).fps(a->fps).model_path(a->model).detector(a->detector).models_dir(a->models).fix_left_right(!a->keep_left_right);
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
-    if (a->fps > 0) result.fps = a->fps;  // else the video's; 0 (unknown) for an image folder
     fs::create_directories(a->out);
     const auto h5 = (fs::path(a->out) / "result.h5").string();
     io::write_capture_result(h5, result);

@@ -113,12 +113,12 @@ def main():
             for t in np.nonzero(rng.uniform(size=T) < args.swap_frames)[0]:
                 det[t] = det[t, SWAP]
             det[..., 2] = conf
-            boxes = smplcap.io.keypoint_boxes(torch.from_numpy(gt["keypoints2d"][c]).float())
-            A = smplcap.io.crop_transforms(boxes)
-            x = smplcap.io.image_to_crop_points(det[..., :2].contiguous(), A).float()
+            boxes = smplcap.camera.keypoint_boxes(torch.from_numpy(gt["keypoints2d"][c]).float())
+            A = smplcap.camera.crop_transforms(boxes)
+            x = smplcap.camera.image_to_crop_points(det[..., :2].contiguous(), A).float()
             x = torch.where(conf.unsqueeze(-1) > 0, x, torch.zeros_like(x))
             # GT camera in the crop frame: least squares x = s·X + t on the clean 2D.
-            xg = smplcap.io.image_to_crop_points(torch.from_numpy(gt["keypoints2d"][c][..., :2]).float().contiguous(), A).float()
+            xg = smplcap.camera.image_to_crop_points(torch.from_numpy(gt["keypoints2d"][c][..., :2]).float().contiguous(), A).float()
             X = kp3[..., :2]
             Xm, xm = X.mean(1, keepdim=True), xg.mean(1, keepdim=True)
             sc = ((X - Xm) * (xg - xm)).sum((1, 2)) / (X - Xm).pow(2).sum((1, 2))

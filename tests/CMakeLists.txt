@@ -99,7 +99,7 @@ if(SMPLCAP_BUILD_PYTHON)
   add_test(NAME pytest
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
             SMPLCAP_SAMPLES=${SMPLCAP_SAMPLES} SMPLCAP_EXTERNAL_DATA=${SMPLCAP_EXTERNAL_DATA} SMPLCAP_BIN=${_smplcap_bin}
-            /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
+            /usr/bin/python3 -m pytest -q -rs --durations=25 -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
             --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_demo.py
             --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_reproduce.py)
   # COST: ctest starts the long tests first (a fresh build has no timing history), so they run beside

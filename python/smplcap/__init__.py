@@ -30,9 +30,10 @@ from ._smplcap import (  # noqa: E402
 )
 from ._smplcap import (  # noqa: E402  (networks and losses)
     losses,
-    theta_cam, theta_pose, theta_global_orient, theta_body_pose, theta_betas, make_theta, rot6d_to_rotmat,
+    theta_cam, theta_pose, theta_global_orient, theta_body_pose, theta_betas, make_theta,
     load_mean_theta, read_state_dict, save_state_dict, write_prediction, THETA_DIM, CHECKPOINT_VERSION,
 )
+rot6d_to_rotmat = geometry.rot6d_to_rotmat  # noqa: E305  (geometry/rotation.h; top-level as before)
 from ._modules import (  # noqa: E402  (torch.nn.Module faces, so they nest, move and train as PyTorch modules)
     Hmr, Discriminator, SMPL, Prediction, CropResult, CheckpointInfo,
     save_checkpoint, load_checkpoint,

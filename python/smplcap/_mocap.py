@@ -27,7 +27,7 @@ def fuse(results, weights=None, out=None, *, reference=0, frame_offsets=None, ex
 
 
 def compare(result, reference, *, body=None, joint="right_wrist", measures=None, max_offset=5.0, ref_unit=0.0, focal=0.0,
-            time_offset=None, align="heading", up="body"):
+            time_offset=None, align="heading", up="body", out=None):
     """The paper's comparison of a capture result with a reference BVH: time offset
     (cross-correlation), floors, and max/mean/variance of |ours − reference| for the right wrist's
     height (cm) and the right knee's angle (deg); MPJPE, PA-MPJPE, world MPJPE (mm) and the
@@ -37,10 +37,12 @@ def compare(result, reference, *, body=None, joint="right_wrist", measures=None,
     metrics (least squares; ``heading_deg``, ``shift_x_m``, ``shift_z_m``), "none" does not.
     ``up``: our vertical, "body" (estimated from the standing subject, a tilted camera corrected) or
     "camera" (level). Frames are matched by time (frame_index / fps).
+    ``out``: a folder for comparison.txt, comparison.json and one figure per measure (what
+    ``smplcap compare --out`` writes; ``files`` lists them).
     Returns a dict (``measures`` by name with the series; ``text``; ``json``)."""
-    return _C.compare(_arg(result), str(reference), _arg(body), joint, list(measures or []), float(max_offset),
+    return _C.compare(_arg(result), reference, _arg(body), joint, list(measures or []), float(max_offset),
                       float(ref_unit), float(focal), None if time_offset is None else float(time_offset), str(align),
-                      str(up))
+                      str(up), out)
 
 
 def write_motion_outputs(result, video_or_frames="", out_dir=".", *, model="", order="ZXY", unit="cm", overlay=True,
@@ -48,5 +50,5 @@ def write_motion_outputs(result, video_or_frames="", out_dir=".", *, model="", o
     """Writes motion.bvh, overlay.mp4 (MJPG .avi fallback) and the plots (trajectories.png,
     wrist_height.png, knee_angle.png) for a capture result (a smplcap.io.CaptureResult, e.g. what
     smplcap.video.capture returned, or a path to RESULT.h5) into ``out_dir``; returns the paths."""
-    return _C.write_motion_outputs(_arg(result), str(video_or_frames or ""), str(out_dir), str(model or ""), order, unit,
+    return _C.write_motion_outputs(_arg(result), video_or_frames or "", out_dir, model or "", order, unit,
                                    bool(overlay), int(max_frames))

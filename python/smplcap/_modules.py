@@ -365,7 +365,7 @@ class SMPL(nn.Module):
 
     def __init__(self, model_path: PathLike, num_betas: int = 10, dtype="float32", device="cpu"):
         super().__init__()
-        native = _C.SMPL(os.fspath(model_path), num_betas, str(_as_dtype(dtype)), str(device))
+        native = _C.SMPL(model_path, num_betas, str(_as_dtype(dtype)), str(device))  # str, bytes or PathLike (_pathlike.py)
         self._adopt(native)
 
     def _adopt(self, native: Any) -> None:

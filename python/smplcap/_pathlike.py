@@ -1,11 +1,14 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""Every path argument of the native API accepts `str` and `os.PathLike` (pathlib.Path).
+"""Every path argument of the native API accepts `str`, `bytes` and `os.PathLike` (pathlib.Path).
 
-The extension's functions take `std::string` paths. Instead of a second signature per function,
-each native function, static method and constructor is wrapped once at import so that any
-argument that is an `os.PathLike` is passed as `os.fspath(arg)`; other arguments pass unchanged
-(an `os.PathLike` is never a valid non-path argument, so the rule is exact). The same wrapper
-passes the torch.nn.Module faces (smplcap.SMPL, Hmr, Discriminator) as the native objects they hold.
+The extension's functions take `std::string` paths (which accept `str` and `bytes`). Instead of a
+second signature per function, each native function, static method and constructor is wrapped
+once at import so that any argument that is an `os.PathLike` is passed as `os.fspath(arg)`, and a
+`str` that cannot be UTF-8 encoded (the surrogates `os.listdir` gives for a file name that is not
+UTF-8) is passed as `os.fsencode(arg)`, the name's own bytes; other arguments pass unchanged (an
+`os.PathLike` or such a str is never a valid non-path argument, so the rule is exact). Paths the
+library returns come back as `os.fsdecode` would give them. The same wrapper passes the
+torch.nn.Module faces (smplcap.SMPL, Hmr, Discriminator) as the native objects they hold.
 """
 from __future__ import annotations
 
@@ -17,10 +20,21 @@ from typing import Any, Callable
 _BUILTIN = (types.BuiltinFunctionType, types.BuiltinMethodType)
 
 
+def _undecodable(a) -> bool:
+    """A str holding surrogates (a non-UTF-8 file name as os.listdir / os.fsdecode give it)."""
+    if not isinstance(a, str) or a.isascii():
+        return False
+    try:
+        a.encode("utf-8")
+        return False
+    except UnicodeEncodeError:
+        return True
+
+
 def _special(a) -> bool:
     # Paths, and the torch.nn.Module faces of smplcap.SMPL / Hmr / Discriminator (python/smplcap/_modules.py),
     # which every native function receives as the native object they wrap.
-    return isinstance(a, os.PathLike) or (not isinstance(a, type) and hasattr(type(a), "_native_object"))
+    return isinstance(a, os.PathLike) or _undecodable(a) or (not isinstance(a, type) and hasattr(type(a), "_native_object"))
 
 
 def _needs(args, kwargs) -> bool:
@@ -35,7 +49,10 @@ def _needs(args, kwargs) -> bool:
 
 def _one(a):
     if isinstance(a, os.PathLike):
-        return os.fspath(a)
+        a = os.fspath(a)
+        return os.fsencode(a) if _undecodable(a) else a
+    if _undecodable(a):
+        return os.fsencode(a)
     if not isinstance(a, type) and hasattr(type(a), "_native_object"):
         return a._native_object()
     return a

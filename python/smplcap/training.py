@@ -18,7 +18,7 @@ config_keys = _smplcap.train.config_keys
 def _text(config):
     if isinstance(config, dict):
         return _json.dumps(config), "<dict>"  # JSON is YAML
-    if isinstance(config, (str, _os.PathLike)):
+    if isinstance(config, (str, bytes, _os.PathLike)):
         return None, _os.fspath(config)
     raise TypeError(f"config must be a path or a dict, got {type(config).__name__}")
 
@@ -41,8 +41,8 @@ def resolve_config(config, overrides=()):
     """The resolved config (every key) as YAML text; ConfigError naming the key on any problem."""
     text, source = _text(config)
     if text is None:
-        with open(source, encoding="utf-8") as f:
-            text = f.read()
+        with open(source, "rb") as f:
+            text = f.read()  # bytes: the C++ parser names the file in its error for text that is not YAML
     return _smplcap.train.resolve_config(text, _overrides(overrides), source)
 
 

@@ -26,7 +26,7 @@ confidence as the last channel. numpy arrays and torch tensors both work; result
 """
 import torch as _torch
 
-from ._smplcap import io as _io
+from ._smplcap import camera as _camera
 from ._smplcap import video as _C
 from ._smplcap import ConfigError as _ConfigError
 
@@ -34,6 +34,8 @@ VideoRefiner = _C.VideoRefiner
 RefineResult = _C.RefineResult
 make_windows = _C.make_windows
 capture = _C.capture
+track_person = _C.track_person
+TrackResult = _C.TrackResult
 
 
 def refine_video(hmr, body, features=None, frames=None, keypoints=None, confidences=None, height=None,
@@ -45,7 +47,7 @@ def refine_video(hmr, body, features=None, frames=None, keypoints=None, confiden
     features = hmr.encode(frames) with the network in eval mode under torch.no_grad().
     keypoints: [N, 19, 2] with confidences [N, 19], or [N, 19, 3] (x, y, confidence). Units: the
     **normalised crop frame** of each frame's crop (HMR's convention: the crop spans [-1, 1], the
-    coordinates Eq. 3 predicts); or, with crop_to_image [N, 2, 3] (what io.crop_transforms
+    coordinates Eq. 3 predicts); or, with crop_to_image [N, 2, 3] (what camera.crop_transforms
     returns for the boxes the crops were cut from), **image pixels**, mapped into the crop frame
     here. Detected keypoints far outside [-1, 1] are refused (ConfigError naming the frame): pixels
     passed without crop_to_image. Undetected joints: confidence 0.
@@ -54,7 +56,7 @@ def refine_video(hmr, body, features=None, frames=None, keypoints=None, confiden
     Other options as VideoRefiner's (weight_2d=10, weight_init=100, weight_smooth=25,
     weight_height=25, lr=0.001, window=1000, overlap=100, recompute_weights=False, device, threads,
     vertices, ...). Returns a RefineResult (its keypoints_2d are in the normalised crop frame;
-    io.crop_to_image_points(res.keypoints_2d, crop_to_image) gives pixels).
+    camera.crop_to_image_points(res.keypoints_2d, crop_to_image) gives pixels).
     """
     if (features is None) == (frames is None):
         raise _ConfigError("refine_video: give exactly one of features= or frames=")
@@ -70,7 +72,7 @@ def refine_video(hmr, body, features=None, frames=None, keypoints=None, confiden
         if A.dim() != 3 or A.shape[1:] != (2, 3) or A.shape[0] != kp.shape[0]:
             raise _ConfigError(f"refine_video: crop_to_image must be [N, 2, 3] with N = {kp.shape[0]} (the keypoints' "
                                f"frames), got {tuple(A.shape)}")
-        kp = _io.image_to_crop_points(kp.to(_torch.float64), A.to(_torch.float64)).to(_torch.float32)
+        kp = _camera.image_to_crop_points(kp.to(_torch.float64), A.to(_torch.float64)).to(_torch.float32)
     refiner = VideoRefiner(hmr, body, height=height, tpose_frame=tpose_frame, iterations=iterations, **options)
     if features is not None:
         return refiner.refine(features, kp, confidences)

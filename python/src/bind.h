@@ -37,6 +37,31 @@ at::Tensor to_tensor(const py::handle& obj, const char* name);
 /// read), or a dict of its fields (bind_io.cpp). ConfigError for anything else.
 io::CaptureResult as_capture_result(const py::handle& obj);
 
+/// A path for Python: its bytes decoded as the file system's names are (UTF-8 with surrogateescape,
+/// os.fsdecode), so a name that is not UTF-8 comes back as the str os.listdir gives for it.
+inline py::str fs_str(const std::string& path) {
+  PyObject* s = PyUnicode_DecodeFSDefaultAndSize(path.data(), static_cast<Py_ssize_t>(path.size()));
+  if (!s) throw py::error_already_set();
+  return py::reinterpret_steal<py::str>(s);
+}
+/// Text for people (a repr, a message) that may hold a path's non-UTF-8 bytes: shown as \xNN.
+inline py::str display_str(const std::string& text) {
+  PyObject* s = PyUnicode_DecodeUTF8(text.data(), static_cast<Py_ssize_t>(text.size()), "backslashreplace");
+  if (!s) throw py::error_already_set();
+  return py::reinterpret_steal<py::str>(s);
+}
+/// The same for a list of paths.
+inline py::list fs_str_list(const std::vector<std::string>& paths) {
+  py::list out;
+  for (const auto& p : paths) out.append(fs_str(p));
+  return out;
+}
+
+/// A path argument as the bytes the file system uses: a str (encoded as os.fsencode does, so the
+/// surrogates of a non-UTF-8 name become its bytes again), bytes, or an os.PathLike. ConfigError
+/// naming `what` for anything else.
+std::string path_arg(const py::handle& obj, const char* what);
+
 /// The native (C++) object behind a Python wrapper: smplcap.Hmr, smplcap.Discriminator and
 /// smplcap.SMPL are torch.nn.Modules that keep theirs behind `_native_object()` (python/smplcap/_modules.py).
 /// Anything else is returned as it is.

@@ -4,6 +4,7 @@
 
 #include "bind.h"
 #include "smplcap/body/joint_sets.h"
+#include "smplcap/body/lbs.h"
 #include "smplcap/body/model_data.h"
 #include "smplcap/body/smpl.h"
 #include "smplcap/body/synthetic.h"
@@ -169,10 +170,10 @@ Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are
         return py::module_::import("torch").attr(b.dtype() == c10::kDouble ? "float64" : "float32");
       })
       .def_property_readonly("device", [](const body::SMPL& b) { return b.device().str(); })
-      .def_property_readonly("source", &body::SMPL::source)
+      .def_property_readonly("source", [](const body::SMPL& b) { return fs_str(b.source()); })
       .def("__repr__", [](const body::SMPL& b) {
-        return smplcap::str("SMPL(source='", b.source(), "', vertices=", b.num_vertices(), ", joints=", b.num_joints(),
-                   ", betas=", b.num_betas(), ")");
+        return display_str(smplcap::str("SMPL(source='", b.source(), "', vertices=", b.num_vertices(), ", joints=",
+                                        b.num_joints(), ", betas=", b.num_betas(), ")"));
       });
 
   m.def("convert_model", &body::convert_model, py::arg("src"), py::arg("dst"),
@@ -183,15 +184,22 @@ Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are
         body::SyntheticModelOptions o;
         o.num_betas = num_betas;
         o.seed = seed;
-        body::save_model_data(body::make_synthetic_model(o), path);
-        return path;
+        return fs_str(body::write_synthetic_model(path, o).front());
       },
       py::arg("path"), py::arg("num_betas") = 10, py::arg("seed") = 0,
       "Writes the deterministic synthetic SMPL-format model (not SMPL; for tests and demos) to `path` "
-      "(.h5, .npz or .pkl with the official structure).");
+      "(.h5, .npz or .pkl with the official structure; a folder gets all three) and returns the (first) path.");
   m.def("smpl_joint_names", &body::smpl_joint_names);
   m.def("keypoint_names", &body::keypoint_names);
   m.def("smpl_parents", &body::smpl_parents);
+  // smplcap.lbs: body/lbs.h's building blocks.
+  auto b = m.def_submodule("lbs", "smplx-style LBS building blocks (reference implementation).");
+  b.def("blend_shapes", &body::blend_shapes, py::arg("coeffs"), py::arg("dirs"));
+  b.def("vertices2joints", &body::vertices2joints, py::arg("J_regressor"), py::arg("vertices"));
+  b.def("batch_rigid_transform", &body::batch_rigid_transform, py::arg("rot_mats"), py::arg("joints"),
+        py::arg("parents"));
+  b.def("lbs", &body::lbs, py::arg("betas"), py::arg("rot_mats"), py::arg("v_template"), py::arg("shapedirs"),
+        py::arg("posedirs"), py::arg("J_regressor"), py::arg("parents"), py::arg("lbs_weights"));
 }
 
 }  // namespace smplcap::python

@@ -3,7 +3,7 @@
 #include <torch/types.h>
 
 #include "bind.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/loader.h"
 #include "smplcap/data/preprocess.h"
 #include "smplcap/data/readers.h"
@@ -104,20 +104,20 @@ ReaderOptions reader_options(bool check_images, bool skip_bad, const std::string
 void bind_data(py::module_& parent) {
   py::module_ m = parent.def_submodule("data", "Dataset readers, preprocessing and the mixed training loader.");
 
-  m.attr("NUM_KEYPOINTS") = kNumKeypoints;
-  m.def("keypoint_names", &keypoint_names, "Names of the 19 training keypoints (LSP-14 + 5 face).");
-  m.def("flip_permutation", [] { auto p = flip_permutation(); return std::vector<int>(p.begin(), p.end()); },
+  m.attr("NUM_KEYPOINTS") = body::kNumKeypoints;
+  m.def("keypoint_names", &body::keypoint_names, "Names of the 19 training keypoints (LSP-14 + 5 face).");
+  m.def("flip_permutation", [] { auto p = body::keypoint_flip_permutation(); return std::vector<int>(p.begin(), p.end()); },
         "Left/right swap of the 19 keypoints for a horizontal flip.");
-  m.def("joint_map_names", &joint_map_names);
+  m.def("joint_map_names", &body::joint_map_names);
   m.def("joint_map", [](const std::string& name) {
-          const auto& j = joint_map(name);
+          const auto& j = body::joint_map(name);
           return std::vector<int>(j.index.begin(), j.index.end());
         }, py::arg("name"), "Source index of each of the 19 keypoints in set `name` (-1 = missing).");
   m.def("map_joints", [](const py::object& src, const std::string& name) {
-          return map_joints(to_tensor(src, "source"), joint_map(name));
+          return body::map_joints(to_tensor(src, "source"), body::joint_map(name));
         }, py::arg("source"), py::arg("name"), "[..., J, C] → [..., 19, C] through the named joint map.");
   m.def("unmap_joints", [](const py::object& kp, const std::string& name) {
-          return body::unmap_joints(to_tensor(kp, "keypoints"), joint_map(name));
+          return body::unmap_joints(to_tensor(kp, "keypoints"), body::joint_map(name));
         }, py::arg("keypoints"), py::arg("name"),
         "[..., 19, C] → [..., J, C] in the named set's order (map_joints' inverse; unmapped joints zero).");
   m.def(
@@ -151,7 +151,7 @@ of frames with left/right swapped) to imitate a detector. ipi: motion ('random',
 'arm_raise_fast'), the cameras (camera_separation_deg, camera 1 pitched down by camera_tilt_deg), a tiled
 floor, and the subject moved from the centre point (subject_offset_x along its left, subject_offset_z
 towards camera 0, m) and turned (subject_yaw_deg) as in the paper's position and orientation tasks.)doc");
-  m.def("flip_smpl_pose", [](const py::object& p) { return flip_smpl_pose(to_tensor(p, "pose")); }, py::arg("pose"),
+  m.def("flip_smpl_pose", [](const py::object& p) { return body::flip_smpl_pose(to_tensor(p, "pose")); }, py::arg("pose"),
         "Mirrors SMPL axis-angle poses [..., 72] for a horizontally flipped image.");
 
   py::class_<Annotations>(m, "Annotations", "All labels of one dataset in the common 19-keypoint form.")
@@ -161,9 +161,11 @@ towards camera 0, m) and turned (subject_yaw_deg) as in the paper's position and
            "keypoints3d [19,4], pose [72], betas [10], height, intrinsics (fx, fy, cx, cy) (where present) and "
            "has_* flags.")
       .def_readonly("dataset", &Annotations::dataset)
-      .def_readonly("source", &Annotations::source)
-      .def_readwrite("image_root", &Annotations::image_root)
-      .def_readonly("image_paths", &Annotations::image_paths)
+      .def_property_readonly("source", [](const Annotations& a) { return fs_str(a.source); })
+      .def_property(
+          "image_root", [](const Annotations& a) { return fs_str(a.image_root); },
+          [](Annotations& a, const py::object& v) { a.image_root = path_arg(v, "image_root"); })
+      .def_property_readonly("image_paths", [](const Annotations& a) { return fs_str_list(a.image_paths); })
       .def_readonly("keypoints2d", &Annotations::keypoints2d)
       .def_readonly("keypoints3d", &Annotations::keypoints3d)
       .def_readonly("pose", &Annotations::pose)
@@ -178,12 +180,12 @@ towards camera 0, m) and turned (subject_yaw_deg) as in the paper's position and
       .def_readonly("has_height", &Annotations::has_height)
       .def_readonly("skipped", &Annotations::skipped)
       .def("__repr__", [](const Annotations& a) {
-        return "<smplcap.data.Annotations " + a.dataset + " n=" + std::to_string(a.size()) + " from " + a.source + ">";
+        return display_str("<smplcap.data.Annotations " + a.dataset + " n=" + std::to_string(a.size()) + " from " + a.source + ">");
       });
 
   py::class_<MocapSet>(m, "MocapSet", "SMPL parameter samples for the discriminators.")
       .def("__len__", &MocapSet::size)
-      .def_readonly("source", &MocapSet::source)
+      .def_property_readonly("source", [](const MocapSet& m) { return fs_str(m.source); })
       .def_readonly("pose", &MocapSet::pose)
       .def_readonly("betas", &MocapSet::betas);
 

@@ -4,6 +4,7 @@
 #include <torch/types.h>
 
 #include "bind.h"
+#include "smplcap/demo/body_demo.h"
 #include "smplcap/demo/demo.h"
 #include "smplcap/demo/reproduce.h"
 
@@ -35,6 +36,30 @@ void bind_demo(py::module_& parent) {
       "demo", "The paper's method end to end on rendered clips (smplcap demo) and its experiments (smplcap reproduce).");
   m.def("cache_dir", &demo::cache_dir, "The demo generator's cache: $SMPLCAP_CACHE/demo, else ~/.cache/smplcap/demo.");
   m.def("reproduce_tasks", &demo::reproduce_tasks, "The task names of run_reproduce, in their order.");
+  m.def("body_demo_pose", &demo::body_demo_pose, "The body demo's pose: [1, 24, 3] axis-angle (radians), float64.");
+  m.def(
+      "run_body_demo",
+      [](const py::object& model, const py::object& out) {
+        demo::BodyDemoOptions o;
+        if (!model.is_none()) o.model(path_arg(model, "model"));
+        o.out(path_arg(out, "out"));
+        demo::BodyDemoReport r;
+        {
+          py::gil_scoped_release release;
+          r = demo::run_body_demo(o);
+        }
+        py::dict d;
+        d["model"] = fs_str(r.model);
+        d["height_m"] = r.height_m;
+        d["num_vertices"] = r.num_vertices;
+        d["joints"] = r.joints;
+        d["files"] = fs_str_list(r.files);
+        return d;
+      },
+      py::arg("model") = py::none(), py::arg("out") = "demo_out",
+      "`smplcap body-demo`: the model (default: the synthetic one, written to out/) in its rest pose and in\n"
+      "body_demo_pose(): rest.obj, posed.obj, posed_joints.json, posed.png. Returns dict(model, height_m,\n"
+      "num_vertices, joints [24, 3], files).");
   m.def(
       "run_demo",
       [](const std::string& out, bool quick, int64_t frames, const std::string& checkpoint, const std::string& cache_dir,

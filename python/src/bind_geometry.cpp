@@ -1,10 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
+// smplcap._smplcap.geometry: rotations and the similarity alignment (smplcap::geometry).
 #include <torch/types.h>
 
 #include "bind.h"
-#include "smplcap/body/lbs.h"
 #include "smplcap/core/error.h"
-#include "smplcap/camera/projection.h"
 #include "smplcap/geometry/procrustes.h"
 #include "smplcap/geometry/rotation.h"
 
@@ -20,6 +19,28 @@ void bind_geometry(py::module_& m) {
       [](py::object r) { return geometry::rotation_matrix_to_axis_angle(to_tensor(r, "rot_mats")); },
       py::arg("rot_mats"), "Rotation matrices [..., 3, 3] -> axis-angle [..., 3] (angle in [0, pi]).");
   g.def(
+      "rot6d_to_rotmat", [](py::object x) { return geometry::rot6d_to_rotmat(to_tensor(x, "x")); }, py::arg("x"),
+      "SPIN's 6D rotations [..., 6] (the first two columns of R) -> rotation matrices [..., 3, 3] (Gram-Schmidt).");
+  g.def(
+      "euler_to_matrix",
+      [](py::object d, const std::string& axes) { return geometry::euler_to_matrix(to_tensor(d, "degrees"), axes); },
+      py::arg("degrees"), py::arg("axes"), "Euler angles in degrees [..., 3], intrinsic ('ZXY': Rz Rx Ry) -> [..., 3, 3] float64.");
+  g.def(
+      "matrix_to_euler",
+      [](py::object r, const std::string& axes) { return geometry::matrix_to_euler(to_tensor(r, "rotations"), axes); },
+      py::arg("rotations"), py::arg("axes"),
+      "Rotation matrices [..., 3, 3] -> Euler degrees [..., 3] for three distinct axes (middle angle in [-90, 90]).");
+  g.def("unwrap_euler", [](py::object d) { return geometry::unwrap_euler(to_tensor(d, "degrees")); }, py::arg("degrees"),
+        "Euler angles [T, 3] (degrees) made continuous across frames (the same rotations, no 360-degree jumps).");
+  g.def(
+      "rotation_average",
+      [](py::object R, py::object w) { return geometry::rotation_average(to_tensor(R, "rotations"), to_tensor(w, "weights")); },
+      py::arg("rotations"), py::arg("weights"), "Weighted chordal L2 mean: [K, ..., 3, 3], [K] -> [..., 3, 3] float64.");
+  g.def(
+      "relative_rotation",
+      [](py::object a, py::object b) { return geometry::relative_rotation(to_tensor(a, "a"), to_tensor(b, "b")); },
+      py::arg("a"), py::arg("b"), "The rotation R minimising sum_t ||R B_t - A_t||^2 for a, b [T, 3, 3].");
+  g.def(
       "procrustes_align",
       [](py::object s, py::object t) {
         auto r = geometry::procrustes_align(to_tensor(s, "source"), to_tensor(t, "target"));
@@ -32,26 +53,6 @@ void bind_geometry(py::module_& m) {
       },
       py::arg("source"), py::arg("target"),
       "Similarity transform aligning source [B,P,3] onto target; returns dict(scale, rotation, translation, aligned).");
-  auto b = m.def_submodule("lbs", "smplx-style LBS building blocks (reference implementation).");
-  b.def("blend_shapes", &body::blend_shapes, py::arg("coeffs"), py::arg("dirs"));
-  b.def("vertices2joints", &body::vertices2joints, py::arg("J_regressor"), py::arg("vertices"));
-  b.def("batch_rigid_transform", &body::batch_rigid_transform, py::arg("rot_mats"), py::arg("joints"),
-        py::arg("parents"));
-  b.def("lbs", &body::lbs, py::arg("betas"), py::arg("rot_mats"), py::arg("v_template"), py::arg("shapedirs"),
-        py::arg("posedirs"), py::arg("J_regressor"), py::arg("parents"), py::arg("lbs_weights"));
-}
-
-void bind_camera(py::module_& m) {
-  auto c = m.def_submodule("camera", "Weak-perspective camera (Eq. 3).");
-  c.def(
-      "weak_perspective_project",
-      [](py::object pts, py::object cam, const std::string& form) {
-        auto f = form == "hmr" ? camera::WeakPerspective::Hmr : camera::WeakPerspective::Paper;
-        if (form != "hmr" && form != "paper") throw ConfigError("form must be 'paper' (Eq. 3) or 'hmr'");
-        return camera::weak_perspective_project(to_tensor(pts, "points"), to_tensor(cam, "cam"), f);
-      },
-      py::arg("points"), py::arg("cam"), py::arg("form") = "paper",
-      "points [B,P,3], cam [B,3]=[s,tx,ty] -> [B,P,2]. form='paper': s*X+t (Eq. 3); 'hmr': s*(X+t).");
 }
 
 }  // namespace smplcap::python

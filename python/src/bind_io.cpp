@@ -109,7 +109,7 @@ py::dict bvh_to_dict(const io::Bvh& b) {
   d["frame_time"] = b.frame_time;
   d["motion"] =
       numpy_of(b.motion.defined() ? b.motion : torch::zeros({b.num_frames, b.num_channels()}, torch::kDouble));
-  d["source"] = b.source;
+  d["source"] = fs_str(b.source);
   return d;
 }
 
@@ -204,10 +204,10 @@ py::dict result_to_dict(const io::CaptureResult& r) {
   d["height"] = r.height;
   d["tpose_frame"] = r.tpose_frame;
   d["projection"] = r.projection;
-  d["model"] = r.model;
+  d["model"] = fs_str(r.model);
   d["keypoints_source"] = r.keypoints_source;
   d["smplcap_version"] = r.smplcap_version;
-  d["source"] = r.source;
+  d["source"] = fs_str(r.source);
   return d;
 }
 
@@ -235,21 +235,34 @@ io::CaptureResult result_from_dict(const py::dict& d) {
   if (!get("height").is_none()) r.height = get("height").cast<double>();
   if (!get("tpose_frame").is_none()) r.tpose_frame = get("tpose_frame").cast<int64_t>();
   if (!get("projection").is_none()) r.projection = get("projection").cast<std::string>();
-  if (!get("model").is_none()) r.model = get("model").cast<std::string>();
+  if (!get("model").is_none()) r.model = path_arg(get("model"), "model");
   if (!get("keypoints_source").is_none()) r.keypoints_source = get("keypoints_source").cast<std::string>();
   if (!get("smplcap_version").is_none()) r.smplcap_version = get("smplcap_version").cast<std::string>();
-  if (!get("source").is_none()) r.source = get("source").cast<std::string>();
+  if (!get("source").is_none()) r.source = path_arg(get("source"), "source");
   return r;
 }
 }  // namespace
 
 io::CaptureResult as_capture_result(const py::handle& obj) {
   if (py::isinstance<io::CaptureResult>(obj)) return obj.cast<io::CaptureResult>();
-  if (py::isinstance<py::str>(obj)) return io::read_capture_result(obj.cast<std::string>());
-  if (py::hasattr(obj, "__fspath__")) return io::read_capture_result(py::str(obj.attr("__fspath__")()).cast<std::string>());
+  if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj) || py::hasattr(obj, "__fspath__"))
+    return io::read_capture_result(path_arg(obj, "capture result"));
   if (py::isinstance<py::dict>(obj)) return result_from_dict(py::reinterpret_borrow<py::dict>(obj));
   throw ConfigError(str("expected a capture result (smplcap.io.CaptureResult, a path to one, or a dict of its fields), got ",
                         py::str(py::type::of(obj)).cast<std::string>()));
+}
+
+std::string path_arg(const py::handle& obj, const char* what) {
+  py::object p = py::reinterpret_borrow<py::object>(obj);
+  if (!py::isinstance<py::str>(p) && !py::isinstance<py::bytes>(p) && py::hasattr(p, "__fspath__")) p = p.attr("__fspath__")();
+  if (py::isinstance<py::bytes>(p)) return p.cast<std::string>();
+  if (py::isinstance<py::str>(p)) {
+    PyObject* b = PyUnicode_EncodeFSDefault(p.ptr());
+    if (!b) throw py::error_already_set();
+    return py::reinterpret_steal<py::bytes>(b).cast<std::string>();
+  }
+  throw ConfigError(smplcap::str(what, ": expected a path (str, bytes or os.PathLike), got ",
+                                 py::str(py::type::of(obj)).cast<std::string>()));
 }
 
 void bind_io(py::module_& m) {
@@ -321,8 +334,12 @@ void bind_io(py::module_& m) {
         } else {
           for (const auto& item : people) frames.push_back(to_tensor(item, "people"));
         }
-        py::gil_scoped_release release;
-        return io::write_openpose(folder, frames, stem, first_frame);
+        std::vector<std::string> files;
+        {
+          py::gil_scoped_release release;
+          files = io::write_openpose(folder, frames, stem, first_frame);
+        }
+        return fs_str_list(files);
       },
       py::arg("folder"), py::arg("people"), py::arg("stem") = "frame", py::arg("first_frame") = 0,
       "Writes OpenPose JSON files that read_openpose reads back, one <stem>_<12-digit frame>_keypoints.json per\n"
@@ -330,6 +347,32 @@ void bind_io(py::module_& m) {
       "library's keypoints, written in the COCO-18 layout), 25 (BODY_25) or 18 (COCO-18). Returns the file paths.");
   io.def("write_openpose_file", &io::write_openpose_file, py::arg("path"), py::arg("people"),
          "One OpenPose JSON file from people [P, 19|25|18, 3] (19: the library's keypoints) (atomic).");
+  io.def(
+      "read_openpose",
+      [](const std::string& folder, bool padded) -> py::object {
+        auto seq = io::read_openpose(folder);
+        if (padded) return py::cast(io::pad_people(seq.people));
+        return py::cast(seq.people);
+      },
+      py::arg("folder"), py::arg("padded") = true,
+      "Every *_keypoints.json of a folder (BODY_25 or COCO-18, mapped to the 19 keypoints) → [N, P, 19, 3]\n"
+      "(x px, y px, confidence; absent people zero), or with padded=False a list of [P_t, 19, 3].");
+  io.def(
+      "read_openpose_sequence",
+      [](const std::string& folder) {
+        auto seq = io::read_openpose(folder);
+        py::dict d;
+        d["files"] = fs_str_list(seq.files);
+        d["frame_index"] = seq.frame_index;
+        d["people"] = seq.people;
+        d["layout"] = seq.layout;
+        return d;
+      },
+      py::arg("folder"), "read_openpose with file names, frame numbers and the layout ('body25'/'coco18').");
+  io.def("read_openpose_file", &io::read_openpose_file, py::arg("path"),
+         "One OpenPose JSON file → [P, J, 3] in its own joint order (J = 25 or 18).");
+  io.def("openpose_to_keypoints", &io::openpose_to_keypoints, py::arg("openpose"),
+         "[..., 25|18, 3] BODY_25/COCO-18 → [..., 19, 3] (head top absent: zeros).");
   io.def(
       "read_bvh",
       [](const std::string& path) {
@@ -378,7 +421,7 @@ tensors are torch tensors or None; N frames):
   joints/_init [N,24,3] and keypoints/_init [N,19,3] (model frame, m); keypoints_2d/_init [N,19,2] and
   detections [N,19,3] (image pixels); crop_to_image [N,2,3] float64; frame_index [N] int64;
   loss: dict of [windows, iterations] per term; fps (0 = unknown, frame_rate() applies 30),
-  image_width, image_height, height (m, NaN unknown), tpose_frame (-1 none), projection ('eq3'|'hmr'),
+  image_width, image_height, height (m, NaN unknown), tpose_frame (-1 none), projection ('paper'|'hmr'),
   model, smplcap_version, source (the file it was read from).
 CaptureResult(d) builds one from a dict of these fields; to_dict() returns that dict.)doc");
   cr.def(py::init<>())
@@ -407,12 +450,16 @@ CaptureResult(d) builds one from a dict of these fields; to_dict() returns that 
       .def_readwrite("height", &io::CaptureResult::height, "Subject height (m), NaN if unknown.")
       .def_readwrite("tpose_frame", &io::CaptureResult::tpose_frame)
       .def_readwrite("projection", &io::CaptureResult::projection)
-      .def_readwrite("model", &io::CaptureResult::model)
+      .def_property(
+          "model", [](const io::CaptureResult& r) { return fs_str(r.model); },
+          [](io::CaptureResult& r, const py::object& v) { r.model = path_arg(v, "model"); }, "The body model file's path.")
       .def_readwrite("keypoints_source", &io::CaptureResult::keypoints_source,
                      "The 2D source of detections, one of 'movenet-lightning', 'movenet-thunder', 'given', or 'openpose' "
                      "and the folder after a colon; empty when unknown.")
       .def_readwrite("smplcap_version", &io::CaptureResult::smplcap_version)
-      .def_readwrite("source", &io::CaptureResult::source)
+      .def_property(
+          "source", [](const io::CaptureResult& r) { return fs_str(r.source); },
+          [](io::CaptureResult& r, const py::object& v) { r.source = path_arg(v, "source"); })
       .def_property_readonly("num_frames", &io::CaptureResult::num_frames)
       .def("frame_rate", &io::CaptureResult::frame_rate, "fps when known (> 0), else 30 (io::kDefaultFps).")
       .def("derive_parameters", &io::CaptureResult::derive_parameters, py::return_value_policy::reference_internal,
@@ -427,19 +474,19 @@ CaptureResult(d) builds one from a dict of these fields; to_dict() returns that 
       .def("validate", &io::CaptureResult::validate, py::arg("what") = "capture result",
            "ConfigError naming the field when a shape, fps or projection is wrong.")
       .def("__repr__", [](const io::CaptureResult& r) {
-        return str("CaptureResult(", r.num_frames(), " frames, fps=", r.fps, ", projection='", r.projection, "'",
-                   r.source.empty() ? std::string() : ", source='" + r.source + "'", ")");
+        return display_str(str("CaptureResult(", r.num_frames(), " frames, fps=", r.fps, ", projection='", r.projection, "'",
+                               r.source.empty() ? std::string() : ", source='" + r.source + "'", ")"));
       });
   io.attr("DEFAULT_FPS") = io::kDefaultFps;
   io.def(
-      "read_capture_result", [](const py::object& path) { return io::read_capture_result(py::str(path).cast<std::string>()); },
+      "read_capture_result", [](const py::object& path) { return io::read_capture_result(path_arg(path, "path")); },
       py::arg("path"),
       "Reads a capture result file (theta, or poses+betas+cameras, required) into a CaptureResult (float64; missing\n"
       "optional datasets are None). FormatError names the file and the dataset.");
   io.def(
       "write_capture_result",
       [](const py::object& path, const py::object& result) {
-        io::write_capture_result(py::str(path).cast<std::string>(), as_capture_result(result));
+        io::write_capture_result(path_arg(path, "path"), as_capture_result(result));
       },
       py::arg("path"), py::arg("result"),
       "Writes a CaptureResult (or a dict of its fields) atomically, every defined field included.");

@@ -5,6 +5,7 @@
 
 #include "bind.h"
 #include "smplcap/body/smpl.h"
+#include "smplcap/camera/projection.h"
 #include "smplcap/core/error.h"
 #include "smplcap/losses/losses.h"
 
@@ -43,9 +44,7 @@ Call with theta [B, 85] and keyword targets; returns a dict of scalar terms and 
              o.weights.adversarial = w_adversarial;
              o.weights.height = w_height;
              o.align_pelvis = align_pelvis;
-             SMPLCAP_CHECK(projection == "paper" || projection == "hmr", ConfigError,
-                           "projection must be 'paper' or 'hmr', got '", projection, "'");
-             o.projection = projection == "hmr" ? camera::WeakPerspective::Hmr : camera::WeakPerspective::Paper;
+             o.projection = camera::projection_from_name(projection, "HmrLoss: projection");
              return HmrLoss(unwrap_native(smpl).cast<const body::SMPL&>(), o);
            }),
            py::arg("smpl"), py::arg("w_reproject") = 60.0, py::arg("w_3d") = 60.0, py::arg("w_adversarial") = 1.0,

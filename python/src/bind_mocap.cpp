@@ -71,8 +71,6 @@ void bind_mocap(py::module_& parent) {
       "Root motion of a capture result in the world frame (y up, floor y = 0): dict of poses, betas, transl, joints, ...\n"
       "up: 'body' estimates the vertical from the standing subject (a tilted camera corrected: tilt_deg,\n"
       "up_frames), 'camera' takes the camera as level.");
-  m.def("unwrap_euler", [](py::object d) { return mocap::unwrap_euler(to_tensor(d, "degrees")); }, py::arg("degrees"),
-        "Euler angles [T, 3] (degrees) made continuous across frames.");
   m.def(
       "smpl_motion_to_bvh_text",
       [](const body::SMPL& model, py::object betas, py::object poses, py::object transl, double fps, const std::string& order,
@@ -108,8 +106,6 @@ void bind_mocap(py::module_& parent) {
       },
       py::arg("path"), py::arg("result"), py::arg("body") = py::none(), py::arg("order") = "ZXY", py::arg("unit") = "cm",
       py::arg("focal") = 0.0, py::arg("precision") = 6, py::arg("up") = "body", "Writes a capture result's motion as BVH (root motion included).");
-  m.def("rotation_average", [](py::object R, py::object w) { return mocap::rotation_average(to_tensor(R, "rotations"), to_tensor(w, "weights")); },
-        py::arg("rotations"), py::arg("weights"), "Weighted chordal L2 mean: [K, ..., 3, 3], [K] → [..., 3, 3].");
   m.def(
       "fuse",
       [](const std::vector<py::object>& results, std::vector<double> weights, int64_t reference, std::vector<int64_t> offsets,
@@ -120,12 +116,10 @@ void bind_mocap(py::module_& parent) {
         body::SMPL model = body.is_none() ? mocap::load_result_model(rs[0])
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(rs[0], body.cast<std::string>())
                                                            : body.cast<body::SMPL>();
-        mocap::FuseReport rep;
-        io::CaptureResult f = mocap::fuse_results(
+        mocap::FuseResult f = mocap::fuse_results(
             model, rs,
-            mocap::FuseOptions().weights(weights).reference(reference).frame_offsets(offsets).extrinsics(opt_tensor(extrinsics, "extrinsics")),
-            &rep);
-        return py::make_tuple(f, rep.relative_rotations, rep.first_frame);
+            mocap::FuseOptions().weights(weights).reference(reference).frame_offsets(offsets).extrinsics(opt_tensor(extrinsics, "extrinsics")));
+        return py::make_tuple(std::move(f.result), f.relative_rotations, f.first_frame);
       },
       py::arg("results"), py::arg("weights") = std::vector<double>{}, py::arg("reference") = 0,
       py::arg("frame_offsets") = std::vector<int64_t>{}, py::arg("extrinsics") = py::none(), py::arg("body") = py::none(),
@@ -135,7 +129,7 @@ void bind_mocap(py::module_& parent) {
       "compare",
       [](const py::object& result, const std::string& reference, py::object body, const std::string& joint,
          std::vector<std::string> measures, double max_offset, double ref_unit, double focal,
-         const py::object& time_offset, const std::string& align, const std::string& up) {
+         const py::object& time_offset, const std::string& align, const std::string& up, const py::object& out) {
         io::CaptureResult r = as_capture_result(result);
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
@@ -147,6 +141,7 @@ void bind_mocap(py::module_& parent) {
         if (!time_offset.is_none()) o.time_offset_s(time_offset.cast<double>());
         mocap::Comparison c = mocap::compare_to_reference(model, r, io::read_bvh(reference), o);
         py::dict d;
+        if (!out.is_none()) d["files"] = fs_str_list(mocap::write_comparison(c, path_arg(out, "out")));
         d["time_offset_s"] = c.time_offset_s;
         d["correlation"] = c.correlation;
         d["floor_ours_m"] = c.floor_ours_m;
@@ -187,7 +182,9 @@ void bind_mocap(py::module_& parent) {
       py::arg("result"), py::arg("reference"), py::arg("body") = py::none(), py::arg("joint") = "right_wrist",
       py::arg("measures") = std::vector<std::string>{}, py::arg("max_offset") = 5.0, py::arg("ref_unit") = 0.0,
       py::arg("focal") = 0.0, py::arg("time_offset") = py::none(), py::arg("align") = "heading", py::arg("up") = "body",
-      "Compares a capture result with a reference BVH (paper Section 3); returns a dict. time_offset (s): known\n"
+      py::arg("out") = py::none(),
+      "Compares a capture result with a reference BVH (paper Section 3); returns a dict. out: a folder for\n"
+      "comparison.txt, comparison.json and one figure per measure (as `smplcap compare --out`; 'files' lists them). time_offset (s): known\n"
       "offset (ours at t = reference at t + offset); None estimates it. align: 'heading' turns and shifts ours\n"
       "about the vertical onto the reference before the 3D metrics (heading_deg, shift_x_m, shift_z_m), 'none'\n"
       "does not. up: world_motion's. accel_error_mm is root-relative, mm/frame^2.");

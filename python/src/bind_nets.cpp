@@ -144,7 +144,7 @@ std::vector<at::Tensor> as_tensor_list(const py::object& obj, const char* name) 
 }  // namespace
 
 void bind_nets(py::module_& m) {
-  m.attr("THETA_DIM") = kThetaDim;
+  m.attr("THETA_DIM") = camera::kThetaDim;
   m.def(
       "write_prediction",
       [](py::object pred, const std::string& base, int64_t index, const std::string& image) {
@@ -162,14 +162,14 @@ void bind_nets(py::module_& m) {
       },
       py::arg("prediction"), py::arg("base"), py::arg("index") = 0, py::arg("image") = "",
       "Writes sample `index` of Hmr.predict's result to <base>_smpl.json and <base>_smpl.h5 (atomically).");
-  m.def("theta_cam", &theta_cam, py::arg("theta"), "Θ [B, 85] → camera [B, 3] = s, tx, ty (a view).");
-  m.def("theta_pose", &theta_pose, py::arg("theta"), "Θ [B, 85] → pose [B, 72] (a view).");
-  m.def("theta_global_orient", &theta_global_orient, py::arg("theta"), "Θ [B, 85] → [B, 3] (a view).");
-  m.def("theta_body_pose", &theta_body_pose, py::arg("theta"), "Θ [B, 85] → [B, 69] (a view).");
-  m.def("theta_betas", &theta_betas, py::arg("theta"), "Θ [B, 85] → betas [B, 10] (a view).");
-  m.def("make_theta", &make_theta, py::arg("cam"), py::arg("pose"), py::arg("betas"),
+  m.def("theta_cam", &camera::theta_cam, py::arg("theta"), "Θ [B, 85] → camera [B, 3] = s, tx, ty (a view).");
+  m.def("theta_pose", &camera::theta_pose, py::arg("theta"), "Θ [B, 85] → pose [B, 72] (a view).");
+  m.def("theta_global_orient", &camera::theta_global_orient, py::arg("theta"), "Θ [B, 85] → [B, 3] (a view).");
+  m.def("theta_body_pose", &camera::theta_body_pose, py::arg("theta"), "Θ [B, 85] → [B, 69] (a view).");
+  m.def("theta_betas", &camera::theta_betas, py::arg("theta"), "Θ [B, 85] → betas [B, 10] (a view).");
+  m.def("make_theta", &camera::make_theta, py::arg("cam"), py::arg("pose"), py::arg("betas"),
         "cam [B, 3], pose [B, 72], betas [B, 10] → Θ [B, 85].");
-  m.def("rot6d_to_rotmat", &rot6d_to_rotmat, py::arg("x"), "SPIN's 6D rotations [..., 6] → [..., 3, 3].");
+
   m.def("load_mean_theta", &load_mean_theta, py::arg("path") = "",
         "Mean Θ [85] from SPIN's smpl_mean_params.npz or HMR's neutral_smpl_mean_params.h5; '' = the default.");
   m.def("read_state_dict", &read_state_dict, py::arg("path"),
@@ -230,7 +230,7 @@ decode(z) → Θ [B, 85] in HMR's order [s, tx, ty | global_orient | body_pose |
             Prediction p;
             {
               py::gil_scoped_release nogil;
-              p = h.predict(imgs, hints, model ? &*model : nullptr, vertices);
+              p = h.predict(imgs, hints, PredictOptions().smpl(model ? &*model : nullptr).vertices(vertices));
             }
             return prediction_to_dict(p);
           },

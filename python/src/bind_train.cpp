@@ -13,7 +13,7 @@ using namespace smplcap::train;
 
 py::dict summary_dict(const TrainSummary& s) {
   py::dict d;
-  d["run_dir"] = s.run_dir;
+  d["run_dir"] = fs_str(s.run_dir);
   d["steps"] = s.steps;
   d["epoch"] = s.epoch;
   d["finished"] = s.finished;

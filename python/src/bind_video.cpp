@@ -9,12 +9,15 @@
 
 #include "bind.h"
 #include "smplcap/body/smpl.h"
+#include "smplcap/camera/crop.h"
+#include "smplcap/camera/projection.h"
 #include "smplcap/core/error.h"
 #include "smplcap/io/capture_result.h"
 #include "smplcap/io/openpose.h"
 #include "smplcap/nets/hmr.h"
 #include "smplcap/video/capture.h"
 #include "smplcap/video/refiner.h"
+#include "smplcap/video/track.h"
 
 namespace smplcap::python {
 
@@ -42,11 +45,8 @@ void apply_options(video::RefineOptions& o, const py::dict& kw) {
     else if (k == "recompute_weights") o.recompute_weights(v.cast<bool>());
     else if (k == "height") o.height(v.is_none() ? std::numeric_limits<double>::quiet_NaN() : v.cast<double>());
     else if (k == "tpose_frame") o.tpose_frame(v.is_none() ? -1 : v.cast<int64_t>());
-    else if (k == "projection") {
-      const auto p = v.cast<std::string>();
-      SMPLCAP_CHECK(p == "eq3" || p == "hmr", ConfigError, "projection must be 'eq3' or 'hmr', got '", p, "'");
-      o.projection(p == "eq3" ? camera::WeakPerspective::Paper : camera::WeakPerspective::Hmr);
-    } else if (k == "device") o.device(device_of(v));
+    else if (k == "projection") o.projection(camera::projection_from_name(v.cast<std::string>(), "VideoRefiner: projection"));
+    else if (k == "device") o.device(device_of(v));
     else if (k == "threads") o.threads(v.cast<int64_t>());
     else if (k == "encode_batch") o.encode_batch(v.cast<int64_t>());
     else if (k == "vertices") o.vertices(v.cast<bool>());
@@ -74,7 +74,7 @@ py::dict options_dict(const video::RefineOptions& o) {
   d["recompute_weights"] = o.recompute_weights();
   d["height"] = std::isfinite(o.height()) ? py::cast(o.height()) : py::none();
   d["tpose_frame"] = o.tpose_frame() >= 0 ? py::cast(o.tpose_frame()) : py::none();
-  d["projection"] = o.projection() == camera::WeakPerspective::Paper ? "eq3" : "hmr";
+  d["projection"] = camera::projection_name(o.projection());
   d["device"] = o.device().str();
   d["threads"] = o.threads();
   d["encode_batch"] = o.encode_batch();
@@ -132,7 +132,7 @@ z/z_init [N,F], frame_weights [N] (w_t), losses: dict of [windows, iterations] p
 
 VideoRefiner(hmr, body, **options); options (defaults = the paper's): weight_2d=10, weight_init=100,
 weight_smooth=25, weight_height=25, lr=0.001, momentum=0, iterations=100, window=1000, overlap=100,
-recompute_weights=False, height=None, tpose_frame=None, projection='eq3'|'hmr', device='cpu', threads=0,
+recompute_weights=False, height=None, tpose_frame=None, projection='paper'|'hmr', device='cpu', threads=0,
 encode_batch=32, vertices=False, shared_first_layer=True, progress=True.
 refine(features [N,F], keypoints [N,19,2] (normalised crop frame), confidences [N,19]) -> RefineResult
 encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidences);  decode(z) -> Θ.)doc")
@@ -186,6 +186,7 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
         for (const auto& item : kw) {
           const auto k = item.first.cast<std::string>();
           if (k == "fix_left_right") o.fix_left_right(item.second.cast<bool>());
+          else if (k == "fps") o.fps(item.second.cast<double>());
           else refine_kw[item.first] = item.second;
         }
         apply_options(o.refine(), refine_kw);
@@ -214,78 +215,44 @@ array (x px, y px, confidence) with openpose=None; openpose=None alone: the buil
 'thunder', files from ./dev.sh deps in models_dir or $SMPLCAP_MODELS). result.keypoints_source says
 which was used. With height= and no tpose_frame=, the T-pose is found in the 2D keypoints.
 fix_left_right=True (default): frames whose detections fit the single-frame prediction better with
-left and right swapped are swapped first (detectors confuse them). hmr: an smplcap.Hmr (e.g. smplcap.Hmr.load("generator.pt")); body: an
+left and right swapped are swapped first (detectors confuse them). fps=: the input's frame rate, in place
+of the video's (an image folder has none). hmr: an smplcap.Hmr (e.g. smplcap.Hmr.load("generator.pt")); body: an
 smplcap.SMPL. One person is followed through the frames, cropped (the network's input size), encoded
 once, and the latent codes refined (Eq. 11-17). max_frames: at most this many frames (0 = all);
 model_path: stored in the result's `model`. Keyword options are VideoRefiner's (iterations=100,
-height=None (m), tpose_frame=None, window=1000, overlap=100, projection='eq3', progress=True, ...).
+height=None (m), tpose_frame=None, window=1000, overlap=100, projection='paper', progress=True, ...).
 Returns a CaptureResult: theta/poses/betas/cameras (refined) and their *_init (single-frame),
 joints, keypoints, keypoints_2d in image pixels, detections, crop_to_image, frame_index, loss, fps
-(the video's; 0 for an image folder). Write it with smplcap.io.write_capture_result(path, result),
+(fps=, else the video's; 0 for an image folder). Write it with smplcap.io.write_capture_result(path, result),
 export it with smplcap.bvh.write(path, result). The GIL is released while it runs.)doc");
 
-  // io additions (OpenPose, tracking, crops, capture result files).
-  py::module_ io = m.attr("io").cast<py::module_>();
-  io.def(
-      "read_openpose",
-      [](const std::string& folder, bool padded) -> py::object {
-        auto seq = io::read_openpose(folder);
-        if (padded) return py::cast(io::pad_people(seq.people));
-        return py::cast(seq.people);
-      },
-      py::arg("folder"), py::arg("padded") = true,
-      "Every *_keypoints.json of a folder (BODY_25 or COCO-18, mapped to the 19 keypoints) → [N, P, 19, 3]\n"
-      "(x px, y px, confidence; absent people zero), or with padded=False a list of [P_t, 19, 3].");
-  io.def(
-      "read_openpose_sequence",
-      [](const std::string& folder) {
-        auto seq = io::read_openpose(folder);
-        py::dict d;
-        d["files"] = seq.files;
-        d["frame_index"] = seq.frame_index;
-        d["people"] = seq.people;
-        d["layout"] = seq.layout;
-        return d;
-      },
-      py::arg("folder"), "read_openpose with file names, frame numbers and the layout ('body25'/'coco18').");
-  io.def("read_openpose_file", &io::read_openpose_file, py::arg("path"),
-         "One OpenPose JSON file → [P, J, 3] in its own joint order (J = 25 or 18).");
-  io.def("openpose_to_keypoints", &io::openpose_to_keypoints, py::arg("openpose"),
-         "[..., 25|18, 3] BODY_25/COCO-18 → [..., 19, 3] (head top absent: zeros).");
-  io.def(
+  // video/track.h: following one person.
+  py::class_<video::TrackResult>(v, "TrackResult", "The followed person: keypoints [N, 19, 3], chosen [N] (-1 = none).")
+      .def_readonly("keypoints", &video::TrackResult::keypoints)
+      .def_readonly("chosen", &video::TrackResult::chosen)
+      .def("__iter__", [](const video::TrackResult& r) { return py::iter(py::make_tuple(r.keypoints, r.chosen)); },
+           "Unpacks as keypoints, chosen.")
+      .def("__repr__", [](const video::TrackResult& r) {
+        return smplcap::str("TrackResult(frames=", r.chosen.size(), ")");
+      });
+  v.def(
       "track_person",
       [](const py::object& people, double min_confidence, double min_iou, int64_t reacquire_after) {
         std::vector<at::Tensor> p;
         if (THPVariable_Check(people.ptr())) {
           auto t = THPVariable_Unpack(people.ptr());
+          SMPLCAP_CHECK(t.dim() == 4, ConfigError, "track_person: people must be [N, P, 19, 3] or a list of [P_t, 19, 3], got ",
+                        t.sizes());
           for (int64_t i = 0; i < t.size(0); ++i) p.push_back(t[i]);
         } else {
           for (const auto& item : people) p.push_back(to_tensor(item, "people"));
         }
-        io::TrackOptions o;
-        o.min_confidence(min_confidence).min_iou(min_iou).reacquire_after(reacquire_after);
-        std::vector<int64_t> chosen;
-        auto kp = io::track_person(p, o, &chosen);
-        return py::make_tuple(kp, chosen);
+        return video::track_person(
+            p, video::TrackOptions().min_confidence(min_confidence).min_iou(min_iou).reacquire_after(reacquire_after));
       },
       py::arg("people"), py::arg("min_confidence") = 0.05, py::arg("min_iou") = 0.1, py::arg("reacquire_after") = 5,
-      "Follows one person: [N, P, 19, 3] or a list of [P_t, 19, 3] → ([N, 19, 3], chosen index per frame or -1).");
-  io.def(
-      "keypoint_boxes", [](const py::object& kp, double thr) { return io::keypoint_boxes(to_tensor(kp, "keypoints"), thr); },
-      py::arg("keypoints"), py::arg("min_confidence") = 0.05, "[N, 19, 3] → boxes [N, 4] (held where missing).");
-  io.def(
-      "crop_transforms",
-      [](const py::object& boxes, double d, int64_t s) { return io::crop_transforms(to_tensor(boxes, "boxes"), d, s); },
-      py::arg("boxes"), py::arg("target_diagonal") = 150.0, py::arg("crop_size") = 224,
-      "Boxes [N, 4] → [N, 2, 3] float64 affine maps from normalised crop coordinates to image pixels.");
-  io.def(
-      "crop_to_image_points",
-      [](const py::object& p, const py::object& A) { return io::crop_to_image_points(to_tensor(p, "points"), to_tensor(A, "crop_to_image")); },
-      py::arg("points"), py::arg("crop_to_image"));
-  io.def(
-      "image_to_crop_points",
-      [](const py::object& p, const py::object& A) { return io::image_to_crop_points(to_tensor(p, "points"), to_tensor(A, "crop_to_image")); },
-      py::arg("points"), py::arg("crop_to_image"));
+      "Follows one person: [N, P, 19, 3] or a list of [P_t, 19, 3] → TrackResult (keypoints [N, 19, 3], chosen [N];\n"
+      "unpacks as `keypoints, chosen = track_person(people)`).");
 }
 
 }  // namespace smplcap::python

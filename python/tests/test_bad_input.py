@@ -10,6 +10,7 @@ cited in the doc, not repeated here."""
 import json
 import os
 import pathlib
+import re
 import shutil
 import struct
 import subprocess
@@ -314,7 +315,7 @@ READERS = {
 
 EMPTY = {"h5": (E.FormatError, "not an HDF5 file"), "npz": (E.FormatError, "not a valid zip archive"),
          "pkl": (E.FormatError, "empty file, expected a pickle")}
-TRUNCATED = {"h5": (E.IoError, "cannot open the HDF5 file (corrupt or unreadable)"),
+TRUNCATED = {"h5": (E.FormatError, "a damaged or truncated HDF5 file"),
              "npz": (E.FormatError, "not a valid zip archive"), "pkl": (E.FormatError, "truncated pickle")}
 
 CASES = []
@@ -340,6 +341,8 @@ CASES += [
      E.FormatError, ["{name}", "key 'v_template' must be [N, 3], got [6890, 2]"]),
     ("model", "wrong shape", _model_variant("faces.npz", f=lambda t: t + 100000), "model", E.FormatError,
      ["{name}", "key 'f' has vertex indices outside [0, 6890)"]),
+    ("model", "wrong shape", _model_variant("weights20.npz", weights=lambda t: t[:, :20].contiguous()), "model",
+     E.FormatError, ["{name}", "key 'weights' must be [N=6890, J=24] (J: the joints of 'kintree_table'), got [6890, 20]"]),
     ("model", "wrong shape", _model_variant("nokey.h5", J_regressor=None), "model", E.FormatError,
      ["{name}", "missing key 'J_regressor'"]),
     ("model", "NaN/Inf", _model_variant("nan.h5", v_template=_set((5, 1), float("nan"))), "model", E.FormatError,
@@ -354,15 +357,16 @@ CASES += [
      E.FormatError, ["{name}", "'/v_template': its shape needs 26388279066624 bytes, but the file stores 0 bytes"]),
 
     ("lsp.mat", "missing", lambda g, d: str(d / "none.mat"), "lsp", E.IoError, ["LSP: no such file or folder", "{name}"]),
-    ("lsp.mat", "empty", lambda g, d: _w(d, "empty.mat", b""), "lsp", E.FormatError, ["{name}", "no variable 'joints'"]),
+    ("lsp.mat", "empty", lambda g, d: _w(d, "empty.mat", b""), "lsp", E.FormatError,
+     ["{name}", "no variable 'joints' (the file holds no readable variable: empty, or cut short?)"]),
     ("lsp.mat", "truncated", lambda g, d: _w(d, "cut.mat", _cut(g.sets["lsp"], 0.25)), "lsp", E.FormatError,
      ["{name}", "truncated MAT file: the compressed variable at byte 128 declares", "cut short?"]),
     ("lsp.mat", "truncated", lambda g, d: _w(d, "cut.mat", _cut(g.sets["lsp"], 0.9)), "lsp", E.FormatError,
      ["{name}", "truncated MAT file: the compressed variable at byte 128 declares", "cut short?"]),
     ("lsp.mat", "truncated", lambda g, d: _w(d, "cut.mat", pathlib.Path(g.sets["lsp"]).read_bytes()[:130]), "lsp",
      E.FormatError, ["{name}", "no variable 'joints'"]),
-    ("lsp.mat", "wrong type", lambda g, d: _w(d, "text.mat", "hello"), "lsp", E.IoError,
-     ["{name}", "cannot open as a MAT file"]),
+    ("lsp.mat", "wrong type", lambda g, d: _w(d, "text.mat", "hello"), "lsp", E.FormatError,
+     ["{name}", "not a MAT file (expected a MATLAB 5 or 7.3 .mat; the file has 5 bytes)"]),
     ("lsp.mat", "wrong type", _savemat("str.mat", lambda g: "hello"), "lsp", E.FormatError,
      ["{name}", "'joints' must be a 3-D numeric array"]),
     ("lsp.mat", "wrong shape", _savemat("shape.mat", lambda g: _lsp_joints(g)[:2]), "lsp", E.FormatError,
@@ -378,15 +382,15 @@ CASES += [
      ["MPII: no such file or folder", "{name}"]),
     ("mpii.mat", "empty", lambda g, d: _w(d, "empty.mat", b""), "mpii_mat", E.FormatError,
      ["{name}", "no variable 'RELEASE'"]),
-    ("mpii.mat", "wrong type", lambda g, d: _w(d, "text.mat", "hello"), "mpii_mat", E.IoError,
-     ["{name}", "cannot open as a MAT file"]),
+    ("mpii.mat", "wrong type", lambda g, d: _w(d, "text.mat", "hello"), "mpii_mat", E.FormatError,
+     ["{name}", "not a MAT file"]),
     ("mpii.mat", "wrong type", lambda g, d: _copy(g.sets["lsp"], d, "lsp_joints.mat"), "mpii_mat", E.FormatError,
      ["{name}", "no variable 'RELEASE'"]),
 
     ("mpii.h5", "missing", lambda g, d: str(d / "none.h5"), "mpii", E.IoError, ["MPII: no such file or folder", "{name}"]),
     ("mpii.h5", "empty", lambda g, d: _w(d, "empty.h5", b""), "mpii", E.FormatError, ["{name}", "not an HDF5 file"]),
-    ("mpii.h5", "truncated", lambda g, d: _w(d, "cut.h5", _cut(g.sets["mpii"])), "mpii", E.IoError,
-     ["{name}", "cannot open the HDF5 file (corrupt or unreadable)"]),
+    ("mpii.h5", "truncated", lambda g, d: _w(d, "cut.h5", _cut(g.sets["mpii"])), "mpii", E.FormatError,
+     ["{name}", "a damaged or truncated HDF5 file"]),
     ("mpii.h5", "wrong type", lambda g, d: _copy(g.sets["h36m"], d, "h36m.h5"), "mpii", E.FormatError,
      ["{name}", "'part' has shape [4, 24, 3], expected [N, 16, 2]"]),
     ("mpii.h5", "wrong shape",
@@ -421,6 +425,13 @@ CASES += [
      ["{name}", "expected a COCO object with 'images' and 'annotations'"]),
     ("coco.json", "wrong type", _coco("noann.json", lambda c: c.pop("annotations")), "coco", E.FormatError,
      ["{name}", "expected a COCO object with 'images' and 'annotations'"]),
+    ("coco.json", "wrong type",
+     _coco("annobj.json", lambda c: c.__setitem__("annotations", {"0": c["annotations"][0]})), "coco", E.FormatError,
+     ["{name}", "'images' and 'annotations' must be lists, got array and object"]),
+    ("coco.json", "wrong type", _coco("annnum.json", lambda c: c["annotations"].__setitem__(0, 7)), "coco",
+     E.FormatError, ["{name}", "annotation 0 is number, expected an object"]),
+    ("coco.json", "wrong type", _coco("imgnum.json", lambda c: c["images"].__setitem__(0, "x.jpg")), "coco",
+     E.FormatError, ["{name}", "image 0 is string, expected an object with 'id' and 'file_name'"]),
     ("coco.json", "wrong shape",
      _coco("shape.json", lambda c: c["annotations"][0].__setitem__("keypoints", c["annotations"][0]["keypoints"][:30])),
      "coco", E.FormatError, ["{name}", "annotation 0 (id 1) has 30 keypoint values, expected 51"]),
@@ -436,8 +447,8 @@ CASES += [
     ("h36m.h5", "empty", lambda g, d: _w(d, "empty.h5", b""), "h36m", E.FormatError, ["{name}", "not an HDF5 file"]),
     ("h36m.npz", "empty", lambda g, d: _w(d, "empty.npz", b""), "h36m", E.FormatError,
      ["{name}", "not a valid zip archive"]),
-    ("h36m.h5", "truncated", lambda g, d: _w(d, "cut.h5", _cut(g.sets["h36m"], 0.9)), "h36m", E.IoError,
-     ["{name}", "cannot open the HDF5 file (corrupt or unreadable)"]),
+    ("h36m.h5", "truncated", lambda g, d: _w(d, "cut.h5", _cut(g.sets["h36m"], 0.9)), "h36m", E.FormatError,
+     ["{name}", "a damaged or truncated HDF5 file"]),
     ("h36m.npz", "truncated", lambda g, d: _w(d, "cut.npz", _cut(g.sets["h36m_npz"], 0.9)), "h36m", E.FormatError,
      ["{name}", "not a valid zip archive"]),
     ("h36m.h5", "wrong type", lambda g, d: _copy(g.sets["mpii"], d, "mpii.h5"), "h36m", E.FormatError,
@@ -510,8 +521,8 @@ CASES += [
 
     ("result.h5", "missing", lambda g, d: str(d / "none.h5"), "result", E.IoError, ["{name}", "no such file"]),
     ("result.h5", "empty", lambda g, d: _w(d, "empty.h5", b""), "result", E.FormatError, ["{name}", "not an HDF5 file"]),
-    ("result.h5", "truncated", lambda g, d: _w(d, "cut.h5", _cut(g.result, 0.95)), "result", E.IoError,
-     ["{name}", "cannot open the HDF5 file (corrupt or unreadable)"]),
+    ("result.h5", "truncated", lambda g, d: _w(d, "cut.h5", _cut(g.result, 0.95)), "result", E.FormatError,
+     ["{name}", "a damaged or truncated HDF5 file"]),
     ("result.h5", "wrong type", lambda g, d: _copy(g.model["h5"], d, "model_as_result.h5"), "result", E.FormatError,
      ["{name}", "a capture result needs the dataset 'theta' [N, 85] or all of 'poses' [N, 72], 'betas' [N, 10] and "
       "'cameras' [N, 3]"]),
@@ -687,7 +698,7 @@ CLI_CASES = [
                    "--format", "mpii"],
      lambda g, d: ["rows.h5: 'center' has shape [3, 2], expected [N, 2] with N = 4 (the rows of 'part')"]),
     ("mpii.h5", "truncated", lambda g, d: ["data-info", _w(d, "cut.h5", _cut(g.sets["mpii"])), "--format", "mpii"],
-     lambda g, d: ["cut.h5: cannot open the HDF5 file"]),
+     lambda g, d: ["cut.h5: a damaged or truncated HDF5 file"]),
     ("coco.json", "wrong type",
      lambda g, d: ["data-info", _w(d, "latin1.json", pathlib.Path(g.sets["coco"]).read_text().replace(
          "000000000001.jpg", "\u00e9.jpg").encode("latin-1")), "--format", "coco"],
@@ -736,7 +747,7 @@ CLI_CASES = [
      lambda g, d: ["nan.h5: dataset 'theta' holds a non-finite value (nan) at frame 6, column 13"]),
     ("result.h5", "truncated",
      lambda g, d: ["motion-outputs", _w(d, "cut.h5", _cut(g.result)), "--out", str(d / "o"), "--no-overlay"],
-     lambda g, d: ["cut.h5: cannot open the HDF5 file"]),
+     lambda g, d: ["cut.h5: a damaged or truncated HDF5 file"]),
     ("checkpoint.pt", "truncated",
      lambda g, d: ["predict", "--checkpoint", _w(d, "cut.pt", _cut(g.checkpoint)), "--model", g.model["h5"], "--image",
                    str(pathlib.Path(g.frames) / "frame_000000.jpg"), "--out", str(d / "o")],
@@ -929,3 +940,26 @@ def test_coco_bbox_must_be_x_y_width_height(good, tmp_path, bbox, what):
     p.write_text(json.dumps(j))
     with pytest.raises(smplcap.FormatError, match=f"annotation 1 .*{what}"):
         smplcap.data.read_annotations(str(p), format="coco")
+
+
+def test_movenet_weights_that_are_not_finite_name_the_model(tmp_path):
+    """GAP-14: NaN float16 weights used to fail only at the output (`…_keypoints.json: OpenPose people
+    must be finite`); loading now names the model file and the weight."""
+    src = pathlib.Path(movenet_dir())
+    manifest = json.loads((src / "movenet-lightning.json").read_text())
+    (tmp_path / "movenet-lightning.json").write_text(json.dumps(manifest))
+    data = bytearray((src / "movenet-lightning.bin").read_bytes())
+    size = {"float32": 4, "int32": 4, "bool": 1, "float16": 2, "uint8": 1, "uint16": 2}
+    offset = 0
+    for w in manifest["weightsManifest"][0]["weights"]:  # one shard: offsets are the running sum
+        dtype = w.get("quantization", {}).get("dtype", w["dtype"])
+        n = int(np.prod(w["shape"])) if w["shape"] else 1
+        if dtype == "float16":
+            data[offset:offset + 2] = b"\x00\x7e"  # float16 NaN
+            name = w["name"]
+            break
+        offset += n * size[dtype]
+    (tmp_path / "movenet-lightning.bin").write_bytes(bytes(data))
+    with pytest.raises(smplcap.FormatError, match=r"movenet-lightning\.json: weight '" + re.escape(name) +
+                       r"' .* holds 1 non-finite value; the model file is damaged"):
+        smplcap.keypoints.MoveNet("lightning", models_dir=tmp_path)

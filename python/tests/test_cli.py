@@ -78,3 +78,21 @@ def test_predict_errors_name_the_file(tmp_path, synthetic_model_path):
     assert r.returncode == 1
     assert "none.png" in r.stderr or "missing.pt" in r.stderr
     assert "internal error" not in r.stderr
+
+
+def test_body_demo_from_python_is_the_cli_run(tmp_path, synthetic_model_path):
+    """smplcap.demo.run_body_demo: the same files as `smplcap body-demo`; the posed joints it reports and
+    writes are SMPL's forward of body_demo_pose(), computed here independently."""
+    d = smplcap.demo.run_body_demo(model=synthetic_model_path, out=tmp_path / "py")
+    assert [pathlib.Path(f).name for f in d["files"]] == ["rest.obj", "posed.obj", "posed_joints.json", "posed.png"]
+    body = smplcap.SMPL(synthetic_model_path, dtype="float64")
+    pose = smplcap.demo.body_demo_pose()
+    want = body(betas=torch.zeros(1, 10, dtype=torch.float64), global_orient=pose[:, 0], body_pose=pose[:, 1:].reshape(1, 69)).joints[0]
+    assert torch.allclose(d["joints"], want, atol=1e-9)
+    j = json.loads((tmp_path / "py" / "posed_joints.json").read_text())
+    assert list(j["joints"]) == smplcap.smpl_joint_names()
+    assert np.allclose(list(j["joints"].values()), want.numpy(), atol=1e-9)
+    assert abs(j["height_m"] - d["height_m"]) < 1e-12 and d["num_vertices"] == 6890
+    # Without a model: the synthetic one, written beside the outputs.
+    d2 = smplcap.demo.run_body_demo(out=tmp_path / "synth")
+    assert pathlib.Path(d2["model"]).name == "synthetic_smpl.h5" and d2["files"][0] == d2["model"]

@@ -62,7 +62,7 @@ def write_result_h5(path, r, fps=30.0, height=float("nan")):
         f.attrs["image_height"] = np.int64(r.image_height)
         f.attrs["height"] = float(height)
         f.attrs["tpose_frame"] = np.int64(-1)
-        f.attrs["projection"] = "eq3"
+        f.attrs["projection"] = "paper"
         f.attrs["model"] = "<synthetic>"
         f.attrs["smplcap_version"] = smplcap.version()
 
@@ -203,6 +203,12 @@ def test_compare_cli_recovers_the_shift(tmp_path, body):
     assert (out / "height.png").exists() and (out / "knee_angle.png").exists()
     d = smplcap.compare(str(tmp_path / "result.h5"), ref, measures=["knee_angle"])
     assert abs(d["time_offset_s"] - 0.5) < 0.01 and list(d["measures"]) == ["knee_angle"]
+    # Python writes what `compare --out` writes (mocap::write_comparison): the same text, JSON and figures.
+    py_out = tmp_path / "py_cmp"
+    p = smplcap.compare(tmp_path / "result.h5", ref, up="camera", out=py_out)
+    assert [pathlib.Path(f).name for f in p["files"]] == ["comparison.txt", "comparison.json", "height.png", "knee_angle.png"]
+    assert (py_out / "comparison.txt").read_text() == p["text"] == (out / "comparison.txt").read_text()
+    assert json.loads((py_out / "comparison.json").read_text()) == j
 
 
 def test_compare_aligns_the_world_and_corrects_a_tilted_camera(tmp_path, body):

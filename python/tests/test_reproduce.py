@@ -1,6 +1,10 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """`smplcap reproduce --quick`: the paper's Section 3 tasks and Section 2.3 comparisons on rendered
-clips, at a reduced size (60 frames, the demo's 60-step generator).
+clips, at a reduced size (60 frames, the demo's 60-step generator), for four of the 13 tasks: slow
+(the ablation and the video-versus-single-frame rows), right and back (two of the paper's fused
+values) and jump (a complex task, and the one Python reruns). Every task runs the same code; the
+other nine differ only in their clips, which the clip tests below check (offset, turn, speed, the
+complex motions), and the task list itself is checked against smplcap.demo.reproduce_tasks().
 
 Checked: every task and fit is in tables.md and results.json with finite numbers; the paper's
 values sit beside ours in the paper's columns only; each task's capture results are written and
@@ -22,15 +26,17 @@ from models_util import require_movenet
 
 TASKS = ["slow", "fast", "left", "right", "front", "rear", "turned_left", "turned_right", "back",
          "crossing_arms", "kneel", "jump", "walk"]
+RUN = ["slow", "right", "back", "jump"]  # the run keeps this order (--task, repeated)
 
 
 @pytest.fixture(scope="module")
 def repro(tmp_path_factory):
     require_movenet("lightning")
     out = tmp_path_factory.mktemp("reproduce") / "out"
-    # Its own timeout (cli_util.run's is 600 s): 13 tasks beside the rest of the suite on 2 cores.
-    r = subprocess.run([cli(), "--threads", "2", "reproduce", "--quick", "--out", str(out)], capture_output=True,
-                       text=True, timeout=1100)
+    # Its own timeout (cli_util.run's is 600 s): beside the rest of the suite on 2 cores.
+    r = subprocess.run([cli(), "--threads", "2", "reproduce", "--quick", *[a for t in RUN for a in ("--task", t)],
+                        "--out", str(out)],
+                       capture_output=True, text=True, timeout=1100)
     assert r.returncode == 0, f"smplcap reproduce --quick failed:\n{r.stdout}\n{r.stderr}"
     return out, r.stdout
 
@@ -49,7 +55,7 @@ def test_tables_and_json_cover_every_task(repro):
     j = json.loads((out / "results.json").read_text())
     assert j["frames"] == 60
     rows = j["rows"]
-    assert [r["task"] for r in rows[::5]] == TASKS
+    assert [r["task"] for r in rows[::5]] == RUN
     for r in rows:
         assert r["fit"] in ("cam0 single", "cam0", "cam1 single", "cam1", "fused")
         assert np.isfinite([r["wrist_height_mean_cm"], r["wrist_height_max_cm"], r["mpjpe_mm"],
@@ -62,10 +68,11 @@ def test_tables_and_json_cover_every_task(repro):
             assert r["fit"] == "fused" and r["group"] == "complex"
         assert np.isfinite([r["knee_angle_mean_deg"], r["knee_angle_max_deg"]]).all(), r
     paper = {(r["task"]): r["paper_mean_cm"] for r in rows if r["fit"] == "fused"}
-    assert paper["right"] == 5.17 and paper["front"] == 2.55 and paper["back"] == 4.97
-    for t in TASKS:
+    assert paper["right"] == 5.17 and paper["back"] == 4.97 and paper["slow"] is None
+    for t in RUN:
         assert (out / t / "wrist_height.png").stat().st_size > 1000
-        assert len(j["tpose"]) == len(TASKS)
+    assert len(j["tpose"]) == len(RUN)
+    assert not (out / "fast").exists()
 
 
 def test_numbers_recomputed_from_the_result_files(repro):

@@ -64,7 +64,7 @@ def test_read_openpose_shared_sequence(shared_data):
     first = sorted(folder.glob("*_keypoints.json"))[0]
     raw = np.asarray(json.loads(first.read_text())["people"][0]["pose_keypoints_2d"]).reshape(25, 3)
     np.testing.assert_allclose(kp[0, 0, 0].numpy(), raw[11], rtol=1e-6)
-    track, chosen = smplcap.io.track_person(kp)
+    track, chosen = smplcap.video.track_person(kp)
     assert track.shape == (4, 19, 3) and chosen == [0, 0, 0, 0]
 
 
@@ -107,8 +107,13 @@ def test_capture_cli_end_to_end(tmp_path, synthetic_model_path):
     assert (out / "loss_curves.png").stat().st_size > 1000
     d = smplcap.io.read_capture_result(str(out / "result.h5"))
     assert isinstance(d, smplcap.io.CaptureResult)
-    assert d.theta.shape == (T, 85) and d.projection == "eq3" and d.detections.shape == (T, 19, 3)
+    assert d.theta.shape == (T, 85) and d.projection == "paper" and d.detections.shape == (T, 19, 3)
     assert d.fps == 0 and d.frame_rate() == 30  # an image folder has no frame rate (unknown, stored as 0)
+    # --fps gives the frame rate an image folder lacks (the library's CaptureOptions.fps, not a CLI patch).
+    out25 = tmp_path / "out25"
+    run("capture", frames, "--keypoints", kpdir, "--checkpoint", ckpt, "--model", synthetic_model_path,
+        "--iterations", 1, "--fps", 25, "--no-overlay", "--out", out25)
+    assert smplcap.io.read_capture_result(out25 / "result.h5").fps == 25
     # The motion-capture outputs come from the same command.
     for name in ("motion.bvh", "trajectories.png", "wrist_height.png", "knee_angle.png"):
         assert (out / name).stat().st_size > 100, name

@@ -9,7 +9,7 @@
 #include "smplcap/body/synthetic.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
-#include "smplcap/data/bvh_keypoints.h"
+#include "smplcap/body/bvh_keypoints.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/data/synthetic.h"
 #include "smplcap/io/bvh.h"
@@ -178,10 +178,10 @@ TEST(Ipi, RealSkeletonsMapByName) {
     EXPECT_EQ(a.image_paths[1], fs::path(c.file).stem().string() + "/frames/c0/frame_000050.jpg");
   }
   // Aliases: normalisation drops case, separators and rig prefixes.
-  EXPECT_EQ(normalize_joint_name("mixamorig:LeftUpLeg"), "leftupleg");
-  EXPECT_EQ(normalize_joint_name("m_avg_L_Hip"), "lhip");
-  EXPECT_EQ(normalize_joint_name("Bip01 R Thigh"), "rthigh");
-  EXPECT_EQ(normalize_joint_name("Left_knee"), "leftknee");
+  EXPECT_EQ(body::normalize_joint_name("mixamorig:LeftUpLeg"), "leftupleg");
+  EXPECT_EQ(body::normalize_joint_name("m_avg_L_Hip"), "lhip");
+  EXPECT_EQ(body::normalize_joint_name("Bip01 R Thigh"), "rthigh");
+  EXPECT_EQ(body::normalize_joint_name("Left_knee"), "leftknee");
 }
 
 TEST(Ipi, MissingJointsAndBadSubjectFilesAreNamed) {

@@ -6,7 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "smplcap/core/error.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/loader.h"
 #include "smplcap/data/preprocess.h"
 #include "test_util.h"
@@ -61,14 +61,14 @@ TEST(Preprocess, DrawnKeypointLandsOnItsLabel) {
   std::vector<AugmentParams> augs = {{}, {1.2, 0, 0, false}, {0.85, 13, -7, false}, {1, 0, 0, true}, {1.1, -11, 15, true}};
   int checked = 0;
   for (const auto& aug : augs) {
-    const auto& perm = flip_permutation();
+    const auto& perm = body::keypoint_flip_permutation();
     for (int s = 0; s < 19; ++s) {
       if (ann.keypoints2d[s][2].item<float>() == 0) continue;
       at::Tensor img = blob_image(W, H, ann.keypoints2d[s][0].item<double>(), ann.keypoints2d[s][1].item<double>());
       Sample out = preprocess(img, ann, opt, aug);
       // The label for source keypoint s is at index perm[s] once flipped (left ↔ right).
       const int k = aug.flip ? perm[s] : s;
-      at::Tensor px = out.transform.from_normalized(out.keypoints2d[k]);
+      at::Tensor px = out.transform.normalized_to_crop(out.keypoints2d[k]);
       double u = px[0].item<double>(), v = px[1].item<double>();
       if (u < 10 || v < 10 || u > opt.crop.crop_size() - 11 || v > opt.crop.crop_size() - 11) continue;  // blob clipped
       auto [gx, gy] = centroid(out.image, u, v, 9);
@@ -84,7 +84,7 @@ TEST(Preprocess, BoxDiagonalAndFlipOfLabels) {
   Annotation ann = random_annotation(640, 480, 5);
   SampleOptions opt;
   Sample s = preprocess(torch::zeros({480, 640, 3}, torch::kUInt8), ann, opt);
-  at::Tensor px = s.transform.from_normalized(s.keypoints2d);
+  at::Tensor px = s.transform.normalized_to_crop(s.keypoints2d);
   at::Tensor vis = s.keypoints2d.select(1, 2) > 0;
   at::Tensor x = px.select(1, 0).masked_select(vis), y = px.select(1, 1).masked_select(vis);
   double diag = std::hypot((x.max() - x.min()).item<double>(), (y.max() - y.min()).item<double>());
@@ -92,13 +92,13 @@ TEST(Preprocess, BoxDiagonalAndFlipOfLabels) {
   EXPECT_NEAR(((x.max() + x.min()) / 2).item<double>(), 111.5, 1e-3);
   EXPECT_EQ(s.keypoints2d[12].abs().sum().item<float>(), 0);  // missing stays missing
   Sample f = preprocess(torch::zeros({480, 640, 3}, torch::kUInt8), ann, opt, {1, 0, 0, true});
-  EXPECT_TRUE(torch::allclose(f.pose, flip_smpl_pose(ann.pose)));
+  EXPECT_TRUE(torch::allclose(f.pose, body::flip_smpl_pose(ann.pose)));
   EXPECT_NEAR(f.keypoints3d[0][0].item<float>(), -ann.keypoints3d[5][0].item<float>(), 1e-6);
   // Normalised x of a flipped sample is the mirror of the unflipped one (with labels swapped).
-  at::Tensor mirrored = flip_keypoints(s.keypoints2d, 0);
+  at::Tensor mirrored = body::flip_keypoints(s.keypoints2d, 0);
   EXPECT_TRUE(torch::allclose(f.keypoints2d, mirrored, 1e-5, 1e-5));
   // Inverse maps back to the original pixels.
-  EXPECT_TRUE(torch::allclose(s.transform.invert(px).masked_select(vis.unsqueeze(1)),
+  EXPECT_TRUE(torch::allclose(s.transform.crop_to_image(px).masked_select(vis.unsqueeze(1)),
                               ann.keypoints2d.masked_select(vis.unsqueeze(1)), 1e-3, 1e-3));
 }
 

@@ -11,7 +11,7 @@
 
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/readers.h"
 #include "test_util.h"
 
@@ -20,14 +20,14 @@ using namespace smplcap::data;
 namespace fs = std::filesystem;
 
 TEST(Joints, MapsAndFlip) {
-  EXPECT_EQ(keypoint_names().size(), 19u);
-  for (const auto& name : joint_map_names()) {
-    const auto& m = joint_map(name);
+  EXPECT_EQ(body::keypoint_names().size(), 19u);
+  for (const auto& name : body::joint_map_names()) {
+    const auto& m = body::joint_map(name);
     for (int i : m.index) EXPECT_LT(i, m.num_source_joints);
   }
   // Flip permutation is an involution.
-  const auto& p = flip_permutation();
-  for (int i = 0; i < kNumKeypoints; ++i) EXPECT_EQ(p[p[i]], i);
+  const auto& p = body::keypoint_flip_permutation();
+  for (int i = 0; i < body::kNumKeypoints; ++i) EXPECT_EQ(p[p[i]], i);
   // Independently of the tables: a flip swaps "left_" and "right_" in the one spelling of the names.
   auto mirror = [](std::string n) {
     if (n.rfind("left_", 0) == 0) return "right_" + n.substr(5);
@@ -39,13 +39,13 @@ TEST(Joints, MapsAndFlip) {
     for (size_t i = 0; i < names->size(); ++i)
       EXPECT_EQ((*names)[static_cast<size_t>((*perm)[i])], mirror((*names)[i])) << (*names)[i];
   at::Tensor pose = torch::randn({2, 72});
-  EXPECT_TRUE(torch::allclose(flip_smpl_pose(flip_smpl_pose(pose)), pose));
+  EXPECT_TRUE(torch::allclose(body::flip_smpl_pose(body::flip_smpl_pose(pose)), pose));
   at::Tensor kp = torch::rand({19, 3}) * 100;
   kp[13].zero_();
-  at::Tensor f = flip_keypoints(kp, 200);
+  at::Tensor f = body::flip_keypoints(kp, 200);
   EXPECT_FLOAT_EQ(f[5][0].item<float>(), 199 - kp[0][0].item<float>());
   EXPECT_EQ(f[13].abs().sum().item<float>(), 0);
-  EXPECT_THROW(joint_map("nope"), ConfigError);
+  EXPECT_THROW(body::joint_map("nope"), ConfigError);
 }
 
 TEST(Readers, LspExtendedRealFile) {

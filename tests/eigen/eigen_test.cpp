@@ -94,7 +94,7 @@ TEST(Eigen, PredictTakesRgbAsThePixelsSay) {
   auto loaded = nets::HmrImpl::load(ck);
   loaded->eval();
   const body::SMPL& native = body.native();
-  const auto want = loaded->predict({bgr}, {nets::PersonHint::from_box(20, 10, 70, 75)}, &native);
+  const auto want = loaded->predict({bgr}, {nets::PersonHint::from_box(20, 10, 70, 75)}, nets::PredictOptions().smpl(&native));
   EXPECT_LT(max_diff(p.pose.transpose(), want.pose[0].unsqueeze(0)), 1e-5);
   EXPECT_LT(max_diff(p.betas.transpose(), want.betas[0].unsqueeze(0)), 1e-5);
   EXPECT_LT(max_diff(p.camera.transpose(), want.cam[0].unsqueeze(0)), 1e-5);

@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "smplcap/core/error.h"
+#include "smplcap/geometry/rotation.h"
 #include "smplcap/core/fs.h"
 #include "test_util.h"
 
@@ -258,30 +259,30 @@ TEST(Bvh, SmallFileInlineAndPositions) {
 
 TEST(Bvh, EulerConversions) {
   // Rz(90) alone: x → y.
-  at::Tensor R = bvh_euler_to_matrix(torch::tensor({90.0, 0.0, 0.0}, torch::kDouble), "ZXY");
+  at::Tensor R = geometry::euler_to_matrix(torch::tensor({90.0, 0.0, 0.0}, torch::kDouble), "ZXY");
   at::Tensor expect = torch::tensor({0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
   EXPECT_TRUE(torch::allclose(R, expect, 0, 1e-12));
   // Same angles, different orders, different matrices; each order inverts.
   torch::manual_seed(3);
   at::Tensor ang = (torch::rand({50, 3}, torch::kDouble) - 0.5) * torch::tensor({340.0, 170.0, 340.0}, torch::kDouble);
   for (const char* order : {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"}) {
-    at::Tensor M = bvh_euler_to_matrix(ang, order);
-    at::Tensor back = bvh_matrix_to_euler(M, order);
+    at::Tensor M = geometry::euler_to_matrix(ang, order);
+    at::Tensor back = geometry::matrix_to_euler(M, order);
     EXPECT_TRUE(torch::allclose(back, ang, 0, 1e-9)) << order;
-    EXPECT_TRUE(torch::allclose(bvh_euler_to_matrix(back, order), M, 0, 1e-12)) << order;
+    EXPECT_TRUE(torch::allclose(geometry::euler_to_matrix(back, order), M, 0, 1e-12)) << order;
   }
-  EXPECT_FALSE(torch::allclose(bvh_euler_to_matrix(ang, "XYZ"), bvh_euler_to_matrix(ang, "ZYX")));
+  EXPECT_FALSE(torch::allclose(geometry::euler_to_matrix(ang, "XYZ"), geometry::euler_to_matrix(ang, "ZYX")));
   // Gimbal lock: middle angle 90°; the angles differ but the rotation is the same.
   at::Tensor lock = torch::tensor({30.0, 90.0, 20.0}, torch::kDouble);
-  at::Tensor M = bvh_euler_to_matrix(lock, "ZXY");
-  EXPECT_TRUE(torch::allclose(bvh_euler_to_matrix(bvh_matrix_to_euler(M, "ZXY"), "ZXY"), M, 0, 1e-9));
+  at::Tensor M = geometry::euler_to_matrix(lock, "ZXY");
+  EXPECT_TRUE(torch::allclose(geometry::euler_to_matrix(geometry::matrix_to_euler(M, "ZXY"), "ZXY"), M, 0, 1e-9));
   // Agrees with the forward kinematics' own rotation order.
   Bvh b = chain(1, 1, {0, 0, 0, 25, -40, 70, 0});
   at::Tensor T = bvh_global_transforms(b)[0][0].narrow(0, 0, 3).narrow(1, 0, 3);
   EXPECT_TRUE(
-      torch::allclose(T, bvh_euler_to_matrix(torch::tensor({25.0, -40.0, 70.0}, torch::kDouble), "ZXY"), 0, 1e-12));
-  EXPECT_THROW(bvh_matrix_to_euler(M, "ZZY"), ConfigError);
-  EXPECT_THROW(bvh_euler_to_matrix(lock, "ZXQ"), ConfigError);
+      torch::allclose(T, geometry::euler_to_matrix(torch::tensor({25.0, -40.0, 70.0}, torch::kDouble), "ZXY"), 0, 1e-12));
+  EXPECT_THROW(geometry::matrix_to_euler(M, "ZZY"), ConfigError);
+  EXPECT_THROW(geometry::euler_to_matrix(lock, "ZXQ"), ConfigError);
 }
 
 TEST(Bvh, MalformedFilesNameFileAndLine) {

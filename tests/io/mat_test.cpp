@@ -56,7 +56,7 @@ TEST(Mat, ErrorsNameTheFileAndVariable) {
     io::read_mat_variable(p, "annot2");
     FAIL() << "no error";
   } catch (const FormatError& e) {
-    EXPECT_NE(std::string(e.what()).find("no variable 'annot2'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no variable 'annot2' (the file holds 'joints')"), std::string::npos) << e.what();
   }
   try {
     io::MatValue().array();
@@ -64,10 +64,16 @@ TEST(Mat, ErrorsNameTheFileAndVariable) {
   } catch (const FormatError& e) {
     EXPECT_NE(std::string(e.what()).find("numeric array"), std::string::npos) << e.what();
   }
-  // Not a MAT file.
+  // Not a MAT file: a FormatError that says so (GAP-14: was an IoError, "cannot open").
   const std::string bad = dir + "/bad.mat";
   { std::ofstream(bad) << "not a mat file"; }
-  EXPECT_THROW(io::read_mat_variable(bad, "joints"), IoError);
+  try {
+    io::read_mat_variable(bad, "joints");
+    FAIL() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.mat: not a MAT file (expected a MATLAB 5 or 7.3 .mat; the file has 14 bytes)"),
+              std::string::npos) << e.what();
+  }
 }
 
 // libmatio reads a compressed variable whose zlib stream is cut short as zeros, without an error

@@ -357,3 +357,16 @@ TEST(ArrayDict, FormatsAndErrors) {
   write_file_atomically(dir + "/list.pkl", pickle_dumps(PyValue::list()));
   EXPECT_THROW(read_array_dict(dir + "/list.pkl"), FormatError);
 }
+
+TEST(Pickle, ATextFileIsSaidNotToBeAPickle) {
+  // GAP-14: a text file named .pkl used to give only "memo key 101 not defined (byte 2)".
+  const std::string m = expect_format_error([] { unpickle("hello world\n", "notes.pkl"); });
+  EXPECT_NE(m.find("notes.pkl"), std::string::npos) << m;
+  EXPECT_NE(m.find("not a pickle? the file starts with 'hello wo'"), std::string::npos) << m;
+  EXPECT_NE(m.find("0x80"), std::string::npos) << m;
+  // Binary bytes are shown escaped; a damaged protocol-2 pickle keeps the plain opcode error.
+  const std::string b = expect_format_error([] { unpickle(std::string("PK\x03\x04\xff", 5), "x.pkl"); });
+  EXPECT_NE(b.find("'PK\\x03\\x04\\xff'"), std::string::npos) << b;
+  const std::string p = expect_format_error([] { unpickle(std::string("\x80\x02h\x09", 4), "y.pkl"); });
+  EXPECT_EQ(p.find("not a pickle?"), std::string::npos) << p;
+}

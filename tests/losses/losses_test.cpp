@@ -97,11 +97,11 @@ TEST(HmrLoss, TermsMasksAndTotal) {
   EXPECT_FLOAT_EQ(terms.adversarial.item<float>(), 6.25f);
 
   // Each mask selects exactly its sample: the term equals the per-sample value of that sample.
-  auto out = smpl.forward_joints({.betas = nets::theta_betas(theta), .pose = nets::theta_pose(theta)});
+  auto out = smpl.forward_joints({.betas = camera::theta_betas(theta), .pose = camera::theta_pose(theta)});
   EXPECT_NEAR(terms.joints3d.item<float>(), joints3d(out.keypoints, t.joints3d)[0].item<float>(), 1e-4);
   EXPECT_NEAR(terms.smpl.item<float>(),
-              smpl_params(nets::theta_pose(theta), nets::theta_betas(theta), t.pose, t.betas)[1].item<float>(), 1e-4);
-  auto h = smpl.height(nets::theta_betas(theta));
+              smpl_params(camera::theta_pose(theta), camera::theta_betas(theta), t.pose, t.betas)[1].item<float>(), 1e-4);
+  auto h = smpl.height(camera::theta_betas(theta));
   EXPECT_NEAR(terms.height.item<float>(), std::pow(100.f * (h[2].item<float>() - 1.75f), 2.f),
               1e-4 * std::max(1.f, terms.height.item<float>()));
 

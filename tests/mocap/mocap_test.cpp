@@ -11,6 +11,7 @@
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/smpl.h"
 #include "smplcap/core/error.h"
+#include "smplcap/geometry/rotation.h"
 #include "smplcap/eval/metrics.h"
 #include "smplcap/io/capture_result.h"
 #include "smplcap/mocap/compare.h"
@@ -100,12 +101,12 @@ TEST(BvhExport, EulerUnwrapKeepsRotationsAndRemovesJumps) {
   const int64_t T = 200;
   at::Tensor t = torch::linspace(0, 1, T, f64);
   at::Tensor angles = torch::stack({720 * t, 60 * torch::sin(6 * t), 170 * torch::sin(3 * t)}, 1);
-  at::Tensor R = io::bvh_euler_to_matrix(angles, "ZXY");
-  at::Tensor raw = io::bvh_matrix_to_euler(R, "ZXY");
-  at::Tensor un = mocap::unwrap_euler(raw);
+  at::Tensor R = geometry::euler_to_matrix(angles, "ZXY");
+  at::Tensor raw = geometry::matrix_to_euler(R, "ZXY");
+  at::Tensor un = geometry::unwrap_euler(raw);
   EXPECT_GT((raw.diff(1, 0)).abs().max().item<double>(), 180.0);  // the principal angles do jump
   EXPECT_LT((un.diff(1, 0)).abs().max().item<double>(), 30.0);
-  EXPECT_LT((io::bvh_euler_to_matrix(un, "ZXY") - R).abs().max().item<double>(), 1e-9);
+  EXPECT_LT((geometry::euler_to_matrix(un, "ZXY") - R).abs().max().item<double>(), 1e-9);
 }
 
 TEST(BvhExport, CaptureResultRootMotionIsMetric) {
@@ -213,16 +214,16 @@ TEST(RootMotion, OneShapeTheHeightTermsWhenTheHeightIsKnown) {
 
 TEST(Fuse, RotationAverageClosedForms) {
   // Two rotations about one axis: the chordal mean with equal weights is the half-angle rotation.
-  at::Tensor a = io::bvh_euler_to_matrix(torch::tensor({{10.0, 0.0, 0.0}}, f64), "ZXY");
-  at::Tensor b = io::bvh_euler_to_matrix(torch::tensor({{70.0, 0.0, 0.0}}, f64), "ZXY");
-  at::Tensor m = mocap::rotation_average(torch::stack({a, b}), torch::tensor({0.5, 0.5}, f64));
-  EXPECT_LT((m - io::bvh_euler_to_matrix(torch::tensor({{40.0, 0.0, 0.0}}, f64), "ZXY")).abs().max().item<double>(), 1e-12);
+  at::Tensor a = geometry::euler_to_matrix(torch::tensor({{10.0, 0.0, 0.0}}, f64), "ZXY");
+  at::Tensor b = geometry::euler_to_matrix(torch::tensor({{70.0, 0.0, 0.0}}, f64), "ZXY");
+  at::Tensor m = geometry::rotation_average(torch::stack({a, b}), torch::tensor({0.5, 0.5}, f64));
+  EXPECT_LT((m - geometry::euler_to_matrix(torch::tensor({{40.0, 0.0, 0.0}}, f64), "ZXY")).abs().max().item<double>(), 1e-12);
   // Axis-angle averaging of ±179° rotations about z would give identity; rotation averaging gives 180°.
-  at::Tensor c = io::bvh_euler_to_matrix(torch::tensor({{179.0, 0.0, 0.0}}, f64), "ZXY");
-  at::Tensor e = io::bvh_euler_to_matrix(torch::tensor({{-179.0, 0.0, 0.0}}, f64), "ZXY");
-  at::Tensor m2 = mocap::rotation_average(torch::stack({c, e}), torch::tensor({1.0, 1.0}, f64));
-  EXPECT_LT((m2 - io::bvh_euler_to_matrix(torch::tensor({{180.0, 0.0, 0.0}}, f64), "ZXY")).abs().max().item<double>(), 1e-9);
-  EXPECT_THROW(mocap::rotation_average(torch::stack({a, b}), torch::tensor({0.5}, f64)), ConfigError);
+  at::Tensor c = geometry::euler_to_matrix(torch::tensor({{179.0, 0.0, 0.0}}, f64), "ZXY");
+  at::Tensor e = geometry::euler_to_matrix(torch::tensor({{-179.0, 0.0, 0.0}}, f64), "ZXY");
+  at::Tensor m2 = geometry::rotation_average(torch::stack({c, e}), torch::tensor({1.0, 1.0}, f64));
+  EXPECT_LT((m2 - geometry::euler_to_matrix(torch::tensor({{180.0, 0.0, 0.0}}, f64), "ZXY")).abs().max().item<double>(), 1e-9);
+  EXPECT_THROW(geometry::rotation_average(torch::stack({a, b}), torch::tensor({0.5}, f64)), ConfigError);
 }
 
 TEST(Fuse, TwoNoisyCamerasBeatEachAlone) {
@@ -252,8 +253,8 @@ TEST(Fuse, TwoNoisyCamerasBeatEachAlone) {
     at::Tensor p = r.joints - r.joints.narrow(1, 0, 1), g = gt.joints - gt.joints.narrow(1, 0, 1);
     return (p - g).norm(2, -1).mean().item<double>() * 1000.0;
   };
-  mocap::FuseReport rep;
-  io::CaptureResult f = mocap::fuse_results(model(), {a, b}, mocap::FuseOptions().weights({0.5, 0.5}), &rep);
+  const mocap::FuseResult rep = mocap::fuse_results(model(), {a, b}, mocap::FuseOptions().weights({0.5, 0.5}));
+  const io::CaptureResult& f = rep.result;
   const double ea = err(a, gtA), eb = err(b, gtB), ef = err(f, gtA);
   std::printf("fusion MPJPE (root-relative, mm): camera A %.2f, camera B %.2f, fused %.2f\n", ea, eb, ef);
   EXPECT_LT(ef, 0.85 * std::min(ea, eb));
@@ -265,15 +266,15 @@ TEST(Fuse, TwoNoisyCamerasBeatEachAlone) {
   set_log_sink([&](LogLevel l, const std::string& m) {
     if (l == LogLevel::Warning) warnings.push_back(m);
   });
-  io::CaptureResult exact = mocap::fuse_results(model(), {gtA, gtB}, mocap::FuseOptions().extrinsics(torch::stack({RA, RB})));
+  io::CaptureResult exact = mocap::fuse_results(model(), {gtA, gtB}, mocap::FuseOptions().extrinsics(torch::stack({RA, RB}))).result;
   EXPECT_TRUE(warnings.empty()) << warnings[0];  // same frame counts: nothing to say
   EXPECT_LT((exact.joints - gtA.joints).abs().max().item<double>(), 1e-9);
   // Frame offsets: B starting 5 frames later fuses on the overlap.
   io::CaptureResult late = gtB.slice_frames(5, T - 5);
   late.joints = late.keypoints = late.keypoints_2d = late.crop_to_image = at::Tensor();
   late.frame_index = torch::arange(T - 5, torch::kLong);
-  mocap::FuseReport rep2;
-  io::CaptureResult f2 = mocap::fuse_results(model(), {gtA, late}, mocap::FuseOptions().frame_offsets({0, -5}), &rep2);
+  const mocap::FuseResult rep2 = mocap::fuse_results(model(), {gtA, late}, mocap::FuseOptions().frame_offsets({0, -5}));
+  const io::CaptureResult& f2 = rep2.result;
   set_log_sink(nullptr);
   // Different frame counts are fused over the shared frames, with a warning naming both counts.
   ASSERT_EQ(warnings.size(), 1u);
@@ -477,7 +478,7 @@ TEST(Fuse, KeepsEveryFieldOfTheReferenceThroughTheFile) {
   io::write_capture_result(dir + "/b.h5", b);
   io::CaptureResult f = mocap::fuse_results(
       model(), {io::read_capture_result(dir + "/a.h5"), io::read_capture_result(dir + "/b.h5")},
-      mocap::FuseOptions().frame_offsets({0, 2}));
+      mocap::FuseOptions().frame_offsets({0, 2})).result;
   io::write_capture_result(dir + "/fused.h5", f);
   io::CaptureResult back = io::read_capture_result(dir + "/fused.h5");
   const int64_t n = T - 2;

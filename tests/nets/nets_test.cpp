@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "smplcap/camera/theta.h"
 #include "smplcap/core/error.h"
 #include "smplcap/geometry/rotation.h"
 #include "smplcap/io/npy.h"
@@ -18,6 +19,7 @@
 
 using namespace smplcap;
 using namespace smplcap::nets;
+using namespace smplcap::camera;  // the 85-parameter theta layout
 
 namespace {
 int64_t count_params(const torch::nn::Module& m) {
@@ -156,7 +158,7 @@ TEST(Regressor, SpinMeanParams) {
   EXPECT_TRUE(torch::allclose(theta.narrow(0, 75, 10), arrays["shape"].tensor.to(torch::kFloat).reshape({10})));
   EXPECT_TRUE(torch::allclose(theta.narrow(0, 0, 3), arrays["cam"].tensor.to(torch::kFloat).reshape({3})));
   // The 6D rotations round-trip through axis-angle.
-  auto R6 = rot6d_to_rotmat(arrays["pose"].tensor.to(torch::kFloat).view({24, 6}));
+  auto R6 = geometry::rot6d_to_rotmat(arrays["pose"].tensor.to(torch::kFloat).view({24, 6}));
   auto R = geometry::batch_rodrigues(theta.narrow(0, 3, 72).view({24, 3}));
   EXPECT_LT((R - R6).abs().max().item<float>(), 1e-4);
 }

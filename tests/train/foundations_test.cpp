@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "smplcap/body/smpl.h"
+#include "smplcap/geometry/rotation.h"
 #include "smplcap/body/synthetic.h"
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/data/loader.h"
@@ -26,7 +27,7 @@ TEST(Foundations, ReprojectionLossMatchesHandComputation) {
   body::SMPL smpl(body::make_synthetic_model());
   // Θ with zero pose and shape: the body is the rest template, so the 19 keypoints are the
   // keypoint regressor applied to v_template (no skinning involved).
-  auto theta = torch::zeros({2, nets::kThetaDim});
+  auto theta = torch::zeros({2, camera::kThetaDim});
   theta[0][0] = 0.8, theta[0][1] = 0.1, theta[0][2] = -0.05;
   theta[1][0] = 1.2, theta[1][1] = -0.2, theta[1][2] = 0.3;
   const auto X = torch::matmul(smpl.keypoint_regressor().to(torch::kDouble), smpl.v_template().to(torch::kDouble));
@@ -57,7 +58,7 @@ TEST(Foundations, Rot6dKnownValues) {
   // Columns a1 = (1, 1, 0), a2 = (0, 1, 1) (the input read as [3, 2]). Gram–Schmidt by hand:
   // b1 = (1, 1, 0)/√2, b2 = (−1/2, 1/2, 1)/√(3/2), b3 = b1 × b2 = (1, −1, 1)/√3.
   const auto x = torch::tensor({1.0, 0.0, 1.0, 1.0, 0.0, 1.0}, torch::kDouble).reshape({1, 6});
-  const auto R = nets::rot6d_to_rotmat(x).reshape({3, 3});
+  const auto R = geometry::rot6d_to_rotmat(x).reshape({3, 3});
   const double r2 = std::sqrt(2.0), r15 = std::sqrt(1.5), r3 = std::sqrt(3.0);
   const auto expected = torch::tensor({1 / r2, -0.5 / r15, 1 / r3,  //
                                        1 / r2, 0.5 / r15, -1 / r3,  //
@@ -66,7 +67,7 @@ TEST(Foundations, Rot6dKnownValues) {
                             .reshape({3, 3});
   EXPECT_TRUE(torch::allclose(R.to(torch::kDouble), expected, 1e-6, 1e-6)) << R;
   // The identity's first two columns give the identity; a scaled input gives the same rotation.
-  const auto I = nets::rot6d_to_rotmat(torch::tensor({3.0, 0.0, 0.0, 2.0, 0.0, 0.0}).reshape({1, 6}));
+  const auto I = geometry::rot6d_to_rotmat(torch::tensor({3.0, 0.0, 0.0, 2.0, 0.0, 0.0}).reshape({1, 6}));
   EXPECT_TRUE(torch::allclose(I.reshape({3, 3}), torch::eye(3), 1e-6, 1e-6)) << I;
 }
 

@@ -8,11 +8,13 @@
 #include <fstream>
 #include <limits>
 
-#include "smplcap/core/error.h"
 #include "smplcap/body/joint_sets.h"
+#include "smplcap/camera/crop.h"
+#include "smplcap/core/error.h"
 #include "smplcap/io/capture_result.h"
 #include "smplcap/io/hdf5.h"
 #include "smplcap/io/openpose.h"
+#include "smplcap/video/track.h"
 #include "test_util.h"
 
 using namespace smplcap;
@@ -84,7 +86,7 @@ TEST(OpenPose, SharedBody25Sequence) {
   auto seq = io::read_openpose(dir);
   EXPECT_EQ(seq.layout, "body25");
   ASSERT_EQ(seq.people.size(), 4u);
-  auto kp = io::track_person(seq.people);
+  auto kp = video::track_person(seq.people).keypoints;
   EXPECT_GT((kp.select(2, 2) > 0).sum().item<int64_t>(), 4 * 10);
 }
 
@@ -107,12 +109,15 @@ TEST(Tracking, LargestFirstThenOverlapAndReacquire) {
     if (t >= 8) p = {make(100, 80), make(700, 200)};      // B reappears far away after being lost
     people.push_back(torch::stack(p));
   }
-  std::vector<int64_t> chosen;
-  auto kp = io::track_person(people, io::TrackOptions().reacquire_after(3), &chosen);
+  auto track = video::track_person(people, video::TrackOptions().reacquire_after(3));
+  const auto& kp = track.keypoints;
+  const auto& chosen = track.chosen;
+  ASSERT_EQ(chosen.size(), 12u);
   // Frames 0..3 follow B (largest first, then overlap); 4..7 only A, which does not overlap B's
   // last box → lost (zeros); from frame 8 on (lost > 3 frames): re-acquired, the largest (B).
   auto mean_x = [](const at::Tensor& k) { return k.select(1, 0).mean().item<double>(); };
   for (int t = 0; t < 4; ++t) EXPECT_NEAR(mean_x(kp[t]), mean_x(make(400 + 10 * t, 200)), 1e-3) << t;
+  for (int t = 0; t < 4; ++t) EXPECT_EQ(chosen[size_t(t)], t % 2 ? 0 : 1) << t;  // B's index in each frame
   EXPECT_EQ(chosen[4], -1);
   EXPECT_EQ(kp[4].abs().sum().item<double>(), 0.0);
   EXPECT_EQ(chosen[7], -1);
@@ -123,17 +128,37 @@ TEST(CropTransforms, MatchTheDocumentedCropAndRoundTrip) {
   auto kp = torch::zeros({2, 19, 3});
   kp[0][0] = torch::tensor({100.0, 100.0, 1.0});
   kp[0][1] = torch::tensor({130.0, 140.0, 1.0});  // box 30 × 40, diagonal 50, centre (115, 120)
-  auto boxes = io::keypoint_boxes(kp);
+  auto boxes = camera::keypoint_boxes(kp);
   // Frame 1 has no keypoints: it holds frame 0's box.
   EXPECT_TRUE(torch::allclose(boxes[1], boxes[0]));
-  auto A = io::crop_transforms(boxes, 150.0, 224);
+  auto A = camera::crop_transforms(boxes, 150.0, 224);
   // scale = 150/50 = 3; a normalised unit is 112 crop px = 112/3 image px.
   EXPECT_NEAR(A[0][0][0].item<double>(), 112.0 / 3.0, 1e-9);
   EXPECT_NEAR(A[0][0][2].item<double>(), 115.0, 1e-9);
   EXPECT_NEAR(A[0][1][2].item<double>(), 120.0, 1e-9);
   auto pts = torch::rand({2, 19, 2}, torch::kDouble) * 2 - 1;
-  auto img = io::crop_to_image_points(pts, A);
-  EXPECT_TRUE(torch::allclose(io::image_to_crop_points(img, A), pts, 1e-9, 1e-9));
+  auto img = camera::crop_to_image_points(pts, A);
+  EXPECT_TRUE(torch::allclose(camera::image_to_crop_points(img, A), pts, 1e-9, 1e-9));
+}
+
+TEST(CropTransforms, BoxesCountConfidentPointsOnlyAndNaNWithoutAny) {
+  auto kp = torch::zeros({3, 19, 3});
+  kp[0][0] = torch::tensor({10.0, 20.0, 0.9});
+  kp[0][1] = torch::tensor({50.0, 80.0, 0.9});
+  kp[0][2] = torch::tensor({500.0, 500.0, 0.04});  // below the default 0.05: left out
+  kp[0][3] = torch::tensor({0.0, 0.0, 0.9});        // the "missing" marker: left out
+  kp[2][0] = torch::tensor({1.0, 2.0, 0.9});        // one point only: no box, frame 2 holds frame 0's
+  auto boxes = camera::keypoint_boxes(kp);
+  EXPECT_TRUE(torch::allclose(boxes[0], torch::tensor({10.0, 20.0, 50.0, 80.0}, torch::kDouble)));
+  EXPECT_TRUE(torch::allclose(boxes[1], boxes[0]) && torch::allclose(boxes[2], boxes[0]));
+  auto low = camera::keypoint_boxes(kp, 0.01);  // a lower threshold takes the third point in
+  EXPECT_EQ(low[0][2].item<double>(), 500.0);
+  auto none = camera::keypoint_boxes(torch::zeros({2, 19, 3}));
+  EXPECT_TRUE(torch::isnan(none).all().item<bool>());
+  EXPECT_TRUE(torch::isnan(camera::crop_transforms(none)).all().item<bool>());
+  EXPECT_THROW(camera::keypoint_boxes(torch::zeros({19, 3})), ConfigError);
+  EXPECT_THROW(camera::crop_transforms(torch::zeros({2, 3})), ConfigError);
+  EXPECT_THROW(video::track_person({torch::zeros({1, 18, 3})}), ConfigError);
 }
 
 TEST(CaptureResult, RoundTripWithTheInterfaceNames) {
@@ -182,7 +207,7 @@ TEST(CaptureResult, RoundTripWithTheInterfaceNames) {
   EXPECT_EQ(back.image_width, 640);
   EXPECT_DOUBLE_EQ(back.height, 1.75);
   EXPECT_EQ(back.tpose_frame, 0);
-  EXPECT_EQ(back.projection, "eq3");
+  EXPECT_EQ(back.projection, "paper");
   // Wrong shapes are refused before anything is written.
   r.joints = torch::randn({N, 23, 3});
   EXPECT_THROW(io::write_capture_result(dir + "/bad.h5", r), ConfigError);

@@ -46,9 +46,13 @@ void ModelData::validate() const {
   SMPLCAP_CHECK(v_template.dim() == 2 && v_template.size(1) == 3 && v_template.size(0) > 0, FormatError, src,
                 ": key 'v_template' must be [N, 3], got ", shape_str(v_template));
   const int64_t N = v_template.size(0);
-  SMPLCAP_CHECK(weights.dim() == 2 && weights.size(0) == N && weights.size(1) >= 1, FormatError, src,
-                ": key 'weights' must be [N=", N, ", J], got ", shape_str(weights));
-  const int64_t J = weights.size(1);
+  // J: the kinematic tree's joints, against which every per-joint key is checked.
+  SMPLCAP_CHECK(kintree_table.dim() == 2 && kintree_table.size(0) == 2 && kintree_table.size(1) >= 1, FormatError, src,
+                ": key 'kintree_table' must be [2, J] (parent and joint id of each joint), got ", shape_str(kintree_table));
+  const int64_t J = kintree_table.size(1);
+  SMPLCAP_CHECK(weights.dim() == 2 && weights.size(0) == N && weights.size(1) == J, FormatError, src,
+                ": key 'weights' must be [N=", N, ", J=", J, "] (J: the joints of 'kintree_table'), got ",
+                shape_str(weights));
   SMPLCAP_CHECK(shapedirs.dim() == 3 && shapedirs.size(0) == N && shapedirs.size(1) == 3, FormatError, src,
                 ": key 'shapedirs' must be [N=", N, ", 3, S], got ", shape_str(shapedirs));
   SMPLCAP_CHECK(posedirs.dim() == 3 && posedirs.size(0) == N && posedirs.size(1) == 3 &&
@@ -57,8 +61,6 @@ void ModelData::validate() const {
                 shape_str(posedirs));
   SMPLCAP_CHECK(J_regressor.dim() == 2 && J_regressor.size(0) == J && J_regressor.size(1) == N, FormatError,
                 src, ": key 'J_regressor' must be [J=", J, ", N=", N, "], got ", shape_str(J_regressor));
-  SMPLCAP_CHECK(kintree_table.dim() == 2 && kintree_table.size(0) == 2 && kintree_table.size(1) == J,
-                FormatError, src, ": key 'kintree_table' must be [2, J=", J, "], got ", shape_str(kintree_table));
   SMPLCAP_CHECK(faces.dim() == 2 && faces.size(1) == 3, FormatError, src, ": key 'f' must be [F, 3], got ",
                 shape_str(faces));
   if (faces.numel() > 0) {

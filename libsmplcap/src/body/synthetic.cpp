@@ -9,12 +9,15 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 
 #include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
+#include "smplcap/core/log.h"
 
 namespace smplcap::body {
 namespace {
@@ -733,6 +736,23 @@ at::Tensor dense_rows(const std::vector<Row>& rows, int64_t n) {
 }
 
 }  // namespace
+
+std::vector<std::string> write_synthetic_model(const std::string& out, const SyntheticModelOptions& opts) {
+  const ModelData model = make_synthetic_model(opts);
+  const std::string ext = file_extension(out);
+  std::vector<std::string> paths;
+  if (ext == ".h5" || ext == ".hdf5" || ext == ".npz" || ext == ".pkl") {
+    paths.push_back(out);
+  } else {
+    for (const char* e : {".h5", ".npz", ".pkl"}) paths.push_back((std::filesystem::path(out) / (std::string("synthetic_smpl") + e)).string());
+  }
+  for (const auto& p : paths) {
+    save_model_data(model, p);
+    log_info("wrote ", p, " (", model.num_vertices(), " vertices, ", model.faces.size(0), " faces, ", model.num_betas(),
+             " shape directions)");
+  }
+  return paths;
+}
 
 bool is_synthetic_model_name(const std::string& name) { return name == "synthetic" || name == "<synthetic>"; }
 

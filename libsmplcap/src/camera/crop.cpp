@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <vector>
 
 #include "smplcap/core/error.h"
 
@@ -58,12 +61,12 @@ std::array<double, 6> CropTransform::normalized_to_image_matrix() const {
   return {I[0] * h, I[1] * h, I[0] * c + I[1] * c + I[2], I[3] * h, I[4] * h, I[3] * c + I[4] * c + I[5]};
 }
 
-std::optional<Box> keypoint_box(const float* kp, int64_t count, int64_t stride) {
+std::optional<Box> keypoint_box(const float* kp, int64_t count, int64_t stride, double min_confidence) {
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   int64_t n = 0;
   for (int64_t k = 0; k < count; ++k) {
     const float* p = kp + k * stride;
-    if (stride >= 3 && !(p[2] > 0)) continue;
+    if (stride >= 3 && !(p[2] > min_confidence)) continue;
     if (p[0] == 0 && p[1] == 0) continue;
     if (!std::isfinite(p[0]) || !std::isfinite(p[1])) continue;
     ++n;
@@ -74,11 +77,82 @@ std::optional<Box> keypoint_box(const float* kp, int64_t count, int64_t stride) 
   return Box{x0, y0, x1, y1};
 }
 
-std::optional<Box> keypoint_box(const at::Tensor& keypoints) {
+std::optional<Box> keypoint_box(const at::Tensor& keypoints, double min_confidence) {
   SMPLCAP_CHECK(keypoints.dim() == 2 && keypoints.size(1) >= 2, ConfigError,
                 "keypoints must be [K, 2] or [K, 3] (x, y[, confidence]), got ", keypoints.sizes());
   at::Tensor k = keypoints.to(at::kCPU, at::kFloat).contiguous();
-  return keypoint_box(k.data_ptr<float>(), k.size(0), k.size(1));
+  return keypoint_box(k.data_ptr<float>(), k.size(0), k.size(1), min_confidence);
+}
+
+at::Tensor keypoint_boxes(const at::Tensor& keypoints, double min_confidence) {
+  SMPLCAP_CHECK(keypoints.defined() && keypoints.dim() == 3 && keypoints.size(2) == 3, ConfigError,
+                "keypoint_boxes: keypoints must be [N, J, 3] (x, y, confidence), got ",
+                keypoints.defined() ? smplcap::str(keypoints.sizes()) : std::string("an undefined tensor"));
+  const at::Tensor k = keypoints.to(at::kCPU, at::kFloat).contiguous();
+  const int64_t N = k.size(0), J = k.size(1);
+  at::Tensor out = at::full({N, 4}, std::numeric_limits<double>::quiet_NaN(), at::kDouble);
+  double* o = out.data_ptr<double>();
+  std::vector<int64_t> have;
+  for (int64_t t = 0; t < N; ++t)
+    if (auto b = keypoint_box(k.data_ptr<float>() + t * J * 3, J, 3, min_confidence)) {
+      o[4 * t] = b->x0, o[4 * t + 1] = b->y0, o[4 * t + 2] = b->x1, o[4 * t + 3] = b->y1;
+      have.push_back(t);
+    }
+  if (have.empty()) return out;
+  // Hold the nearest frame's box where there is none (the later on a tie).
+  size_t i = 0;
+  for (int64_t t = 0; t < N; ++t) {
+    while (i + 1 < have.size() && std::llabs(have[i + 1] - t) <= std::llabs(have[i] - t)) ++i;
+    if (have[i] != t) std::copy(o + 4 * have[i], o + 4 * have[i] + 4, o + 4 * t);
+  }
+  return out;
+}
+
+at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal, int64_t crop_size) {
+  SMPLCAP_CHECK(boxes.defined() && boxes.dim() == 2 && boxes.size(1) == 4, ConfigError,
+                "crop_transforms: boxes must be [N, 4] (x0, y0, x1, y1), got ",
+                boxes.defined() ? smplcap::str(boxes.sizes()) : std::string("an undefined tensor"));
+  const at::Tensor b = boxes.to(at::kCPU, at::kDouble).contiguous();
+  const double* p = b.data_ptr<double>();
+  const auto options = CropOptions().crop_size(crop_size).box_diagonal(target_diagonal);
+  at::Tensor A = at::empty({b.size(0), 2, 3}, at::kDouble);
+  double* a = A.data_ptr<double>();
+  for (int64_t t = 0; t < b.size(0); ++t, p += 4, a += 6) {
+    const double d = std::hypot(p[2] - p[0], p[3] - p[1]);
+    if (!std::isfinite(d) || !std::isfinite(p[0] + p[1])) {  // no box (keypoint_boxes' NaN rows)
+      std::fill(a, a + 6, std::numeric_limits<double>::quiet_NaN());
+      continue;
+    }
+    const auto M = crop_transform(0.5 * (p[0] + p[2]), 0.5 * (p[1] + p[3]), std::max(d, 1e-6), options)
+                       .normalized_to_image_matrix();
+    std::copy(M.begin(), M.end(), a);
+  }
+  return A;
+}
+
+namespace {
+void check_points_and_transforms(const char* what, const at::Tensor& points, const at::Tensor& A) {
+  SMPLCAP_CHECK(points.defined() && A.defined() && points.dim() == 3 && points.size(-1) == 2 && A.dim() == 3 &&
+                    A.size(0) == points.size(0) && A.size(1) == 2 && A.size(2) == 3,
+                ConfigError, what, ": points [N, P, 2] and transforms [N, 2, 3], got ",
+                points.defined() ? smplcap::str(points.sizes()) : std::string("undefined"), " and ",
+                A.defined() ? smplcap::str(A.sizes()) : std::string("undefined"));
+}
+}  // namespace
+
+at::Tensor crop_to_image_points(const at::Tensor& points, const at::Tensor& A) {
+  check_points_and_transforms("crop_to_image_points", points, A);
+  const at::Tensor Ad = A.to(at::kDouble);
+  const at::Tensor out = at::matmul(points.to(at::kDouble), Ad.narrow(2, 0, 2).transpose(1, 2)) + Ad.select(2, 2).unsqueeze(1);
+  return out.to(points.scalar_type());
+}
+
+at::Tensor image_to_crop_points(const at::Tensor& points, const at::Tensor& A) {
+  check_points_and_transforms("image_to_crop_points", points, A);
+  const at::Tensor Ad = A.to(at::kDouble);
+  const at::Tensor p = points.to(at::kDouble) - Ad.select(2, 2).unsqueeze(1);
+  const at::Tensor out = at::matmul(p, at::inverse(Ad.narrow(2, 0, 2)).transpose(1, 2));
+  return out.to(points.scalar_type());
 }
 
 CropTransform crop_transform(double cx, double cy, double diagonal, const CropOptions& o, const CropJitter& j) {

@@ -6,7 +6,7 @@
 #include <filesystem>
 
 #include "smplcap/core/error.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 
 namespace smplcap::data {
 
@@ -42,8 +42,8 @@ Annotations Annotations::zeros(int64_t n) {
   Annotations a;
   auto f = torch::kFloat;
   a.image_paths.resize(static_cast<size_t>(n));
-  a.keypoints2d = torch::zeros({n, kNumKeypoints, 3}, f);
-  a.keypoints3d = torch::zeros({n, kNumKeypoints, 4}, f);
+  a.keypoints2d = torch::zeros({n, body::kNumKeypoints, 3}, f);
+  a.keypoints3d = torch::zeros({n, body::kNumKeypoints, 4}, f);
   a.pose = torch::zeros({n, 72}, f);
   a.betas = torch::zeros({n, 10}, f);
   a.height = torch::zeros({n}, f);
@@ -87,8 +87,8 @@ void Annotations::validate() const {
     SMPLCAP_CHECK(t.defined() && t.sizes().vec() == shape, FormatError, source, ": ", name, " has shape ",
                   t.defined() ? c10::str(t.sizes()) : std::string("(undefined)"), ", expected ", c10::IntArrayRef(shape));
   };
-  check(keypoints2d, {n, kNumKeypoints, 3}, "keypoints2d");
-  check(keypoints3d, {n, kNumKeypoints, 4}, "keypoints3d");
+  check(keypoints2d, {n, body::kNumKeypoints, 3}, "keypoints2d");
+  check(keypoints3d, {n, body::kNumKeypoints, 4}, "keypoints3d");
   check(pose, {n, 72}, "pose");
   check(betas, {n, 10}, "betas");
   check(height, {n}, "height");

@@ -10,7 +10,7 @@
 #include "reader_util.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/readers.h"
 
 namespace fs = std::filesystem;
@@ -31,8 +31,21 @@ Annotations read_coco(const std::string& path, const ReaderOptions& options, int
   }
   SMPLCAP_CHECK(j.is_object() && j.contains("images") && j.contains("annotations"), FormatError, file,
                 ": expected a COCO object with 'images' and 'annotations'");
+  SMPLCAP_CHECK(j["images"].is_array() && j["annotations"].is_array(), FormatError, file,
+                ": 'images' and 'annotations' must be lists, got ", j["images"].type_name(), " and ",
+                j["annotations"].type_name());
   std::unordered_map<int64_t, std::string> names;
-  for (const auto& im : j["images"]) names[im.at("id").get<int64_t>()] = im.at("file_name").get<std::string>();
+  int64_t i_image = 0;
+  for (const auto& im : j["images"]) {
+    try {
+      SMPLCAP_CHECK(im.is_object(), FormatError, file, ": image ", i_image, " is ", im.type_name(),
+                    ", expected an object with 'id' and 'file_name'");
+      names[im.at("id").get<int64_t>()] = im.at("file_name").get<std::string>();
+    } catch (const json::exception& e) {
+      throw FormatError(str(file, ": image ", i_image, ": ", e.what(), " (expected an object with an integer 'id' and a 'file_name')"));
+    }
+    ++i_image;
+  }
   // Images of `annotations/person_keypoints_<split>.json` live in `<root>/<split>/`; a JSON
   // elsewhere has its images beside it.
   fs::path jf(file);
@@ -53,6 +66,8 @@ Annotations read_coco(const std::string& path, const ReaderOptions& options, int
   for (const auto& a : j["annotations"]) {
     ++k;
     try {
+      SMPLCAP_CHECK(a.is_object(), FormatError, file, ": annotation ", k - 1, " is ", a.type_name(),
+                    ", expected an object with 'keypoints' and 'image_id'");
       if (a.value("category_id", 1) != 1 || a.value("iscrowd", 0) != 0) continue;
       const auto& kps = a.at("keypoints");
       SMPLCAP_CHECK(kps.is_array() && kps.size() == 51, FormatError, file, ": annotation ", k - 1, " (id ",
@@ -112,7 +127,7 @@ Annotations read_coco(const std::string& path, const ReaderOptions& options, int
       sc[i] = 1.2f * std::max(r.bbox[2], r.bbox[3]) / 200.f;
     }
   }
-  ann.keypoints2d = map_joints(src, joint_map("coco"));
+  ann.keypoints2d = body::map_joints(src, body::joint_map("coco"));
   ann.has_2d = (ann.keypoints2d.select(-1, 2) > 0).any(1);
   return detail::finish(std::move(ann), options);
 }
@@ -120,7 +135,7 @@ Annotations read_coco(const std::string& path, const ReaderOptions& options, int
 void write_coco(const Annotations& ann, const std::string& path, const std::vector<int>& image_sizes_wh) {
   json images = json::array(), annotations = json::array();
   std::unordered_map<std::string, int64_t> ids;
-  const auto& map = joint_map("coco");
+  const auto& map = body::joint_map("coco");
   at::Tensor kp = ann.keypoints2d.contiguous();
   auto a = kp.accessor<float, 3>();
   for (int64_t i = 0; i < ann.size(); ++i) {
@@ -139,7 +154,7 @@ void write_coco(const Annotations& ann, const std::string& path, const std::vect
     std::vector<float> k17(51, 0.f);
     int num = 0;
     float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-    for (int k = 0; k < kNumKeypoints; ++k) {
+    for (int k = 0; k < body::kNumKeypoints; ++k) {
       int q = map.index[k];
       if (q < 0 || a[i][k][2] <= 0) continue;
       k17[3 * q] = a[i][k][0], k17[3 * q + 1] = a[i][k][1], k17[3 * q + 2] = 2;

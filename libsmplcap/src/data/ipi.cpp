@@ -11,8 +11,8 @@
 #include "reader_util.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
-#include "smplcap/data/bvh_keypoints.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/bvh_keypoints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/io/bvh.h"
 
@@ -135,8 +135,8 @@ Annotations read_ipi(const std::string& path, const ReaderOptions& options, int 
                   " has motion.bvh but no subject.json (height_m and cameras)");
     const io::Bvh bvh = io::read_bvh(bvh_file);
     const Subject subject = read_subject(subject_file);
-    const BvhKeypointMap map = resolve_bvh_keypoints(bvh, bvh_file);
-    at::Tensor world = bvh_keypoints(bvh, map, bvh_unit);  // [F, 19, 4] metres
+    const body::BvhKeypointMap map = body::resolve_bvh_keypoints(bvh, bvh_file);
+    at::Tensor world = body::bvh_keypoints(bvh, map, bvh_unit);  // [F, 19, 4] metres
     at::Tensor idx = torch::arange(0, bvh.num_frames, frame_step, torch::kLong);
     world = world.index_select(0, idx);
     const int64_t m = world.size(0);

@@ -13,7 +13,7 @@
 #include "preprocess_impl.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 
 namespace smplcap::data {
 
@@ -85,8 +85,8 @@ struct MixedLoader::Impl {
     Batch out;
     out.index = b;
     out.images = torch::empty({B, 3, S, S});
-    out.keypoints2d = torch::empty({B, kNumKeypoints, 3});
-    out.keypoints3d = torch::empty({B, kNumKeypoints, 4});
+    out.keypoints2d = torch::empty({B, body::kNumKeypoints, 3});
+    out.keypoints3d = torch::empty({B, body::kNumKeypoints, 4});
     out.pose = torch::empty({B, 72});
     out.betas = torch::empty({B, 10});
     out.height = torch::empty({B});

@@ -8,7 +8,7 @@
 #include "reader_util.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/io/mat.h"
 

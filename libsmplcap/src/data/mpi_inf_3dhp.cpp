@@ -11,7 +11,7 @@
 #include "reader_util.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/io/mat.h"
 
@@ -142,8 +142,8 @@ Annotations read_mpi_inf_3dhp(const std::string& path, const ReaderOptions& opti
   ann.image_root = root.string();
   ann.image_paths = names;
   if (n > 0) {
-    ann.keypoints2d = map_joints(torch::cat(kp2).to(torch::kFloat), joint_map("3dhp28"));
-    ann.keypoints3d = map_joints(torch::cat(kp3).to(torch::kFloat), joint_map("3dhp28"));
+    ann.keypoints2d = body::map_joints(torch::cat(kp2).to(torch::kFloat), body::joint_map("3dhp28"));
+    ann.keypoints3d = body::map_joints(torch::cat(kp3).to(torch::kFloat), body::joint_map("3dhp28"));
   }
   {
     auto K = ann.intrinsics.accessor<float, 2>();

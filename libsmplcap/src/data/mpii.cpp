@@ -10,7 +10,7 @@
 #include "smplcap/io/hdf5.h"
 #include "smplcap/io/mat.h"
 #include "smplcap/core/fs.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/readers.h"
 
 namespace fs = std::filesystem;
@@ -46,7 +46,7 @@ Annotations read_mpii_h5(const std::string& path, const ReaderOptions& options) 
   // annotated point, occluded or not, and the reprojection loss wants exactly that.
   at::Tensor annotated = (part != 0).any(-1, true).to(torch::kDouble);
   at::Tensor src = torch::cat({part * annotated, annotated}, -1).to(torch::kFloat);
-  ann.keypoints2d = map_joints(src, joint_map("mpii"));
+  ann.keypoints2d = body::map_joints(src, body::joint_map("mpii"));
   // center [N, 2] (pixels) and scale [N] (or [N, 1]): one row per row of 'part', finite.
   auto read_rows = [&](const char* key, int64_t cols, const char* expected) {
     at::Tensor t = h5.read(key).to(torch::kDouble);
@@ -74,10 +74,10 @@ Annotations read_mpii_h5(const std::string& path, const ReaderOptions& options) 
 
 void write_mpii_h5(const Annotations& ann, const std::string& path) {
   const int64_t n = ann.size();
-  const auto& map = joint_map("mpii");
+  const auto& map = body::joint_map("mpii");
   at::Tensor part = torch::zeros({n, 16, 2}, torch::kDouble), vis = torch::zeros({n, 16}, torch::kDouble);
   at::Tensor kp = ann.keypoints2d.to(torch::kDouble);
-  for (int k = 0; k < kNumKeypoints; ++k) {
+  for (int k = 0; k < body::kNumKeypoints; ++k) {
     int q = map.index[k];
     if (q < 0) continue;
     at::Tensor v = kp.select(1, k).select(-1, 2);
@@ -163,7 +163,7 @@ Annotations read_mpii_mat(const std::string& path, const ReaderOptions& options,
     ann.center[i][1] = boxes[static_cast<size_t>(i)][1];
     ann.scale[i] = boxes[static_cast<size_t>(i)][2];
   }
-  ann.keypoints2d = map_joints(src, joint_map("mpii"));
+  ann.keypoints2d = body::map_joints(src, body::joint_map("mpii"));
   ann.has_2d.fill_(true);
   return detail::finish(std::move(ann), options);
 }

@@ -11,7 +11,7 @@
 #include "io/image_cv.h"
 #include "smplcap/core/error.h"
 #include "smplcap/io/image.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 
 namespace smplcap::data {
 
@@ -49,9 +49,9 @@ void transform_labels(const Annotation& ann, const CropTransform& t, float* kp2d
   at::Tensor k3 = ann.keypoints3d.to(torch::kFloat).contiguous();
   const float* a = k2.data_ptr<float>();
   const float* b = k3.data_ptr<float>();
-  const auto& perm = flip_permutation();
+  const auto& perm = body::keypoint_flip_permutation();
   const double S = static_cast<double>(t.crop_size);
-  for (int k = 0; k < kNumKeypoints; ++k) {
+  for (int k = 0; k < body::kNumKeypoints; ++k) {
     const int s = t.flipped ? perm[k] : k;
     const float* p = a + 3 * s;
     if (p[2] > 0) {
@@ -70,7 +70,7 @@ void transform_labels(const Annotation& ann, const CropTransform& t, float* kp2d
     kp3d[4 * k + 3] = q[3];
   }
   at::Tensor p = ann.pose.to(torch::kFloat).contiguous();
-  if (t.flipped) p = flip_smpl_pose(p).contiguous();
+  if (t.flipped) p = body::flip_smpl_pose(p).contiguous();
   std::memcpy(pose, p.data_ptr<float>(), 72 * sizeof(float));
 }
 
@@ -93,8 +93,8 @@ Sample make_sample(const cv::Mat& rgb, const Annotation& ann, const SampleOption
   s.transform = crop_transform(ann, o.crop, aug);
   s.image = torch::empty({3, o.crop.crop_size(), o.crop.crop_size()});
   detail::warp_to_chw(rgb, s.transform, o.crop, s.image.data_ptr<float>());
-  s.keypoints2d = torch::empty({kNumKeypoints, 3});
-  s.keypoints3d = torch::empty({kNumKeypoints, 4});
+  s.keypoints2d = torch::empty({body::kNumKeypoints, 3});
+  s.keypoints3d = torch::empty({body::kNumKeypoints, 4});
   s.pose = torch::empty({72});
   detail::transform_labels(ann, s.transform, s.keypoints2d.data_ptr<float>(), s.keypoints3d.data_ptr<float>(),
                            s.pose.data_ptr<float>());

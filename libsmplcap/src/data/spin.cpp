@@ -12,7 +12,7 @@
 #include "smplcap/io/hdf5.h"
 #include "smplcap/io/mat.h"
 #include "smplcap/core/fs.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/io/npy.h"
 
@@ -22,12 +22,12 @@ namespace smplcap::data {
 
 namespace {
 
-const JointMap& map_for(int64_t j, const std::string& file, const char* key) {
-  if (j == 24) return joint_map("spin24");
-  if (j == 17) return joint_map("h36m17");
-  if (j == 14) return joint_map("lsp");
+const body::JointMap& map_for(int64_t j, const std::string& file, const char* key) {
+  if (j == 24) return body::joint_map("spin24");
+  if (j == 17) return body::joint_map("h36m17");
+  if (j == 14) return body::joint_map("lsp");
   if (j == 19) {
-    static const JointMap identity{"identity19", 19, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18}};
+    static const body::JointMap identity{"identity19", 19, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18}};
     return identity;
   }
   throw FormatError(str(file, ": '", key, "' has ", j, " joints; expected 24 (SPIN), 17 (H36M), 14 (LSP) or 19"));
@@ -56,7 +56,7 @@ Annotations from_spin_arrays(const std::map<std::string, at::Tensor>& a, const s
                   p.sizes(), ", expected [N, J, 3]");
     if (p.size(2) == 2) p = torch::cat({p, (p != 0).any(-1, true).to(torch::kFloat)}, -1);
     p.select(-1, 2).copy_((p.select(-1, 2) > 0).to(torch::kFloat));
-    ann.keypoints2d = map_joints(p, map_for(p.size(1), file, "part"));
+    ann.keypoints2d = body::map_joints(p, map_for(p.size(1), file, "part"));
     ann.has_2d = (ann.keypoints2d.select(-1, 2) > 0).any(1);
   }
   if (auto s = get("S"); s.defined()) {
@@ -66,7 +66,7 @@ Annotations from_spin_arrays(const std::map<std::string, at::Tensor>& a, const s
     // Millimetres (anibali-style exports) → metres: no body is 50 m from the camera.
     if (s.narrow(-1, 0, 3).abs().max().item<float>() > 50) s.narrow(-1, 0, 3).div_(1000);
     s.select(-1, 3).copy_((s.select(-1, 3) > 0).to(torch::kFloat));
-    ann.keypoints3d = map_joints(s, map_for(s.size(1), file, "S"));
+    ann.keypoints3d = body::map_joints(s, map_for(s.size(1), file, "S"));
     ann.has_3d = (ann.keypoints3d.select(-1, 3) > 0).any(1);
   }
   at::Tensor pose = get("pose"), shape = get("shape");
@@ -116,9 +116,9 @@ namespace {
 // (visibility 0) for the SPIN joints without an LSP-14/face counterpart.
 std::pair<at::Tensor, at::Tensor> to_spin24(const Annotations& ann) {
   const int64_t n = ann.size();
-  const auto& m = joint_map("spin24");
+  const auto& m = body::joint_map("spin24");
   at::Tensor part = torch::zeros({n, 24, 3}, torch::kDouble), S = torch::zeros({n, 24, 4}, torch::kDouble);
-  for (int k = 0; k < kNumKeypoints; ++k) {
+  for (int k = 0; k < body::kNumKeypoints; ++k) {
     part.select(1, m.index[k]).copy_(ann.keypoints2d.select(1, k));
     S.select(1, m.index[k]).copy_(ann.keypoints3d.select(1, k));
   }

@@ -15,7 +15,7 @@
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/core/progress.h"
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/geometry/rotation.h"
 #include "smplcap/io/bvh.h"
@@ -717,9 +717,9 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
       const int64_t sj = smpl_of[static_cast<size_t>(j)];
       if (sj == 0) {
         columns.push_back(joints.select(1, 0) * 100.0);
-        columns.push_back(io::bvh_matrix_to_euler(rot.select(1, 0), "YXZ"));
+        columns.push_back(geometry::matrix_to_euler(rot.select(1, 0), "YXZ"));
       } else {
-        columns.push_back(io::bvh_matrix_to_euler(rot.select(1, sj), "ZXY"));
+        columns.push_back(geometry::matrix_to_euler(rot.select(1, sj), "ZXY"));
       }
     }
     bvh.motion = torch::cat(columns, 1).contiguous();

@@ -360,7 +360,7 @@ ClipRun run_clip(const std::string& clip_dir, const std::string& out_dir, const 
   }
   // The fusion of the two cameras (the paper's 0.5 / 0.5, the rendered extrinsics).
   stage("fusing the two cameras");
-  run.fused = mocap::fuse_results(model, run.results, mocap::FuseOptions().weights({0.5, 0.5}).extrinsics(run.extrinsics));
+  run.fused = mocap::fuse_results(model, run.results, mocap::FuseOptions().weights({0.5, 0.5}).extrinsics(run.extrinsics)).result;
   run.fused.fps = kFps;
   if (o.write_outputs) {
     const fs::path fused_out = out / "fused";

@@ -106,7 +106,8 @@ Prediction Generator::predict(const std::uint8_t* rgb, int width, int height, co
   at::Tensor hwc = torch::from_blob(const_cast<std::uint8_t*>(rgb), {height, width, 3}, torch::kUInt8);
   at::Tensor image = hwc.permute({2, 0, 1}).to(torch::kFloat).div(255.0).contiguous();
   const nets::Prediction p =
-      hmr_->predict({image}, {nets::PersonHint::from_box(box[0], box[1], box[2], box[3])}, &body.native());
+      hmr_->predict({image}, {nets::PersonHint::from_box(box[0], box[1], box[2], box[3])},
+                    nets::PredictOptions().smpl(&body.native()));
   Prediction r;
   r.camera = to_vector(p.cam[0]);
   r.pose = to_vector(p.pose[0]);

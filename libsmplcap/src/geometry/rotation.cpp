@@ -3,9 +3,159 @@
 
 #include <torch/types.h>
 
+#include <cctype>
+#include <cmath>
+#include <string>
+#include <vector>
+
 #include "smplcap/core/error.h"
 
 namespace smplcap::geometry {
+
+at::Tensor rot6d_to_rotmat(const at::Tensor& x) {
+  SMPLCAP_CHECK(x.defined() && x.dim() >= 1 && x.size(-1) == 6, ConfigError, "rot6d_to_rotmat: 6D rotations must be [..., 6], got ",
+                x.defined() ? smplcap::str(x.sizes()) : std::string("an undefined tensor"));
+  auto sizes = x.sizes().vec();
+  sizes.pop_back();
+  const at::Tensor m = x.reshape({-1, 3, 2});
+  const at::Tensor a1 = m.select(2, 0), a2 = m.select(2, 1);
+  const at::Tensor b1 = a1 / a1.norm(2, 1, true).clamp_min(1e-12);
+  const at::Tensor u = a2 - (b1 * a2).sum(1, true) * b1;
+  const at::Tensor b2 = u / u.norm(2, 1, true).clamp_min(1e-12);
+  const at::Tensor b3 = at::cross(b1, b2, 1);
+  sizes.push_back(3);
+  sizes.push_back(3);
+  return at::stack({b1, b2, b3}, -1).reshape(sizes);
+}
+
+namespace {
+
+int axis_index(char c) {
+  switch (std::toupper(static_cast<unsigned char>(c))) {
+    case 'X': return 0;
+    case 'Y': return 1;
+    case 'Z': return 2;
+    default: return -1;
+  }
+}
+
+std::vector<int> parse_axes(const std::string& axes, bool distinct) {
+  std::vector<int> a;
+  for (char c : axes) {
+    const int k = axis_index(c);
+    SMPLCAP_CHECK(k >= 0, ConfigError, "Euler axes must be letters X, Y, Z, got '", axes, "'");
+    a.push_back(k);
+  }
+  SMPLCAP_CHECK(a.size() == 3, ConfigError, "Euler axes must be 3 letters, got '", axes, "'");
+  if (distinct)
+    SMPLCAP_CHECK(a[0] != a[1] && a[1] != a[2] && a[0] != a[2], ConfigError,
+                  "matrix_to_euler needs three distinct axes, got '", axes, "'");
+  return a;
+}
+
+}  // namespace
+
+at::Tensor euler_to_matrix(const at::Tensor& degrees, const std::string& axes) {
+  const std::vector<int> a = parse_axes(axes, false);
+  SMPLCAP_CHECK(degrees.dim() >= 1 && degrees.size(-1) == 3, ConfigError,
+                "euler_to_matrix: angles must be [..., 3], got ", degrees.sizes());
+  at::Tensor rad = degrees.to(at::kDouble) * (M_PI / 180.0);
+  at::Tensor R;
+  for (int k = 0; k < 3; ++k) {
+    at::Tensor t = rad.select(-1, k), c = at::cos(t), s = at::sin(t), o = at::ones_like(t),
+               z = at::zeros_like(t);
+    at::Tensor m;
+    if (a[static_cast<size_t>(k)] == 0)
+      m = at::stack({o, z, z, z, c, -s, z, s, c}, -1);
+    else if (a[static_cast<size_t>(k)] == 1)
+      m = at::stack({c, z, s, z, o, z, -s, z, c}, -1);
+    else
+      m = at::stack({c, -s, z, s, c, z, z, z, o}, -1);
+    std::vector<int64_t> shape = t.sizes().vec();
+    shape.push_back(3);
+    shape.push_back(3);
+    m = m.reshape(shape);
+    R = R.defined() ? at::matmul(R, m) : m;
+  }
+  return R;
+}
+
+at::Tensor matrix_to_euler(const at::Tensor& rotations, const std::string& axes) {
+  const std::vector<int> ax = parse_axes(axes, true);
+  SMPLCAP_CHECK(rotations.dim() >= 2 && rotations.size(-1) == 3 && rotations.size(-2) == 3, ConfigError,
+                "matrix_to_euler: rotations must be [..., 3, 3], got ", rotations.sizes());
+  const int a = ax[0], b = ax[1], c = ax[2];
+  // R = Ra(α)·Rb(β)·Rc(γ); s = +1 when (a, b, c) is a cyclic order of (x, y, z).
+  const double s = ((b - a + 3) % 3 == 1) ? 1.0 : -1.0;
+  at::Tensor R = rotations.to(at::kDouble);
+  auto e = [&](int i, int j) { return R.select(-2, i).select(-1, j); };
+  at::Tensor beta = at::asin(at::clamp(s * e(a, c), -1.0, 1.0));
+  at::Tensor alpha = at::atan2(-s * e(b, c), e(c, c));
+  at::Tensor gamma = at::atan2(-s * e(a, b), e(a, a));
+  // Gimbal lock (|β| = 90°): only α ± γ is defined; take γ = 0 and α from the b-th column.
+  at::Tensor locked = at::abs(s * e(a, c)) > 1.0 - 1e-12;
+  alpha = at::where(locked, at::atan2(s * e(c, b), e(b, b)), alpha);
+  gamma = at::where(locked, at::zeros_like(gamma), gamma);
+  return at::stack({alpha, beta, gamma}, -1) * (180.0 / M_PI);
+}
+
+at::Tensor unwrap_euler(const at::Tensor& degrees) {
+  SMPLCAP_CHECK(degrees.dim() == 2 && degrees.size(1) == 3, ConfigError,
+                "unwrap_euler: degrees should be [T, 3], got ", degrees.sizes());
+  at::Tensor d = degrees.to(at::kDouble).contiguous().clone();
+  auto acc = d.accessor<double, 2>();
+  auto near = [](double v, double ref) { return v + 360.0 * std::round((ref - v) / 360.0); };
+  for (int64_t i = 1; i < d.size(0); ++i) {
+    double best[3] = {0, 0, 0}, best_cost = 1e300;
+    const double cand[2][3] = {{acc[i][0], acc[i][1], acc[i][2]},
+                               {acc[i][0] + 180.0, 180.0 - acc[i][1], acc[i][2] + 180.0}};
+    for (const auto& c : cand) {
+      double v[3], cost = 0;
+      for (int k = 0; k < 3; ++k) {
+        v[k] = near(c[k], acc[i - 1][k]);
+        cost += std::abs(v[k] - acc[i - 1][k]);
+      }
+      if (cost < best_cost - 1e-9) {
+        best_cost = cost;
+        for (int k = 0; k < 3; ++k) best[k] = v[k];
+      }
+    }
+    for (int k = 0; k < 3; ++k) acc[i][k] = best[k];
+  }
+  return d;
+}
+
+at::Tensor nearest_rotation(const at::Tensor& M) {
+  SMPLCAP_CHECK(M.dim() >= 2 && M.size(-1) == 3 && M.size(-2) == 3, ConfigError,
+                "nearest_rotation: matrices should be [..., 3, 3], got ", M.sizes());
+  auto [U, S, Vh] = at::linalg_svd(M, false);
+  at::Tensor d = at::linalg_det(at::matmul(U, Vh));
+  at::Tensor D = at::ones_like(S);
+  D.select(-1, 2).copy_(d);
+  return at::matmul(U * D.unsqueeze(-2), Vh);
+}
+
+at::Tensor rotation_average(const at::Tensor& rotations, const at::Tensor& weights) {
+  SMPLCAP_CHECK(rotations.dim() >= 3 && rotations.size(-1) == 3 && rotations.size(-2) == 3, ConfigError,
+                "rotation_average: rotations should be [K, ..., 3, 3], got ", rotations.sizes());
+  SMPLCAP_CHECK(weights.dim() == 1 && weights.size(0) == rotations.size(0), ConfigError,
+                "rotation_average: weights should be [K] with K = ", rotations.size(0), ", got ", weights.sizes());
+  at::Tensor w = weights.to(at::kDouble);
+  SMPLCAP_CHECK((w >= 0).all().item<bool>() && w.sum().item<double>() > 0, ConfigError,
+                "rotation_average: weights must be non-negative and not all zero");
+  w = w / w.sum();
+  std::vector<int64_t> shape(static_cast<size_t>(rotations.dim()), 1);
+  shape[0] = w.size(0);
+  at::Tensor M = (rotations.to(at::kDouble) * w.view(shape)).sum(0);
+  return nearest_rotation(M);
+}
+
+at::Tensor relative_rotation(const at::Tensor& a, const at::Tensor& b) {
+  SMPLCAP_CHECK(a.dim() == 3 && a.sizes() == b.sizes() && a.size(1) == 3 && a.size(2) == 3, ConfigError,
+                "relative_rotation: a and b should both be [T, 3, 3], got ", a.sizes(), " and ", b.sizes());
+  // Σ‖R B − A‖² = const − 2 tr(Rᵀ Σ A Bᵀ): R = proj(Σ A_t B_tᵀ).
+  return nearest_rotation(at::matmul(a.to(at::kDouble), b.to(at::kDouble).transpose(1, 2)).sum(0));
+}
 
 at::Tensor skew(const at::Tensor& v) {
   SMPLCAP_CHECK(v.dim() >= 1 && v.size(-1) == 3, ConfigError, "skew: expected [..., 3], got ",

@@ -35,14 +35,6 @@ int channel_index(std::string_view name) {
   return -1;
 }
 
-int axis_index(char c) {
-  switch (std::toupper(static_cast<unsigned char>(c))) {
-    case 'X': return 0;
-    case 'Y': return 1;
-    case 'Z': return 2;
-    default: return -1;
-  }
-}
 
 // Whitespace-separated tokens with their line numbers; `{` and `}` are tokens of their own even
 // when they touch a name.
@@ -392,20 +384,6 @@ std::vector<Rigid> forward_kinematics(const Bvh& bvh) {
   return out;
 }
 
-std::vector<int> parse_axes(const std::string& axes, bool distinct) {
-  std::vector<int> a;
-  for (char c : axes) {
-    const int k = axis_index(c);
-    SMPLCAP_CHECK(k >= 0, ConfigError, "BVH Euler axes must be letters X, Y, Z, got '", axes, "'");
-    a.push_back(k);
-  }
-  SMPLCAP_CHECK(a.size() == 3, ConfigError, "BVH Euler axes must be 3 letters, got '", axes, "'");
-  if (distinct)
-    SMPLCAP_CHECK(a[0] != a[1] && a[1] != a[2] && a[0] != a[2], ConfigError,
-                  "bvh_matrix_to_euler needs three distinct axes, got '", axes, "'");
-  return a;
-}
-
 void append_number(std::string& out, double v, int precision) {
   char buf[64];
   std::to_chars_result r = precision < 0
@@ -590,50 +568,6 @@ at::Tensor bvh_end_site_positions(const Bvh& bvh) {
             G.R[3 * i] * s.offset[0] + G.R[3 * i + 1] * s.offset[1] + G.R[3 * i + 2] * s.offset[2] + G.t[i];
     }
   return out;
-}
-
-at::Tensor bvh_euler_to_matrix(const at::Tensor& degrees, const std::string& axes) {
-  const std::vector<int> a = parse_axes(axes, false);
-  SMPLCAP_CHECK(degrees.dim() >= 1 && degrees.size(-1) == 3, ConfigError,
-                "bvh_euler_to_matrix: angles must be [..., 3], got ", degrees.sizes());
-  at::Tensor rad = degrees.to(torch::kDouble) * (M_PI / 180.0);
-  at::Tensor R;
-  for (int k = 0; k < 3; ++k) {
-    at::Tensor t = rad.select(-1, k), c = torch::cos(t), s = torch::sin(t), o = torch::ones_like(t),
-               z = torch::zeros_like(t);
-    at::Tensor m;
-    if (a[static_cast<size_t>(k)] == 0)
-      m = torch::stack({o, z, z, z, c, -s, z, s, c}, -1);
-    else if (a[static_cast<size_t>(k)] == 1)
-      m = torch::stack({c, z, s, z, o, z, -s, z, c}, -1);
-    else
-      m = torch::stack({c, -s, z, s, c, z, z, z, o}, -1);
-    std::vector<int64_t> shape = t.sizes().vec();
-    shape.push_back(3);
-    shape.push_back(3);
-    m = m.reshape(shape);
-    R = R.defined() ? torch::matmul(R, m) : m;
-  }
-  return R;
-}
-
-at::Tensor bvh_matrix_to_euler(const at::Tensor& rotations, const std::string& axes) {
-  const std::vector<int> ax = parse_axes(axes, true);
-  SMPLCAP_CHECK(rotations.dim() >= 2 && rotations.size(-1) == 3 && rotations.size(-2) == 3, ConfigError,
-                "bvh_matrix_to_euler: rotations must be [..., 3, 3], got ", rotations.sizes());
-  const int a = ax[0], b = ax[1], c = ax[2];
-  // R = Ra(α)·Rb(β)·Rc(γ); s = +1 when (a, b, c) is a cyclic order of (x, y, z).
-  const double s = ((b - a + 3) % 3 == 1) ? 1.0 : -1.0;
-  at::Tensor R = rotations.to(torch::kDouble);
-  auto e = [&](int i, int j) { return R.select(-2, i).select(-1, j); };
-  at::Tensor beta = torch::asin(torch::clamp(s * e(a, c), -1.0, 1.0));
-  at::Tensor alpha = torch::atan2(-s * e(b, c), e(c, c));
-  at::Tensor gamma = torch::atan2(-s * e(a, b), e(a, a));
-  // Gimbal lock (|β| = 90°): only α ± γ is defined; take γ = 0 and α from the b-th column.
-  at::Tensor locked = torch::abs(s * e(a, c)) > 1.0 - 1e-12;
-  alpha = torch::where(locked, torch::atan2(s * e(c, b), e(b, b)), alpha);
-  gamma = torch::where(locked, torch::zeros_like(gamma), gamma);
-  return torch::stack({alpha, beta, gamma}, -1) * (180.0 / M_PI);
 }
 
 }  // namespace smplcap::io

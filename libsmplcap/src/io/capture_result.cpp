@@ -179,8 +179,8 @@ void CaptureResult::validate(const std::string& what) const {
   }
   SMPLCAP_CHECK(std::isfinite(fps) && fps >= 0, ConfigError, what, ": 'fps' must be finite and >= 0 (0 = unknown), got ",
                 fps);
-  SMPLCAP_CHECK(projection == "eq3" || projection == "hmr", ConfigError, what,
-                ": 'projection' must be \"eq3\" or \"hmr\", got \"", projection, "\"");
+  SMPLCAP_CHECK(projection == "paper" || projection == "hmr", ConfigError, what,
+                ": 'projection' must be \"paper\" (Eq. 3) or \"hmr\", got \"", projection, "\"");
 }
 
 CaptureResult CaptureResult::to(at::ScalarType dtype) const {
@@ -284,7 +284,7 @@ CaptureResult read_capture_result(const std::string& path) {
   read_meta(h, "height", r.height);
   read_meta(h, "tpose_frame", r.tpose_frame);
   read_meta(h, "projection", r.projection);
-  if (r.projection.empty()) r.projection = "eq3";
+  if (r.projection.empty()) r.projection = "paper";
   read_meta(h, "model", r.model);
   read_meta(h, "keypoints_source", r.keypoints_source);
   read_meta(h, "smplcap_version", r.smplcap_version);
@@ -296,29 +296,6 @@ CaptureResult read_capture_result(const std::string& path) {
   }
   if (!r.frame_index.defined()) r.frame_index = torch::arange(r.num_frames(), torch::kLong);
   return r;
-}
-
-at::Tensor crop_to_image_points(const at::Tensor& points, const at::Tensor& A) {
-  SMPLCAP_CHECK(points.dim() == 3 && points.size(-1) == 2 && A.dim() == 3 && A.size(0) == points.size(0) &&
-                    A.size(1) == 2 && A.size(2) == 3,
-                ConfigError, "crop_to_image_points: points [N, P, 2] and transforms [N, 2, 3], got ", points.sizes(),
-                " and ", A.sizes());
-  auto Ad = A.to(torch::kDouble);
-  auto p = points.to(torch::kDouble);
-  auto out = torch::matmul(p, Ad.narrow(2, 0, 2).transpose(1, 2)) + Ad.select(2, 2).unsqueeze(1);
-  return out.to(points.scalar_type());
-}
-
-at::Tensor image_to_crop_points(const at::Tensor& points, const at::Tensor& A) {
-  SMPLCAP_CHECK(points.dim() == 3 && points.size(-1) == 2 && A.dim() == 3 && A.size(0) == points.size(0) &&
-                    A.size(1) == 2 && A.size(2) == 3,
-                ConfigError, "image_to_crop_points: points [N, P, 2] and transforms [N, 2, 3], got ", points.sizes(),
-                " and ", A.sizes());
-  auto Ad = A.to(torch::kDouble);
-  auto M = Ad.narrow(2, 0, 2);
-  auto p = points.to(torch::kDouble) - Ad.select(2, 2).unsqueeze(1);
-  auto out = torch::matmul(p, torch::inverse(M).transpose(1, 2));
-  return out.to(points.scalar_type());
 }
 
 }  // namespace smplcap::io

@@ -80,6 +80,17 @@ bool FrameReader::next(at::Tensor& frame) {
 }
 
 int64_t FrameReader::position() const { return impl_->pos; }
+
+bool FrameReader::seek(int64_t index) {
+  if (index < 0) return false;
+  if (!impl_->images.empty()) {
+    if (index >= int64_t(impl_->images.size())) return false;
+  } else if (index != impl_->pos) {
+    impl_->cap.set(cv::CAP_PROP_POS_FRAMES, static_cast<double>(index));
+  }
+  impl_->pos = index;
+  return true;
+}
 double FrameReader::fps() const { return impl_->fps; }
 int64_t FrameReader::count() const { return impl_->count; }
 int64_t FrameReader::width() const { return impl_->width; }

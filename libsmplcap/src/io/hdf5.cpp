@@ -169,7 +169,9 @@ H5File::H5File(const std::string& path, Mode mode) : path_(path), writable_(mode
     htri_t is = H5Fis_hdf5(path.c_str());
     SMPLCAP_CHECK(is > 0, FormatError, path, ": not an HDF5 file");
     id_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-    SMPLCAP_CHECK(id_ >= 0, IoError, path, ": cannot open the HDF5 file (corrupt or unreadable)");
+    // The signature is there (H5Fis_hdf5) and the file readable, so a failure here is its content.
+    SMPLCAP_CHECK(id_ >= 0, FormatError, path, ": a damaged or truncated HDF5 file (it has HDF5's signature, but "
+                  "libhdf5 cannot open it; ", std::filesystem::file_size(path, ec), " bytes)");
   } else {
     std::error_code ec;
     std::filesystem::path parent = std::filesystem::path(path).parent_path();

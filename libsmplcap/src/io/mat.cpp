@@ -122,7 +122,9 @@ mat_t* open_mat(const std::string& path) {
   std::error_code ec;
   SMPLCAP_CHECK(std::filesystem::is_regular_file(path, ec), IoError, path, ": no such file");
   mat_t* mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
-  SMPLCAP_CHECK(mat, IoError, path, ": cannot open as a MAT file");
+  // The file exists and is a regular file: matio refusing it means its content (GAP-14).
+  SMPLCAP_CHECK(mat, FormatError, path, ": not a MAT file (expected a MATLAB 5 or 7.3 .mat; the file has ",
+                std::filesystem::file_size(path, ec), " bytes)");
   return mat;
 }
 
@@ -250,7 +252,14 @@ MatVariable read_mat_variable(const std::string& path, const std::string& name) 
   }
   matvar_t* v = Mat_VarRead(mat, name.c_str());
   Mat_Close(mat);
-  SMPLCAP_CHECK(v, FormatError, path, ": no variable '", name, "'");
+  if (!v) {
+    std::string present;
+    for (const auto& n : mat_variable_names(path)) present += (present.empty() ? "'" : ", '") + n + "'";
+    throw FormatError(str(path, ": no variable '", name, "' (",
+                          present.empty() ? std::string("the file holds no readable variable: empty, or cut short?")
+                                          : "the file holds " + present,
+                          ")"));
+  }
   MatVariable out;
   out.var_ = std::shared_ptr<void>(v, [](void* p) { Mat_VarFree(static_cast<matvar_t*>(p)); });
   out.file_ = path;

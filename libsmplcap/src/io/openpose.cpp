@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// OpenPose JSON keypoints, person tracking, boxes and crop transforms (io/openpose.h).
+// OpenPose JSON keypoints (io/openpose.h).
 #include "smplcap/io/openpose.h"
 
 #include <torch/types.h>
@@ -12,7 +12,6 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 
@@ -39,29 +38,6 @@ int64_t frame_number(const std::string& name, int64_t fallback) {
   while (i > 0 && std::isdigit(static_cast<unsigned char>(stem[i - 1]))) --i;
   if (i == stem.size() || stem.size() - i > 18) return fallback;
   return std::stoll(stem.substr(i));
-}
-
-/// Box [4] of the points with confidence > thr, or undefined when fewer than 2.
-at::Tensor box_of(const at::Tensor& kp, double thr) {
-  auto valid = kp.select(-1, 2) > thr;
-  auto pts = kp.index({valid}).narrow(-1, 0, 2);
-  if (pts.size(0) < 2) return {};
-  auto lo = std::get<0>(pts.min(0)), hi = std::get<0>(pts.max(0));
-  return torch::cat({lo, hi}).to(torch::kDouble);
-}
-
-double box_diagonal(const at::Tensor& b) {
-  auto a = b.accessor<double, 1>();
-  return std::hypot(a[2] - a[0], a[3] - a[1]);
-}
-
-double iou(const at::Tensor& p, const at::Tensor& q) {
-  auto a = p.accessor<double, 1>(), b = q.accessor<double, 1>();
-  const double ix = std::max(0.0, std::min(a[2], b[2]) - std::max(a[0], b[0]));
-  const double iy = std::max(0.0, std::min(a[3], b[3]) - std::max(a[1], b[1]));
-  const double inter = ix * iy;
-  const double uni = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter;
-  return uni > 0 ? inter / uni : 0.0;
 }
 
 }  // namespace
@@ -194,90 +170,6 @@ at::Tensor pad_people(const std::vector<at::Tensor>& people) {
   for (size_t i = 0; i < people.size(); ++i)
     if (people[i].size(0)) out[int64_t(i)].narrow(0, 0, people[i].size(0)).copy_(people[i]);
   return out;
-}
-
-at::Tensor track_person(const std::vector<at::Tensor>& people, const TrackOptions& o, std::vector<int64_t>* chosen) {
-  const int64_t N = int64_t(people.size());
-  auto out = torch::zeros({N, 19, 3});
-  if (chosen) chosen->assign(size_t(N), -1);
-  at::Tensor last;  // last tracked box
-  int64_t lost = 0;
-  for (int64_t t = 0; t < N; ++t) {
-    const auto& P = people[size_t(t)];
-    SMPLCAP_CHECK(P.dim() == 3 && P.size(1) == 19 && P.size(2) == 3, ConfigError, "track_person: frame ", t,
-                  " must be [P, 19, 3], got ", P.sizes());
-    auto Pf = P.to(torch::kFloat);
-    std::vector<at::Tensor> boxes;
-    for (int64_t i = 0; i < Pf.size(0); ++i) boxes.push_back(box_of(Pf[i], o.min_confidence()));
-    int64_t pick = -1;
-    if (!last.defined() || lost > o.reacquire_after()) {
-      double best = 0;
-      for (size_t i = 0; i < boxes.size(); ++i)
-        if (boxes[i].defined() && box_diagonal(boxes[i]) > best) best = box_diagonal(boxes[i]), pick = int64_t(i);
-    } else {
-      double best = o.min_iou();
-      for (size_t i = 0; i < boxes.size(); ++i)
-        if (boxes[i].defined()) {
-          const double v = iou(boxes[i], last);
-          if (v >= best) best = v, pick = int64_t(i);
-        }
-    }
-    if (pick >= 0) {
-      out[t].copy_(Pf[pick]);
-      last = boxes[size_t(pick)];
-      lost = 0;
-    } else {
-      ++lost;
-    }
-    if (chosen) (*chosen)[size_t(t)] = pick;
-  }
-  return out;
-}
-
-at::Tensor keypoint_boxes(const at::Tensor& kp, double thr) {
-  SMPLCAP_CHECK(kp.dim() == 3 && kp.size(2) == 3, ConfigError, "keypoint_boxes: keypoints must be [N, J, 3], got ",
-                kp.sizes());
-  const int64_t N = kp.size(0);
-  auto kf = kp.to(torch::kFloat);
-  auto out = torch::full({N, 4}, std::nan(""), torch::kDouble);
-  std::vector<int64_t> have;
-  for (int64_t t = 0; t < N; ++t) {
-    auto b = box_of(kf[t], thr);
-    if (b.defined()) {
-      out[t].copy_(b);
-      have.push_back(t);
-    }
-  }
-  if (have.empty()) return out;
-  // Hold the nearest frame's box where there is none.
-  size_t k = 0;
-  for (int64_t t = 0; t < N; ++t) {
-    while (k + 1 < have.size() && std::llabs(have[k + 1] - t) <= std::llabs(have[k] - t)) ++k;
-    if (have[k] != t) out[t].copy_(out[have[k]]);
-  }
-  return out;
-}
-
-at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal, int64_t crop_size) {
-  SMPLCAP_CHECK(boxes.dim() == 2 && boxes.size(1) == 4, ConfigError, "crop_transforms: boxes must be [N, 4], got ",
-                boxes.sizes());
-  // The one crop of camera/crop.h (the same that predict() and training use), per frame.
-  const auto b = boxes.to(torch::kCPU, torch::kDouble).contiguous();
-  const double* p = b.data_ptr<double>();
-  const auto options = camera::CropOptions().crop_size(crop_size).box_diagonal(target_diagonal);
-  auto A = torch::empty({b.size(0), 2, 3}, torch::kDouble);
-  double* a = A.data_ptr<double>();
-  for (int64_t t = 0; t < b.size(0); ++t, p += 4, a += 6) {
-    const double d = std::max(std::hypot(p[2] - p[0], p[3] - p[1]), 1e-6);
-    if (!std::isfinite(d) || !std::isfinite(p[0] + p[1])) {  // no box (keypoint_boxes' NaN rows)
-      std::fill(a, a + 6, std::numeric_limits<double>::quiet_NaN());
-      continue;
-    }
-    const auto M = camera::crop_transform(0.5 * (p[0] + p[2]), 0.5 * (p[1] + p[3]), d, options)
-                       .normalized_to_image_matrix();
-    std::copy(M.begin(), M.end(), a);
-  }
-  return A;
 }
 
 }  // namespace smplcap::io

@@ -138,6 +138,14 @@ void MoveNetImpl::reset() {
   } catch (const IoError& e) {
     throw IoError(str(e.what(), "; ", kFetchHint));
   }
+  // Damaged weights (NaN or Inf) would run and give non-finite keypoints far downstream: name the
+  // model file and the weight here.
+  for (const auto& [name, w] : g.weights) {
+    if (!w.is_floating_point() || w.numel() == 0) continue;
+    const int64_t bad = torch::isfinite(w).logical_not().sum().item<int64_t>();
+    SMPLCAP_CHECK(bad == 0, FormatError, path, ": weight '", name, "' ", w.sizes(), " holds ", bad,
+                  " non-finite value", bad == 1 ? "" : "s", "; the model file is damaged (", kFetchHint, ")");
+  }
   auto graph = std::make_shared<const Graph>(g);
   SMPLCAP_CHECK(graph->input_names().size() == 1 && graph->input_shapes()[0].size() == 4 &&
                     graph->input_shapes()[0][1] > 0 && graph->input_shapes()[0][1] == graph->input_shapes()[0][2],

@@ -6,14 +6,18 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
-#include "smplcap/data/bvh_keypoints.h"
+#include "smplcap/body/bvh_keypoints.h"
 #include "smplcap/eval/metrics.h"
 #include "smplcap/geometry/procrustes.h"
+#include "smplcap/render/overlay.h"
+#include "smplcap/render/plot.h"
 
 namespace smplcap::mocap {
 
@@ -147,9 +151,9 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
                 ": 'frame_index' must increase for a comparison by time");
   at::Tensor t_ours = fidx.to(f64) / result.frame_rate();
   // Reference: LSP keypoints by name, metres.
-  data::BvhKeypointMap map = data::resolve_bvh_keypoints(reference, ref_what);
+  body::BvhKeypointMap map = body::resolve_bvh_keypoints(reference, ref_what);
   double unit = o.reference_unit();
-  at::Tensor ref_raw = data::bvh_keypoints(reference, map, 1.0);  // [F, 19, 4] file units
+  at::Tensor ref_raw = body::bvh_keypoints(reference, map, 1.0);  // [F, 19, 4] file units
   if (unit <= 0) {
     at::Tensor y = ref_raw.narrow(1, 0, 14).select(2, 1);
     const double size = (y.amax(1) - y.amin(1)).max().item<double>();
@@ -346,6 +350,21 @@ std::string Comparison::to_json(bool series) const {
   }
   j["measures"] = ms;
   return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);  // source paths may hold non-UTF-8 bytes
+}
+
+std::vector<std::string> write_comparison(const Comparison& c, const std::string& folder) {
+  std::filesystem::create_directories(folder);
+  const std::filesystem::path dir(folder);
+  std::vector<std::string> written = {(dir / "comparison.txt").string(), (dir / "comparison.json").string()};
+  write_file_atomically(written[0], c.to_text());
+  write_file_atomically(written[1], c.to_json(true));
+  for (const auto& m : c.measures) {
+    const std::string title = m.name == "height" ? m.joint + " height above the floor" : m.joint + " angle";
+    written.push_back((dir / (m.name + ".png")).string());
+    render::write_image(written.back(), render::plot_comparison(m.time, m.ours, m.reference,
+                                                                render::PlotOptions().title(title).ylabel(m.unit)));
+  }
+  return written;
 }
 
 }  // namespace smplcap::mocap

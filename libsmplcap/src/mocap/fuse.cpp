@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include "smplcap/camera/crop.h"
+#include "smplcap/camera/projection.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/geometry/rotation.h"
@@ -13,41 +15,10 @@ namespace smplcap::mocap {
 
 namespace {
 const auto f64 = torch::kDouble;
-
-// Nearest rotation to M [..., 3, 3] in the Frobenius norm: U·diag(1, 1, det(UVᵀ))·Vᵀ.
-at::Tensor project_so3(const at::Tensor& M) {
-  auto [U, S, Vh] = torch::linalg_svd(M, false);
-  at::Tensor d = torch::linalg_det(torch::matmul(U, Vh));
-  at::Tensor D = torch::ones_like(S);
-  D.select(-1, 2).copy_(d);
-  return torch::matmul(U * D.unsqueeze(-2), Vh);
-}
 }  // namespace
 
-at::Tensor rotation_average(const at::Tensor& rotations, const at::Tensor& weights) {
-  SMPLCAP_CHECK(rotations.dim() >= 3 && rotations.size(-1) == 3 && rotations.size(-2) == 3, ConfigError,
-                "rotation_average: rotations should be [K, ..., 3, 3], got ", rotations.sizes());
-  SMPLCAP_CHECK(weights.dim() == 1 && weights.size(0) == rotations.size(0), ConfigError,
-                "rotation_average: weights should be [K] with K = ", rotations.size(0), ", got ", weights.sizes());
-  at::Tensor w = weights.to(f64);
-  SMPLCAP_CHECK((w >= 0).all().item<bool>() && w.sum().item<double>() > 0, ConfigError,
-                "rotation_average: weights must be non-negative and not all zero");
-  w = w / w.sum();
-  std::vector<int64_t> shape(static_cast<size_t>(rotations.dim()), 1);
-  shape[0] = w.size(0);
-  at::Tensor M = (rotations.to(f64) * w.view(shape)).sum(0);
-  return project_so3(M);
-}
 
-at::Tensor relative_rotation(const at::Tensor& a, const at::Tensor& b) {
-  SMPLCAP_CHECK(a.dim() == 3 && a.sizes() == b.sizes() && a.size(1) == 3 && a.size(2) == 3, ConfigError,
-                "relative_rotation: a and b should both be [T, 3, 3], got ", a.sizes(), " and ", b.sizes());
-  // Σ‖R B − A‖² = const − 2 tr(Rᵀ Σ A Bᵀ): R = proj(Σ A_t B_tᵀ).
-  return project_so3(torch::matmul(a.to(f64), b.to(f64).transpose(1, 2)).sum(0));
-}
-
-io::CaptureResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureResult>& inputs,
-                               const FuseOptions& o, FuseReport* report) {
+FuseResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureResult>& inputs, const FuseOptions& o) {
   const int64_t K = static_cast<int64_t>(inputs.size());
   SMPLCAP_CHECK(K >= 2, ConfigError, "fuse: needs at least 2 results, got ", K);
   std::vector<io::CaptureResult> results;
@@ -117,13 +88,13 @@ io::CaptureResult fuse_results(const body::SMPL& model, const std::vector<io::Ca
                   "fuse: extrinsics should be [K, 3, 3] world→camera rotations with K = ", K, ", got ", E.sizes());
     for (int64_t k = 0; k < K; ++k) rel[k] = torch::matmul(E[ref], E[k].t());
   } else {
-    for (int64_t k = 0; k < K; ++k) rel[k] = relative_rotation(roots[static_cast<size_t>(ref)], roots[static_cast<size_t>(k)]);
+    for (int64_t k = 0; k < K; ++k) rel[k] = geometry::relative_rotation(roots[static_cast<size_t>(ref)], roots[static_cast<size_t>(k)]);
   }
   at::Tensor w = torch::tensor(wv, f64);
   std::vector<at::Tensor> roots_ref;
   for (int64_t k = 0; k < K; ++k) roots_ref.push_back(torch::matmul(rel[k], roots[static_cast<size_t>(k)]));
-  at::Tensor root = rotation_average(torch::stack(roots_ref), w);            // [n, 3, 3]
-  at::Tensor body = rotation_average(torch::stack(local), w);                // [n, 23, 3, 3]
+  at::Tensor root = geometry::rotation_average(torch::stack(roots_ref), w);            // [n, 3, 3]
+  at::Tensor body = geometry::rotation_average(torch::stack(local), w);                // [n, 23, 3, 3]
   at::Tensor all = torch::cat({root.unsqueeze(1), body}, 1);                 // [n, 24, 3, 3]
   at::Tensor poses = geometry::rotation_matrix_to_axis_angle(all).reshape({n, 72});
   at::Tensor beta = (torch::stack(betas) * w.view({K, 1, 1})).sum(0);
@@ -143,20 +114,19 @@ io::CaptureResult fuse_results(const body::SMPL& model, const std::vector<io::Ca
   f.keypoints = out.keypoints.to(f64);
   f.keypoints_2d = at::Tensor();
   if (f.crop_to_image.defined()) {
-    // Project with the reference camera (Eq. 3) and the crop → image map.
-    at::Tensor s = f.cameras.select(1, 0).view({n, 1, 1}), t = f.cameras.narrow(1, 1, 2).unsqueeze(1);
-    if (f.projection == "hmr") t = t * s;
-    at::Tensor xn = s * f.keypoints.narrow(2, 0, 2) + t;
-    f.keypoints_2d = torch::matmul(xn, f.crop_to_image.narrow(2, 0, 2).transpose(1, 2)) +
-                     f.crop_to_image.select(2, 2).unsqueeze(1);
+    // Project with the reference camera (Eq. 3, or HMR's reading as the result says) and map the
+    // crop frame to image pixels.
+    const at::Tensor xn = camera::weak_perspective_project(f.keypoints, f.cameras,
+                                                           camera::projection_from_name(f.projection, "fuse: projection"));
+    f.keypoints_2d = camera::crop_to_image_points(xn, f.crop_to_image);
   }
-  if (report) {
-    report->relative_rotations = rel;
-    report->weights = wv;
-    report->first_frame = lo;
-    report->num_frames = n;
-  }
-  return f;
+  FuseResult r;
+  r.result = std::move(f);
+  r.relative_rotations = rel;
+  r.weights = wv;
+  r.first_frame = lo;
+  r.num_frames = n;
+  return r;
 }
 
 }  // namespace smplcap::mocap

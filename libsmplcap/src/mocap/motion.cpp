@@ -166,32 +166,6 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   return w;
 }
 
-at::Tensor unwrap_euler(const at::Tensor& degrees) {
-  SMPLCAP_CHECK(degrees.dim() == 2 && degrees.size(1) == 3, ConfigError,
-                "unwrap_euler: degrees should be [T, 3], got ", degrees.sizes());
-  at::Tensor d = degrees.to(f64).contiguous().clone();
-  auto acc = d.accessor<double, 2>();
-  auto near = [](double v, double ref) { return v + 360.0 * std::round((ref - v) / 360.0); };
-  for (int64_t i = 1; i < d.size(0); ++i) {
-    double best[3] = {0, 0, 0}, best_cost = 1e300;
-    const double cand[2][3] = {{acc[i][0], acc[i][1], acc[i][2]},
-                               {acc[i][0] + 180.0, 180.0 - acc[i][1], acc[i][2] + 180.0}};
-    for (const auto& c : cand) {
-      double v[3], cost = 0;
-      for (int k = 0; k < 3; ++k) {
-        v[k] = near(c[k], acc[i - 1][k]);
-        cost += std::abs(v[k] - acc[i - 1][k]);
-      }
-      if (cost < best_cost - 1e-9) {
-        best_cost = cost;
-        for (int k = 0; k < 3; ++k) best[k] = v[k];
-      }
-    }
-    for (int k = 0; k < 3; ++k) acc[i][k] = best[k];
-  }
-  return d;
-}
-
 io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas_in, const at::Tensor& poses_in,
                            const at::Tensor& transl_in, const BvhExportOptions& o) {
   SMPLCAP_CHECK(model.num_joints() == 24, ConfigError, "BVH export needs a 24-joint SMPL model, got ",
@@ -279,8 +253,8 @@ io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas_in, 
   std::vector<at::Tensor> cols;
   for (int64_t j : dfs) {
     if (j == 0) cols.push_back((transl + rj[0]) * scale);
-    at::Tensor e = io::bvh_matrix_to_euler(R.select(1, j), order);
-    if (o.unwrap()) e = unwrap_euler(e);
+    at::Tensor e = geometry::matrix_to_euler(R.select(1, j), order);
+    if (o.unwrap()) e = geometry::unwrap_euler(e);
     cols.push_back(e);
   }
   bvh.motion = torch::cat(cols, 1).contiguous();

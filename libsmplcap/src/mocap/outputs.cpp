@@ -7,6 +7,7 @@
 #include <torch/types.h>
 
 #include <filesystem>
+#include <optional>
 
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
@@ -15,6 +16,7 @@
 #include "smplcap/core/progress.h"
 #include "smplcap/mocap/compare.h"
 #include "smplcap/io/bvh.h"
+#include "smplcap/io/frames.h"
 #include "smplcap/render/overlay.h"
 #include "smplcap/render/plot.h"
 #include "smplcap/render/rasterizer.h"
@@ -97,57 +99,18 @@ OverlayFrame render_overlay_frame(const body::SMPL& model, const io::CaptureResu
   return out;
 }
 
-struct FrameSource::Impl {
-  std::string path;
-  cv::VideoCapture cap;
-  std::vector<std::string> files;
-  int64_t next = 0;
-  bool video = false;
-};
-
-FrameSource::FrameSource(const std::string& path) : impl_(new Impl) {
-  impl_->path = path;
-  if (path.empty()) return;
-  if (fs::is_directory(path)) {
-    for (const auto& e : fs::directory_iterator(path)) {
-      std::string ext = e.path().extension().string();
-      for (auto& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-      if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp") impl_->files.push_back(e.path().string());
-    }
-    std::sort(impl_->files.begin(), impl_->files.end());
-    if (impl_->files.empty()) {
-      delete impl_;
-      throw IoError(smplcap::str(path, ": no image files (.png, .jpg) in the frame folder"));
-    }
-    return;
-  }
-  impl_->video = true;
-  if (!impl_->cap.open(path)) {
-    delete impl_;
-    throw IoError(smplcap::str(path, ": cannot open the video"));
-  }
-}
-
-FrameSource::~FrameSource() { delete impl_; }
-
-at::Tensor FrameSource::frame(int64_t index) {
-  cv::Mat m;
-  if (!impl_->video) {
-    if (index < 0 || index >= static_cast<int64_t>(impl_->files.size())) return {};
-    return render::read_image(impl_->files[static_cast<size_t>(index)]);
-  }
-  if (index != impl_->next) impl_->cap.set(cv::CAP_PROP_POS_FRAMES, static_cast<double>(index));
-  if (!impl_->cap.read(m) || m.empty()) return {};
-  impl_->next = index + 1;
-  if (m.channels() == 1) cv::cvtColor(m, m, cv::COLOR_GRAY2BGR);
-  return torch::from_blob(m.data, {m.rows, m.cols, 3}, {static_cast<int64_t>(m.step[0]), 3, 1}, torch::kUInt8).clone();
-}
-
 std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult& result, const std::string& frames,
                                 const std::string& out_path, const OverlayOptions& o) {
   const io::CaptureResult r = result.to(f64);  // once: render_overlay_frame's conversion is then free
   r.validate(r.source.empty() ? "overlay" : r.source);
-  FrameSource src(frames);
+  // The frames by the result's frame numbers (io::FrameReader, random access); none: grey frames.
+  std::optional<io::FrameReader> src;
+  if (!frames.empty()) src.emplace(frames);
+  auto frame_at = [&](int64_t index) {
+    at::Tensor img;
+    if (src && src->seek(index) && src->next(img)) return img;
+    return at::Tensor();
+  };
   const int64_t n = o.max_frames() > 0 ? std::min(o.max_frames(), r.num_frames()) : r.num_frames();
   WorldMotion w = world_motion(model, r);
   at::Tensor faces = model.faces().to(torch::kCPU);
@@ -162,7 +125,7 @@ std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult
   int64_t missing = 0, first_missing = -1;  // result frames the video or folder does not have
   for (int64_t k = 0; k < n; ++k) {
     const int64_t fi = r.frame_index[k].item<int64_t>();
-    at::Tensor img = src.frame(fi);
+    at::Tensor img = frame_at(fi);
     if (!frames.empty() && !img.defined() && missing++ == 0) first_missing = fi;
     OverlayFrame of = render_overlay_frame(model, r, k, img, o);
     at::Tensor composed = of.image;

@@ -44,8 +44,6 @@ StateDict read_dict(torch::serialize::InputArchive& ar, const std::string& key, 
   return d;
 }
 
-std::string projection_name(camera::WeakPerspective p) { return p == camera::WeakPerspective::Hmr ? "hmr" : "paper"; }
-
 nlohmann::json disc_to_json(const DiscriminatorOptions& o) {
   return {{"num_joints", o.num_joints()}, {"num_betas", o.num_betas()}, {"joint_hidden", o.joint_hidden()},
           {"pose_hidden", o.pose_hidden()}, {"sigmoid", o.sigmoid()}};
@@ -58,7 +56,7 @@ std::string hmr_options_to_json(const HmrOptions& o) {
                       {"iterations", o.iterations()},
                       {"mean_params", o.mean_params()},
                       {"fused_inference", o.fused_inference()},
-                      {"projection", projection_name(o.projection())}};
+                      {"projection", camera::projection_name(o.projection())}};
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);  // paths may hold non-UTF-8 bytes
 }
 
@@ -73,9 +71,11 @@ HmrOptions hmr_options_from_json(const std::string& text) {
       else if (k == "mean_params") o.mean_params(v.get<std::string>());
       else if (k == "fused_inference") o.fused_inference(v.get<bool>());
       else if (k == "projection") {
-        const auto s = v.get<std::string>();
-        SMPLCAP_CHECK(s == "hmr" || s == "paper", FormatError, "HMR options: projection must be 'paper' or 'hmr', got ", s);
-        o.projection(s == "hmr" ? camera::WeakPerspective::Hmr : camera::WeakPerspective::Paper);
+        try {
+          o.projection(camera::projection_from_name(v.get<std::string>(), "HMR options: projection"));
+        } catch (const ConfigError& e) {
+          throw FormatError(e.what());
+        }
       } else {
         throw FormatError(str("HMR options: unknown key '", k, "'"));
       }
@@ -129,30 +129,40 @@ void open_checkpoint(const std::string& path, Opened& o) {
   } catch (const c10::Error& e) {
     throw FormatError(str(path, ": not a smplcap checkpoint (", e.what_without_backtrace(), ")"));
   }
-  c10::IValue v;
-  SMPLCAP_CHECK(o.ar.try_read("format", v) && v.isString() && v.toStringRef() == kMagic, FormatError, path,
-                ": not a smplcap checkpoint (no '", kMagic, "' marker)");
-  SMPLCAP_CHECK(o.ar.try_read("format_version", v) && v.isInt(), FormatError, path, ": checkpoint has no format_version");
-  o.info.version = v.toInt();
-  SMPLCAP_CHECK(o.info.version == kCheckpointVersion, FormatError, path, ": checkpoint format version ",
-                o.info.version, ", this build reads version ", kCheckpointVersion);
-  SMPLCAP_CHECK(o.ar.try_read("hmr_options", v) && v.isString(), FormatError, path, ": checkpoint has no hmr_options");
-  o.info.hmr = hmr_options_from_json(v.toStringRef());
-  if (o.ar.try_read("epoch", v) && v.isInt()) o.info.meta.epoch = v.toInt();
-  if (o.ar.try_read("step", v) && v.isInt()) o.info.meta.step = v.toInt();
-  if (o.ar.try_read("extra", v) && v.isString()) o.info.meta.extra_json = v.toStringRef();
-  if (o.ar.try_read("discriminator_options", v) && v.isString()) {
-    o.info.has_discriminator = true;
-    auto j = nlohmann::json::parse(v.toStringRef());
-    o.info.discriminator.num_joints(j.at("num_joints").get<int64_t>())
-        .num_betas(j.at("num_betas").get<int64_t>())
-        .joint_hidden(j.at("joint_hidden").get<int64_t>())
-        .pose_hidden(j.at("pose_hidden").get<int64_t>())
-        .sigmoid(j.at("sigmoid").get<bool>());
+  // The archive reads its records lazily: a damaged record surfaces as a c10::Error here.
+  try {
+    c10::IValue v;
+    SMPLCAP_CHECK(o.ar.try_read("format", v) && v.isString() && v.toStringRef() == kMagic, FormatError, path,
+                  ": not a smplcap checkpoint (no '", kMagic, "' marker)");
+    SMPLCAP_CHECK(o.ar.try_read("format_version", v) && v.isInt(), FormatError, path, ": checkpoint has no format_version");
+    o.info.version = v.toInt();
+    SMPLCAP_CHECK(o.info.version == kCheckpointVersion, FormatError, path, ": checkpoint format version ",
+                  o.info.version, ", this build reads version ", kCheckpointVersion);
+    SMPLCAP_CHECK(o.ar.try_read("hmr_options", v) && v.isString(), FormatError, path, ": checkpoint has no hmr_options");
+    o.info.hmr = hmr_options_from_json(v.toStringRef());
+    if (o.ar.try_read("epoch", v) && v.isInt()) o.info.meta.epoch = v.toInt();
+    if (o.ar.try_read("step", v) && v.isInt()) o.info.meta.step = v.toInt();
+    if (o.ar.try_read("extra", v) && v.isString()) o.info.meta.extra_json = v.toStringRef();
+    if (o.ar.try_read("discriminator_options", v) && v.isString()) {
+      o.info.has_discriminator = true;
+      try {
+        auto j = nlohmann::json::parse(v.toStringRef());
+        o.info.discriminator.num_joints(j.at("num_joints").get<int64_t>())
+            .num_betas(j.at("num_betas").get<int64_t>())
+            .joint_hidden(j.at("joint_hidden").get<int64_t>())
+            .pose_hidden(j.at("pose_hidden").get<int64_t>())
+            .sigmoid(j.at("sigmoid").get<bool>());
+      } catch (const nlohmann::json::exception& e) {
+        throw FormatError(str(path, ": checkpoint's discriminator_options: ", e.what(),
+                              " (expected JSON with num_joints, num_betas, joint_hidden, pose_hidden, sigmoid)"));
+      }
+    }
+    torch::serialize::InputArchive probe;
+    o.info.has_optimizer_g = o.ar.try_read("optimizer_g", probe);
+    o.info.has_optimizer_d = o.ar.try_read("optimizer_d", probe);
+  } catch (const c10::Error& e) {
+    throw FormatError(str(path, ": damaged smplcap checkpoint (", e.what_without_backtrace(), ")"));
   }
-  torch::serialize::InputArchive probe;
-  o.info.has_optimizer_g = o.ar.try_read("optimizer_g", probe);
-  o.info.has_optimizer_d = o.ar.try_read("optimizer_d", probe);
 }
 }  // namespace
 

@@ -153,7 +153,10 @@ CropOptions HmrImpl::crop_options(CropOptions crop) const {
 }
 
 Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::vector<PersonHint>& hints,
-                            const body::SMPL* smpl, bool vertices, const CropOptions& crop) {
+                            const PredictOptions& what) {
+  const body::SMPL* smpl = what.smpl();
+  const bool vertices = what.vertices();
+  SMPLCAP_CHECK(!vertices || smpl, ConfigError, "predict(): vertices need a body model (PredictOptions::smpl)");
   SMPLCAP_CHECK(!images.empty(), ConfigError, "predict() needs at least one image");
   SMPLCAP_CHECK(images.size() == hints.size(), ConfigError, "predict() needs one box or keypoint set per image (",
                 images.size(), " images, ", hints.size(), " hints)");
@@ -165,7 +168,7 @@ Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::ve
     std::vector<double> scales;
     at::Tensor to_image = torch::empty({static_cast<int64_t>(images.size()), 2, 3}, torch::kDouble);
     for (size_t i = 0; i < images.size(); ++i) {
-      Crop c = crop_image(images[i], hints[i], crop);
+      Crop c = crop_image(images[i], hints[i], what.crop());
       crops.push_back(c.image);
       centers.push_back(c.center);
       scales.push_back(c.scale);
@@ -179,9 +182,9 @@ Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::ve
     p.crop_center = torch::stack(centers).to(torch::kFloat);
     p.crop_scale = torch::tensor(scales, torch::kDouble).to(torch::kFloat);
     p.theta = forward(p.crops).to(torch::kCPU, torch::kFloat);
-    p.cam = theta_cam(p.theta);
-    p.pose = theta_pose(p.theta);
-    p.betas = theta_betas(p.theta);
+    p.cam = camera::theta_cam(p.theta);
+    p.pose = camera::theta_pose(p.theta);
+    p.betas = camera::theta_betas(p.theta);
     if (smpl) {
       body::SMPLInput in;
       in.pose = p.pose.to(smpl->device(), smpl->dtype());

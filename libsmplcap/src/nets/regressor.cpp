@@ -21,30 +21,15 @@ namespace nn = torch::nn;
 
 namespace {
 void check_theta(const at::Tensor& t) {
-  SMPLCAP_CHECK(t.dim() == 2 && t.size(1) == kThetaDim, ConfigError, "theta must be [B, 85], got ",
+  SMPLCAP_CHECK(t.dim() == 2 && t.size(1) == camera::kThetaDim, ConfigError, "theta must be [B, 85], got ",
                 t.sizes());
 }
 }  // namespace
 
-at::Tensor rot6d_to_rotmat(const at::Tensor& x) {
-  SMPLCAP_CHECK(x.size(-1) == 6, ConfigError, "6D rotations must end in 6, got ", x.sizes());
-  auto sizes = x.sizes().vec();
-  sizes.pop_back();
-  auto m = x.reshape({-1, 3, 2});
-  auto a1 = m.select(2, 0), a2 = m.select(2, 1);
-  auto b1 = torch::nn::functional::normalize(a1, torch::nn::functional::NormalizeFuncOptions().dim(1));
-  auto b2 = torch::nn::functional::normalize(a2 - (b1 * a2).sum(1, true) * b1,
-                                             torch::nn::functional::NormalizeFuncOptions().dim(1));
-  auto b3 = torch::cross(b1, b2, 1);
-  sizes.push_back(3);
-  sizes.push_back(3);
-  return torch::stack({b1, b2, b3}, -1).reshape(sizes);
-}
-
 at::Tensor load_mean_theta(const std::string& path) {
-  auto theta = torch::zeros({kThetaDim}, torch::kFloat);
+  auto theta = torch::zeros({camera::kThetaDim}, torch::kFloat);
   theta[0] = 0.9;
-  theta[kPoseOffset] = M_PI;
+  theta[camera::kPoseOffset] = M_PI;
   if (path.empty()) return theta;
   const auto ext = file_extension(path);
   auto flat = [&](const at::Tensor& t, const char* key) {
@@ -60,19 +45,19 @@ at::Tensor load_mean_theta(const std::string& path) {
     };
     auto pose = get("pose");
     if (pose.numel() == 144) {
-      pose = geometry::rotation_matrix_to_axis_angle(rot6d_to_rotmat(pose.view({24, 6}))).reshape({72});
+      pose = geometry::rotation_matrix_to_axis_angle(geometry::rot6d_to_rotmat(pose.view({24, 6}))).reshape({72});
     }
     SMPLCAP_CHECK(pose.numel() == 72, FormatError, path, ": 'pose' must have 144 (24 × 6D) or 72 values, has ",
                   pose.numel());
     auto shape = get("shape");
-    SMPLCAP_CHECK(shape.numel() == kBetasDim, FormatError, path, ": 'shape' must have 10 values, has ",
+    SMPLCAP_CHECK(shape.numel() == camera::kBetasDim, FormatError, path, ": 'shape' must have 10 values, has ",
                   shape.numel());
-    theta.narrow(0, kPoseOffset, kPoseDim).copy_(pose);
-    theta.narrow(0, kBetasOffset, kBetasDim).copy_(shape);
+    theta.narrow(0, camera::kPoseOffset, camera::kPoseDim).copy_(pose);
+    theta.narrow(0, camera::kBetasOffset, camera::kBetasDim).copy_(shape);
     if (arrays.count("cam")) {
       auto cam = get("cam");
       SMPLCAP_CHECK(cam.numel() == 3, FormatError, path, ": 'cam' must have 3 values, has ", cam.numel());
-      theta.narrow(0, kCamOffset, kCamDim).copy_(cam);
+      theta.narrow(0, camera::kCamOffset, camera::kCamDim).copy_(cam);
     }
     return theta;
   }
@@ -81,10 +66,10 @@ at::Tensor load_mean_theta(const std::string& path) {
     auto pose = flat(file.read("pose"), "pose");
     auto shape = flat(file.read("shape"), "shape");
     SMPLCAP_CHECK(pose.numel() == 72, FormatError, path, ": 'pose' must have 72 values, has ", pose.numel());
-    SMPLCAP_CHECK(shape.numel() == kBetasDim, FormatError, path, ": 'shape' must have 10 values, has ",
+    SMPLCAP_CHECK(shape.numel() == camera::kBetasDim, FormatError, path, ": 'shape' must have 10 values, has ",
                   shape.numel());
-    theta.narrow(0, kPoseOffset + 3, kBodyPoseDim).copy_(pose.narrow(0, 3, kBodyPoseDim));
-    theta.narrow(0, kBetasOffset, kBetasDim).copy_(shape);
+    theta.narrow(0, camera::kPoseOffset + 3, camera::kBodyPoseDim).copy_(pose.narrow(0, 3, camera::kBodyPoseDim));
+    theta.narrow(0, camera::kBetasOffset, camera::kBetasDim).copy_(shape);
     return theta;
   }
   throw ConfigError(str(path, ": mean parameters must be .npz (SPIN) or .h5 (HMR)"));
@@ -97,11 +82,11 @@ RegressorImpl::RegressorImpl(const RegressorOptions& options_) : options(options
 void RegressorImpl::reset() {
   SMPLCAP_CHECK(options.iterations() >= 1, ConfigError, "regressor iterations must be >= 1");
   const auto h = options.hidden();
-  fc1 = register_module("fc1", nn::Linear(options.feature_dim() + kThetaDim, h));
+  fc1 = register_module("fc1", nn::Linear(options.feature_dim() + camera::kThetaDim, h));
   drop1 = register_module("drop1", nn::Dropout(options.dropout()));
   fc2 = register_module("fc2", nn::Linear(h, h));
   drop2 = register_module("drop2", nn::Dropout(options.dropout()));
-  fc3 = register_module("fc3", nn::Linear(h, kThetaDim));
+  fc3 = register_module("fc3", nn::Linear(h, camera::kThetaDim));
   {
     torch::NoGradGuard g;
     nn::init::xavier_uniform_(fc3->weight, options.init_gain());
@@ -111,15 +96,15 @@ void RegressorImpl::reset() {
 }
 
 void RegressorImpl::set_mean(const at::Tensor& mean) {
-  SMPLCAP_CHECK(mean.numel() == kThetaDim, ConfigError, "mean Θ must have 85 values, got ", mean.sizes());
+  SMPLCAP_CHECK(mean.numel() == camera::kThetaDim, ConfigError, "mean Θ must have 85 values, got ", mean.sizes());
   torch::NoGradGuard g;
-  mean_theta.copy_(mean.reshape({kThetaDim}));
+  mean_theta.copy_(mean.reshape({camera::kThetaDim}));
 }
 
 RegressorOutput RegressorImpl::forward(const at::Tensor& z, const at::Tensor& init) {
   SMPLCAP_CHECK(z.dim() == 2 && z.size(1) == options.feature_dim(), ConfigError,
                 "regressor input must be [B, ", options.feature_dim(), "], got ", z.sizes());
-  at::Tensor theta = init.defined() ? init : mean_theta.unsqueeze(0).expand({z.size(0), kThetaDim});
+  at::Tensor theta = init.defined() ? init : mean_theta.unsqueeze(0).expand({z.size(0), camera::kThetaDim});
   if (init.defined()) check_theta(init);
   RegressorOutput out;
   for (int64_t i = 0; i < options.iterations(); ++i) {
@@ -191,7 +176,7 @@ at::Tensor DiscriminatorImpl::forward(const at::Tensor& body_pose, const at::Ten
 }
 
 at::Tensor DiscriminatorImpl::forward_theta(const at::Tensor& theta) {
-  return forward(theta_body_pose(theta), theta_betas(theta));
+  return forward(camera::theta_body_pose(theta), camera::theta_betas(theta));
 }
 
 }  // namespace smplcap::nets

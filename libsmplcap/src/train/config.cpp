@@ -146,20 +146,36 @@ size_t edit_distance(const std::string& a, const std::string& b) {
   return prev[b.size()];
 }
 
-std::string nearest(const std::string& key, const std::vector<std::string>& candidates) {
-  std::string best;
-  size_t best_d = SIZE_MAX;
+/// The candidates closest to `key`: in its own section, a key its last part begins (a truncated
+/// key: `optim.epoc` → `optim.epochs_adam`, `optim.epochs_sgd`) or the closest last part; in
+/// another section the closest last part (a key put in the wrong section) or full key.
+std::vector<std::string> nearest(const std::string& key, const std::vector<std::string>& candidates) {
+  const auto section = [](const std::string& s) { return s.rfind('.') == std::string::npos ? std::string() : s.substr(0, s.rfind('.')); };
   const auto last = [](const std::string& s) { return s.substr(s.rfind('.') == std::string::npos ? 0 : s.rfind('.') + 1); };
+  const std::string ks = section(key), kl = last(key);
+  std::vector<std::pair<size_t, std::string>> scored;
   for (const auto& c : candidates) {
-    // The full key, or just its last part (a key put in the wrong section), whichever is closer.
-    const size_t d = std::min(edit_distance(key, c), edit_distance(last(key), last(c)) + 1);
-    if (d < best_d) best_d = d, best = c;
+    const std::string cl = last(c);
+    size_t d;
+    if (section(c) == ks && !kl.empty() && cl.compare(0, kl.size(), kl) == 0) {
+      d = 0;  // a prefix of a key of the same section
+    } else {
+      d = std::min(edit_distance(key, c), edit_distance(kl, cl) + 1) * 2 + (section(c) == ks ? 0 : 1);
+    }
+    scored.emplace_back(d, c);
   }
-  return best;
+  std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<std::string> out;
+  for (const auto& [d, c] : scored)
+    if (out.size() < 3 && (out.empty() || d == scored.front().first)) out.push_back(c);
+  return out;
 }
 
 [[noreturn]] void unknown_key(const std::string& key, const std::vector<std::string>& candidates) {
-  throw ConfigError(str("unknown config key '", key, "' (did you mean '", nearest(key, candidates), "'?)"));
+  const auto near = nearest(key, candidates);
+  std::string list;
+  for (size_t i = 0; i < near.size(); ++i) list += str(i == 0 ? "" : i + 1 == near.size() ? "' or '" : "', '", near[i]);
+  throw ConfigError(str("unknown config key '", key, "' (did you mean '", list, "'?)"));
 }
 
 std::vector<DatasetEntry> parse_sets(const YAML::Node& n, const std::string& key) {
@@ -184,7 +200,7 @@ std::vector<DatasetEntry> parse_sets(const YAML::Node& n, const std::string& key
         else if (name == "format") e.format = scalar_as<std::string>(kv.second, sub, Kind::String);
         else if (name == "weight") e.weight = scalar_as<double>(kv.second, sub, Kind::Double);
         else if (name == "image_root") e.image_root = scalar_as<std::string>(kv.second, sub, Kind::String);
-        else throw ConfigError(str("unknown config key '", sub, "' (did you mean '", k, ".", nearest(name, entry_keys), "'?)"));
+        else throw ConfigError(str("unknown config key '", sub, "' (did you mean '", k, ".", nearest(name, entry_keys).front(), "'?)"));
       }
     }
     SMPLCAP_CHECK(!e.path.empty(), ConfigError, "config key '", k, ".path': missing (the dataset's annotation file or root)");

@@ -197,10 +197,10 @@ Metrics run_validation(const std::vector<data::Annotations>& sets, const TrainCo
       }
       at::Tensor theta = predict(torch::stack(imgs).to(device));
       body::SMPLInput in;
-      in.pose = nets::theta_pose(theta);
-      in.betas = nets::theta_betas(theta);
+      in.pose = camera::theta_pose(theta);
+      in.betas = camera::theta_betas(theta);
       const auto kp = smpl.forward_joints(in).keypoints;
-      accumulate(acc, kp, nets::theta_cam(theta), torch::stack(kp2), torch::stack(kp3), torch::stack(h2),
+      accumulate(acc, kp, camera::theta_cam(theta), torch::stack(kp2), torch::stack(kp3), torch::stack(h2),
                  torch::stack(h3), camera::WeakPerspective::Paper);
     }
     if (budget <= 0) break;
@@ -595,10 +595,10 @@ Metrics Trainer::train_step(const data::Batch& batch_in) {
 Metrics Trainer::validate_theta(const at::Tensor& theta) {
   setup();
   State& s = *s_;
-  const auto th = theta.reshape({1, nets::kThetaDim}).to(s.device, torch::kFloat);
+  const auto th = theta.reshape({1, camera::kThetaDim}).to(s.device, torch::kFloat);
   torch::NoGradGuard ng;
   return run_validation(s.val_sets, s.config, *s.smpl, s.device,
-                        [&](const at::Tensor& images) { return th.expand({images.size(0), nets::kThetaDim}); });
+                        [&](const at::Tensor& images) { return th.expand({images.size(0), camera::kThetaDim}); });
 }
 
 Metrics Trainer::validate() {

@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "smplcap/body/joint_sets.h"
+#include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/core/progress.h"
@@ -35,8 +36,8 @@ io::CaptureResult to_capture_result(const RefineResult& r, const at::Tensor& A, 
   c.keypoints_init = r.keypoints_init;
   if (A.defined()) {
     c.crop_to_image = A.to(torch::kDouble);
-    c.keypoints_2d = io::crop_to_image_points(r.keypoints_2d, A);
-    c.keypoints_2d_init = io::crop_to_image_points(r.keypoints_2d_init, A);
+    c.keypoints_2d = camera::crop_to_image_points(r.keypoints_2d, A);
+    c.keypoints_2d_init = camera::crop_to_image_points(r.keypoints_2d_init, A);
   }
   c.detections = detections;
   c.frame_index = frame_index.defined() ? frame_index.to(torch::kLong)
@@ -48,7 +49,7 @@ io::CaptureResult to_capture_result(const RefineResult& r, const at::Tensor& A, 
             {"total", r.losses.total}};
   c.height = o.height();
   c.tpose_frame = o.tpose_frame();
-  c.projection = o.projection() == camera::WeakPerspective::Paper ? "eq3" : "hmr";
+  c.projection = camera::projection_name(o.projection());
   return c;
 }
 
@@ -101,13 +102,14 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   if (o.max_frames() > 0) N = std::min(N, o.max_frames());
   auto det = detections.narrow(0, 0, N).to(torch::kCPU, torch::kFloat);
   SMPLCAP_CHECK(torch::isfinite(det).all().item<bool>(), ConfigError, video, ": the 2D keypoints hold NaN or Inf");
-  auto boxes = io::keypoint_boxes(det, o.track().min_confidence());
+  auto boxes = camera::keypoint_boxes(det, o.track().min_confidence());
   SMPLCAP_CHECK(!torch::isnan(boxes).any().item<bool>(), ConfigError, video,
                 ": no frame has a person with at least 2 keypoints",
                 source.empty() ? std::string() : smplcap::str(" (2D keypoints from ", source, ")"));
-  const RefineOptions refine_options = with_tpose(o.refine(), det, frames.fps(), o, video);
+  const double fps = o.fps() > 0 ? o.fps() : frames.fps();
+  const RefineOptions refine_options = with_tpose(o.refine(), det, fps, o, video);
   const int64_t S = hmr->options.input_size();
-  auto A = io::crop_transforms(boxes, o.target_diagonal(), S);
+  auto A = camera::crop_transforms(boxes, o.target_diagonal(), S);
   nets::CropOptions crop;
   crop.box_diagonal(o.target_diagonal()).crop_size(S);
 
@@ -147,7 +149,7 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   // Detections in the normalised crop frame; undetected joints get confidence 0.
   auto to_crop = [&](const at::Tensor& d) {
     auto conf = d.select(2, 2).clamp_min(0);
-    auto x = io::image_to_crop_points(d.narrow(2, 0, 2).contiguous(), A);
+    auto x = camera::image_to_crop_points(d.narrow(2, 0, 2).contiguous(), A);
     return std::make_pair(torch::where(conf.unsqueeze(-1) > 0, x, torch::zeros_like(x)), conf);
   };
   auto [x, conf] = to_crop(det);
@@ -172,7 +174,7 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   auto fi = frame_index.defined() ? frame_index.to(torch::kCPU, torch::kLong).narrow(0, 0, N)
                                   : torch::arange(N, torch::kLong);
   auto c = to_capture_result(r, A, det, fi, refine_options);
-  c.fps = frames.fps();
+  c.fps = fps;
   c.image_width = width;
   c.image_height = height;
   c.model = o.model_path();
@@ -200,7 +202,7 @@ io::CaptureResult capture(const std::string& video, const std::string& openpose_
   if (frames.count() > 0) N = std::min(N, frames.count());
   if (o.max_frames() > 0) N = std::min(N, o.max_frames());
   seq.people.resize(size_t(N));
-  auto det = io::track_person(seq.people, o.track());  // [N, 19, 3] pixels
+  auto det = track_person(seq.people, o.track()).keypoints;  // [N, 19, 3] pixels
   auto fi = torch::tensor(std::vector<int64_t>(seq.frame_index.begin(), seq.frame_index.begin() + N), torch::kLong);
   return capture_from_keypoints(video, det, hmr, body, o, fi, "openpose:" + openpose_dir);
 }

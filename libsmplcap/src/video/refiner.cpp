@@ -35,13 +35,13 @@ DecoderWeights decoder_weights(const nets::Hmr& hmr, c10::Device device) {
   d.iterations = reg->options.iterations();
   auto w1 = cv(reg->fc1->weight);  // [H, F + 85]
   d.w1z = w1.narrow(1, 0, d.feature_dim);
-  d.w1t = w1.narrow(1, d.feature_dim, nets::kThetaDim);
+  d.w1t = w1.narrow(1, d.feature_dim, camera::kThetaDim);
   d.b1 = cv(reg->fc1->bias);
   d.w2 = cv(reg->fc2->weight);
   d.b2 = cv(reg->fc2->bias);
   d.w3 = cv(reg->fc3->weight);
   d.b3 = cv(reg->fc3->bias);
-  d.mean = cv(reg->mean_theta).view({1, nets::kThetaDim});
+  d.mean = cv(reg->mean_theta).view({1, camera::kThetaDim});
   return d;
 }
 
@@ -49,7 +49,7 @@ DecoderWeights decoder_weights(const nets::Hmr& hmr, c10::Device device) {
 /// z only); otherwise the plain [z ‖ Θ] concatenation every iteration.
 at::Tensor decode_with(const DecoderWeights& d, const at::Tensor& z, bool shared) {
   const auto B = z.size(0);
-  at::Tensor theta = d.mean.expand({B, nets::kThetaDim});
+  at::Tensor theta = d.mean.expand({B, camera::kThetaDim});
   at::Tensor a;
   at::Tensor w1;
   if (shared) a = torch::addmm(d.b1, z, d.w1z.t());  // [B, H]
@@ -71,9 +71,9 @@ Decoded body_of(const body::SMPL& body, const at::Tensor& theta, camera::WeakPer
                 bool vertices = false, bool joints = false) {
   Decoded o;
   o.theta = theta;
-  o.cam = theta.narrow(1, nets::kCamOffset, nets::kCamDim);
-  o.pose = theta.narrow(1, nets::kPoseOffset, nets::kPoseDim);
-  o.betas = theta.narrow(1, nets::kBetasOffset, nets::kBetasDim);
+  o.cam = theta.narrow(1, camera::kCamOffset, camera::kCamDim);
+  o.pose = theta.narrow(1, camera::kPoseOffset, camera::kPoseDim);
+  o.betas = theta.narrow(1, camera::kBetasOffset, camera::kBetasDim);
   body::SMPLOutputOptions what;
   what.vertices = vertices;
   what.keypoints = true;
@@ -131,7 +131,7 @@ void check_inputs(const at::Tensor& z, const at::Tensor& x, const at::Tensor& c,
     throw ConfigError(str("refine: keypoint ", j, " of frame ", ff, " is at (", xf[ff][j][0].item<float>(), ", ",
                           xf[ff][j][1].item<float>(),
                           "): the keypoints are normalised crop coordinates (the crop spans [-1, 1]), not image "
-                          "pixels. Map pixel keypoints with their crop transforms first (io.image_to_crop_points("
+                          "pixels. Map pixel keypoints with their crop transforms first (camera::image_to_crop_points("
                           "pixels, crop_to_image); Python's refine_video(..., crop_to_image=A) takes pixels)"));
   }
 }

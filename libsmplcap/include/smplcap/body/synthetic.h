@@ -47,6 +47,11 @@ struct SyntheticModelOptions {
 /// Throws ConfigError for num_betas outside [0, 300] or a non-positive / non-finite height_m.
 ModelData make_synthetic_model(const SyntheticModelOptions& opts = {});
 
+/// Writes the synthetic model: `out` with a model extension (.h5, .hdf5, .npz, .pkl) → that file;
+/// anything else is a folder that gets synthetic_smpl.{h5,npz,pkl}. Returns the paths written
+/// (each atomically).
+std::vector<std::string> write_synthetic_model(const std::string& out, const SyntheticModelOptions& opts = {});
+
 /// True for the names that mean the synthetic model: "synthetic" and "<synthetic>" (its `source`).
 bool is_synthetic_model_name(const std::string& name);
 

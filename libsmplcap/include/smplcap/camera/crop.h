@@ -81,13 +81,6 @@ struct CropTransform {
   /// The map normalised → image pixels as a 2×3 matrix, row-major: x_img = M[:, :2]·x_n + M[:, 2]
   /// (the `crop_to_image` of capture results).
   std::array<double, 6> normalized_to_image_matrix() const;
-
-  /// Older names, kept for the data API: apply = image_to_crop, invert = crop_to_image,
-  /// to_normalized = crop_to_normalized, from_normalized = normalized_to_crop.
-  at::Tensor apply(const at::Tensor& points) const { return image_to_crop(points); }
-  at::Tensor invert(const at::Tensor& points) const { return crop_to_image(points); }
-  at::Tensor to_normalized(const at::Tensor& p) const { return crop_to_normalized(p); }
-  at::Tensor from_normalized(const at::Tensor& n) const { return normalized_to_crop(n); }
 };
 
 /// An axis-aligned box in image pixels.
@@ -96,11 +89,30 @@ struct Box {
 };
 
 /// The box of the usable keypoints of `keypoints` [K, 2] or [K, ≥3] (x, y[, confidence]): a point
-/// counts when its confidence is > 0 (with a third channel) and it is not exactly (0, 0) (the
-/// "missing" marker). Empty when fewer than two points count or the box is a single point.
-std::optional<Box> keypoint_box(const at::Tensor& keypoints);
+/// counts when its confidence is > `min_confidence` (with a third channel), both coordinates are
+/// finite and it is not exactly (0, 0) (the "missing" marker). Empty when fewer than two points
+/// count or the box is a single point.
+std::optional<Box> keypoint_box(const at::Tensor& keypoints, double min_confidence = 0.0);
 /// The same on a raw row-major array of `count` points of `stride` floats (x, y, confidence, ...).
-std::optional<Box> keypoint_box(const float* keypoints, int64_t count, int64_t stride);
+std::optional<Box> keypoint_box(const float* keypoints, int64_t count, int64_t stride, double min_confidence = 0.0);
+
+/// Per-frame boxes of a keypoint sequence: [N, 4] float64 x0, y0, x1, y1 of each frame's
+/// keypoint_box (`keypoints` [N, J, 3], points with confidence > `min_confidence`). A frame without
+/// a box takes the nearest frame's box (held; the later one on a tie); all rows NaN when no frame
+/// has one.
+at::Tensor keypoint_boxes(const at::Tensor& keypoints, double min_confidence = 0.05);
+
+/// Crop transforms [N, 2, 3] float64 of boxes [N, 4]: each row the normalized_to_image matrix of
+/// crop_transform_for_box with box_diagonal = `target_diagonal` and crop_size = `crop_size`, i.e.
+/// x_img = A[:, :2]·x_norm + A[:, 2] for normalised crop coordinates x_norm. NaN rows for NaN boxes
+/// (keypoint_boxes' frames without any box).
+at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal = 150.0, int64_t crop_size = 224);
+
+/// Maps normalised crop points [N, P, 2] to image pixels with `crop_to_image` [N, 2, 3] (one
+/// crop_transforms row per frame); the result has the points' dtype.
+at::Tensor crop_to_image_points(const at::Tensor& points, const at::Tensor& crop_to_image);
+/// The inverse: image pixels [N, P, 2] → normalised crop coordinates.
+at::Tensor image_to_crop_points(const at::Tensor& points, const at::Tensor& crop_to_image);
 
 /// The crop around centre (cx, cy) whose `diagonal` (image px) is scaled to options.box_diagonal,
 /// then `jitter` applied (see the file comment for the formula).

@@ -5,6 +5,8 @@
 
 #include <ATen/core/Tensor.h>
 
+#include <string>
+
 namespace smplcap::camera {
 
 /// Which reading of the weak-perspective camera to use (SPEC.md §2 **decision**).
@@ -13,9 +15,14 @@ enum class WeakPerspective {
   Hmr,    ///< HMR's code: x̂ = s·(Π(X) + t)
 };
 
+/// The projection's one spelling in files, options, the CLI and Python: "paper" or "hmr".
+const char* projection_name(WeakPerspective projection);
+/// The projection named `name` ("paper" or "hmr"); ConfigError naming `what` otherwise.
+WeakPerspective projection_from_name(const std::string& name, const std::string& what = "projection");
+
 /// Projects `points` [B, P, 3] with `cam` [B, 3] = [s, tx, ty] to [B, P, 2] (drops z).
 /// The points are expected already rotated by the global orientation (SMPL's joint 0 carries R).
 at::Tensor weak_perspective_project(const at::Tensor& points, const at::Tensor& cam,
-                                    WeakPerspective form = WeakPerspective::Paper);
+                                    WeakPerspective projection = WeakPerspective::Paper);
 
 }  // namespace smplcap::camera

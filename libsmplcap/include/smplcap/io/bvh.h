@@ -95,11 +95,4 @@ at::Tensor bvh_global_positions(const Bvh& bvh);
 /// Global end-site positions [F, E, 3] float64, in the order of Bvh::end_sites.
 at::Tensor bvh_end_site_positions(const Bvh& bvh);
 
-/// Rotation matrices of Euler angles in degrees [..., 3] applied in the BVH channel sense: `axes`
-/// "ZXY" gives R = Rz(a0)·Rx(a1)·Ry(a2) [..., 3, 3]. float64.
-at::Tensor bvh_euler_to_matrix(const at::Tensor& degrees, const std::string& axes);
-/// The inverse of bvh_euler_to_matrix for three distinct axes: rotation matrices [..., 3, 3] →
-/// degrees [..., 3] with the middle angle in [−90, 90] (at ±90 the last angle is set to 0).
-at::Tensor bvh_matrix_to_euler(const at::Tensor& rotations, const std::string& axes);
-
 }  // namespace smplcap::io

@@ -58,7 +58,7 @@ struct CaptureResult {
   int64_t image_width = 0, image_height = 0;  ///< pixels; 0 = unknown
   double height = std::numeric_limits<double>::quiet_NaN();  ///< subject height (m), NaN if unknown
   int64_t tpose_frame = -1;        ///< frame of the T-pose the height term used; -1 = none
-  std::string projection = "eq3";  ///< "eq3" (paper Eq. 3: x̂ = s·Π(X) + t) or "hmr" (x̂ = s·(Π(X) + t))
+  std::string projection = "paper";  ///< "paper" (Eq. 3: x̂ = s·Π(X) + t) or "hmr" (x̂ = s·(Π(X) + t)); camera::projection_name
   std::string model;               ///< body model path ("" or "<synthetic>" for the synthetic model)
   /// Where `detections` came from: "openpose:<folder>", "movenet-lightning", "movenet-thunder",
   /// "given" (passed in memory), "" = not recorded.
@@ -78,7 +78,7 @@ struct CaptureResult {
   CaptureResult& derive_parameters();
   /// Checks the result: theta or all of cameras, poses and betas; every defined per-frame tensor
   /// [N, ...] with its trailing shape; theta agreeing with cameras/poses/betas where both are given;
-  /// fps finite and ≥ 0; projection "eq3" or "hmr". ConfigError naming `what` and the field.
+  /// fps finite and ≥ 0; projection "paper" or "hmr". ConfigError naming `what` and the field.
   void validate(const std::string& what) const;
   /// A copy with the floating-point tensors (not `crop_to_image`, kept float64) in `dtype` on the
   /// CPU, `frame_index` int64 (0..N−1 when undefined), and the parameters derived.
@@ -101,10 +101,5 @@ void write_capture_result(const std::string& path, const CaptureResult& r);
 /// float64; the parameters are derived; `source` = path. FormatError naming the file and the
 /// dataset or attribute otherwise.
 CaptureResult read_capture_result(const std::string& path);
-
-/// Maps normalised crop points [N, P, 2] to image pixels with `crop_to_image` [N, 2, 3].
-at::Tensor crop_to_image_points(const at::Tensor& points, const at::Tensor& crop_to_image);
-/// The inverse: image pixels [N, P, 2] → normalised crop coordinates.
-at::Tensor image_to_crop_points(const at::Tensor& points, const at::Tensor& crop_to_image);
 
 }  // namespace smplcap::io

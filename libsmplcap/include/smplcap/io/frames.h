@@ -32,6 +32,9 @@ class FrameReader {
   bool next(at::Tensor& frame);
   /// Index of the frame that next() returns next.
   int64_t position() const;
+  /// Makes next() return frame `index` (random access; a video seeks only when `index` is not the
+  /// next frame anyway). False for a negative index or, in a folder, one past its last image.
+  bool seek(int64_t index);
   /// Frames per second (the file's; 0 for image folders or when unknown).
   double fps() const;
   /// Frame count (the file's estimate for videos; exact for folders; 0 when unknown).

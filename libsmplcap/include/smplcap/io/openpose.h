@@ -4,19 +4,16 @@
 /// with `people[i].pose_keypoints_2d` as flat x, y, confidence triples (v1.0 files: the key
 /// `pose_keypoints`), BODY_25 (25 joints) or COCO-18 (18 joints), mapped to the library's 19
 /// keypoints (LSP-14 + 5 face, body/joint_sets.h; head top has no OpenPose joint: confidence 0).
-/// Also: following one person through a video, per-frame boxes and the crop transforms that map
-/// normalised crop coordinates back to image pixels.
+/// (Following one person through the frames is video/track.h; boxes and crops are camera/crop.h.)
 ///
 /// Example:
 /// \code
 ///   auto seq = smplcap::io::read_openpose("video_keypoints/");   // per frame [P_t, 19, 3]
-///   at::Tensor kp = smplcap::io::track_person(seq.people);       // [N, 19, 3] (zeros where lost)
-///   at::Tensor A = smplcap::io::crop_transforms(smplcap::io::keypoint_boxes(kp));  // [N, 2, 3]
+///   at::Tensor all = smplcap::io::pad_people(seq.people);         // [N, P_max, 19, 3]
 /// \endcode
 #pragma once
 
 #include <ATen/core/Tensor.h>
-#include <torch/arg.h>
 
 #include <cstdint>
 #include <string>
@@ -57,33 +54,5 @@ std::vector<std::string> write_openpose(const std::string& folder, const std::ve
                                         const std::string& stem = "frame", int64_t first_frame = 0);
 /// Per-frame people padded to [N, P_max, 19, 3] (absent people all zero).
 at::Tensor pad_people(const std::vector<at::Tensor>& people);
-
-/// Options of track_person().
-struct TrackOptions {
-  /// Keypoints with confidence at or below this do not count for boxes.
-  TORCH_ARG(double, min_confidence) = 0.05;
-  /// Minimum box overlap (IoU) with the last tracked box to continue the track.
-  TORCH_ARG(double, min_iou) = 0.1;
-  /// After this many frames without a match, the largest person is taken again.
-  TORCH_ARG(int64_t, reacquire_after) = 5;
-};
-
-/// Follows one person: the largest (box diagonal) in the first frame with anyone, then each frame
-/// the person whose keypoint box overlaps the previous tracked box most; frames where nobody
-/// matches are all zero (undetected), and after `reacquire_after` such frames the largest person
-/// is picked again. `people` per frame [P_t, 19, 3] → [N, 19, 3]. Optionally returns the chosen
-/// index per frame (−1 = none) in `chosen`.
-at::Tensor track_person(const std::vector<at::Tensor>& people, const TrackOptions& options = {},
-                        std::vector<int64_t>* chosen = nullptr);
-
-/// Boxes [N, 4] = x0, y0, x1, y1 of the keypoints [N, 19, 3] with confidence > min_confidence
-/// (at least 2 points). Frames without a box take the nearest frame's box (held); NaN rows when
-/// no frame has one.
-at::Tensor keypoint_boxes(const at::Tensor& keypoints, double min_confidence = 0.05);
-
-/// Crop transforms [N, 2, 3] float64 for boxes [N, 4] (SPEC.md §5: the box diagonal scaled to
-/// `target_diagonal` pixels, a `crop_size` square around the box centre), mapping normalised crop
-/// coordinates [−1, 1]² to image pixels: x_img = A[:, :2]·x_norm + A[:, 2].
-at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal = 150.0, int64_t crop_size = 224);
 
 }  // namespace smplcap::io

@@ -8,7 +8,7 @@
 ///
 /// Steps: (1) our motion in the world frame (mocap::world_motion: y up); our joints are SMPL's
 /// kinematic joints mapped to LSP-14 (head top: the regressed keypoint), the reference's are mapped
-/// by name (data::resolve_bvh_keypoints, the iPi alias table), y up in both. (2) Floor: in each, the
+/// by name (body::resolve_bvh_keypoints, the iPi alias table), y up in both. (2) Floor: in each, the
 /// lowest ankle over the whole sequence (heights are measured from it; the ankle-to-sole distance is
 /// the same on both sides up to the skeletons' difference). (3) Time offset τ (ours at t ≙ reference
 /// at t + τ): the lag maximising the normalised cross-correlation of the sync measure, both sampled
@@ -122,6 +122,11 @@ struct Comparison {
 /// file and the joint) and ConfigError for an unknown measure/joint or when the two share no time.
 Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult& result, const io::Bvh& reference,
                                 const CompareOptions& options = {});
+
+/// Writes `comparison` into `folder` (created): comparison.txt (to_text), comparison.json (to_json with
+/// the series) and one figure per measure, <name>.png (ours and the reference over time). Every
+/// file atomically; returns the paths written.
+std::vector<std::string> write_comparison(const Comparison& comparison, const std::string& folder);
 
 /// Height (y) of LSP keypoint `joint` above `floor` per frame, in cm: `lsp` [T, 14|19, 3] metres.
 at::Tensor joint_height_cm(const at::Tensor& lsp, const std::string& joint, double floor_m);

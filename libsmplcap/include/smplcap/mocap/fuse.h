@@ -16,7 +16,7 @@
 /// Example:
 /// \code
 ///   auto a = smplcap::io::read_capture_result("left.h5"), b = smplcap::io::read_capture_result("right.h5");
-///   auto fused = smplcap::mocap::fuse_results(body, {a, b}, smplcap::mocap::FuseOptions().weights({0.5, 0.5}));
+///   auto fused = smplcap::mocap::fuse_results(body, {a, b}, smplcap::mocap::FuseOptions().weights({0.5, 0.5})).result;
 ///   smplcap::io::write_capture_result("fused.h5", fused);
 /// \endcode
 #pragma once
@@ -32,14 +32,6 @@
 
 namespace smplcap::mocap {
 
-/// Weighted chordal L2 mean of rotations: `rotations` [K, ..., 3, 3], `weights` [K] (non-negative,
-/// not all zero; normalised) → [..., 3, 3] float64, the SO(3) projection of Σ w_k R_k.
-at::Tensor rotation_average(const at::Tensor& rotations, const at::Tensor& weights);
-
-/// The rotation R minimising Σ_t ‖R·B_t − A_t‖²_F for root orientations `a`, `b` [T, 3, 3]
-/// (camera B's frame → camera A's frame).
-at::Tensor relative_rotation(const at::Tensor& a, const at::Tensor& b);
-
 struct FuseOptions {
   /// One weight per result (normalised); empty = equal weights.
   TORCH_ARG(std::vector<double>, weights) = {};
@@ -53,18 +45,19 @@ struct FuseOptions {
   TORCH_ARG(at::Tensor, extrinsics) = {};
 };
 
-/// What fuse_results did besides the result.
-struct FuseReport {
+/// The fused result and what fuse_results did to make it.
+struct FuseResult {
+  io::CaptureResult result;       ///< the fused capture result [n, ...] (the reference's frame and metadata)
   at::Tensor relative_rotations;  ///< [K, 3, 3] camera k → reference camera
   std::vector<double> weights;    ///< normalised weights
   int64_t first_frame = 0;        ///< first reference frame of the fused result
-  int64_t num_frames = 0;
+  int64_t num_frames = 0;         ///< n
 };
 
 /// Fuses `results` (file comment). theta, poses, betas, joints, keypoints and (with crop_to_image)
 /// keypoints_2d of the fused result [n, ...] are recomputed with `model`, float64. ConfigError for
 /// fewer than 2 results, bad weights / offsets / extrinsics shapes, or no overlapping frames.
-io::CaptureResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureResult>& results,
-                          const FuseOptions& options = {}, FuseReport* report = nullptr);
+FuseResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureResult>& results,
+                        const FuseOptions& options = {});
 
 }  // namespace smplcap::mocap

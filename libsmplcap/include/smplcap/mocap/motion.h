@@ -98,7 +98,7 @@ struct BvhExportOptions {
   TORCH_ARG(double, fps) = io::kDefaultFps;
   /// Decimals written.
   TORCH_ARG(int, precision) = 6;
-  /// Unwrap the Euler angles across frames (unwrap_euler); false keeps each frame's principal angles.
+  /// Unwrap the Euler angles across frames (geometry::unwrap_euler); false keeps each frame's principal angles.
   TORCH_ARG(bool, unwrap) = true;
 };
 
@@ -116,11 +116,6 @@ io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas, con
 /// (its fps, or io::kDefaultFps when unknown; `options.fps` is ignored).
 io::Bvh capture_result_to_bvh(const body::SMPL& model, const io::CaptureResult& r, BvhExportOptions options = {},
                               const RootMotionOptions& root = {});
-
-/// Euler angles in degrees [T, 3] (axes `order`) made continuous: each frame takes, of its two
-/// equivalent triples (a, b, c) and (a + 180, 180 − b, c + 180), each shifted by multiples of 360 to
-/// the previous frame, the one closest to the previous frame. Same rotations, no 360° jumps.
-at::Tensor unwrap_euler(const at::Tensor& degrees);
 
 /// Metres per unit of a BVH unit name ("cm" → 0.01, "m" → 1, "mm" → 0.001); ConfigError otherwise.
 double unit_scale(const std::string& unit);

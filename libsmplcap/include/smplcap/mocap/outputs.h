@@ -45,22 +45,6 @@ struct OverlayFrame {
 OverlayFrame render_overlay_frame(const body::SMPL& model, const io::CaptureResult& result, int64_t k,
                                   const at::Tensor& image, const OverlayOptions& options = {});
 
-/// Frames of a video file (OpenCV) or a folder of images (sorted by name), by video frame number.
-class FrameSource {
- public:
-  /// `path` "" = no frames (grey backgrounds). IoError when the path cannot be opened.
-  explicit FrameSource(const std::string& path);
-  ~FrameSource();
-  FrameSource(const FrameSource&) = delete;
-  FrameSource& operator=(const FrameSource&) = delete;
-  /// Frame `index` as [H, W, 3] uint8 BGR, undefined past the end / without a source.
-  at::Tensor frame(int64_t index);
-
- private:
-  struct Impl;
-  Impl* impl_;
-};
-
 /// Writes the overlay video of `result` with frames from `frames` (video, image folder or "") to
 /// `out_path` (.mp4; codec fallback in the file comment) at the result's frame_rate(). Returns the
 /// path actually written (the .avi when falling back). Progress line with rate and ETA.

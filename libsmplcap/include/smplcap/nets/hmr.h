@@ -22,6 +22,7 @@
 /// training, train()/eval() switches and weight updates must not run concurrently with them.
 #pragma once
 
+#include <torch/arg.h>
 #include <torch/nn/cloneable.h>
 #include <torch/nn/pimpl.h>
 
@@ -74,6 +75,16 @@ struct PersonHint {
 /// that training uses (data::SampleOptions::crop).
 using CropOptions = camera::CropOptions;
 
+/// What predict() computes besides Θ.
+struct PredictOptions {
+  /// The body model for joints, keypoints (3D and projected) and vertices; none: Θ and the crop only.
+  TORCH_ARG(const body::SMPL*, smpl) = nullptr;
+  /// Also the mesh [B, N, 3] (needs `smpl`).
+  TORCH_ARG(bool, vertices) = false;
+  /// The crop (its side is always the network's input size; see crop_options()).
+  TORCH_ARG(CropOptions, crop) = {};
+};
+
 /// The network input for one image and where it came from (crop_image()).
 struct Crop {
   at::Tensor image;                 ///< [3, S, S] float32 RGB, ImageNet-normalised (per the options)
@@ -119,8 +130,7 @@ class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
   /// Runs in eval mode without autograd; the module's train/eval state is restored after. Crops
   /// at the network's input size (see crop_image()).
   Prediction predict(const std::vector<at::Tensor>& images, const std::vector<PersonHint>& hints,
-                     const body::SMPL* smpl = nullptr, bool vertices = false,
-                     const CropOptions& crop = {});
+                     const PredictOptions& options = {});
 
   /// Builds the network input for one image (same input forms as predict()): the person box of
   /// `hint` through camera::crop_transform_for_box and camera::crop_image, exactly the crop the

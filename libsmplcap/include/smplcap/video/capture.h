@@ -23,16 +23,21 @@
 #include "smplcap/io/openpose.h"
 #include "smplcap/video/refiner.h"
 #include "smplcap/video/tpose.h"
+#include "smplcap/video/track.h"
 
 namespace smplcap::video {
 
 struct CaptureOptions {
   TORCH_ARG(RefineOptions, refine) = {};
-  TORCH_ARG(io::TrackOptions, track) = {};
+  TORCH_ARG(TrackOptions, track) = {};
   /// Crops: the keypoint box diagonal is scaled to this many pixels (SPEC.md §5).
   TORCH_ARG(double, target_diagonal) = 150.0;
   /// At most this many frames (0 = all).
   TORCH_ARG(int64_t, max_frames) = 0;
+  /// The input's frame rate when > 0, in place of the video's own (an image folder has none: its
+  /// result's fps is 0 = unknown, and the outputs then use io::kDefaultFps). Used for the T-pose
+  /// search's durations and stored in the result.
+  TORCH_ARG(double, fps) = 0.0;
   /// Body model path, stored in the result's metadata.
   TORCH_ARG(std::string, model_path) = "";
   /// The built-in 2D detector used when no OpenPose folder is given: MoveNet "lightning" or

@@ -20,7 +20,7 @@
 ///
 /// Example:
 /// \code
-///   auto kp = smplcap::io::track_person(smplcap::io::read_openpose("walk_openpose").people);  // [N,19,3]
+///   auto kp = smplcap::video::track_person(smplcap::io::read_openpose("walk_openpose").people).keypoints;  // [N,19,3]
 ///   auto t = smplcap::video::find_tpose(kp, 30.0);
 ///   if (t.found()) refine_options.tpose_frame(t.frame);
 /// \endcode

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// \file
-/// Mocap skeletons (BVH, io/bvh.h) → the 19 training keypoints of joints.h, by joint name.
+/// Mocap skeletons (BVH, io/bvh.h) → the 19 training keypoints of joint_sets.h, by joint name.
 ///
 /// Names are compared after normalisation: lower case, letters and digits only, and the rig
 /// prefixes `mixamorig:`, `Bip01 `, `m_avg_` / `f_avg_` (the SMPL FBX rig) dropped; so `LeftUpLeg`,
@@ -35,10 +35,10 @@
 #include <string>
 #include <vector>
 
-#include "smplcap/data/joints.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/io/bvh.h"
 
-namespace smplcap::data {
+namespace smplcap::body {
 
 /// The accepted joint names of each of the 19 keypoints (table above), in priority order. Head top's
 /// list holds only the explicit names; the head's End Site is the fallback.
@@ -63,4 +63,4 @@ BvhKeypointMap resolve_bvh_keypoints(const io::Bvh& bvh, const std::string& what
 /// (0 and zeros otherwise).
 at::Tensor bvh_keypoints(const io::Bvh& bvh, const BvhKeypointMap& map, double unit);
 
-}  // namespace smplcap::data
+}  // namespace smplcap::body

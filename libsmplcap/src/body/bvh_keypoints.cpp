@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // BVH skeleton → 19 keypoints by joint name (the table in bvh_keypoints.h).
-#include "smplcap/data/bvh_keypoints.h"
+#include "smplcap/body/bvh_keypoints.h"
 
 #include <torch/types.h>
 
@@ -8,7 +8,7 @@
 
 #include "smplcap/core/error.h"
 
-namespace smplcap::data {
+namespace smplcap::body {
 
 const std::array<std::vector<std::string>, kNumKeypoints>& bvh_keypoint_aliases() {
   // Keep in step with the table in bvh_keypoints.h.
@@ -115,4 +115,4 @@ at::Tensor bvh_keypoints(const io::Bvh& bvh, const BvhKeypointMap& map, double u
   return out;
 }
 
-}  // namespace smplcap::data
+}  // namespace smplcap::body
