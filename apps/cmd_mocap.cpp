@@ -62,9 +62,9 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
     cmd->callback([a]() {
       io::CaptureResult r = io::read_capture_result(a->result);
       body::SMPL model = mocap::load_result_model(r, a->model);
-      io::Bvh b = mocap::capture_result_to_bvh(model, r, mocap::BvhExportOptions().order(a->order).unit(a->unit).precision(a->precision),
-                                               mocap::RootMotionOptions().focal(a->focal).up(a->up));
-      io::write_bvh(b, a->out, io::BvhWriteOptions{a->precision});
+      const io::Bvh b = mocap::write_result_bvh(model, r, a->out, mocap::BvhExportOptions().order(a->order).unit(a->unit),
+                                                mocap::RootMotionOptions().focal(a->focal).up(a->up),
+                                                io::BvhWriteOptions().precision(a->precision));
       std::cout << a->out << ": " << b.joints.size() << " joints, " << b.num_frames << " frames at " << 1.0 / b.frame_time
                 << " fps" << std::endl;
     });

@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
   // .npz: stored and deflated, with a string member (as np.savez(bs_style='lbs') writes).
   write_array_dict((out / "npz" / "tiny_model.npz").string(), model);
   ArrayDictWriteOptions deflate;
-  deflate.compress = true;
+  deflate.compress(true);
   write_array_dict((out / "npz" / "tiny_model_deflate.npz").string(), {{"v", torch::arange(4.0)}}, deflate);
 
   // HDF5: the model through the writer (plain and gzip), strings and attributes.

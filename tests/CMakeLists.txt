@@ -101,7 +101,7 @@ if(SMPLCAP_BUILD_PYTHON)
             SMPLCAP_SAMPLES=${SMPLCAP_SAMPLES} SMPLCAP_EXTERNAL_DATA=${SMPLCAP_EXTERNAL_DATA} SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -rs --durations=25 -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
             --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_demo.py
-            --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_reproduce.py)
+            --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_reproduce.py -k "not docs/demo.md")
   # COST: ctest starts the long tests first (a fresh build has no timing history), so they run beside
   # the short ones instead of after them: demo_quick (it trains the cached generator), then
   # reproduce_quick as soon as the lock frees, each beside pytest.
@@ -116,7 +116,14 @@ if(SMPLCAP_BUILD_PYTHON)
   add_test(NAME reproduce_quick
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_reproduce.py)
-  set_tests_properties(demo_quick reproduce_quick PROPERTIES LABELS python TIMEOUT 1200 RESOURCE_LOCK demo_cache)
+  # docs/demo.md's Python block (the full demo, smplcap.demo.run_demo) through test_docs.py: also a
+  # user of the cached generator, so after demo_quick (inside pytest it trained a second one).
+  add_test(NAME docs_demo
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
+            /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_docs.py
+            -k "docs/demo.md")
+  set_tests_properties(demo_quick reproduce_quick docs_demo PROPERTIES LABELS python TIMEOUT 1200 RESOURCE_LOCK demo_cache)
   set_tests_properties(demo_quick PROPERTIES COST 800)
-  set_tests_properties(reproduce_quick PROPERTIES COST 700)
+  set_tests_properties(reproduce_quick PROPERTIES COST 700 DEPENDS demo_quick)
+  set_tests_properties(docs_demo PROPERTIES COST 600 DEPENDS demo_quick)
 endif()

@@ -110,8 +110,8 @@ Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are
              py::object transl, py::object pose, bool return_verts, bool return_keypoints) {
             auto in = make_input(betas, body_pose, global_orient, transl, pose);
             body::SMPLOutputOptions what;
-            what.vertices = return_verts;
-            what.keypoints = return_keypoints;
+            what.vertices(return_verts);
+            what.keypoints(return_keypoints);
             py::gil_scoped_release nogil;
             return b.forward(in, what);
           },
@@ -126,8 +126,8 @@ Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are
              py::object transl, py::object pose, bool return_verts, bool return_keypoints) {
             auto in = make_input(betas, body_pose, global_orient, transl, pose);
             body::SMPLOutputOptions what;
-            what.vertices = return_verts;
-            what.keypoints = return_keypoints;
+            what.vertices(return_verts);
+            what.keypoints(return_keypoints);
             py::gil_scoped_release nogil;
             return b.forward(in, what);
           },

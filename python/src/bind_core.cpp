@@ -36,9 +36,9 @@ void bind_core(py::module_& m) {
       "set_caching_allocator",
       [](bool enable, std::size_t max_cached_mb, std::size_t min_block_kb, bool huge_pages) {
         CachingAllocatorOptions o;
-        o.max_cached_bytes = max_cached_mb << 20;
-        o.min_block_bytes = min_block_kb << 10;
-        o.huge_pages = huge_pages;
+        o.max_cached_bytes(max_cached_mb << 20);
+        o.min_block_bytes(min_block_kb << 10);
+        o.huge_pages(huge_pages);
         smplcap::set_caching_allocator(enable, o);
       },
       py::arg("enable") = true, py::arg("max_cached_mb") = 0, py::arg("min_block_kb") = 1024,

@@ -284,10 +284,10 @@ void bind_io(py::module_& m) {
         std::map<std::string, at::Tensor> t;
         for (const auto& [k, v] : arrays) t[k] = to_tensor(v, k.c_str());
         io::ArrayDictWriteOptions o;
-        if (!chumpy_keys.is_none()) o.chumpy_keys = chumpy_keys.cast<std::set<std::string>>();
-        if (!sparse_keys.is_none()) o.sparse_keys = sparse_keys.cast<std::set<std::string>>();
-        if (!strings.is_none()) o.strings = strings.cast<std::map<std::string, std::string>>();
-        o.compress = compress;
+        if (!chumpy_keys.is_none()) o.chumpy_keys(chumpy_keys.cast<std::set<std::string>>());
+        if (!sparse_keys.is_none()) o.sparse_keys(sparse_keys.cast<std::set<std::string>>());
+        if (!strings.is_none()) o.strings(strings.cast<std::map<std::string, std::string>>());
+        o.compress(compress);
         py::gil_scoped_release release;
         io::write_array_dict(path, t, o);
       },
@@ -393,7 +393,7 @@ void bind_io(py::module_& m) {
       [](const std::string& path, const py::dict& bvh, int precision) {
         io::Bvh b = bvh_from_dict(bvh);
         io::BvhWriteOptions o;
-        o.precision = precision;
+        o.precision(precision);
         py::gil_scoped_release release;
         io::write_bvh(b, path, o);
       },

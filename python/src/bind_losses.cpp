@@ -39,12 +39,12 @@ Call with theta [B, 85] and keyword targets; returns a dict of scalar terms and 
       .def(py::init([](py::object smpl, double w_reproject, double w_3d, double w_adversarial, double w_height,
                        bool align_pelvis, const std::string& projection) {
              HmrLossOptions o;
-             o.weights.reproject = w_reproject;
-             o.weights.three_d = w_3d;
-             o.weights.adversarial = w_adversarial;
-             o.weights.height = w_height;
-             o.align_pelvis = align_pelvis;
-             o.projection = camera::projection_from_name(projection, "HmrLoss: projection");
+             o.weights().reproject = w_reproject;
+             o.weights().three_d = w_3d;
+             o.weights().adversarial = w_adversarial;
+             o.weights().height = w_height;
+             o.align_pelvis(align_pelvis);
+             o.projection(camera::projection_from_name(projection, "HmrLoss: projection"));
              return HmrLoss(unwrap_native(smpl).cast<const body::SMPL&>(), o);
            }),
            py::arg("smpl"), py::arg("w_reproject") = 60.0, py::arg("w_3d") = 60.0, py::arg("w_adversarial") = 1.0,

@@ -19,10 +19,8 @@ namespace smplcap::python {
 namespace {
 at::Tensor opt_tensor(const py::object& o, const char* name) { return o.is_none() ? at::Tensor() : to_tensor(o, name); }
 
-}  // namespace
-
-void bind_mocap(py::module_& parent) {
-  auto m = parent.def_submodule("mocap", "Motion outputs: capture results, SMPL → BVH, fusion, comparison, overlays.");
+/// Synthetic captures and the world motion (mocap/motion.h).
+void bind_motion(py::module_& m) {
   m.def(
       "synthetic_result",
       [](const body::SMPL& model, py::object poses, py::object betas, py::object transl, double focal, int64_t width,
@@ -71,13 +69,17 @@ void bind_mocap(py::module_& parent) {
       "Root motion of a capture result in the world frame (y up, floor y = 0): dict of poses, betas, transl, joints, ...\n"
       "up: 'body' estimates the vertical from the standing subject (a tilted camera corrected: tilt_deg,\n"
       "up_frames), 'camera' takes the camera as level.");
+}
+
+/// SMPL motion → BVH (io/bvh.h, mocap/motion.h).
+void bind_bvh(py::module_& m) {
   m.def(
       "smpl_motion_to_bvh_text",
       [](const body::SMPL& model, py::object betas, py::object poses, py::object transl, double fps, const std::string& order,
          const std::string& unit, int precision) {
         io::Bvh b = mocap::smpl_motion_to_bvh(model, to_tensor(betas, "betas"), to_tensor(poses, "poses"), opt_tensor(transl, "transl"),
-                                              mocap::BvhExportOptions().fps(fps).order(order).unit(unit).precision(precision));
-        return io::format_bvh(b, io::BvhWriteOptions{precision});
+                                              mocap::BvhExportOptions().fps(fps).order(order).unit(unit));
+        return io::format_bvh(b, io::BvhWriteOptions().precision(precision));
       },
       py::arg("body"), py::arg("betas"), py::arg("poses"), py::arg("transl") = py::none(), py::arg("fps") = 30.0,
       py::arg("order") = "ZXY", py::arg("unit") = "cm", py::arg("precision") = 6, "SMPL motion → BVH text.");
@@ -86,8 +88,8 @@ void bind_mocap(py::module_& parent) {
       [](const std::string& path, const body::SMPL& model, py::object betas, py::object poses, py::object transl, double fps,
          const std::string& order, const std::string& unit, int precision) {
         io::Bvh b = mocap::smpl_motion_to_bvh(model, to_tensor(betas, "betas"), to_tensor(poses, "poses"), opt_tensor(transl, "transl"),
-                                              mocap::BvhExportOptions().fps(fps).order(order).unit(unit).precision(precision));
-        io::write_bvh(b, path, io::BvhWriteOptions{precision});
+                                              mocap::BvhExportOptions().fps(fps).order(order).unit(unit));
+        io::write_bvh(b, path, io::BvhWriteOptions().precision(precision));
       },
       py::arg("path"), py::arg("body"), py::arg("betas"), py::arg("poses"), py::arg("transl") = py::none(),
       py::arg("fps") = 30.0, py::arg("order") = "ZXY", py::arg("unit") = "cm", py::arg("precision") = 6,
@@ -100,12 +102,15 @@ void bind_mocap(py::module_& parent) {
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
                                                            : body.cast<body::SMPL>();
-        io::Bvh b = mocap::capture_result_to_bvh(model, r, mocap::BvhExportOptions().order(order).unit(unit).precision(precision),
-                                                 mocap::RootMotionOptions().focal(focal).up(up));
-        io::write_bvh(b, path, io::BvhWriteOptions{precision});
+        mocap::write_result_bvh(model, r, path, mocap::BvhExportOptions().order(order).unit(unit),
+                                mocap::RootMotionOptions().focal(focal).up(up), io::BvhWriteOptions().precision(precision));
       },
       py::arg("path"), py::arg("result"), py::arg("body") = py::none(), py::arg("order") = "ZXY", py::arg("unit") = "cm",
       py::arg("focal") = 0.0, py::arg("precision") = 6, py::arg("up") = "body", "Writes a capture result's motion as BVH (root motion included).");
+}
+
+/// Fusion of several views and comparison with ground truth (mocap/fuse.h, mocap/compare.h).
+void bind_fuse_compare(py::module_& m) {
   m.def(
       "fuse",
       [](const std::vector<py::object>& results, std::vector<double> weights, int64_t reference, std::vector<int64_t> offsets,
@@ -188,6 +193,10 @@ void bind_mocap(py::module_& parent) {
       "offset (ours at t = reference at t + offset); None estimates it. align: 'heading' turns and shifts ours\n"
       "about the vertical onto the reference before the 3D metrics (heading_deg, shift_x_m, shift_z_m), 'none'\n"
       "does not. up: world_motion's. accel_error_mm is root-relative, mm/frame^2.");
+}
+
+/// Overlays and the motion outputs of a capture (mocap/outputs.h).
+void bind_outputs(py::module_& m) {
   m.def(
       "render_overlay_frame",
       [](const body::SMPL& model, const py::object& result, int64_t k, py::object image, double alpha) {
@@ -223,6 +232,10 @@ void bind_mocap(py::module_& parent) {
       py::arg("order") = "ZXY", py::arg("unit") = "cm", py::arg("overlay") = true, py::arg("max_frames") = 0,
       "Writes motion.bvh, overlay.mp4 and plots for a capture result (CaptureResult, path or dict) into out_dir;\n"
       "returns the paths.");
+}
+
+/// Plots (render/plot.h).
+void bind_plots(py::module_& m) {
   m.def(
       "plot_comparison",
       [](py::object x, py::object ours, py::object ref, const std::string& title, const std::string& ylabel, int w, int h) {
@@ -241,6 +254,17 @@ void bind_mocap(py::module_& parent) {
       },
       py::arg("x"), py::arg("ys"), py::arg("labels") = std::vector<std::string>{}, py::arg("title") = "", py::arg("ylabel") = "",
       py::arg("width") = 960, py::arg("height") = 540, "Curves over x, one panel [H, W, 3] uint8 BGR.");
+}
+
+}  // namespace
+
+void bind_mocap(py::module_& parent) {
+  auto m = parent.def_submodule("mocap", "Motion outputs: capture results, SMPL → BVH, fusion, comparison, overlays.");
+  bind_motion(m);
+  bind_bvh(m);
+  bind_fuse_compare(m);
+  bind_outputs(m);
+  bind_plots(m);
 }
 
 }  // namespace smplcap::python

@@ -73,5 +73,5 @@ def test_a_binary_config_is_named_in_the_error(tmp_path):
     raw = os.fsencode(str(tmp_path)) + b"/c\xff.yaml"
     with open(raw, "wb") as f:
         f.write(b"\x00\x01\xff\xfe{[")
-    with pytest.raises(smplcap.ConfigError, match=r"c\\xff\.yaml.*not valid YAML"):
+    with pytest.raises(smplcap.ConfigError, match=r"c\\xff\.yaml: (not valid YAML|expected a map)"):
         smplcap.resolve_config(os.fsdecode(raw))

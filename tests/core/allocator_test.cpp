@@ -80,7 +80,7 @@ TEST(CachingAllocator, ResultsAreUnchanged) {
 
 TEST(CachingAllocator, RespectsTheCacheLimit) {
   CachingAllocatorOptions o;
-  o.max_cached_bytes = 8u << 20;
+  o.max_cached_bytes(8u << 20);
   set_caching_allocator(true, o);
   empty_cache();
   { auto t = torch::empty({16 << 20}, torch::kByte); }

@@ -19,6 +19,25 @@ using namespace smplcap;
 using namespace smplcap::data;
 namespace fs = std::filesystem;
 
+TEST(Joints, LspFromSmplByName) {
+  // Independently of the table: each LSP joint but the head top is the SMPL joint of the same name.
+  for (int k = 0; k < body::kNumLsp; ++k) {
+    const int j = body::kLspFromSmpl[static_cast<size_t>(k)];
+    if (k == body::keypoint::kHeadTop) {
+      EXPECT_EQ(j, -1);
+      continue;
+    }
+    ASSERT_GE(j, 0) << k;
+    EXPECT_EQ(body::smpl_joint_names()[static_cast<size_t>(j)], body::keypoint_names()[static_cast<size_t>(k)]);
+  }
+  const at::Tensor joints = torch::randn({5, 24, 3}), kp = torch::randn({5, 19, 3});
+  const at::Tensor lsp = body::lsp14_from_smpl(joints, kp);
+  ASSERT_EQ(lsp.sizes(), (std::vector<int64_t>{5, 14, 3}));
+  EXPECT_TRUE(torch::equal(lsp.select(1, body::keypoint::kLeftWrist), joints.select(1, 20)));  // SMPL left_wrist
+  EXPECT_TRUE(torch::equal(lsp.select(1, body::keypoint::kHeadTop), kp.select(1, 13)));
+  EXPECT_THROW(body::lsp14_from_smpl(joints.narrow(1, 0, 22), kp), ConfigError);
+}
+
 TEST(Joints, MapsAndFlip) {
   EXPECT_EQ(body::keypoint_names().size(), 19u);
   for (const auto& name : body::joint_map_names()) {

@@ -165,7 +165,7 @@ TEST(Bvh, WriteReadRoundTripIsIdentical) {
     EXPECT_EQ(read_file(out), format_bvh(b)) << "writing what was read back gives the same text";
     // With a fixed number of decimals the values agree to that precision.
     BvhWriteOptions o;
-    o.precision = 3;
+    o.precision(3);
     write_bvh(a, out, o);
     Bvh c = read_bvh(out);
     EXPECT_TRUE(torch::allclose(c.motion, a.motion, 0, 5.01e-4)) << f;

@@ -64,7 +64,7 @@ TEST(Mat, ErrorsNameTheFileAndVariable) {
   } catch (const FormatError& e) {
     EXPECT_NE(std::string(e.what()).find("numeric array"), std::string::npos) << e.what();
   }
-  // Not a MAT file: a FormatError that says so (GAP-14: was an IoError, "cannot open").
+  // Not a MAT file: a FormatError that says so (it was an IoError, "cannot open").
   const std::string bad = dir + "/bad.mat";
   { std::ofstream(bad) << "not a mat file"; }
   try {

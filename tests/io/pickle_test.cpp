@@ -236,25 +236,25 @@ TEST(Pickle, MaliciousGlobalsRefused) {
 
 TEST(Pickle, ExtraGlobalsAndPersistentLoad) {
   UnpicklerOptions opts;
-  opts.extra_globals["torch FloatStorage"] = GlobalHandler{};
+  opts.extra_globals()["torch FloatStorage"] = GlobalHandler{};
   GlobalHandler rebuild;
   rebuild.reduce = [](const PyValuePtr& args, const std::string&) {
     return PyValue::array(torch::full({static_cast<int64_t>(args->items.size())}, 1.0));
   };
-  opts.extra_globals["torch._utils _rebuild_tensor_v2"] = rebuild;
+  opts.extra_globals()["torch._utils _rebuild_tensor_v2"] = rebuild;
   int calls = 0;
-  opts.persistent_load = [&](const PyValuePtr& pid) {
+  opts.persistent_load([&](const PyValuePtr& pid) {
     ++calls;
     EXPECT_TRUE(pid->is(PyKind::Tuple));
     return PyValue::from_string("storage");
-  };
+  });
   // _rebuild_tensor_v2((persid ('storage', FloatStorage)), 0)
   std::string p = "\x80\x02" "ctorch._utils\n_rebuild_tensor_v2\n(X\x07\x00\x00\x00" "storagectorch\nFloatStorage\n\x86QK\x00tR."s;
   auto r = unpickle(p, "m.pth", opts);
   EXPECT_EQ(calls, 1);
   EXPECT_EQ(r->tensor.numel(), 2);
   UnpicklerOptions none;
-  none.default_globals = false;
+  none.default_globals(false);
   EXPECT_THROW(unpickle(pickle_dumps(PyValue::array(torch::ones({2}))), "m", none), FormatError);
 }
 
@@ -345,7 +345,7 @@ TEST(ArrayDict, FormatsAndErrors) {
     for (auto& [k, t] : m) EXPECT_TRUE(torch::equal(r[k], t)) << ext << " " << k;
   }
   ArrayDictWriteOptions o;
-  o.compress = true;
+  o.compress(true);
   write_array_dict(dir + "/c.npz", m, o);
   EXPECT_EQ(read_array_dict(dir + "/c.npz").size(), 3u);
   EXPECT_EQ(read_npz(dir + "/m.npz")["bs_style"].strings, (std::vector<std::string>{"lbs"}));
@@ -359,7 +359,7 @@ TEST(ArrayDict, FormatsAndErrors) {
 }
 
 TEST(Pickle, ATextFileIsSaidNotToBeAPickle) {
-  // GAP-14: a text file named .pkl used to give only "memo key 101 not defined (byte 2)".
+  // A text file named .pkl used to give only "memo key 101 not defined (byte 2)".
   const std::string m = expect_format_error([] { unpickle("hello world\n", "notes.pkl"); });
   EXPECT_NE(m.find("notes.pkl"), std::string::npos) << m;
   EXPECT_NE(m.find("not a pickle? the file starts with 'hello wo'"), std::string::npos) << m;

@@ -90,7 +90,7 @@ TEST(HmrLoss, TermsMasksAndTotal) {
   t.has_height = torch::tensor({0.f, 0.f, 1.f});
   auto d_fake = torch::full({B, 25}, 0.5f);
   auto terms = loss(theta, t, d_fake);
-  const auto& w = loss.options().weights;
+  const auto& w = loss.options().weights();
   auto expect_total = w.reproject * terms.reproject + w.three_d * (terms.joints3d + terms.smpl) +
                       w.adversarial * terms.adversarial + w.height * terms.height;
   EXPECT_NEAR(terms.total.item<float>(), expect_total.item<float>(), 1e-3);

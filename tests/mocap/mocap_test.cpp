@@ -80,7 +80,7 @@ TEST(BvhExport, JointPositionsEqualSmplJoints) {
   for (const auto& [order, unit] : std::vector<std::pair<std::string, std::string>>{{"ZXY", "cm"}, {"XYZ", "m"}, {"YXZ", "cm"}}) {
     io::Bvh b = mocap::smpl_motion_to_bvh(model(), betas, poses, transl, mocap::BvhExportOptions().order(order).unit(unit));
     const std::string path = dir + "/m_" + order + ".bvh";
-    io::write_bvh(b, path, io::BvhWriteOptions{6});
+    io::write_bvh(b, path, io::BvhWriteOptions().precision(6));
     io::Bvh r = io::read_bvh(path);
     ASSERT_EQ(r.joints.size(), 24u);
     EXPECT_EQ(r.num_frames, T);

@@ -25,7 +25,7 @@ TEST(Rasterizer, CoverageDepthAndOcclusion) {
   at::Tensor faces = torch::tensor({0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7}, torch::kLong).view({4, 3});
   at::Tensor colors = torch::tensor({1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0}).view({4, 3});
   ShadingOptions flat;
-  flat.ambient = 1.0;
+  flat.ambient(1.0);
   RenderOutput out = render_mesh(bg, verts, faces, colors, cam, flat);
   // Pixels 6..20 belong to the near (green) square, 11..30 to the far (red) one, minus the overlap.
   EXPECT_EQ(out.image[15][15][1].item<int>(), 255);
@@ -53,11 +53,11 @@ TEST(Rasterizer, ShadingAndErrors) {
   at::Tensor faces = torch::tensor({0, 1, 2, 0, 2, 3}, torch::kLong).view({2, 3});
   at::Tensor colors = torch::ones({2, 3});
   ShadingOptions s;
-  s.light_dir = {0, 0, -1};  // facing the camera: full intensity
-  s.ambient = 0.2;
+  s.light_dir({0, 0, -1});  // facing the camera: full intensity
+  s.ambient(0.2);
   auto out = render_mesh(torch::zeros({32, 32, 3}, torch::kUInt8), verts, faces, colors, cam, s);
   EXPECT_EQ(out.image[10][10][0].item<int>(), 255);
-  s.light_dir = {1, 0, 0};  // grazing: ambient only
+  s.light_dir({1, 0, 0});  // grazing: ambient only
   out = render_mesh(torch::zeros({32, 32, 3}, torch::kUInt8), verts, faces, colors, cam, s);
   EXPECT_EQ(out.image[10][10][0].item<int>(), 51);
   EXPECT_THROW(render_mesh(torch::zeros({4, 4}, torch::kUInt8), verts, faces, colors, cam), smplcap::ConfigError);

@@ -117,7 +117,7 @@ TEST(TrainConfig, ErrorsNameTheKey) {
   EXPECT_NE(msg.find("did you mean 'optim.lr_generator'"), std::string::npos) << msg;
   msg = config_error([] { parse_config("", {"model.dpeth=18"}); });
   EXPECT_NE(msg.find("did you mean 'model.depth'"), std::string::npos) << msg;
-  // A truncated key: every key of its section it begins (GAP-14: was answered with 'model.depth').
+  // A truncated key: every key of its section it begins (it was answered with 'model.depth' alone).
   msg = config_error([] { parse_config("", {"optim.epoc=2"}); });
   EXPECT_NE(msg.find("did you mean 'optim.epochs_adam' or 'optim.epochs_sgd'?"), std::string::npos) << msg;
   msg = config_error([] { parse_config("model: {depth: fifty}\n"); });

@@ -41,6 +41,19 @@ const std::vector<int64_t>& smpl_flip_permutation() {
   return p;
 }
 
+at::Tensor lsp14_from_smpl(const at::Tensor& joints, const at::Tensor& keypoints) {
+  SMPLCAP_CHECK(joints.defined() && keypoints.defined() && joints.dim() >= 2 && joints.size(-2) == kNumSmplJoints &&
+                    joints.size(-1) == 3 && keypoints.dim() == joints.dim() && keypoints.size(-2) == kNumKeypoints &&
+                    keypoints.size(-1) == 3,
+                ConfigError, "lsp14_from_smpl: joints [..., 24, 3] and keypoints [..., 19, 3], got ",
+                joints.defined() ? smplcap::str(joints.sizes()) : std::string("undefined"), " and ",
+                keypoints.defined() ? smplcap::str(keypoints.sizes()) : std::string("undefined"));
+  std::vector<at::Tensor> parts;
+  for (int k = 0; k < kNumLsp; ++k)
+    parts.push_back(kLspFromSmpl[k] >= 0 ? joints.select(-2, kLspFromSmpl[k]) : keypoints.select(-2, keypoint::kHeadTop));
+  return at::stack(parts, -2);
+}
+
 const std::vector<std::array<int, 2>>& lsp_bones() {
   // 0 right_ankle, 1 right_knee, 2 right_hip, 3 left_hip, 4 left_knee, 5 left_ankle, 6 right_wrist,
   // 7 right_elbow, 8 right_shoulder, 9 left_shoulder, 10 left_elbow, 11 left_wrist, 12 neck, 13 head_top.

@@ -191,7 +191,7 @@ SMPLOutput SMPL::forward(const SMPLInput& in, const SMPLOutputOptions& what) con
   out.joints = posed_joints;
   // Blend-shape coefficients [β | (R_k − I) for k ≥ 1] against the stacked directions.
   at::Tensor coeffs;
-  if (what.vertices || what.keypoints) {
+  if (what.vertices() || what.keypoints()) {
     auto pose_feature = kernels::pose_feature(rot_mats);  // [B, 9(J-1)]
     coeffs = torch::cat({betas, pose_feature}, 1);
   }
@@ -201,13 +201,13 @@ SMPLOutput SMPL::forward(const SMPLInput& in, const SMPLOutputOptions& what) con
                   "SMPL.forward: transl must be [B, 3], got ", in.transl.sizes());
     t = cv(in.transl);
   }
-  if (what.vertices) {
+  if (what.vertices()) {
     // v_posed is our own temporary: without autograd it is skinned in place, and the translation
     // is added inside the skinning loop, so the mesh costs one [B, N, 3] buffer instead of three.
     auto v_posed = kernels::blend(m.v_flat, coeffs, m.blend_dirs).view({B, m.N, 3});
     out.vertices = kernels::skin(v_posed, m.skin_full, A, t, /*in_place=*/true);
   }
-  if (what.keypoints) {
+  if (what.keypoints()) {
     if (out.vertices.defined() && m.KV.size(1) * 4 > m.N) {
       // Dense regressor: use the full mesh we already have (already translated).
       out.keypoints = regress(m.kp_regressor, out.vertices) + torch::matmul(m.KJ, posed_joints);
@@ -223,18 +223,18 @@ SMPLOutput SMPL::forward(const SMPLInput& in, const SMPLOutputOptions& what) con
   if (t.defined()) {
     auto tu = t.unsqueeze(1);
     out.joints = out.joints + tu;
-    if (what.transforms) {
+    if (what.transforms()) {
       auto pad = torch::cat({tu.unsqueeze(-1).expand({B, J, 3, 1}), torch::zeros({B, J, 1, 1}, opt)}, 2);
       A = A + torch::cat({torch::zeros({B, J, 4, 3}, opt), pad}, 3);
     }
   }
-  if (what.transforms) out.transforms = A;
+  if (what.transforms()) out.transforms = A;
   return out;
 }
 
 SMPLOutput SMPL::forward_joints(const SMPLInput& input) const {
   SMPLOutputOptions what;
-  what.vertices = false;
+  what.vertices(false);
   return forward(input, what);
 }
 

@@ -108,26 +108,39 @@ at::Tensor keypoint_boxes(const at::Tensor& keypoints, double min_confidence) {
   return out;
 }
 
-at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal, int64_t crop_size) {
+std::vector<std::optional<CropTransform>> box_crop_transforms(const at::Tensor& boxes, const CropOptions& options) {
   SMPLCAP_CHECK(boxes.defined() && boxes.dim() == 2 && boxes.size(1) == 4, ConfigError,
                 "crop_transforms: boxes must be [N, 4] (x0, y0, x1, y1), got ",
                 boxes.defined() ? smplcap::str(boxes.sizes()) : std::string("an undefined tensor"));
   const at::Tensor b = boxes.to(at::kCPU, at::kDouble).contiguous();
   const double* p = b.data_ptr<double>();
-  const auto options = CropOptions().crop_size(crop_size).box_diagonal(target_diagonal);
-  at::Tensor A = at::empty({b.size(0), 2, 3}, at::kDouble);
-  double* a = A.data_ptr<double>();
-  for (int64_t t = 0; t < b.size(0); ++t, p += 4, a += 6) {
+  std::vector<std::optional<CropTransform>> out(static_cast<size_t>(b.size(0)));
+  for (auto& t : out) {
     const double d = std::hypot(p[2] - p[0], p[3] - p[1]);
-    if (!std::isfinite(d) || !std::isfinite(p[0] + p[1])) {  // no box (keypoint_boxes' NaN rows)
-      std::fill(a, a + 6, std::numeric_limits<double>::quiet_NaN());
-      continue;
+    if (std::isfinite(d) && std::isfinite(p[0] + p[1]))  // else no box (keypoint_boxes' NaN rows)
+      t = crop_transform(0.5 * (p[0] + p[2]), 0.5 * (p[1] + p[3]), std::max(d, 1e-6), options);
+    p += 4;
+  }
+  return out;
+}
+
+at::Tensor normalized_to_image_matrices(const std::vector<std::optional<CropTransform>>& transforms) {
+  at::Tensor A = at::full({static_cast<int64_t>(transforms.size()), 2, 3}, std::numeric_limits<double>::quiet_NaN(),
+                          at::kDouble);
+  double* a = A.data_ptr<double>();
+  for (const auto& t : transforms) {
+    if (t) {
+      const auto M = t->normalized_to_image_matrix();
+      std::copy(M.begin(), M.end(), a);
     }
-    const auto M = crop_transform(0.5 * (p[0] + p[2]), 0.5 * (p[1] + p[3]), std::max(d, 1e-6), options)
-                       .normalized_to_image_matrix();
-    std::copy(M.begin(), M.end(), a);
+    a += 6;
   }
   return A;
+}
+
+at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal, int64_t crop_size) {
+  return normalized_to_image_matrices(
+      box_crop_transforms(boxes, CropOptions().crop_size(crop_size).box_diagonal(target_diagonal)));
 }
 
 namespace {

@@ -58,9 +58,9 @@ class CachingCpuAllocator final : public c10::Allocator {
 
   void configure(const CachingAllocatorOptions& o, bool caching) {
     std::lock_guard<std::mutex> lock(mutex_);
-    max_cached_ = o.max_cached_bytes ? o.max_cached_bytes : default_max_cached();
-    min_block_ = std::max<std::size_t>(o.min_block_bytes, 1);
-    huge_pages_ = o.huge_pages;
+    max_cached_ = o.max_cached_bytes() ? o.max_cached_bytes() : default_max_cached();
+    min_block_ = std::max<std::size_t>(o.min_block_bytes(), 1);
+    huge_pages_ = o.huge_pages();
     caching_ = caching;
   }
 

@@ -15,7 +15,6 @@
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/core/progress.h"
-#include "smplcap/body/joint_sets.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/geometry/rotation.h"
 #include "smplcap/io/bvh.h"
@@ -322,7 +321,7 @@ Posed pose_body(const body::SMPL& model, const at::Tensor& pose72, const at::Ten
   in.betas = betas.view({1, -1}).to(model.dtype());
   in.transl = transl.view({1, 3}).to(model.dtype());
   body::SMPLOutputOptions what;
-  what.transforms = false;
+  what.transforms(false);
   body::SMPLOutput out = model.forward(in, what);
   return {out.vertices[0].to(torch::kDouble), out.keypoints[0].to(torch::kDouble)};
 }
@@ -572,9 +571,8 @@ constexpr IpiJoint kIpiJoints[] = {
     {16, "LShoulder"},   {18, "LForearm"},   {20, "LHand"},      {14, "RClavicle"}, {17, "RShoulder"},
     {19, "RForearm"},    {21, "RHand"},
 };
-// SMPL joint of each LSP keypoint (the reader's name table applied to the names above); head top
-// (13) is the Head's End Site, the face points are missing.
-constexpr int kLspFromSmpl[14] = {8, 5, 2, 1, 4, 7, 21, 19, 17, 16, 18, 20, 12, -1};
+// The SMPL joint of each LSP keypoint is body::kLspFromSmpl (the reader's name table applied to the
+// names above); head top (13) is the Head's End Site, the face points are missing.
 }  // namespace
 
 std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
@@ -677,7 +675,7 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     // Ground truth (world, m): SMPL joints; head top rigid with the head at its rest-pose offset.
     at::Tensor head_top_offset = rest_kp[13] - rest_joints[15];
     at::Tensor world = torch::zeros({T, 19, 4}, torch::kDouble);
-    for (int k = 0; k < 13; ++k) world.select(1, k).narrow(1, 0, 3).copy_(joints.select(1, kLspFromSmpl[k]));
+    for (int k = 0; k < 13; ++k) world.select(1, k).narrow(1, 0, 3).copy_(joints.select(1, body::kLspFromSmpl[static_cast<size_t>(k)]));
     world.select(1, 13).narrow(1, 0, 3).copy_(joints.select(1, 15) +
                                               torch::matmul(Rglob.select(1, 15), head_top_offset));
     world.narrow(1, 0, 14).select(2, 3).fill_(1);
@@ -724,7 +722,7 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     }
     bvh.motion = torch::cat(columns, 1).contiguous();
     io::BvhWriteOptions wo;
-    wo.precision = 6;
+    wo.precision(6);
     io::write_bvh(bvh, (dir / "motion.bvh").string(), wo);
     // Cameras on a horizontal circle around the body centre, looking at it (image y down).
     // (The centre point: where the subject would stand without subject_offset.)

@@ -61,8 +61,8 @@ BodyOutput BodyModel::forward(const Eigen::VectorXd& pose, const Eigen::VectorXd
   if (betas.size() > 0) in.betas = to_tensor(betas);
   in.transl = to_tensor(Eigen::VectorXd(transl));
   body::SMPLOutputOptions what;
-  what.vertices = vertices;
-  what.transforms = false;
+  what.vertices(vertices);
+  what.transforms(false);
   torch::NoGradGuard no_grad;
   const body::SMPLOutput out = model_->forward(in, what);
   BodyOutput r;

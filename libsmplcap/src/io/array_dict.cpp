@@ -63,14 +63,14 @@ void write_array_dict(const std::string& path, const std::map<std::string, at::T
   for (const auto& [k, t] : arrays) {
     SMPLCAP_CHECK(!k.empty(), ConfigError, path, ": empty key");
     SMPLCAP_CHECK(t.defined(), ConfigError, path, ": key '", k, "': undefined tensor");
-    SMPLCAP_CHECK(!opts.strings.count(k), ConfigError, path, ": key '", k, "' is both an array and a string entry");
+    SMPLCAP_CHECK(!opts.strings().count(k), ConfigError, path, ": key '", k, "' is both an array and a string entry");
   }
   if (ext == ".pkl") {
     auto root = PyValue::dict();
     for (const auto& [k, t] : arrays) {
-      if (opts.chumpy_keys.count(k)) {
+      if (opts.chumpy_keys().count(k)) {
         root->set_item(k, make_chumpy(t));
-      } else if (opts.sparse_keys.count(k)) {
+      } else if (opts.sparse_keys().count(k)) {
         SMPLCAP_CHECK(t.dim() == 2, ConfigError, path, ": key '", k, "' must be 2-D to be written as a sparse matrix, got ",
                       t.dim(), "-D");
         root->set_item(k, make_csc_matrix(t));
@@ -78,7 +78,7 @@ void write_array_dict(const std::string& path, const std::map<std::string, at::T
         root->set_item(k, PyValue::array(t));
       }
     }
-    for (const auto& [k, s] : opts.strings) root->set_item(k, PyValue::from_string(s));
+    for (const auto& [k, s] : opts.strings()) root->set_item(k, PyValue::from_string(s));
     write_pickle(path, root);
     return;
   }
@@ -89,19 +89,19 @@ void write_array_dict(const std::string& path, const std::map<std::string, at::T
       a.tensor = t;
       out[k] = a;
     }
-    for (const auto& [k, s] : opts.strings) {
+    for (const auto& [k, s] : opts.strings()) {
       NpyArray a;
       a.descr = "<U";
       a.strings = {s};
       out[k] = a;  // 0-d string array, as np.savez(bs_style='lbs') writes
     }
-    write_npz(path, out, opts.compress);
+    write_npz(path, out, opts.compress());
     return;
   }
   if (ext == ".h5" || ext == ".hdf5") {
     H5File::create_atomic(path, [&](H5File& f) {
-      for (const auto& [k, t] : arrays) f.write(k, t, opts.compress ? 4 : 0);
-      for (const auto& [k, s] : opts.strings) f.write_strings(k, {s});
+      for (const auto& [k, t] : arrays) f.write(k, t, opts.compress() ? 4 : 0);
+      for (const auto& [k, s] : opts.strings()) f.write_strings(k, {s});
     });
     return;
   }

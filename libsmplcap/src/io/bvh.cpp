@@ -478,7 +478,7 @@ std::string format_bvh(const Bvh& bvh, const BvhWriteOptions& options) {
     out += indent + "OFFSET";
     for (double v : o) {
       out += ' ';
-      append_number(out, v, options.precision);
+      append_number(out, v, options.precision());
     }
     out += '\n';
   };
@@ -513,7 +513,7 @@ std::string format_bvh(const Bvh& bvh, const BvhWriteOptions& options) {
     for (int64_t f = 0; f < bvh.num_frames; ++f) {
       for (int64_t c = 0; c < C; ++c) {
         if (c) out += ' ';
-        append_number(out, p[f * C + c], options.precision);
+        append_number(out, p[f * C + c], options.precision());
       }
       out += '\n';
     }

@@ -122,7 +122,7 @@ mat_t* open_mat(const std::string& path) {
   std::error_code ec;
   SMPLCAP_CHECK(std::filesystem::is_regular_file(path, ec), IoError, path, ": no such file");
   mat_t* mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
-  // The file exists and is a regular file: matio refusing it means its content (GAP-14).
+  // The file exists and is a regular file: matio refusing it means its content.
   SMPLCAP_CHECK(mat, FormatError, path, ": not a MAT file (expected a MATLAB 5 or 7.3 .mat; the file has ",
                 std::filesystem::file_size(path, ec), " bytes)");
   return mat;

@@ -320,9 +320,9 @@ class Unpickler {
 
   const GlobalHandler* find_handler(const std::string& module, const std::string& name) const {
     const std::string key = module + " " + name;
-    auto it = opts_.extra_globals.find(key);
-    if (it != opts_.extra_globals.end()) return &it->second;
-    if (opts_.default_globals) {
+    auto it = opts_.extra_globals().find(key);
+    if (it != opts_.extra_globals().end()) return &it->second;
+    if (opts_.default_globals()) {
       const auto& g = default_pickle_globals();
       auto jt = g.find(key);
       if (jt != g.end()) return &jt->second;
@@ -626,15 +626,15 @@ class Unpickler {
       // Persistent ids
       case 'P': {
         auto pid = PyValue::from_string(line());
-        SMPLCAP_CHECK(bool(opts_.persistent_load), FormatError, what_, ": persistent ids (PERSID) are not supported here");
-        push(opts_.persistent_load(pid));
+        SMPLCAP_CHECK(bool(opts_.persistent_load()), FormatError, what_, ": persistent ids (PERSID) are not supported here");
+        push(opts_.persistent_load()(pid));
         break;
       }
       case 'Q': {
         auto pid = pop();
-        SMPLCAP_CHECK(bool(opts_.persistent_load), FormatError, what_,
+        SMPLCAP_CHECK(bool(opts_.persistent_load()), FormatError, what_,
                       ": persistent ids (BINPERSID) are not supported here");
-        push(opts_.persistent_load(pid));
+        push(opts_.persistent_load()(pid));
         break;
       }
       default:

@@ -110,21 +110,16 @@ PyValuePtr PyValue::from_bytes(std::string raw) {
   p->text = std::move(raw);
   return p;
 }
-PyValuePtr PyValue::list(std::vector<PyValuePtr> items) {
-  auto p = std::make_shared<PyValue>(PyKind::List);
+namespace {
+PyValuePtr sequence(PyKind kind, std::vector<PyValuePtr> items) {
+  auto p = std::make_shared<PyValue>(kind);
   p->items = std::move(items);
   return p;
 }
-PyValuePtr PyValue::tuple(std::vector<PyValuePtr> items) {
-  auto p = std::make_shared<PyValue>(PyKind::Tuple);
-  p->items = std::move(items);
-  return p;
-}
-PyValuePtr PyValue::set(std::vector<PyValuePtr> items) {
-  auto p = std::make_shared<PyValue>(PyKind::Set);
-  p->items = std::move(items);
-  return p;
-}
+}  // namespace
+PyValuePtr PyValue::list(std::vector<PyValuePtr> items) { return sequence(PyKind::List, std::move(items)); }
+PyValuePtr PyValue::tuple(std::vector<PyValuePtr> items) { return sequence(PyKind::Tuple, std::move(items)); }
+PyValuePtr PyValue::set(std::vector<PyValuePtr> items) { return sequence(PyKind::Set, std::move(items)); }
 PyValuePtr PyValue::dict(std::vector<std::pair<PyValuePtr, PyValuePtr>> entries) {
   auto p = std::make_shared<PyValue>(PyKind::Dict);
   p->entries = std::move(entries);

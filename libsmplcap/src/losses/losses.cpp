@@ -120,12 +120,12 @@ LossTerms HmrLoss::operator()(const at::Tensor& theta, const LossTargets& t, con
                                                  : (t.visibility.defined() ? t.visibility : torch::ones({B, J}));
     auto kp = body.keypoints.to(theta.scalar_type());
     SMPLCAP_CHECK(kp.size(1) >= J, ConfigError, "targets.keypoints2d has ", J, " points, the model gives ", kp.size(1));
-    auto proj = camera::weak_perspective_project(kp.narrow(1, 0, J), camera::theta_cam(theta), options_.projection);
+    auto proj = camera::weak_perspective_project(kp.narrow(1, 0, J), camera::theta_cam(theta), options_.projection());
     auto per = reprojection(proj, gt.to(proj.scalar_type()), vis.to(proj.device()));
     out.reproject = masked_mean(per, (vis.reshape({B, -1}) > 0).any(1));
   }
   if (t.joints3d.defined() && t.has_3d.defined()) {
-    auto per = joints3d(body.keypoints.to(theta.scalar_type()), t.joints3d, t.joints3d_visibility, options_.align_pelvis);
+    auto per = joints3d(body.keypoints.to(theta.scalar_type()), t.joints3d, t.joints3d_visibility, options_.align_pelvis());
     out.joints3d = masked_mean(per, t.has_3d);
   }
   if (t.pose.defined() && t.betas.defined() && t.has_smpl.defined()) {
@@ -137,7 +137,7 @@ LossTerms HmrLoss::operator()(const at::Tensor& theta, const LossTargets& t, con
     out.height = masked_mean(height(h, t.height.reshape({-1})), t.has_height);
   }
   if (d_fake.defined()) out.adversarial = generator_adversarial(d_fake).mean();
-  const auto& w = options_.weights;
+  const auto& w = options_.weights();
   // Eq. (1), with Eq. (4)'s L_3d = L_3d_joints + 1_smpl·L_3d_smpl
   out.total = w.reproject * out.reproject + w.three_d * (out.joints3d + out.smpl) + w.adversarial * out.adversarial +
               w.height * out.height;

@@ -23,8 +23,6 @@ namespace smplcap::mocap {
 
 namespace {
 const auto f64 = torch::kDouble;
-// LSP-14 from SMPL-24 kinematic joints (head top: -1 = the regressed keypoint 13).
-constexpr int kLspFromSmpl[14] = {8, 5, 2, 1, 4, 7, 21, 19, 17, 16, 18, 20, 12, -1};
 
 int lsp_index(const std::string& joint) {
   const auto& names = body::keypoint_names();
@@ -72,11 +70,14 @@ at::Tensor measure(const std::string& name, const at::Tensor& lsp, const std::st
   throw ConfigError(smplcap::str("compare: unknown measure \"", name, "\" (expected height or knee_angle)"));
 }
 
-double lowest_ankle(const at::Tensor& lsp) {  // lsp [T, 14, 3]
-  return torch::minimum(lsp.select(1, 0).select(1, 1), lsp.select(1, 5).select(1, 1)).min().item<double>();
-}
-
 }  // namespace
+
+double lowest_ankle(const at::Tensor& lsp) {
+  return torch::minimum(lsp.select(1, body::keypoint::kRightAnkle).select(1, 1),
+                        lsp.select(1, body::keypoint::kLeftAnkle).select(1, 1))
+      .min()
+      .item<double>();
+}
 
 at::Tensor joint_height_cm(const at::Tensor& lsp, const std::string& joint, double floor_m) {
   return (lsp.select(1, lsp_index(joint)).select(1, 1).to(f64) - floor_m) * 100.0;
@@ -141,9 +142,7 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
   mocap::RootMotionOptions root = o.root();
   mocap::WorldMotion w = mocap::world_motion(model, result, root);
   const int64_t N = w.joints.size(0);
-  at::Tensor ours = torch::zeros({N, 14, 3}, f64);
-  for (int k = 0; k < 14; ++k)
-    ours.select(1, k).copy_(kLspFromSmpl[k] >= 0 ? w.joints.select(1, kLspFromSmpl[k]) : w.keypoints.select(1, 13));
+  at::Tensor ours = body::lsp14_from_smpl(w.joints, w.keypoints).to(f64);
   const at::Tensor fidx = result.frame_index.defined() && result.frame_index.numel() == N
                              ? result.frame_index.to(torch::kLong).contiguous()
                              : torch::arange(N, torch::kLong);

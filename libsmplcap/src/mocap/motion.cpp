@@ -275,6 +275,13 @@ io::Bvh capture_result_to_bvh(const body::SMPL& model, const io::CaptureResult& 
   return smpl_motion_to_bvh(model, w.betas, w.poses, w.transl, options);
 }
 
+io::Bvh write_result_bvh(const body::SMPL& model, const io::CaptureResult& r, const std::string& path,
+                         const BvhExportOptions& options, const RootMotionOptions& root, const io::BvhWriteOptions& text) {
+  io::Bvh b = capture_result_to_bvh(model, r, options, root);
+  io::write_bvh(b, path, text);
+  return b;
+}
+
 }  // namespace smplcap::mocap
 
 namespace smplcap::mocap {

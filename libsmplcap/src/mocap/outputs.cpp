@@ -35,8 +35,8 @@ at::Tensor frame_vertices(const body::SMPL& model, const io::CaptureResult& r, i
   in.pose = r.poses.narrow(0, k, 1).to(model.dtype());
   in.betas = (r.betas.size(0) == 1 ? r.betas : r.betas.narrow(0, k, 1)).to(model.dtype());
   body::SMPLOutputOptions what;
-  what.keypoints = false;
-  what.transforms = false;
+  what.keypoints(false);
+  what.transforms(false);
   return model.forward(in, what).vertices[0].to(f64);
 }
 
@@ -135,8 +135,8 @@ std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult
       in.betas = w.betas.to(model.dtype());
       in.transl = w.transl.narrow(0, k, 1).to(model.dtype());
       body::SMPLOutputOptions what;
-      what.keypoints = false;
-      what.transforms = false;
+      what.keypoints(false);
+      what.transforms(false);
       at::Tensor vw = model.forward(in, what).vertices[0].to(f64);
       at::Tensor centre = torch::stack({w.joints[k][0][0], torch::tensor(1.0, f64), w.joints[k][0][2]});
       const int size = static_cast<int>(composed.size(0));
@@ -202,7 +202,7 @@ MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::s
   MotionOutputs out;
   if (o.write_bvh()) {
     out.bvh = (fs::path(out_dir) / "motion.bvh").string();
-    io::write_bvh(capture_result_to_bvh(model, r, o.bvh(), o.root()), out.bvh, io::BvhWriteOptions{o.bvh().precision()});
+    write_result_bvh(model, r, out.bvh, o.bvh(), o.root(), o.bvh_text());
   }
   if (o.write_plots()) {
     WorldMotion w = world_motion(model, r, o.root());
@@ -215,11 +215,8 @@ MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::s
     };
     save("trajectories.png", render::plot_trajectories(t, w.joints, {0, 20, 21, 7, 8}, names,
                                                        render::PlotOptions().height(900).title("joint position (m, world)")));
-    at::Tensor lsp = torch::zeros({w.joints.size(0), 14, 3}, f64);
-    constexpr int kLsp[14] = {8, 5, 2, 1, 4, 7, 21, 19, 17, 16, 18, 20, 12, 15};
-    for (int k = 0; k < 14; ++k) lsp.select(1, k).copy_(w.joints.select(1, kLsp[k]));
-    const double floor = std::min(lsp.select(1, 0).select(1, 1).min().item<double>(),
-                                  lsp.select(1, 5).select(1, 1).min().item<double>());
+    const at::Tensor lsp = body::lsp14_from_smpl(w.joints, w.keypoints).to(f64);
+    const double floor = lowest_ankle(lsp);
     save("wrist_height.png",
          render::plot_curves(t, {joint_height_cm(lsp, "right_wrist", floor), joint_height_cm(lsp, "left_wrist", floor)},
                              {"right wrist", "left wrist"},

@@ -153,9 +153,9 @@ CropOptions HmrImpl::crop_options(CropOptions crop) const {
 }
 
 Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::vector<PersonHint>& hints,
-                            const PredictOptions& what) {
-  const body::SMPL* smpl = what.smpl();
-  const bool vertices = what.vertices();
+                            const PredictOptions& o) {
+  const body::SMPL* smpl = o.smpl();
+  const bool vertices = o.vertices();
   SMPLCAP_CHECK(!vertices || smpl, ConfigError, "predict(): vertices need a body model (PredictOptions::smpl)");
   SMPLCAP_CHECK(!images.empty(), ConfigError, "predict() needs at least one image");
   SMPLCAP_CHECK(images.size() == hints.size(), ConfigError, "predict() needs one box or keypoint set per image (",
@@ -168,7 +168,7 @@ Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::ve
     std::vector<double> scales;
     at::Tensor to_image = torch::empty({static_cast<int64_t>(images.size()), 2, 3}, torch::kDouble);
     for (size_t i = 0; i < images.size(); ++i) {
-      Crop c = crop_image(images[i], hints[i], what.crop());
+      Crop c = crop_image(images[i], hints[i], o.crop());
       crops.push_back(c.image);
       centers.push_back(c.center);
       scales.push_back(c.scale);
@@ -190,8 +190,8 @@ Prediction HmrImpl::predict(const std::vector<at::Tensor>& images, const std::ve
       in.pose = p.pose.to(smpl->device(), smpl->dtype());
       in.betas = p.betas.to(smpl->device(), smpl->dtype());
       body::SMPLOutputOptions what;
-      what.vertices = vertices;
-      what.transforms = false;
+      what.vertices(vertices);
+      what.transforms(false);
       auto out = smpl->forward(in, what);
       p.joints = out.joints.to(torch::kCPU, torch::kFloat);
       p.keypoints3d = out.keypoints.to(torch::kCPU, torch::kFloat);

@@ -53,15 +53,15 @@ std::map<std::string, at::Tensor> read_pth(const io::ZipReader& zip, const std::
   SMPLCAP_CHECK(!prefix.empty(), FormatError, path, ": no data.pkl in this torch.save archive");
 
   io::UnpicklerOptions opts;
-  opts.default_globals = false;
+  opts.default_globals(false);
   for (const char* s : {"FloatStorage", "DoubleStorage", "HalfStorage", "BFloat16Storage", "LongStorage", "IntStorage",
                         "ShortStorage", "CharStorage", "ByteStorage", "BoolStorage"})
-    opts.extra_globals[std::string("torch ") + s] = io::GlobalHandler{};
+    opts.extra_globals()[std::string("torch ") + s] = io::GlobalHandler{};
   // Empty OrderedDicts appear as backward hooks; the state dict itself is one too.
-  opts.extra_globals["collections OrderedDict"].reduce = [](const io::PyValuePtr&, const std::string&) {
+  opts.extra_globals()["collections OrderedDict"].reduce = [](const io::PyValuePtr&, const std::string&) {
     return io::PyValue::dict();
   };
-  opts.extra_globals["torch._utils _rebuild_tensor_v2"].reduce = [path](const io::PyValuePtr& args,
+  opts.extra_globals()["torch._utils _rebuild_tensor_v2"].reduce = [path](const io::PyValuePtr& args,
                                                                         const std::string& what) {
     SMPLCAP_CHECK(args && args->is(io::PyKind::Tuple) && args->items.size() >= 4, FormatError, path,
                   ": malformed _rebuild_tensor_v2 arguments: ", io::describe(args));
@@ -79,7 +79,7 @@ std::map<std::string, at::Tensor> read_pth(const io::ZipReader& zip, const std::
     auto t = storage->tensor.as_strided(size, stride, offset).clone();
     return io::PyValue::array(t);
   };
-  opts.persistent_load = [&zip, &path, &prefix](const io::PyValuePtr& pid) {
+  opts.persistent_load([&zip, &path, &prefix](const io::PyValuePtr& pid) {
     SMPLCAP_CHECK(pid && pid->is(io::PyKind::Tuple) && pid->items.size() >= 5 && pid->items[0]->is(io::PyKind::String) &&
                       pid->items[0]->str() == "storage",
                   FormatError, path, ": unsupported persistent id ", io::describe(pid));
@@ -94,7 +94,7 @@ std::map<std::string, at::Tensor> read_pth(const io::ZipReader& zip, const std::
                   " has ", bytes.size(), " bytes, expected ", numel * t.element_size());
     std::memcpy(t.data_ptr(), bytes.data(), bytes.size());
     return io::PyValue::array(t);
-  };
+  });
   auto root = io::unpickle(zip.read(prefix + "/data.pkl"), path, opts);
   SMPLCAP_CHECK(root && root->is(io::PyKind::Dict), FormatError, path, ": expected a state dict, found ",
                 io::describe(root));

@@ -39,7 +39,7 @@ RenderOutput render_mesh(const at::Tensor& background, const at::Tensor& vertice
   float* depth = out.depth.data_ptr<float>();
   int64_t* fid = out.face_index.data_ptr<int64_t>();
   const int64_t nv = v.size(0);
-  double l[3] = {sh.light_dir[0], sh.light_dir[1], sh.light_dir[2]};
+  double l[3] = {sh.light_dir()[0], sh.light_dir()[1], sh.light_dir()[2]};
   const double ln = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
   for (double& x : l) x /= ln > 0 ? ln : 1;
   for (int64_t t = 0; t < f.size(0); ++t) {
@@ -64,7 +64,7 @@ RenderOutput render_mesh(const at::Tensor& background, const at::Tensor& vertice
     n[2] = e1[0] * e2[1] - e1[1] * e2[0];
     const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     const double lam = nn > 0 ? std::abs(n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) / nn : 1;
-    const double shade = sh.ambient + (1 - sh.ambient) * lam;
+    const double shade = sh.ambient() + (1 - sh.ambient()) * lam;
     uint8_t rgb[3];
     for (int k = 0; k < 3; ++k)
       rgb[k] = static_cast<uint8_t>(std::lround(std::clamp(C[3 * t + k] * shade, 0.0, 1.0) * 255));

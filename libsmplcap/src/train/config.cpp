@@ -8,6 +8,7 @@
 #include <functional>
 #include <set>
 
+#include "smplcap/body/synthetic.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/nets/checkpoint.h"
@@ -421,7 +422,7 @@ void check_config(const TrainConfig& c) {
   check_sets(c.train_sets, "data.train");
   check_sets(c.mocap_sets, "data.mocap");
   check_sets(c.val_sets, "data.val");
-  if (c.body_model != "synthetic")
+  if (!body::is_synthetic_model_name(c.body_model))
     SMPLCAP_CHECK(fs::is_regular_file(c.body_model), ConfigError, "config key 'model.body_model': ", c.body_model,
                   ": no such file");
   if (!c.encoder_weights.empty())

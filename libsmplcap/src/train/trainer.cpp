@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
@@ -313,14 +314,11 @@ double current_lr(const torch::optim::Optimizer& opt) {
   if (auto* s = dynamic_cast<const torch::optim::SGDOptions*>(&g.options())) return s->lr();
   return 0;
 }
-}  // namespace
 
-void Trainer::setup() {
-  if (s_->is_setup) return;
-  State& s = *s_;
-  TrainConfig& c = s.config;
-  const bool resuming = !s.resume_dir.empty();
-  // Absolute paths, so that config.yaml (and --resume) work from any working directory.
+// Trainer::setup's steps.
+
+/// Absolute paths, so that config.yaml (and --resume) work from any working directory.
+void make_paths_absolute(TrainConfig& c) {
   const auto absolute = [](std::string& p) {
     if (!p.empty()) p = fs::absolute(p).lexically_normal().string();
   };
@@ -329,10 +327,133 @@ void Trainer::setup() {
       absolute(e.path);
       absolute(e.image_root);
     }
-  if (c.body_model != "synthetic") absolute(c.body_model);
+  if (!body::is_synthetic_model_name(c.body_model)) absolute(c.body_model);
   absolute(c.encoder_weights);
   absolute(c.mean_params);
   absolute(c.init_checkpoint);
+}
+
+/// The training, mocap and validation sets of the config, read and checked.
+struct Datasets {
+  std::vector<data::Annotations> train;
+  std::vector<double> weights;  ///< empty: proportional to size
+  std::vector<data::MocapSet> mocap;
+  std::vector<data::Annotations> val;
+  int64_t n_train = 0;
+};
+
+Datasets read_datasets(const TrainConfig& c) {
+  Datasets d;
+  bool any_weight = false;
+  for (size_t i = 0; i < c.train_sets.size(); ++i) {
+    d.train.push_back(read_set(c.train_sets[i], str("data.train[", i, "]"), c.skip_bad));
+    d.weights.push_back(c.train_sets[i].weight);
+    any_weight = any_weight || c.train_sets[i].weight > 0;
+    d.n_train += d.train.back().size();
+  }
+  if (!any_weight) d.weights.clear();
+  for (size_t i = 0; i < c.mocap_sets.size(); ++i) {
+    try {
+      d.mocap.push_back(data::read_mocap(c.mocap_sets[i].path));
+    } catch (const Error& e) {
+      throw ConfigError(str("config key 'data.mocap[", i, "].path': ", e.what()));
+    }
+    SMPLCAP_CHECK(d.mocap.back().size() > 0, ConfigError, "config key 'data.mocap[", i, "].path': ",
+                  c.mocap_sets[i].path, ": the mocap set is empty");
+  }
+  for (size_t i = 0; i < c.val_sets.size(); ++i)
+    d.val.push_back(read_set(c.val_sets[i], str("data.val[", i, "]"), c.skip_bad));
+  return d;
+}
+
+/// The trainer state in a run's checkpoints/latest.pt metadata (phase, step, best, random state),
+/// after checking that the checkpoint holds the network the config asks for.
+json read_trainer_state(const std::string& ckpt, const TrainConfig& c) {
+  const nets::CheckpointInfo info = nets::read_checkpoint_info(ckpt);
+  SMPLCAP_CHECK(info.hmr.depth() == c.depth && info.hmr.input_size() == c.input_size &&
+                    info.hmr.iterations() == c.iterations,
+                ConfigError, ckpt, ": holds a ResNet-", info.hmr.depth(), " at ", info.hmr.input_size(),
+                " px; config.yaml asks for ResNet-", c.depth, " at ", c.input_size, " px");
+  json state;
+  try {
+    state = json::parse(info.meta.extra_json);
+  } catch (const json::exception& e) {
+    throw FormatError(str(ckpt, ": trainer state is not valid JSON: ", e.what()));
+  }
+  SMPLCAP_CHECK(state.contains("phase") && state.contains("step"), FormatError, ckpt,
+                ": not a trainer checkpoint (no phase/step in its metadata)");
+  return state;
+}
+
+/// Restores step, best and the random generators' state from read_trainer_state()'s result.
+void restore_trainer_state(Trainer::State& s, const json& state) {
+  s.step = state["step"].get<int64_t>();
+  if (state.contains("best") && !state["best"].is_null()) s.best = state["best"].get<double>();
+  if (state.contains("best_key")) s.best_key = state["best_key"].get<std::string>();
+  if (state.contains("rng_cpu")) {
+    auto gen = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    gen.set_state(hex_decode(state["rng_cpu"].get<std::string>()));
+  }
+  // The accelerator's generator drives dropout there; restored on the same kind of device.
+  if (state.contains("rng_device") && s.device.type() != c10::kCPU &&
+      state.value("rng_device_type", std::string()) == s.device.str()) {
+    auto gen = at::globalContext().defaultGenerator(s.device);
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    gen.set_state(hex_decode(state["rng_device"].get<std::string>()));
+  }
+}
+
+/// Data parallel: joins the group and starts every rank from rank 0's weights (and buffers).
+void join_group(Trainer::State& s, const TrainConfig& c) {
+  // SMPLCAP_DIST_STORE_FILE: set by `smplcap train --nproc` (one machine, file rendezvous).
+  const char* store = std::getenv("SMPLCAP_DIST_STORE_FILE");
+  s.dist = std::make_unique<detail::Distributed>(c.master_addr, static_cast<int>(c.master_port),
+                                                 static_cast<int>(c.rank), static_cast<int>(c.world_size), 300,
+                                                 store ? std::string(store) : std::string());
+  std::vector<at::Tensor> all;
+  for (auto* m : {static_cast<torch::nn::Module*>(s.hmr.get()), static_cast<torch::nn::Module*>(s.disc.get())}) {
+    for (auto& p : m->parameters()) all.push_back(p.detach());
+    for (auto& b : m->buffers())
+      if (b.is_floating_point()) all.push_back(b);
+  }
+  torch::NoGradGuard ng;
+  s.dist->broadcast(all, 0);
+}
+
+/// On resume: keeps the log lines the checkpoint covers (steps ≤ `step`), drops the lost steps
+/// and a line torn by a kill, rewrites the log atomically, and refills the curves' history.
+void trim_log(const std::string& log_path, int64_t step, std::map<std::string, detail::Series>& history) {
+  std::ifstream in(log_path);
+  std::string line, kept;
+  while (std::getline(in, line)) {
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::exception&) {
+      continue;
+    }
+    if (!j.contains("step") || j["step"].get<int64_t>() > step) continue;
+    kept += line + "\n";
+    for (const auto& [k, v] : j.items())
+      if (v.is_number() && k != "step" && k != "epoch") {
+        auto& ser = history[k];
+        ser.name = k;
+        ser.x.push_back(j["step"].get<double>());
+        ser.y.push_back(v.get<double>());
+      }
+  }
+  write_file_atomically(log_path, kept);
+}
+
+}  // namespace
+
+void Trainer::setup() {
+  if (s_->is_setup) return;
+  State& s = *s_;
+  TrainConfig& c = s.config;
+  const bool resuming = !s.resume_dir.empty();
+  make_paths_absolute(c);
   s.written = c;
   apply_environment(c);
   s.writer = c.rank == 0;
@@ -351,32 +472,11 @@ void Trainer::setup() {
   set_num_threads(c.threads);
   torch::manual_seed(c.seed);
 
-  std::vector<data::Annotations> train_sets;
-  std::vector<double> weights;
-  bool any_weight = false;
-  for (size_t i = 0; i < c.train_sets.size(); ++i) {
-    train_sets.push_back(read_set(c.train_sets[i], str("data.train[", i, "]"), c.skip_bad));
-    weights.push_back(c.train_sets[i].weight);
-    any_weight = any_weight || c.train_sets[i].weight > 0;
-  }
-  if (!any_weight) weights.clear();  // proportional to size
-  std::vector<data::MocapSet> mocap;
-  for (size_t i = 0; i < c.mocap_sets.size(); ++i) {
-    try {
-      mocap.push_back(data::read_mocap(c.mocap_sets[i].path));
-    } catch (const Error& e) {
-      throw ConfigError(str("config key 'data.mocap[", i, "].path': ", e.what()));
-    }
-    SMPLCAP_CHECK(mocap.back().size() > 0, ConfigError, "config key 'data.mocap[", i, "].path': ",
-                  c.mocap_sets[i].path, ": the mocap set is empty");
-  }
-  s.has_mocap = !mocap.empty() && c.mocap_factor > 0;
-  for (size_t i = 0; i < c.val_sets.size(); ++i)
-    s.val_sets.push_back(read_set(c.val_sets[i], str("data.val[", i, "]"), c.skip_bad));
-
-  int64_t n_train = 0;
-  for (const auto& a : train_sets) n_train += a.size();
-  s.spe = c.steps_per_epoch > 0 ? c.steps_per_epoch : std::max<int64_t>(1, (n_train + c.batch_size - 1) / c.batch_size);
+  Datasets sets = read_datasets(c);
+  s.has_mocap = !sets.mocap.empty() && c.mocap_factor > 0;
+  s.val_sets = std::move(sets.val);
+  s.spe = c.steps_per_epoch > 0 ? c.steps_per_epoch
+                                : std::max<int64_t>(1, (sets.n_train + c.batch_size - 1) / c.batch_size);
   s.total_steps = s.spe * c.epochs();
 
   // 2. Networks, loss, optimisers.
@@ -399,66 +499,19 @@ void Trainer::setup() {
   s.hmr->to(s.device);
   s.disc->to(s.device);
   losses::HmrLossOptions lo;
-  lo.weights = c.weights;
+  lo.weights(c.weights);
   s.loss = std::make_unique<losses::HmrLoss>(*s.smpl, lo);
 
-  json state;
-  if (resuming) {
-    const std::string ckpt = (fs::path(c.run_dir) / "checkpoints" / "latest.pt").string();
-    const nets::CheckpointInfo info = nets::read_checkpoint_info(ckpt);
-    SMPLCAP_CHECK(info.hmr.depth() == c.depth && info.hmr.input_size() == c.input_size &&
-                      info.hmr.iterations() == c.iterations,
-                  ConfigError, ckpt, ": holds a ResNet-", info.hmr.depth(), " at ", info.hmr.input_size(),
-                  " px; config.yaml asks for ResNet-", c.depth, " at ", c.input_size, " px");
-    try {
-      state = json::parse(info.meta.extra_json);
-    } catch (const json::exception& e) {
-      throw FormatError(str(ckpt, ": trainer state is not valid JSON: ", e.what()));
-    }
-    SMPLCAP_CHECK(state.contains("phase") && state.contains("step"), FormatError, ckpt,
-                  ": not a trainer checkpoint (no phase/step in its metadata)");
-    s.phase = state["phase"].get<std::string>();
-  } else {
-    s.phase = c.epochs_adam > 0 ? "adam" : "sgd";
-  }
+  const std::string latest = (fs::path(c.run_dir) / "checkpoints" / "latest.pt").string();
+  const json state = resuming ? read_trainer_state(latest, c) : json();
+  s.phase = resuming ? state["phase"].get<std::string>() : c.epochs_adam > 0 ? "adam" : "sgd";
   s.opt_g = make_optimizer(s.phase, s.hmr->parameters(), c.lr_generator, c);
   s.opt_d = make_optimizer(s.phase, s.disc->parameters(), c.lr_discriminator, c);
   if (resuming) {
-    const std::string ckpt = (fs::path(c.run_dir) / "checkpoints" / "latest.pt").string();
-    nets::load_checkpoint(ckpt, *s.hmr, s.disc.get(), s.opt_g.get(), s.opt_d.get());
-    s.step = state["step"].get<int64_t>();
-    if (state.contains("best") && !state["best"].is_null()) s.best = state["best"].get<double>();
-    if (state.contains("best_key")) s.best_key = state["best_key"].get<std::string>();
-    if (state.contains("rng_cpu")) {
-      auto gen = at::detail::getDefaultCPUGenerator();
-      std::lock_guard<std::mutex> lock(gen.mutex());
-      gen.set_state(hex_decode(state["rng_cpu"].get<std::string>()));
-    }
-    // The accelerator's generator drives dropout there; restored on the same kind of device.
-    if (state.contains("rng_device") && s.device.type() != c10::kCPU &&
-        state.value("rng_device_type", std::string()) == s.device.str()) {
-      auto gen = at::globalContext().defaultGenerator(s.device);
-      std::lock_guard<std::mutex> lock(gen.mutex());
-      gen.set_state(hex_decode(state["rng_device"].get<std::string>()));
-    }
+    nets::load_checkpoint(latest, *s.hmr, s.disc.get(), s.opt_g.get(), s.opt_d.get());
+    restore_trainer_state(s, state);
   }
-
-  // Data parallel: join the group, start every rank from rank 0's weights (and state).
-  if (c.world_size > 1) {
-    // SMPLCAP_DIST_STORE_FILE: set by `smplcap train --nproc` (one machine, file rendezvous).
-    const char* store = std::getenv("SMPLCAP_DIST_STORE_FILE");
-    s.dist = std::make_unique<detail::Distributed>(c.master_addr, static_cast<int>(c.master_port),
-                                                   static_cast<int>(c.rank), static_cast<int>(c.world_size), 300,
-                                                   store ? std::string(store) : std::string());
-    std::vector<at::Tensor> all;
-    for (auto* m : {static_cast<torch::nn::Module*>(s.hmr.get()), static_cast<torch::nn::Module*>(s.disc.get())}) {
-      for (auto& p : m->parameters()) all.push_back(p.detach());
-      for (auto& b : m->buffers())
-        if (b.is_floating_point()) all.push_back(b);
-    }
-    torch::NoGradGuard ng;
-    s.dist->broadcast(all, 0);
-  }
+  if (c.world_size > 1) join_group(s, c);
 
   // 3. The loader, positioned at the next batch (batch b is a pure function of (seed, b)).
   data::LoaderOptions lopt;
@@ -468,7 +521,7 @@ void Trainer::setup() {
   lopt.seed = c.seed;
   lopt.sample = sample_options(c, c.augment);
   lopt.skip_bad = c.skip_bad;
-  s.loader = std::make_unique<data::MixedLoader>(std::move(train_sets), weights, std::move(mocap), lopt);
+  s.loader = std::make_unique<data::MixedLoader>(std::move(sets.train), sets.weights, std::move(sets.mocap), lopt);
   if (s.step > 0) s.loader->reset(s.step);
 
   // 4. Only now: the run folder.
@@ -476,32 +529,10 @@ void Trainer::setup() {
     fs::create_directories(fs::path(c.run_dir) / "checkpoints");
     write_file_atomically((fs::path(c.run_dir) / "config.yaml").string(), config_to_yaml(s.written));
     const std::string log_path = (fs::path(c.run_dir) / "log.jsonl").string();
-    if (resuming && fs::exists(log_path)) {
-      // Keep what the checkpoint covers; drop the lost steps (and a line torn by a kill).
-      std::ifstream in(log_path);
-      std::string line, kept;
-      while (std::getline(in, line)) {
-        json j;
-        try {
-          j = json::parse(line);
-        } catch (const json::exception&) {
-          continue;
-        }
-        if (!j.contains("step") || j["step"].get<int64_t>() > s.step) continue;
-        kept += line + "\n";
-        for (const auto& [k, v] : j.items())
-          if (v.is_number() && k != "step" && k != "epoch") {
-            auto& ser = s.history[k];
-            ser.name = k;
-            ser.x.push_back(j["step"].get<double>());
-            ser.y.push_back(v.get<double>());
-          }
-      }
-      write_file_atomically(log_path, kept);
-    }
+    if (resuming && fs::exists(log_path)) trim_log(log_path, s.step, s.history);
   }
   s.is_setup = true;
-  log_info("train: ", c.run_dir, ": ResNet-", c.depth, " at ", c.input_size, " px on ", s.device.str(), ", ", n_train,
+  log_info("train: ", c.run_dir, ": ResNet-", c.depth, " at ", c.input_size, " px on ", s.device.str(), ", ", sets.n_train,
            " training samples, ", s.spe, " steps/epoch, ", c.epochs(), " epochs (", c.epochs_adam, " Adam + ",
            c.epochs_sgd, " SGD)", resuming ? str(", resuming at step ", s.step) : std::string());
 }

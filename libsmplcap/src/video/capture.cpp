@@ -108,10 +108,10 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
                 source.empty() ? std::string() : smplcap::str(" (2D keypoints from ", source, ")"));
   const double fps = o.fps() > 0 ? o.fps() : frames.fps();
   const RefineOptions refine_options = with_tpose(o.refine(), det, fps, o, video);
-  const int64_t S = hmr->options.input_size();
-  auto A = camera::crop_transforms(boxes, o.target_diagonal(), S);
-  nets::CropOptions crop;
-  crop.box_diagonal(o.target_diagonal()).crop_size(S);
+  // One crop per frame: the network input below and the crop ↔ image maps of the result.
+  const nets::CropOptions crop = hmr->crop_options(nets::CropOptions().box_diagonal(o.target_diagonal()));
+  const auto transforms = camera::box_crop_transforms(boxes, crop);
+  auto A = camera::normalized_to_image_matrices(transforms);
 
   // Encode every frame once, in batches, while reading the video (SPEC.md §6).
   const bool was_training = hmr->is_training();
@@ -134,10 +134,8 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
     for (int64_t t = 0; t < N; ++t) {
       SMPLCAP_CHECK(frames.next(img), IoError, video, ": ended after ", t, " frames, expected ", N);
       width = img.size(1), height = img.size(0);
-      auto b = boxes[t];
-      batch.push_back(hmr->crop_image(img, nets::PersonHint::from_box(b[0].item<double>(), b[1].item<double>(),
-                                                                       b[2].item<double>(), b[3].item<double>()),
-                                      crop).image);
+      // FrameReader's BGR → the RGB that the network takes.
+      batch.push_back(camera::crop_image(img.flip({2}).contiguous(), *transforms[static_cast<size_t>(t)], crop));
       if (int64_t(batch.size()) == bs) flush();
     }
     flush();

@@ -75,9 +75,9 @@ Decoded body_of(const body::SMPL& body, const at::Tensor& theta, camera::WeakPer
   o.pose = theta.narrow(1, camera::kPoseOffset, camera::kPoseDim);
   o.betas = theta.narrow(1, camera::kBetasOffset, camera::kBetasDim);
   body::SMPLOutputOptions what;
-  what.vertices = vertices;
-  what.keypoints = true;
-  what.transforms = false;
+  what.vertices(vertices);
+  what.keypoints(true);
+  what.transforms(false);
   body::SMPLInput in;
   in.betas = o.betas;
   in.pose = o.pose;

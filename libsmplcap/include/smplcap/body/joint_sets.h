@@ -71,6 +71,13 @@ const std::vector<int64_t>& smpl_flip_permutation();
 /// LSP-14 bones as keypoint index pairs (right leg, left leg, arms, hips/shoulders, neck-head).
 const std::vector<std::array<int, 2>>& lsp_bones();
 
+/// The SMPL-24 kinematic joint of each LSP-14 joint. The head top (13) has none (-1): SMPL's
+/// `head` joint (15) sits inside the skull, so the head top is the regressed keypoint 13.
+inline constexpr std::array<int, kNumLsp> kLspFromSmpl = {8, 5, 2, 1, 4, 7, 21, 19, 17, 16, 18, 20, 12, -1};
+/// LSP-14 positions [..., 14, 3] from SMPL joints [..., 24, 3] (kLspFromSmpl) and, for the head
+/// top, the keypoints [..., 19, 3] (SMPLOutput's joints and keypoints). ConfigError on other shapes.
+at::Tensor lsp14_from_smpl(const at::Tensor& joints, const at::Tensor& keypoints);
+
 /// A source joint set and, for each of the 19 keypoints, its index in that set (-1 = missing).
 struct JointMap {
   std::string name;                      ///< "lsp", "mpii", "coco", "spin24", "3dhp28", ...

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 #include <c10/core/Device.h>
 #include <c10/core/ScalarType.h>
 
@@ -38,9 +39,9 @@ struct SMPLInput {
 /// joints, not meshes); keypoints are still exact because only the regressor's support vertices
 /// are skinned.
 struct SMPLOutputOptions {
-  bool vertices = true;    ///< full mesh [B, N, 3]
-  bool keypoints = true;   ///< LSP-14 + 5 face points [B, 19, 3]
-  bool transforms = true;  ///< global joint transforms [B, 24, 4, 4]
+  TORCH_ARG(bool, vertices) = true;    ///< full mesh [B, N, 3]
+  TORCH_ARG(bool, keypoints) = true;   ///< LSP-14 + 5 face points [B, 19, 3]
+  TORCH_ARG(bool, transforms) = true;  ///< global joint transforms [B, 24, 4, 4]
 };
 
 /// Outputs of SMPL::forward; fields not requested are undefined tensors.

@@ -33,6 +33,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 namespace smplcap::camera {
 
@@ -107,6 +108,10 @@ at::Tensor keypoint_boxes(const at::Tensor& keypoints, double min_confidence = 0
 /// x_img = A[:, :2]·x_norm + A[:, 2] for normalised crop coordinates x_norm. NaN rows for NaN boxes
 /// (keypoint_boxes' frames without any box).
 at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal = 150.0, int64_t crop_size = 224);
+/// The same crops as CropTransform objects (for crop_image), one per box; std::nullopt for a NaN box.
+std::vector<std::optional<CropTransform>> box_crop_transforms(const at::Tensor& boxes, const CropOptions& options);
+/// The [N, 2, 3] float64 normalized_to_image matrices of `transforms` (NaN rows for std::nullopt).
+at::Tensor normalized_to_image_matrices(const std::vector<std::optional<CropTransform>>& transforms);
 
 /// Maps normalised crop points [N, P, 2] to image pixels with `crop_to_image` [N, 2, 3] (one
 /// crop_transforms row per frame); the result has the points' dtype.

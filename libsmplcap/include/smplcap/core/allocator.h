@@ -28,6 +28,8 @@
 /// \endcode
 #pragma once
 
+#include <torch/arg.h>
+
 #include <cstddef>
 #include <cstdint>
 
@@ -35,11 +37,11 @@ namespace smplcap {
 
 struct CachingAllocatorOptions {
   /// Upper bound on the bytes kept in the cache (free blocks); 0 = a quarter of physical memory.
-  std::size_t max_cached_bytes = 0;
+  TORCH_ARG(std::size_t, max_cached_bytes) = 0;
   /// Blocks smaller than this go to libtorch's default allocator.
-  std::size_t min_block_bytes = std::size_t(1) << 20;
+  TORCH_ARG(std::size_t, min_block_bytes) = std::size_t(1) << 20;
   /// Ask for transparent huge pages on new blocks (madvise; ignored where unsupported).
-  bool huge_pages = true;
+  TORCH_ARG(bool, huge_pages) = true;
 };
 
 struct CachingAllocatorStats {

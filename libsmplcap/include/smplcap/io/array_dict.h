@@ -6,6 +6,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include <map>
 #include <set>
@@ -16,13 +17,14 @@ namespace smplcap::io {
 /// Options of write_array_dict.
 struct ArrayDictWriteOptions {
   /// `.pkl`: keys written as chumpy `Ch` objects.
-  std::set<std::string> chumpy_keys{"v_template", "shapedirs", "J", "weights", "posedirs"};
+  TORCH_ARG(std::set<std::string>, chumpy_keys) = {"v_template", "shapedirs", "J", "weights", "posedirs"};
   /// `.pkl`: 2-D keys written as `scipy.sparse.csc csc_matrix` (float64).
-  std::set<std::string> sparse_keys{"J_regressor", "cocoplus_regressor"};
+  TORCH_ARG(std::set<std::string>, sparse_keys) = {"J_regressor", "cocoplus_regressor"};
   /// String entries added to the file (`.pkl`: str values; `.npz`: `<U` arrays; `.h5`: string datasets).
-  std::map<std::string, std::string> strings{{"bs_style", "lbs"}, {"bs_type", "lrotmin"}};
+  using Strings = std::map<std::string, std::string>;
+  TORCH_ARG(Strings, strings) = Strings{{"bs_style", "lbs"}, {"bs_type", "lrotmin"}};
   /// `.npz`: deflate entries; `.h5`: gzip level 4 on datasets.
-  bool compress = false;
+  TORCH_ARG(bool, compress) = false;
 };
 
 /// Reads every numeric array of a model file, by extension:

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include <array>
 #include <cstdint>
@@ -79,7 +80,7 @@ Bvh parse_bvh(const std::string& text, const std::string& what);
 
 struct BvhWriteOptions {
   /// Decimals of every number; -1 = the shortest text that reads back to the identical double.
-  int precision = -1;
+  TORCH_ARG(int, precision) = -1;
 };
 
 /// BVH text of `bvh` (tab indentation, LF line endings, one frame per line). ConfigError when

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include <cstdint>
 #include <functional>
@@ -122,11 +123,13 @@ struct GlobalHandler {
 struct UnpicklerOptions {
   /// Extra allowed globals keyed by "module name" (e.g. "torch._utils _rebuild_tensor_v2"); they take
   /// precedence over the built-in table.
-  std::map<std::string, GlobalHandler> extra_globals;
+  using Globals = std::map<std::string, GlobalHandler>;
+  TORCH_ARG(Globals, extra_globals) = {};
   /// Called for PERSID / BINPERSID with the persistent id; unset → FormatError.
-  std::function<PyValuePtr(const PyValuePtr& pid)> persistent_load;
+  using PersistentLoad = std::function<PyValuePtr(const PyValuePtr& pid)>;
+  TORCH_ARG(PersistentLoad, persistent_load) = {};
   /// When false, only `extra_globals` are allowed (no numpy/scipy/chumpy defaults).
-  bool default_globals = true;
+  TORCH_ARG(bool, default_globals) = true;
 };
 
 /// The built-in allowlist (numpy, scipy sparse, chumpy, safe builtins) as "module name" → handler.

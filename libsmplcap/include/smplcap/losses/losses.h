@@ -12,6 +12,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include "smplcap/body/smpl.h"
 #include "smplcap/camera/projection.h"
@@ -86,9 +87,12 @@ struct LossTerms {
 };
 
 struct HmrLossOptions {
-  LossWeights weights;
-  bool align_pelvis = true;
-  camera::WeakPerspective projection = camera::WeakPerspective::Paper;
+  /// The terms' weights (Eq. 1).
+  TORCH_ARG(LossWeights, weights) = {};
+  /// 3D joint errors after aligning the pelvis (mid-hip) of prediction and target.
+  TORCH_ARG(bool, align_pelvis) = true;
+  /// The weak-perspective form of the reprojection term.
+  TORCH_ARG(camera::WeakPerspective, projection) = camera::WeakPerspective::Paper;
 };
 
 /// The generator's loss, Eq. (1):

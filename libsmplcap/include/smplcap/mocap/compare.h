@@ -130,6 +130,8 @@ std::vector<std::string> write_comparison(const Comparison& comparison, const st
 
 /// Height (y) of LSP keypoint `joint` above `floor` per frame, in cm: `lsp` [T, 14|19, 3] metres.
 at::Tensor joint_height_cm(const at::Tensor& lsp, const std::string& joint, double floor_m);
+/// The floor of an LSP-14 motion [T, 14, 3] (metres, y up): the lowest height either ankle reaches.
+double lowest_ankle(const at::Tensor& lsp);
 /// Right knee angle (degrees, 0 = straight) per frame from LSP keypoints [T, 14|19, 3].
 at::Tensor knee_angle_deg(const at::Tensor& lsp, bool right = true);
 /// Time offset τ maximising the normalised cross-correlation of `ours` sampled at `t_ours` [N]

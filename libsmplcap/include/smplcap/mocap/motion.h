@@ -96,8 +96,6 @@ struct BvhExportOptions {
   TORCH_ARG(std::string, unit) = "cm";
   /// Frames per second (Frame Time = 1 / fps).
   TORCH_ARG(double, fps) = io::kDefaultFps;
-  /// Decimals written.
-  TORCH_ARG(int, precision) = 6;
   /// Unwrap the Euler angles across frames (geometry::unwrap_euler); false keeps each frame's principal angles.
   TORCH_ARG(bool, unwrap) = true;
 };
@@ -116,6 +114,11 @@ io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas, con
 /// (its fps, or io::kDefaultFps when unknown; `options.fps` is ignored).
 io::Bvh capture_result_to_bvh(const body::SMPL& model, const io::CaptureResult& r, BvhExportOptions options = {},
                               const RootMotionOptions& root = {});
+/// capture_result_to_bvh() written to `path` atomically with `text`'s decimals (default 6: µm in
+/// cm files); returns what was written. What `smplcap bvh`, Python's smplcap.bvh and motion.bvh use.
+io::Bvh write_result_bvh(const body::SMPL& model, const io::CaptureResult& r, const std::string& path,
+                         const BvhExportOptions& options = {}, const RootMotionOptions& root = {},
+                         const io::BvhWriteOptions& text = io::BvhWriteOptions().precision(6));
 
 /// Metres per unit of a BVH unit name ("cm" → 0.01, "m" → 1, "mm" → 0.001); ConfigError otherwise.
 double unit_scale(const std::string& unit);

@@ -53,6 +53,8 @@ std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult
 
 struct MotionOutputOptions {
   TORCH_ARG(BvhExportOptions, bvh) = {};
+  /// The BVH text: 6 decimals (µm in cm files, 1e-6 degrees).
+  TORCH_ARG(io::BvhWriteOptions, bvh_text) = io::BvhWriteOptions().precision(6);
   TORCH_ARG(RootMotionOptions, root) = {};
   TORCH_ARG(OverlayOptions, overlay) = {};
   /// Body model file ("" = the one the result names, else the synthetic model).

@@ -78,7 +78,8 @@ using CropOptions = camera::CropOptions;
 /// What predict() computes besides Θ.
 struct PredictOptions {
   /// The body model for joints, keypoints (3D and projected) and vertices; none: Θ and the crop only.
-  TORCH_ARG(const body::SMPL*, smpl) = nullptr;
+  using BodyModel = const body::SMPL*;
+  TORCH_ARG(BodyModel, smpl) = nullptr;
   /// Also the mesh [B, N, 3] (needs `smpl`).
   TORCH_ARG(bool, vertices) = false;
   /// The crop (its side is always the network's input size; see crop_options()).

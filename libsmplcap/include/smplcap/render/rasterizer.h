@@ -17,6 +17,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include <array>
 
@@ -30,8 +31,11 @@ struct PinholeCamera {
 
 /// Lighting of render_mesh.
 struct ShadingOptions {
-  std::array<double, 3> light_dir{0.3, -0.5, -1.0};  ///< direction towards the light (camera frame)
-  double ambient = 0.35;  ///< intensity = ambient + (1 − ambient)·|n·l| (two-sided)
+  /// Direction towards the light (camera frame).
+  using Direction = std::array<double, 3>;
+  TORCH_ARG(Direction, light_dir) = Direction{0.3, -0.5, -1.0};
+  /// Intensity = ambient + (1 − ambient)·|n·l| (two-sided).
+  TORCH_ARG(double, ambient) = 0.35;
 };
 
 struct RenderOutput {
