@@ -14,7 +14,9 @@
 # allocating or (for a timeout) current frame is inside an uninstrumented system library that parses the file
 # (libhdf5, libmatio, libzip, zlib) is reported as THIRD-PARTY, kept in findings/, and does not fail
 # the run (smplcap cannot fix it; docs/fuzzing.md lists them); the target then goes on fuzzing for
-# the rest of its time. Any report in smplcap's own code, a leak, UB, timeout or OOM fails.
+# the rest of its time. So is an out-of-memory by RSS whose live heap (libFuzzer's list of the
+# largest allocation sites) holds no smplcap frame. Any report in smplcap's own code, a leak, UB,
+# timeout or OOM fails.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${SMPLCAP_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
@@ -85,6 +87,19 @@ third_party_frame() {
        }' "$1"
 }
 
+# For an out-of-memory by RSS (no single huge malloc): the owner of the live heap libFuzzer lists.
+# Prints nothing when a listed allocation comes from smplcap's code (a finding), else the first
+# third-party parser library among them, else "unattributed (no smplcap frame)".
+rss_owner() {
+  awk '/Live Heap Allocations/ {live = 1; next}
+       live && /^SUMMARY/ {exit}
+       live && /^    #[0-9]+ 0x/ {
+         if ($0 ~ /smplcap::|\/libsmplcap\//) {ours = 1; exit}
+         if (lib == "" && match($0, /lib(hdf5[a-z_]*|matio|zip|z|sz|yaml-cpp)\.so[.0-9]*/)) lib = substr($0, RSTART, RLENGTH)
+       }
+       END { if (!ours) print (lib != "" ? lib : "unattributed (no smplcap frame)") }' "$1"
+}
+
 declare -A dict=([pickle]=pickle [model_pkl]=pickle [npy]=npy [npz]=npy [bvh]=bvh [openpose]=openpose [tfjs_graph]=tfjs_graph)
 for t in "${targets[@]}"; do
   [[ -x $BUILD/fuzz_$t ]] || { echo "fuzz: no target fuzz_$t" >&2; exit 2; }
@@ -138,8 +153,10 @@ fuzz_one() {
     [[ -n $last ]] && cov=$(sed -nE 's/.*cov: ([0-9]+).*/\1/p' <<<"$last") ft=$(sed -nE 's/.*ft: ([0-9]+).*/\1/p' <<<"$last")
     [[ $rc -eq 0 ]] && break
     lib=$(third_party_frame "$log")
-    kind=$({ grep -aoE 'ERROR: AddressSanitizer: [A-Za-z-]+|ERROR: libFuzzer: (out-of-memory \(malloc|timeout)' "$log" || true; } |
-           head -1 | sed -E 's/ERROR: AddressSanitizer: //; s/ERROR: libFuzzer: out-of-memory \(malloc/out-of-memory in malloc/; s/ERROR: libFuzzer: //')
+    kind=$({ grep -aoE 'ERROR: AddressSanitizer: [A-Za-z-]+|ERROR: libFuzzer: (out-of-memory \((malloc|used)|timeout)' "$log" || true; } |
+           head -1 | sed -E 's/ERROR: AddressSanitizer: //; s/ERROR: libFuzzer: out-of-memory \(malloc/out-of-memory in malloc/;
+                             s/ERROR: libFuzzer: out-of-memory \(used/out-of-memory by RSS/; s/ERROR: libFuzzer: //')
+    [[ $kind == "out-of-memory by RSS" ]] && lib=$(rss_owner "$log")
     if [[ -n $lib && -n $kind && -z ${SMPLCAP_FUZZ_STRICT:-} ]]; then
       third+=("$lib: $kind")
       echo "fuzz: $t: THIRD-PARTY crash in $lib (not failing; reproducer in $findings, log $log)" >&2

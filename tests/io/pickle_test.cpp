@@ -226,8 +226,9 @@ TEST(Pickle, MaliciousGlobalsRefused) {
       {"evil_system_p4.pkl", std::string("\x80\x04\x95\x22\x00\x00\x00\x00\x00\x00\x00\x8c\x05posix\x94\x8c\x06system"
                                          "\x94\x93\x94\x8c\x07" "echo hi\x94\x85\x94R\x94.", 45)},
       {"evil_eval_p4.pkl", p4}};
-  for (const auto& [f, bytes] : evil) {
-    write_file_atomically(dir + "/" + f, bytes);
+  for (const auto& entry : evil) {
+    const std::string& f = entry.first;  // (a structured binding cannot be captured in C++17)
+    write_file_atomically(dir + "/" + f, entry.second);
     msg = expect_format_error([&] { read_array_dict(dir + "/" + f); });
     EXPECT_NE(msg.find("refusing to load global"), std::string::npos) << f << ": " << msg;
     EXPECT_NE(msg.find(f), std::string::npos) << msg;

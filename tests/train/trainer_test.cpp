@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "smplcap/body/smpl.h"
@@ -109,6 +110,45 @@ TEST(TrainConfig, DefaultsArePapersAndYamlRoundTrips) {
   EXPECT_EQ(config_to_yaml(r), config_to_yaml(c));
   EXPECT_DOUBLE_EQ(r.lr_generator, 3e-4);
   EXPECT_EQ(r.train_sets[0].path, "a.h5");
+}
+
+/// fuzz/regressions/<rel> of this checkout; a missing file fails the test.
+std::string fuzz_reproducer(const std::string& rel) {
+  const std::string p =
+      (std::filesystem::path(SMPLCAP_SAMPLES) / ".." / ".." / "fuzz" / "regressions" / rel).lexically_normal().string();
+  EXPECT_TRUE(std::filesystem::is_regular_file(p)) << p;
+  return p;
+}
+
+TEST(FuzzRegressions, ConfigNodeOfAnUnforeseenShapeIsAConfigError) {
+  // fuzz_config: yaml-cpp's BadConversion escaped parse_config (a crash for a caller that catches
+  // smplcap::Error) on a config with repeated sections and a damaged dataset entry.
+  const std::string p = fuzz_reproducer("config/yaml_key_of_unforeseen_shape.yaml");
+  try {
+    load_config(p);
+    ADD_FAILURE() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(p + ": "), std::string::npos) << e.what();
+  }
+}
+
+TEST(FuzzRegressions, DamagedTorchScriptRecordIsAFormatError) {
+  // fuzz_checkpoint: a checkpoint whose code/ record is damaged made libtorch's TorchScript parser
+  // throw its own exception type (not c10::Error) out of read_checkpoint_info. The reproducer's
+  // first byte is the target's reader selector (2 = checkpoint).
+  std::ifstream in(fuzz_reproducer("checkpoint/damaged_torchscript_record.bin"), std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 1u);
+  ASSERT_EQ(bytes[0], '\x02');
+  const std::string path = smplcap::testing::temp_dir("fuzz_checkpoint") + "/damaged.pt";
+  std::ofstream(path, std::ios::binary) << bytes.substr(1);
+  try {
+    nets::read_checkpoint_info(path);
+    ADD_FAILURE() << "expected a FormatError";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("checkpoint"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TrainConfig, ErrorsNameTheKey) {

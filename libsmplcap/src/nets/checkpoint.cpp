@@ -116,6 +116,8 @@ void save_checkpoint(const std::string& path, const HmrImpl& hmr, const Discrimi
 }
 
 namespace {
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
 struct Opened {
   torch::serialize::InputArchive ar;
   CheckpointInfo info;
@@ -128,6 +130,8 @@ void open_checkpoint(const std::string& path, Opened& o) {
     o.ar.load_from(path);
   } catch (const c10::Error& e) {
     throw FormatError(str(path, ": not a smplcap checkpoint (", e.what_without_backtrace(), ")"));
+  } catch (const std::exception& e) {  // TorchScript's own parser errors (a damaged code/ record)
+    throw FormatError(str(path, ": not a smplcap checkpoint (", first_line(e.what()), ")"));
   }
   // The archive reads its records lazily: a damaged record surfaces as a c10::Error here.
   try {
@@ -160,8 +164,12 @@ void open_checkpoint(const std::string& path, Opened& o) {
     torch::serialize::InputArchive probe;
     o.info.has_optimizer_g = o.ar.try_read("optimizer_g", probe);
     o.info.has_optimizer_d = o.ar.try_read("optimizer_d", probe);
+  } catch (const Error&) {
+    throw;
   } catch (const c10::Error& e) {
     throw FormatError(str(path, ": damaged smplcap checkpoint (", e.what_without_backtrace(), ")"));
+  } catch (const std::exception& e) {  // TorchScript's parser, on a damaged code/ record read lazily
+    throw FormatError(str(path, ": damaged smplcap checkpoint (", first_line(e.what()), ")"));
   }
 }
 }  // namespace

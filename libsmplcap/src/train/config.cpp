@@ -195,7 +195,8 @@ std::vector<DatasetEntry> parse_sets(const YAML::Node& n, const std::string& key
     } else {
       SMPLCAP_CHECK(item.IsMap(), ConfigError, "config key '", k, "': expected a path or {path: ...}");
       for (const auto& kv : item) {
-        const std::string name = kv.first.as<std::string>();
+        SMPLCAP_CHECK(kv.first.IsScalar(), ConfigError, "config key '", k, "': a key of the entry is not a plain name");
+        const std::string name = kv.first.Scalar();
         const std::string sub = k + "." + name;
         if (name == "path") e.path = scalar_as<std::string>(kv.second, sub, Kind::String);
         else if (name == "format") e.format = scalar_as<std::string>(kv.second, sub, Kind::String);
@@ -383,6 +384,8 @@ TrainConfig parse_config(const std::string& text, const std::vector<std::string>
     apply_node(c, root, "", seen);
   } catch (const ConfigError& e) {
     throw ConfigError(str(source, ": ", e.what()));
+  } catch (const YAML::Exception& e) {  // a node of a shape no field check foresaw
+    throw ConfigError(str(source, ": not a valid config: ", e.what()));
   }
   try {
     validate(c);
