@@ -8,7 +8,8 @@
 #   tools/fuzz.sh [SECONDS] [TARGET...]     e.g. tools/fuzz.sh 600 pickle npz
 #
 # Environment: SMPLCAP_FUZZ_BUILD_DIR (default build-fuzz/), SMPLCAP_FUZZ_JOBS (ninja -j, default 2),
-# SMPLCAP_FUZZ_RSS_MB (default 2048), SMPLCAP_FUZZ_STRICT=1 (third-party crashes fail the run too).
+# SMPLCAP_FUZZ_RSS_MB (default 2048), SMPLCAP_FUZZ_STRICT=1 (third-party crashes fail the run too),
+# SMPLCAP_FUZZ_SEED (libFuzzer's -seed; unset: a new seed each run; .ci/run sets 1).
 #
 # A crash (an ASan report, an allocation above the RSS limit, or a timeout) whose faulting,
 # allocating or (for a timeout) current frame is inside an uninstrumented system library that parses the file
@@ -134,6 +135,8 @@ fuzz_one() {
   args=(-max_total_time="$SECS" -rss_limit_mb="$RSS" -timeout=10 -print_final_stats=1
         -artifact_prefix="$findings/")
   [[ -n ${dict[$t]:-} ]] && args+=(-dict="$ROOT/fuzz/dict/${dict[$t]}.dict")
+  # A fixed seed (CI sets one) replays the same mutations on every run, as far as the time reaches.
+  [[ -n ${SMPLCAP_FUZZ_SEED:-} ]] && args+=(-seed="$SMPLCAP_FUZZ_SEED")
   # Runs until the time is spent; a third-party crash ends one run, and the next goes on from the
   # corpus so far (at most 8 runs).
   execs=0 cov='' ft='' result=ok third=() run=0 start=$(date +%s)

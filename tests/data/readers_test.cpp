@@ -135,6 +135,43 @@ TEST(Readers, CorruptFilesNameTheFile) {
   EXPECT_THROW(read_lsp(dir + "/nothing.mat"), IoError);
 }
 
+TEST(Readers, CocoNumbersOutOfRangeAreFormatErrors) {
+  // fuzz_coco (fuzz/regressions/coco/): nlohmann's get<int64_t>() of a 59-digit integer was undefined
+  // behaviour (a float cast out of range); ids, counts, keypoints and boxes are checked first.
+  const std::string dir = smplcap::testing::temp_dir("coco_range");
+  const std::string person = R"({"image_id": 1, "category_id": 1, "keypoints": [)" + [] {
+    std::string s;
+    for (int i = 0; i < 51; ++i) s += i ? ", 1" : "1";
+    return s;
+  }() + "]";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {R"({"images": [{"id": 1.96e59, "file_name": "a.jpg"}], "annotations": []})", "id must be an integer, got 1.96e+59"},
+      {R"({"images": [{"id": 1, "file_name": "a.jpg"}], "annotations": [)" + person + R"(, "iscrowd": 1e300}]})",
+       "iscrowd must be an integer"},
+      {R"({"images": [{"id": 1, "file_name": "a.jpg"}], "annotations": [)" + person + R"(, "bbox": [0, 0, 1e300, 1]}]})",
+       "a bbox value must be a number within float range"},
+      {R"({"images": [{"id": 1, "file_name": "a.jpg"}], "annotations": [{"image_id": 2.5, "keypoints": [)" +
+           person.substr(person.find('[') + 1) + "}]}",
+       "image_id must be an integer, got 2.5"},
+  };
+  for (const auto& [text, want] : cases) {
+    const std::string js = dir + "/coco.json";
+    smplcap::write_file_atomically(js, text);
+    try {
+      read_coco(js);
+      ADD_FAILURE() << "expected a FormatError for " << text;
+    } catch (const FormatError& e) {
+      EXPECT_NE(std::string(e.what()).find(js + ": "), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+    }
+  }
+  // The committed reproducer gives a FormatError too (never the undefined cast).
+  const std::string rep = (std::filesystem::path(SMPLCAP_SAMPLES) / ".." / ".." / "fuzz" / "regressions" / "coco" /
+                           "integer_of_59_digits.json").lexically_normal().string();
+  ASSERT_TRUE(std::filesystem::is_regular_file(rep)) << rep;
+  EXPECT_THROW(read_coco(rep), FormatError);
+}
+
 TEST(Readers, MpiiValidH5RealFile) {
   auto ann = read_mpii_h5(smplcap::testing::shared_data("mpii/valid.h5"));
   ASSERT_EQ(ann.size(), 2958);

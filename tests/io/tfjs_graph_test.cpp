@@ -113,6 +113,15 @@ TEST(TfjsGraph, ConcatenatesShardsInOrder) {
   EXPECT_THROW(io::read_tfjs_graph(dir + "/model.json"), IoError);
 }
 
+TEST(TfjsGraph, ValuesOfAnotherJsonTypeAreFormatErrors) {
+  // fuzz_tfjs_graph (fuzz/regressions/tfjs_graph/): {"format": 444} let nlohmann's type_error
+  // ("type must be string, but is number") escape parse_tfjs_graph.
+  for (const char* text : {R"({"format": 444})", R"({"modelTopology": {"node": [{"name": 7}]}})"}) {
+    const std::string e = format_error(text, "");
+    EXPECT_NE(e.find("m.json: "), std::string::npos) << text << ": " << e;
+  }
+}
+
 TEST(TfjsGraph, ErrorsNameTheFileAndTheWeight) {
   const std::string four = bytes_of(std::vector<float>{1.f});
   // Manifest longer and shorter than the shards.

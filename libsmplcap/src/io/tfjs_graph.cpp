@@ -322,6 +322,17 @@ json parse_json(const std::string& text, const std::string& path) {
   }
 }
 
+// A json::exception the field checks did not foresee (a value of another JSON type deep inside)
+// becomes the FormatError every reader gives.
+template <typename F>
+auto json_guard(const std::string& path, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const json::exception& e) {
+    throw FormatError(str(path, ": a TF.js model.json of an unexpected structure (", e.what(), ")"));
+  }
+}
+
 }  // namespace
 
 const TfjsAttr* TfjsNode::find(const std::string& key) const {
@@ -355,13 +366,14 @@ float half_to_float(uint16_t h) {
 }
 
 TfjsGraph parse_tfjs_graph(const std::string& json_text, const std::string& weight_bytes, const std::string& path) {
-  return from_json(parse_json(json_text, path), weight_bytes, path);
+  return json_guard(path, [&] { return from_json(parse_json(json_text, path), weight_bytes, path); });
 }
 
 TfjsGraph read_tfjs_graph(const std::string& model_json) {
   const json j = parse_json(read_file(model_json), model_json);
   std::vector<std::string> shards;
-  if (j.is_object() && j.contains("weightsManifest")) parse_manifest(j["weightsManifest"], model_json, &shards);
+  if (j.is_object() && j.contains("weightsManifest"))
+    json_guard(model_json, [&] { parse_manifest(j["weightsManifest"], model_json, &shards); });
   const auto dir = std::filesystem::path(model_json).parent_path();
   std::string bytes;
   for (const auto& s : shards) {
@@ -369,7 +381,7 @@ TfjsGraph read_tfjs_graph(const std::string& model_json) {
                   "' is absolute (shards are relative to model.json)");
     bytes += read_file((dir / s).string());
   }
-  return from_json(j, bytes, model_json);
+  return json_guard(model_json, [&] { return from_json(j, bytes, model_json); });
 }
 
 }  // namespace smplcap::io
