@@ -82,7 +82,7 @@ fi
 third_party_frame() {
   awk '/^    #[0-9]+ 0x/ {
          line = $0
-         if (line ~ /(__asan|__sanitizer|__interceptor|__ubsan|fuzzer::|libc\.so|__libc_|sysdeps\/|in (malloc|calloc|realloc|free|memcpy|memmove|memset|strlen|posix_memalign) )/) next
+         if (line ~ /(__asan|__sanitizer|__interceptor|__ubsan|fuzzer::|libc\.so|__libc_|sysdeps\/|in (malloc|calloc|realloc|free|memcpy|memmove|memset|strlen|posix_memalign) |in operator new|libstdc\+\+\.so)/) next
          if (match(line, /lib(hdf5[a-z_]*|matio|zip|z|sz|torch_cpu|c10|yaml-cpp)\.so[.0-9]*/)) print substr(line, RSTART, RLENGTH)
          exit
        }' "$1"
