@@ -31,7 +31,10 @@ std::string expect_format_error(const std::function<void()>& fn) {
 /// Python-generated fixtures (real numpy/scipy, emulated chumpy); empty when Python is unusable.
 std::string python_fixtures() {
   static std::string dir = [] {
-    std::string d = smplcap::testing::temp_dir("py_pickles");
+    // One folder per test: ctest runs each test as its own process, two at a time, and a shared
+    // folder was removed and rewritten by one while the other read it.
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string d = smplcap::testing::temp_dir(std::string("py_pickles_") + (info ? info->name() : "all"));
     // __FILE__ may be relative to the test build folder (the parent of SMPLCAP_TEST_TMP).
     std::filesystem::path src(__FILE__);
     if (src.is_relative()) src = std::filesystem::path(SMPLCAP_TEST_TMP).parent_path() / src;
