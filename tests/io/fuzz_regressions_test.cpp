@@ -173,6 +173,18 @@ TEST(FuzzRegressions, NpzEntryDeclaringMoreThanItsBytes) {
   EXPECT_HAS(m, "'v.npy'");
 }
 
+TEST(FuzzRegressions, NpyEmptyArrayWithHugeDimensions) {
+  // fuzz_npy (CI run of 2026-12-22): shape (0, 10^17, 10^17) holds no items, but its strides
+  // overflow int64, and libtorch's reshape threw "Expected !is_symbolic()" (not a smplcap error).
+  const std::string p = reproducer("npy/empty_with_huge_dims.npy");
+  const std::string m = format_error([&] { io::read_npy(p); });
+  EXPECT_HAS(m, p);
+  EXPECT_HAS(m, "shape too large");
+  // Empty arrays whose strides fit still read, with their shape.
+  const at::Tensor t = io::parse_npy(io::format_npy(torch::zeros({0, 3, 1000}, at::kDouble)), "e.npy").tensor;
+  EXPECT_EQ(t.sizes(), (std::vector<int64_t>{0, 3, 1000}));
+}
+
 TEST(FuzzRegressions, Hdf5DatasetLargerThanItsStorage) {
   // A 20000 × 20000 float64 dataset that was never written: 1.4 kB of file, 3.2 GB of fill values.
   const std::string p = reproducer("hdf5/unwritten_20000x20000_dataset.h5");

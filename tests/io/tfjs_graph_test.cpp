@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "smplcap/core/error.h"
@@ -120,6 +121,25 @@ TEST(TfjsGraph, ValuesOfAnotherJsonTypeAreFormatErrors) {
     const std::string e = format_error(text, "");
     EXPECT_NE(e.find("m.json: "), std::string::npos) << text << ": " << e;
   }
+}
+
+TEST(TfjsGraph, EmptyWeightsDecodeToEmptyTensors) {
+  // fuzz_tfjs_graph (fuzz/regressions/tfjs_graph/empty_float32_weight.bin, CI run of 2026-12-22):
+  // a float32 weight of shape [0] passed the null data pointer of an empty tensor to memcpy (UBSan).
+  std::ifstream in(std::string(SMPLCAP_SAMPLES) + "/../../fuzz/regressions/tfjs_graph/empty_float32_weight.bin",
+                   std::ios::binary);
+  const std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(all.size(), 4u);
+  uint32_t n = 0;
+  std::memcpy(&n, all.data(), 4);
+  ASSERT_EQ(all.size(), 4u + n);
+  auto g = io::parse_tfjs_graph(all.substr(4), "", "m.json");
+  EXPECT_EQ(g.weights.at("e").sizes(), (std::vector<int64_t>{0}));
+  EXPECT_EQ(g.weights.at("f").sizes(), (std::vector<int64_t>{2, 0}));
+  EXPECT_EQ(g.weights.at("f").scalar_type(), torch::kInt32);
+  // An empty weight whose strides would not fit int64 is refused.
+  const std::string e = format_error(model(json::array({weight("h", {0, 100000000000000000, 100000000000000000}, "float32")})).dump(), "");
+  EXPECT_NE(e.find("shape too large"), std::string::npos) << e;
 }
 
 TEST(TfjsGraph, ErrorsNameTheFileAndTheWeight) {

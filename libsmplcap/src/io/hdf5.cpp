@@ -9,6 +9,7 @@
 
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
+#include "io_detail.h"
 
 namespace smplcap::io {
 
@@ -104,10 +105,7 @@ void check_storage(hid_t dset, uint64_t numel, uint64_t item, const std::string&
 
 std::vector<int64_t> checked_dims(hid_t space, uint64_t& numel, const std::string& where) {
   std::vector<int64_t> dims = space_dims(space);
-  numel = 1;
-  for (int64_t d : dims)
-    SMPLCAP_CHECK(d >= 0 && !__builtin_mul_overflow(numel, static_cast<uint64_t>(d), &numel), FormatError, where,
-                  ": dataset too large to read");
+  numel = static_cast<uint64_t>(detail::checked_numel(dims, 8, where));  // 8: the widest item read
   return dims;
 }
 

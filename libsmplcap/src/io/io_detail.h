@@ -65,7 +65,8 @@ inline std::string latin1_to_utf8(const std::string& s) {
   return out;
 }
 
-/// Number of items of `shape`, FormatError (prefixed with `what`) on negative dims or overflow.
+/// Number of items of `shape`, FormatError (prefixed with `what`) on negative dims, or when the
+/// product of the nonzero dimensions times `itemsize` (a bound on every byte stride) reaches 2^62.
 int64_t checked_numel(const std::vector<int64_t>& shape, int64_t itemsize, const std::string& what);
 
 /// Builds a C-contiguous CPU tensor from raw numpy data of dtype `descr` ("<f8", ">i4", "|b1", ...)

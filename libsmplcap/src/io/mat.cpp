@@ -11,6 +11,7 @@
 
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
+#include "io_detail.h"
 
 namespace smplcap::io {
 
@@ -145,10 +146,7 @@ std::vector<int64_t> MatValue::dims() const {
 
 int64_t MatValue::numel() const {
   if (!var_) return 0;
-  int64_t n = 1;
-  for (int64_t d : dims())
-    SMPLCAP_CHECK(d >= 0 && !__builtin_mul_overflow(n, d, &n), FormatError, where_, ": dimensions too large");
-  return n;
+  return detail::checked_numel(dims(), 8, where_);  // 8: the widest item a MAT array converts to
 }
 
 at::Tensor MatValue::array() const {

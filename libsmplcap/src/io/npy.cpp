@@ -3,6 +3,7 @@
 
 #include <torch/types.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "smplcap/core/error.h"
@@ -85,14 +86,23 @@ bool host_is_little() {
 namespace detail {
 
 int64_t checked_numel(const std::vector<int64_t>& shape, int64_t itemsize, const std::string& what) {
-  int64_t n = 1;
+  // `span`, the product of the nonzero dimensions, bounds every stride a tensor of this shape has:
+  // a shape such as (0, 10^17, 10^17) holds no items, yet its strides would overflow int64 (and
+  // libtorch's SymInt takes such values for symbolic sizes).
+  int64_t span = 1;
+  bool empty = false;
   for (int64_t s : shape) {
     SMPLCAP_CHECK(s >= 0, FormatError, what, ": negative dimension in shape");
-    SMPLCAP_CHECK(!__builtin_mul_overflow(n, s, &n), FormatError, what, ": shape too large");
+    if (s == 0) {
+      empty = true;
+      continue;
+    }
+    SMPLCAP_CHECK(!__builtin_mul_overflow(span, s, &span), FormatError, what, ": shape too large");
   }
   int64_t bytes = 0;
-  SMPLCAP_CHECK(!__builtin_mul_overflow(n, itemsize, &bytes), FormatError, what, ": shape too large");
-  return n;
+  SMPLCAP_CHECK(!__builtin_mul_overflow(span, std::max<int64_t>(itemsize, 1), &bytes) && bytes < (int64_t(1) << 62),
+                FormatError, what, ": shape too large");
+  return empty ? 0 : span;
 }
 
 at::Tensor tensor_from_raw(const char* data, size_t avail, const std::string& descr,

@@ -157,7 +157,7 @@ at::Tensor decode_weight(const WeightSpec& w, const uint8_t* p, int64_t n) {
     if (w.dtype == "float32" || w.dtype == "int32") {
       auto t = torch::empty({n}, w.dtype == "float32" ? fopt : fopt.dtype(torch::kInt32));
       // The format is little-endian, as is every machine libtorch builds for here.
-      std::memcpy(t.data_ptr(), p, static_cast<size_t>(n) * 4);
+      if (n > 0) std::memcpy(t.data_ptr(), p, static_cast<size_t>(n) * 4);  // an empty tensor has no data
       return t.view(w.shape);
     }
     auto t = torch::empty({n}, torch::kBool);  // bool: one byte per value, nonzero = true
