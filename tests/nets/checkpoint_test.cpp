@@ -140,3 +140,21 @@ TEST(Checkpoint, NonFiniteWeightsAreRefused) {
     EXPECT_NE(m.find("holds 1 non-finite value (first: -inf at flat index 0)"), std::string::npos) << m;
   }
 }
+
+TEST(Checkpoint, HmrOptionsJsonNumbersAreRangeChecked) {
+  // hmr_options as a checkpoint stores them; a number that does not fit an int64 (1e300 would be
+  // cast by nlohmann's get<int64_t>(): undefined behaviour) or is not integral is a FormatError.
+  const auto o = nets::hmr_options_from_json(R"({"depth": 50, "input_size": 224.0, "iterations": 3})");
+  EXPECT_EQ(o.depth(), 50);
+  EXPECT_EQ(o.input_size(), 224);
+  for (const char* text : {R"({"depth": 1e300})", R"({"input_size": 22.5})", R"({"iterations": 18446744073709551615})",
+                           R"({"depth": "50"})"}) {
+    try {
+      nets::hmr_options_from_json(text);
+      ADD_FAILURE() << text;
+    } catch (const FormatError& e) {
+      EXPECT_NE(std::string(e.what()).find("HMR options: "), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("must be an integer"), std::string::npos) << text << ": " << e.what();
+    }
+  }
+}

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <unordered_map>
 
+#include "io/json_number.h"
 #include "reader_util.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
@@ -19,29 +20,13 @@ using nlohmann::json;
 namespace smplcap::data {
 
 namespace {
-// JSON numbers checked before nlohmann's get<>(), which casts a float out of the target's range
-// (undefined behaviour: 2e59 as an id, 1e300 as a keypoint) without a word.
-int64_t integer(const json& v, const char* what) {
-  if (v.is_number_integer()) return v.get<int64_t>();
-  if (v.is_number_float()) {
-    const double d = v.get<double>();
-    if (std::isfinite(d) && std::floor(d) == d && std::fabs(d) < 9.0e18) return static_cast<int64_t>(d);
-  }
-  throw json::type_error::create(302, str(what, " must be an integer, got ", v.dump()), &v);
-}
-
-float number(const json& v, const char* what) {
-  if (v.is_number_float()) {
-    const double d = v.get<double>();
-    if (std::fabs(d) <= 3.0e38) return static_cast<float>(d);
-  } else if (v.is_number()) {
-    return v.get<float>();
-  }
-  throw json::type_error::create(302, str(what, " must be a number within float range, got ", v.dump()), &v);
-}
+// Numbers through io/json_number.h: nlohmann's own get<>() casts a float out of the target's
+// range (2e59 as an id, 1e300 as a keypoint) without a word.
+using io::detail::json_float;
+using io::detail::json_integer;
 
 int64_t integer_or(const json& obj, const char* key, int64_t fallback) {
-  return obj.contains(key) ? integer(obj[key], key) : fallback;
+  return obj.contains(key) ? json_integer(obj[key], key) : fallback;
 }
 
 std::string id_of(const json& a) { return a.contains("id") ? a["id"].dump() : std::string("-1"); }
@@ -69,7 +54,7 @@ Annotations read_coco(const std::string& path, const ReaderOptions& options, int
     try {
       SMPLCAP_CHECK(im.is_object(), FormatError, file, ": image ", i_image, " is ", im.type_name(),
                     ", expected an object with 'id' and 'file_name'");
-      names[integer(im.at("id"), "id")] = im.at("file_name").get<std::string>();
+      names[json_integer(im.at("id"), "id")] = im.at("file_name").get<std::string>();
     } catch (const json::exception& e) {
       throw FormatError(str(file, ": image ", i_image, ": ", e.what(), " (expected an object with an integer 'id' and a 'file_name')"));
     }
@@ -103,7 +88,7 @@ Annotations read_coco(const std::string& path, const ReaderOptions& options, int
                     id_of(a), ") has ", kps.size(), " keypoint values, expected 51");
       Row r;
       int labelled = 0;
-      for (size_t i = 0; i < 51; ++i) r.kp[i] = number(kps[i], "a keypoint value");
+      for (size_t i = 0; i < 51; ++i) r.kp[i] = json_float(kps[i], "a keypoint value");
       for (size_t i = 0; i < 17; ++i) labelled += r.kp[3 * i + 2] > 0;
       if (labelled < min_keypoints) continue;
       r.bbox = {0, 0, 0, 0};
@@ -112,13 +97,13 @@ Annotations read_coco(const std::string& path, const ReaderOptions& options, int
         SMPLCAP_CHECK(b.is_array() && b.size() == 4, FormatError, file, ": annotation ", k - 1, " (id ",
                       id_of(a), ") has a bbox of ", b.is_array() ? b.size() : 1,
                       " values, expected [x, y, width, height]");
-        for (size_t i = 0; i < 4; ++i) r.bbox[i] = number(b[i], "a bbox value");
+        for (size_t i = 0; i < 4; ++i) r.bbox[i] = json_float(b[i], "a bbox value");
         SMPLCAP_CHECK(std::isfinite(r.bbox[0]) && std::isfinite(r.bbox[1]) && std::isfinite(r.bbox[2]) &&
                           std::isfinite(r.bbox[3]) && r.bbox[2] >= 0 && r.bbox[3] >= 0,
                       FormatError, file, ": annotation ", k - 1, " (id ", id_of(a),
                       ") has a bbox that is not finite x, y and a width and height >= 0");
       }
-      const int64_t image_id = integer(a.at("image_id"), "image_id");
+      const int64_t image_id = json_integer(a.at("image_id"), "image_id");
       auto it = names.find(image_id);
       SMPLCAP_CHECK(it != names.end(), FormatError, file, ": annotation ", k - 1, " refers to unknown image_id ",
                     image_id);

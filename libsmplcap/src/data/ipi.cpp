@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // iPi-style mocap sets (docs/datasets.md): BVH mocap + subject.json (height, cameras) + frames, per
 // sequence folder.
+#include <cstdint>
 #include <torch/types.h>
 
 #include <algorithm>
@@ -93,7 +94,7 @@ Subject read_subject(const std::string& file) {
     SMPLCAP_CHECK(cam.K[0] > 0 && cam.K[4] > 0, FormatError, file, ": ", where, ".K must have positive focal lengths");
     for (const char* key : {"width", "height"})
       if (cj.contains(key))
-        SMPLCAP_CHECK(cj[key].is_number_integer() && cj[key].get<int>() > 0, FormatError, file, ": ", where, ".", key,
+        SMPLCAP_CHECK(cj[key].is_number_integer() && cj[key].get<int64_t>() > 0 && cj[key].get<int64_t>() <= INT32_MAX, FormatError, file, ": ", where, ".", key,
                       " must be a positive integer (px)");
     cam.width = cj.value("width", 0);
     cam.height = cj.value("height", 0);

@@ -108,7 +108,8 @@ at::Tensor read_openpose_file(const std::string& path) {
       const auto& kp = p[key];
       SMPLCAP_CHECK(kp.is_array(), FormatError, path, ": people[", i, "].", key, " must be a list");
       for (const auto& x : kp) {
-        SMPLCAP_CHECK(x.is_number(), FormatError, path, ": people[", i, "].", key, " must hold numbers");
+        SMPLCAP_CHECK(x.is_number() && std::fabs(x.get<double>()) <= 3.4e38, FormatError, path, ": people[", i, "].", key,
+                      " must hold numbers within float range, got ", x.dump());
         v.push_back(x.get<float>());
       }
     }

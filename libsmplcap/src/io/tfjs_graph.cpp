@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io_detail.h"
+#include "json_number.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 
@@ -47,7 +48,13 @@ std::string base64_decode(const std::string& in, const std::string& what) {
 
 // GraphDef JSON writes int64 as strings ("1") and sometimes as numbers.
 int64_t as_int(const json& v, const std::string& what) {
-  if (v.is_number_integer()) return v.get<int64_t>();
+  if (v.is_number_integer()) {
+    try {
+      return detail::json_integer(v, what);
+    } catch (const json::exception&) {
+      throw FormatError(str(what, ": ", v.dump(), " does not fit an int64"));
+    }
+  }
   if (v.is_string()) {
     const auto& s = v.get_ref<const std::string&>();
     size_t pos = 0;

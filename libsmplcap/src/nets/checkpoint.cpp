@@ -9,6 +9,7 @@
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/nets/weights.h"
+#include "io/json_number.h"
 
 namespace smplcap::nets {
 
@@ -65,9 +66,9 @@ HmrOptions hmr_options_from_json(const std::string& text) {
   try {
     auto j = nlohmann::json::parse(text);
     for (const auto& [k, v] : j.items()) {
-      if (k == "depth") o.depth(v.get<int64_t>());
-      else if (k == "input_size") o.input_size(v.get<int64_t>());
-      else if (k == "iterations") o.iterations(v.get<int64_t>());
+      if (k == "depth") o.depth(io::detail::json_integer(v, "depth"));
+      else if (k == "input_size") o.input_size(io::detail::json_integer(v, "input_size"));
+      else if (k == "iterations") o.iterations(io::detail::json_integer(v, "iterations"));
       else if (k == "mean_params") o.mean_params(v.get<std::string>());
       else if (k == "fused_inference") o.fused_inference(v.get<bool>());
       else if (k == "projection") {
@@ -151,10 +152,10 @@ void open_checkpoint(const std::string& path, Opened& o) {
       o.info.has_discriminator = true;
       try {
         auto j = nlohmann::json::parse(v.toStringRef());
-        o.info.discriminator.num_joints(j.at("num_joints").get<int64_t>())
-            .num_betas(j.at("num_betas").get<int64_t>())
-            .joint_hidden(j.at("joint_hidden").get<int64_t>())
-            .pose_hidden(j.at("pose_hidden").get<int64_t>())
+        o.info.discriminator.num_joints(io::detail::json_integer(j.at("num_joints"), "num_joints"))
+            .num_betas(io::detail::json_integer(j.at("num_betas"), "num_betas"))
+            .joint_hidden(io::detail::json_integer(j.at("joint_hidden"), "joint_hidden"))
+            .pose_hidden(io::detail::json_integer(j.at("pose_hidden"), "pose_hidden"))
             .sigmoid(j.at("sigmoid").get<bool>());
       } catch (const nlohmann::json::exception& e) {
         throw FormatError(str(path, ": checkpoint's discriminator_options: ", e.what(),

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -30,6 +31,7 @@
 #include "smplcap/nets/checkpoint.h"
 #include "smplcap/nets/discriminator.h"
 #include "smplcap/nets/hmr.h"
+#include "io/json_number.h"
 #include "train/curves.h"
 #include "train/distributed.h"
 
@@ -385,9 +387,10 @@ json read_trainer_state(const std::string& ckpt, const TrainConfig& c) {
   return state;
 }
 
-/// Restores step, best and the random generators' state from read_trainer_state()'s result.
-void restore_trainer_state(Trainer::State& s, const json& state) {
-  s.step = state["step"].get<int64_t>();
+/// Restores step, best and the random generators' state from read_trainer_state()'s result (of
+/// checkpoint `ckpt`, named in the FormatError of a field of another type or range).
+void restore_trainer_state(Trainer::State& s, const json& state, const std::string& ckpt) try {
+  s.step = io::detail::json_integer(state["step"], "step", 0, std::numeric_limits<int64_t>::max());
   if (state.contains("best") && !state["best"].is_null()) s.best = state["best"].get<double>();
   if (state.contains("best_key")) s.best_key = state["best_key"].get<std::string>();
   if (state.contains("rng_cpu")) {
@@ -402,6 +405,8 @@ void restore_trainer_state(Trainer::State& s, const json& state) {
     std::lock_guard<std::mutex> lock(gen.mutex());
     gen.set_state(hex_decode(state["rng_device"].get<std::string>()));
   }
+} catch (const json::exception& e) {
+  throw FormatError(str(ckpt, ": trainer state: ", e.what()));
 }
 
 /// Data parallel: joins the group and starts every rank from rank 0's weights (and buffers).
@@ -433,7 +438,7 @@ void trim_log(const std::string& log_path, int64_t step, std::map<std::string, d
     } catch (const json::exception&) {
       continue;
     }
-    if (!j.contains("step") || j["step"].get<int64_t>() > step) continue;
+    if (!j.is_object() || !j.contains("step") || !j["step"].is_number() || j["step"].get<double>() > double(step)) continue;
     kept += line + "\n";
     for (const auto& [k, v] : j.items())
       if (v.is_number() && k != "step" && k != "epoch") {
@@ -509,7 +514,7 @@ void Trainer::setup() {
   s.opt_d = make_optimizer(s.phase, s.disc->parameters(), c.lr_discriminator, c);
   if (resuming) {
     nets::load_checkpoint(latest, *s.hmr, s.disc.get(), s.opt_g.get(), s.opt_d.get());
-    restore_trainer_state(s, state);
+    restore_trainer_state(s, state, latest);
   }
   if (c.world_size > 1) join_group(s, c);
 
