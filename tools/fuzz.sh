@@ -9,7 +9,10 @@
 #
 # Environment: SMPLCAP_FUZZ_BUILD_DIR (default build-fuzz/), SMPLCAP_FUZZ_JOBS (ninja -j, default 2),
 # SMPLCAP_FUZZ_RSS_MB (default 2048), SMPLCAP_FUZZ_STRICT=1 (third-party crashes fail the run too),
-# SMPLCAP_FUZZ_SEED (libFuzzer's -seed; unset: a new seed each run; .ci/run sets 1).
+# SMPLCAP_FUZZ_SEED (libFuzzer's -seed; unset: a new seed each run; .ci/run sets 1),
+# SMPLCAP_FUZZ_RUNS_FILE (a file of "<target> <executions>" lines: each target then runs that many
+# executions, -runs, instead of SECONDS, with 3 x SECONDS as a cap; .ci/run sets fuzz/ci_runs.txt,
+# so a slower or faster machine replays the same mutations, not as many as its time allows).
 #
 # A crash (an ASan report, an allocation above the RSS limit, or a timeout) whose faulting,
 # allocating or (for a timeout) current frame is inside an uninstrumented system library that parses the file
@@ -102,8 +105,21 @@ rss_owner() {
 }
 
 declare -A dict=([pickle]=pickle [model_pkl]=pickle [npy]=npy [npz]=npy [bvh]=bvh [openpose]=openpose [tfjs_graph]=tfjs_graph)
+declare -A budget=()
+if [[ -n ${SMPLCAP_FUZZ_RUNS_FILE:-} ]]; then
+  [[ -f $SMPLCAP_FUZZ_RUNS_FILE ]] || { echo "fuzz: SMPLCAP_FUZZ_RUNS_FILE: no file $SMPLCAP_FUZZ_RUNS_FILE" >&2; exit 2; }
+  while read -r name n _; do
+    [[ -z $name || $name == \#* ]] && continue
+    [[ $n =~ ^[0-9]+$ ]] || { echo "fuzz: $SMPLCAP_FUZZ_RUNS_FILE: '$name' needs a number of executions, got '$n'" >&2; exit 2; }
+    budget[$name]=$n
+  done <"$SMPLCAP_FUZZ_RUNS_FILE"
+fi
 for t in "${targets[@]}"; do
   [[ -x $BUILD/fuzz_$t ]] || { echo "fuzz: no target fuzz_$t" >&2; exit 2; }
+  if [[ -n ${SMPLCAP_FUZZ_RUNS_FILE:-} && -z ${budget[$t]:-} ]]; then
+    echo "fuzz: $SMPLCAP_FUZZ_RUNS_FILE has no line for target $t" >&2
+    exit 2
+  fi
 done
 # One target: regressions, then the bounded run. Writes its summary line to $BUILD/logs/<t>/summary
 # and returns 1 on a finding or a failing regression.
@@ -132,7 +148,11 @@ fuzz_one() {
   fi
   # 2. The bounded run, on a copy of the seeds (new inputs go to the copy, not to the seeds).
   cp -r "$SEEDS/$t/." "$corpus/"
-  args=(-max_total_time="$SECS" -rss_limit_mb="$RSS" -timeout=10 -print_final_stats=1
+  # A budget of executions (SMPLCAP_FUZZ_RUNS_FILE) is spent over the runs below; the time cap is
+  # then 3 x SECS.
+  local runs=${budget[$t]:-} secs=$SECS
+  [[ -n $runs ]] && secs=$((3 * SECS))
+  args=(-max_total_time="$secs" -rss_limit_mb="$RSS" -timeout=10 -print_final_stats=1
         -artifact_prefix="$findings/")
   [[ -n ${dict[$t]:-} ]] && args+=(-dict="$ROOT/fuzz/dict/${dict[$t]}.dict")
   # A fixed seed (CI sets one) replays the same mutations on every run, as far as the time reaches.
@@ -142,11 +162,16 @@ fuzz_one() {
   execs=0 cov='' ft='' result=ok third=() run=0 start=$(date +%s)
   while :; do
     run=$((run + 1))
-    left=$((SECS - ($(date +%s) - start)))
+    left=$((secs - ($(date +%s) - start)))
     [[ $left -lt 1 ]] && break
+    runargs=("${args[@]/#-max_total_time=*/-max_total_time=$left}")
+    if [[ -n $runs ]]; then
+      [[ $((runs - execs)) -lt 1 ]] && break
+      runargs+=(-runs=$((runs - execs)))
+    fi
     rc=0
     log=$logs/run$run.log
-    "$exe" "${args[@]/#-max_total_time=*/-max_total_time=$left}" "$corpus" >"$log" 2>&1 &
+    "$exe" "${runargs[@]}" "$corpus" >"$log" 2>&1 &
     pid=$!
     wait $pid || rc=$?
     rm -f /dev/shm/smplcap_fuzz_"$pid"[._]*   # the input file of a process that crashed (fuzz_util.h)
@@ -194,6 +219,11 @@ summary=()
 for t in "${targets[@]}"; do summary+=("$(cat "$BUILD/logs/$t/summary" 2>/dev/null || echo "$t: no summary")"); done
 t2=$(date +%s)
 echo
-echo "fuzz: summary (${SECS} s per target, build $((t1 - t0)) s, runs $((t2 - t1)) s; logs in $BUILD/logs)"
+if [[ -n ${SMPLCAP_FUZZ_RUNS_FILE:-} ]]; then
+  per="the executions of $(basename "$SMPLCAP_FUZZ_RUNS_FILE") per target (at most $((3 * SECS)) s)"
+else
+  per="${SECS} s per target"
+fi
+echo "fuzz: summary ($per, seed ${SMPLCAP_FUZZ_SEED:-random}, build $((t1 - t0)) s, runs $((t2 - t1)) s; logs in $BUILD/logs)"
 printf '  %s\n' "${summary[@]}"
 exit $status

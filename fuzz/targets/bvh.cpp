@@ -5,6 +5,7 @@
 #include <string>
 
 #include "fuzz_util.h"
+#include "smplcap/body/bvh_kinematics.h"
 #include "smplcap/io/bvh.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -12,8 +13,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   SMPLCAP_FUZZ_EXPECT_CLEAN({
     smplcap::io::Bvh bvh = smplcap::io::parse_bvh(text, "fuzz.bvh");
     if (bvh.num_frames <= 64 && bvh.joints.size() <= 256) {
-      (void)smplcap::io::bvh_global_positions(bvh);
-      (void)smplcap::io::bvh_end_site_positions(bvh);
+      (void)smplcap::body::bvh_global_positions(bvh);
+      (void)smplcap::body::bvh_end_site_positions(bvh);
       (void)smplcap::io::format_bvh(bvh);
     }
   });

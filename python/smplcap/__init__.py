@@ -26,6 +26,7 @@ from ._smplcap import (  # noqa: E402
     version, set_num_threads, num_threads, set_log_level, set_log_sink,
     set_caching_allocator, caching_allocator_enabled, caching_allocator_stats, empty_cache,
     SMPLOutput, convert_model, make_synthetic_model, smpl_joint_names, keypoint_names, smpl_parents,
+    bvh_local_transforms, bvh_global_transforms, bvh_global_positions, bvh_end_site_positions,
     geometry, camera, lbs, io,
 )
 from ._smplcap import (  # noqa: E402  (networks and losses)

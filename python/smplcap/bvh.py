@@ -16,6 +16,7 @@ import os as _os
 
 import numpy as _np
 
+from . import _smplcap as _body  # body/bvh_kinematics.h is bound at the top level, with the body model
 from ._smplcap import io as _io
 from ._smplcap import mocap as _C
 
@@ -34,8 +35,8 @@ class BvhMotion:
         self.frame_time = float(d["frame_time"])
         self.num_frames = int(d["num_frames"])
         self.source = d["source"]
-        self.positions = _np.asarray(_io.bvh_global_positions(d))
-        self.end_sites = _np.asarray(_io.bvh_end_site_positions(d))
+        self.positions = _np.asarray(_body.bvh_global_positions(d))
+        self.end_sites = _np.asarray(_body.bvh_end_site_positions(d))
         self._dict = d
 
     @property

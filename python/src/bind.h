@@ -8,6 +8,7 @@
 #include <torch/csrc/autograd/python_variable.h>
 #include <torch/csrc/utils/pybind.h>
 
+#include "smplcap/io/bvh.h"
 #include "smplcap/io/capture_result.h"
 
 namespace py = pybind11;
@@ -36,6 +37,10 @@ at::Tensor to_tensor(const py::handle& obj, const char* name);
 /// A capture result from a smplcap.io.CaptureResult, a path to a result file (str or PathLike;
 /// read), or a dict of its fields (bind_io.cpp). ConfigError for anything else.
 io::CaptureResult as_capture_result(const py::handle& obj);
+
+/// A BVH as smplcap.io.read_bvh returns it (a dict) → io::Bvh (bind_io.cpp); missing end-site keys
+/// mean none, num_frames defaults to the motion's rows.
+io::Bvh bvh_from_dict(const py::dict& d);
 
 /// A path for Python: its bytes decoded as the file system's names are (UTF-8 with surrogateescape,
 /// os.fsdecode), so a name that is not UTF-8 comes back as the str os.listdir gives for it.

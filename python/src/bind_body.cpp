@@ -3,6 +3,7 @@
 #include <torch/types.h>
 
 #include "bind.h"
+#include "smplcap/body/bvh_kinematics.h"
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/lbs.h"
 #include "smplcap/body/model_data.h"
@@ -189,6 +190,30 @@ Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are
       py::arg("path"), py::arg("num_betas") = 10, py::arg("seed") = 0,
       "Writes the deterministic synthetic SMPL-format model (not SMPL; for tests and demos) to `path` "
       "(.h5, .npz or .pkl with the official structure; a folder gets all three) and returns the (first) path.");
+  // Forward kinematics of BVH skeletons (body/bvh_kinematics.h), on the dicts smplcap.io.read_bvh returns.
+  auto bvh_fk = [&m](const char* name, at::Tensor (*f)(const io::Bvh&), const char* doc) {
+    m.def(
+        name,
+        [f](const py::dict& bvh) {
+          const io::Bvh b = bvh_from_dict(bvh);
+          at::Tensor t;
+          {
+            py::gil_scoped_release release;
+            t = f(b);
+          }
+          return py::cast(t).attr("numpy")();
+        },
+        py::arg("bvh"), doc);
+  };
+  bvh_fk("bvh_local_transforms", &body::bvh_local_transforms,
+         "Local 4x4 transform of every joint of a BVH dict (smplcap.io.read_bvh) in every frame (F, J, 4, 4): "
+         "T(offset + position channels) · R, R = product of the rotation channels in listed order (degrees).");
+  bvh_fk("bvh_global_transforms", &body::bvh_global_transforms,
+         "Global 4x4 transforms (F, J, 4, 4) of a BVH dict: global_j = global_parent(j) · local_j (file units).");
+  bvh_fk("bvh_global_positions", &body::bvh_global_positions,
+         "Forward kinematics of a BVH dict: global joint positions (F, J, 3) in file units.");
+  bvh_fk("bvh_end_site_positions", &body::bvh_end_site_positions,
+         "Global End Site positions (F, E, 3) of a BVH dict in file units, in the order of end_site_parents.");
   m.def("smpl_joint_names", &body::smpl_joint_names);
   m.def("keypoint_names", &body::keypoint_names);
   m.def("smpl_parents", &body::smpl_parents);

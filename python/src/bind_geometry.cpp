@@ -4,6 +4,7 @@
 
 #include "bind.h"
 #include "smplcap/core/error.h"
+#include "smplcap/geometry/kinematics.h"
 #include "smplcap/geometry/procrustes.h"
 #include "smplcap/geometry/rotation.h"
 
@@ -21,6 +22,24 @@ void bind_geometry(py::module_& m) {
   g.def(
       "rot6d_to_rotmat", [](py::object x) { return geometry::rot6d_to_rotmat(to_tensor(x, "x")); }, py::arg("x"),
       "SPIN's 6D rotations [..., 6] (the first two columns of R) -> rotation matrices [..., 3, 3] (Gram-Schmidt).");
+  g.def(
+      "axis_rotation",
+      [](py::object d, const std::string& axis) {
+        if (axis.size() != 1) throw ConfigError("axis_rotation: the axis must be one letter X, Y or Z, got '" + axis + "'");
+        return geometry::axis_rotation(to_tensor(d, "degrees"), axis[0]);
+      },
+      py::arg("degrees"), py::arg("axis"), "Rotations by degrees [...] about axis 'X', 'Y' or 'Z' -> [..., 3, 3] float64.");
+  g.def(
+      "rigid_transform",
+      [](py::object R, py::object t) { return geometry::rigid_transform(to_tensor(R, "R"), to_tensor(t, "t")); },
+      py::arg("R"), py::arg("t"), "Rotations [..., 3, 3] and translations [..., 3] -> rigid transforms [..., 4, 4].");
+  g.def(
+      "chain_transforms",
+      [](py::object local, const std::vector<int64_t>& parents) {
+        return geometry::chain_transforms(to_tensor(local, "local"), parents);
+      },
+      py::arg("local"), py::arg("parents"),
+      "Global transforms of a kinematic tree: local [..., J, 4, 4], parents[j] < j (-1: a root) -> G_j = G_parent(j) @ L_j.");
   g.def(
       "euler_to_matrix",
       [](py::object d, const std::string& axes) { return geometry::euler_to_matrix(to_tensor(d, "degrees"), axes); },

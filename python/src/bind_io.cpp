@@ -113,49 +113,6 @@ py::dict bvh_to_dict(const io::Bvh& b) {
   return d;
 }
 
-/// The inverse of bvh_to_dict; missing end-site keys mean none, num_frames defaults to motion's rows.
-io::Bvh bvh_from_dict(const py::dict& d) {
-  for (const char* key : {"names", "parents", "offsets", "channels", "frame_time", "motion"})
-    if (!d.contains(key)) throw ConfigError(std::string("BVH dict: missing key '") + key + "'");
-  io::Bvh b;
-  auto names = d["names"].cast<std::vector<std::string>>();
-  auto channels = d["channels"].cast<std::vector<std::vector<std::string>>>();
-  at::Tensor parents = to_tensor(d["parents"], "parents").to(torch::kLong).reshape({-1});
-  at::Tensor offsets = to_tensor(d["offsets"], "offsets").to(torch::kDouble);
-  const int64_t J = static_cast<int64_t>(names.size());
-  if (static_cast<int64_t>(channels.size()) != J || parents.size(0) != J || offsets.sizes() != c10::IntArrayRef({J, 3}))
-    throw ConfigError(smplcap::str("BVH dict: names, parents [J], offsets [J, 3] and channels must agree on J = ", J,
-                                   ", got parents ", parents.sizes(), ", offsets ", offsets.sizes(), ", channels ",
-                                   channels.size()));
-  for (int64_t j = 0; j < J; ++j) {
-    io::BvhJoint x;
-    x.name = names[static_cast<size_t>(j)];
-    x.parent = static_cast<int>(parents[j].item<int64_t>());
-    for (int k = 0; k < 3; ++k) x.offset[static_cast<size_t>(k)] = offsets[j][k].item<double>();
-    x.channels = channels[static_cast<size_t>(j)];
-    b.joints.push_back(x);
-  }
-  if (d.contains("end_site_parents")) {
-    at::Tensor ep = to_tensor(d["end_site_parents"], "end_site_parents").to(torch::kLong).reshape({-1});
-    at::Tensor eo = d.contains("end_site_offsets")
-                        ? to_tensor(d["end_site_offsets"], "end_site_offsets").to(torch::kDouble)
-                        : torch::zeros({ep.size(0), 3}, torch::kDouble);
-    if (eo.sizes() != c10::IntArrayRef({ep.size(0), 3}))
-      throw ConfigError(
-          smplcap::str("BVH dict: end_site_offsets must be [E, 3] with E = ", ep.size(0), ", got ", eo.sizes()));
-    for (int64_t e = 0; e < ep.size(0); ++e) {
-      io::BvhEndSite s;
-      s.parent = static_cast<int>(ep[e].item<int64_t>());
-      for (int k = 0; k < 3; ++k) s.offset[static_cast<size_t>(k)] = eo[e][k].item<double>();
-      b.end_sites.push_back(s);
-    }
-  }
-  b.motion = to_tensor(d["motion"], "motion").to(torch::kDouble).contiguous();
-  if (b.motion.dim() == 1 && b.motion.numel() == 0) b.motion = b.motion.reshape({0, b.num_channels()});
-  b.num_frames = d.contains("num_frames") ? d["num_frames"].cast<int64_t>() : (b.motion.dim() ? b.motion.size(0) : 0);
-  b.frame_time = d["frame_time"].cast<double>();
-  return b;
-}
 
 
 // The capture result's tensor fields, by the C++ (and file, and Python) names.
@@ -242,6 +199,50 @@ io::CaptureResult result_from_dict(const py::dict& d) {
   return r;
 }
 }  // namespace
+
+/// The inverse of bvh_to_dict; missing end-site keys mean none, num_frames defaults to motion's rows.
+io::Bvh bvh_from_dict(const py::dict& d) {
+  for (const char* key : {"names", "parents", "offsets", "channels", "frame_time", "motion"})
+    if (!d.contains(key)) throw ConfigError(std::string("BVH dict: missing key '") + key + "'");
+  io::Bvh b;
+  auto names = d["names"].cast<std::vector<std::string>>();
+  auto channels = d["channels"].cast<std::vector<std::vector<std::string>>>();
+  at::Tensor parents = to_tensor(d["parents"], "parents").to(torch::kLong).reshape({-1});
+  at::Tensor offsets = to_tensor(d["offsets"], "offsets").to(torch::kDouble);
+  const int64_t J = static_cast<int64_t>(names.size());
+  if (static_cast<int64_t>(channels.size()) != J || parents.size(0) != J || offsets.sizes() != c10::IntArrayRef({J, 3}))
+    throw ConfigError(smplcap::str("BVH dict: names, parents [J], offsets [J, 3] and channels must agree on J = ", J,
+                                   ", got parents ", parents.sizes(), ", offsets ", offsets.sizes(), ", channels ",
+                                   channels.size()));
+  for (int64_t j = 0; j < J; ++j) {
+    io::BvhJoint x;
+    x.name = names[static_cast<size_t>(j)];
+    x.parent = static_cast<int>(parents[j].item<int64_t>());
+    for (int k = 0; k < 3; ++k) x.offset[static_cast<size_t>(k)] = offsets[j][k].item<double>();
+    x.channels = channels[static_cast<size_t>(j)];
+    b.joints.push_back(x);
+  }
+  if (d.contains("end_site_parents")) {
+    at::Tensor ep = to_tensor(d["end_site_parents"], "end_site_parents").to(torch::kLong).reshape({-1});
+    at::Tensor eo = d.contains("end_site_offsets")
+                        ? to_tensor(d["end_site_offsets"], "end_site_offsets").to(torch::kDouble)
+                        : torch::zeros({ep.size(0), 3}, torch::kDouble);
+    if (eo.sizes() != c10::IntArrayRef({ep.size(0), 3}))
+      throw ConfigError(
+          smplcap::str("BVH dict: end_site_offsets must be [E, 3] with E = ", ep.size(0), ", got ", eo.sizes()));
+    for (int64_t e = 0; e < ep.size(0); ++e) {
+      io::BvhEndSite s;
+      s.parent = static_cast<int>(ep[e].item<int64_t>());
+      for (int k = 0; k < 3; ++k) s.offset[static_cast<size_t>(k)] = eo[e][k].item<double>();
+      b.end_sites.push_back(s);
+    }
+  }
+  b.motion = to_tensor(d["motion"], "motion").to(torch::kDouble).contiguous();
+  if (b.motion.dim() == 1 && b.motion.numel() == 0) b.motion = b.motion.reshape({0, b.num_channels()});
+  b.num_frames = d.contains("num_frames") ? d["num_frames"].cast<int64_t>() : (b.motion.dim() ? b.motion.size(0) : 0);
+  b.frame_time = d["frame_time"].cast<double>();
+  return b;
+}
 
 io::CaptureResult as_capture_result(const py::handle& obj) {
   if (py::isinstance<io::CaptureResult>(obj)) return obj.cast<io::CaptureResult>();
@@ -400,16 +401,6 @@ void bind_io(py::module_& m) {
       py::arg("path"), py::arg("bvh"), py::arg("precision") = -1,
       "Writes a BVH dict (as read_bvh returns) atomically. precision: decimals per number; -1 = the shortest "
       "text that reads back to the identical value.");
-  io.def(
-      "bvh_global_positions",
-      [](const py::dict& bvh) { return numpy_of(io::bvh_global_positions(bvh_from_dict(bvh))); }, py::arg("bvh"),
-      "Forward kinematics of a BVH dict: global joint positions (F, J, 3) in file units. local = "
-      "T(offset + position channels) · R, R = product of the rotation channels in listed order (degrees).");
-  io.def(
-      "bvh_end_site_positions",
-      [](const py::dict& bvh) { return numpy_of(io::bvh_end_site_positions(bvh_from_dict(bvh))); }, py::arg("bvh"),
-      "Global End Site positions (F, E, 3) in file units, in the order of end_site_parents.");
-
   py::class_<io::CaptureResult> cr(io, "CaptureResult", R"doc(A capture result (io::CaptureResult): the one type for a capture's per-frame SMPL motion.
 
 What smplcap.video.capture returns, read_capture_result reads and write_capture_result writes, and what

@@ -6,6 +6,7 @@ import pytest
 import torch
 
 import smplcap
+from conftest import sample_file
 
 
 def reference_lbs(betas, pose, v_template, shapedirs, posedirs, J_regressor, parents, weights):
@@ -195,3 +196,26 @@ def test_caching_allocator_serves_repeated_batches(synthetic_model_path, arrays)
         smplcap.set_caching_allocator(False)
     assert not smplcap.caching_allocator_enabled()
     assert smplcap.caching_allocator_stats()["cached_bytes"] == 0
+
+
+def test_kinematic_chain_and_bvh_forward_kinematics():
+    # geometry.chain_transforms against a numpy composition along the tree, and the BVH forward
+    # kinematics (body/bvh_kinematics.h) of a real file against the same chain built by hand.
+    g = smplcap.geometry
+    rz = g.axis_rotation(torch.tensor([30.0, -60.0, 90.0], dtype=torch.float64), "Z").numpy()
+    c, s = np.cos(np.radians(30.0)), np.sin(np.radians(30.0))
+    np.testing.assert_allclose(rz[0], [[c, -s, 0], [s, c, 0], [0, 0, 1]], atol=1e-15)
+    L = g.rigid_transform(torch.tensor(rz), torch.tensor([[1.0, 0, 0], [0, 2.0, 0], [0, 0, 3.0]])).numpy()
+    G = g.chain_transforms(torch.tensor(L), [-1, 0, 1]).numpy()
+    np.testing.assert_allclose(G[2], L[0] @ L[1] @ L[2], atol=1e-12)
+    with pytest.raises(smplcap.ConfigError, match="parents must come before"):
+        g.chain_transforms(torch.tensor(L), [-1, 2, 1])
+    d = smplcap.io.read_bvh(str(sample_file("bvh/bvh_test2.bvh")))
+    local = smplcap.bvh_local_transforms(d)
+    glob = smplcap.bvh_global_transforms(d)
+    assert local.shape == glob.shape == (61, 23, 4, 4)
+    want = np.empty_like(local)
+    for j, p in enumerate(d["parents"]):
+        want[:, j] = local[:, j] if p < 0 else want[:, p] @ local[:, j]
+    np.testing.assert_allclose(glob, want, atol=1e-9)
+    np.testing.assert_allclose(smplcap.bvh_global_positions(d), glob[:, :, :3, 3], atol=0)

@@ -12,6 +12,7 @@ import torch
 from conftest import sample_file
 
 _io = pytest.importorskip("smplcap._smplcap").io
+_body = pytest.importorskip("smplcap._smplcap")  # body/ is bound at the top level
 
 
 def _data(rel):
@@ -205,12 +206,12 @@ def test_bvh_forward_kinematics_of_a_hand_built_chain(tmp_path):
     root = np.array([1.0 + 5, 2.0 + 6, 3.0 + 7])
     child = root + R0 @ [0, 3, 0]
     end = child + R0 @ R1 @ [0, 2, 0]
-    p = _io.bvh_global_positions(b)
+    p = _body.bvh_global_positions(b)
     assert p.shape == (1, 2, 3)
     np.testing.assert_allclose(p[0], [root, child], atol=1e-12)
-    np.testing.assert_allclose(_io.bvh_end_site_positions(b)[0, 0], end, atol=1e-12)
+    np.testing.assert_allclose(_body.bvh_end_site_positions(b)[0, 0], end, atol=1e-12)
     _io.write_bvh(str(tmp_path / "chain.bvh"), b)
-    np.testing.assert_allclose(_io.bvh_global_positions(_io.read_bvh(str(tmp_path / "chain.bvh"))), p)
+    np.testing.assert_allclose(_body.bvh_global_positions(_io.read_bvh(str(tmp_path / "chain.bvh"))), p)
 
 
 def test_bvh_errors_name_file_and_line(tmp_path):

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "smplcap/body/bvh_kinematics.h"
 #include "smplcap/body/synthetic.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
@@ -149,7 +150,7 @@ TEST(Ipi, RealSkeletonsMapByName) {
     Annotations a = read_ipi(dir, {}, 50, unit);
     io::Bvh bvh = io::read_bvh(dir + "/motion.bvh");
     ASSERT_EQ(a.size(), (bvh.num_frames + 49) / 50) << c.file;
-    at::Tensor p = io::bvh_global_positions(bvh).index_select(0, torch::arange(0, bvh.num_frames, 50));
+    at::Tensor p = body::bvh_global_positions(bvh).index_select(0, torch::arange(0, bvh.num_frames, 50));
     for (int k = 0; k < 13; ++k) {
       const int j = bvh.find_joint(c.names[static_cast<size_t>(k)]);
       ASSERT_GE(j, 0) << c.names[static_cast<size_t>(k)];
@@ -169,7 +170,7 @@ TEST(Ipi, RealSkeletonsMapByName) {
       if (bvh.end_sites[e].parent == head) site = static_cast<int>(e);
     ASSERT_GE(site, 0) << c.file;
     at::Tensor top =
-        io::bvh_end_site_positions(bvh).index_select(0, torch::arange(0, bvh.num_frames, 50)).select(1, site);
+        body::bvh_end_site_positions(bvh).index_select(0, torch::arange(0, bvh.num_frames, 50)).select(1, site);
     EXPECT_TRUE(torch::allclose(a.keypoints3d.select(1, 13).narrow(1, 0, 3).to(torch::kDouble),
                                 top * unit + torch::tensor({0.0, 0.0, d}, torch::kDouble), 1e-5, 1e-5))
         << c.file;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// BVH: the three real files in tests/samples/bvh, round trips, forward kinematics against
-// closed-form positions, and the errors of malformed files.
+// BVH: the three real files in tests/samples/bvh, round trips, forward kinematics
+// (body/bvh_kinematics.h) against closed-form positions, and the errors of malformed files.
 #include "smplcap/io/bvh.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "smplcap/body/bvh_kinematics.h"
 #include "smplcap/core/error.h"
 #include "smplcap/geometry/rotation.h"
 #include "smplcap/core/fs.h"
@@ -16,6 +17,9 @@
 
 using namespace smplcap;
 using namespace smplcap::io;
+using smplcap::body::bvh_end_site_positions;
+using smplcap::body::bvh_global_positions;
+using smplcap::body::bvh_global_transforms;
 
 namespace {
 

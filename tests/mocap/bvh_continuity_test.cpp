@@ -9,6 +9,7 @@
 #include <cmath>
 #include <vector>
 
+#include "smplcap/body/bvh_kinematics.h"
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/smpl.h"
 #include "smplcap/body/synthetic.h"
@@ -56,7 +57,7 @@ TEST(BvhExport, YawOf720DegreesWithPitchThrough90IsContinuousAndExact) {
     for (const auto& j : bvh.joints)
       index.push_back(std::find(names.begin(), names.end(), j.name) - names.begin());
     ASSERT_EQ(index.size(), names.size()) << order;
-    const auto got = io::bvh_global_positions(bvh);  // [T, 24, 3] (metres), file order
+    const auto got = body::bvh_global_positions(bvh);  // [T, 24, 3] (metres), file order
     const auto want = joints.index_select(1, torch::tensor(index, torch::kLong));
     ASSERT_EQ(got.sizes(), want.sizes()) << order;
     EXPECT_LT((got - want).abs().max().item<double>(), 1e-6) << order;

@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "body/body_fixture.h"
+#include "smplcap/body/bvh_kinematics.h"
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/smpl.h"
 #include "smplcap/core/error.h"
@@ -87,7 +88,7 @@ TEST(BvhExport, JointPositionsEqualSmplJoints) {
     EXPECT_NEAR(r.frame_time, 1.0 / 30.0, 1e-9);
     EXPECT_EQ(r.joints[1].channels[0], std::string(1, order[0]) + "rotation");
     const double scale = unit == "cm" ? 100.0 : 1.0;
-    at::Tensor pos = io::bvh_global_positions(r) / scale;
+    at::Tensor pos = body::bvh_global_positions(r) / scale;
     const double err = (pos - reorder(joints, smpl_index(r))).abs().max().item<double>();
     EXPECT_LT(err, 1e-4 * size) << order << " " << unit;
   }
@@ -122,7 +123,7 @@ TEST(BvhExport, CaptureResultRootMotionIsMetric) {
   io::CaptureResult back = io::read_capture_result(path);
   EXPECT_TRUE(torch::allclose(back.poses, r.poses, 1e-5, 1e-5));
   io::Bvh b = mocap::capture_result_to_bvh(model(), back, {}, mocap::RootMotionOptions().focal(900));
-  at::Tensor pos = io::bvh_global_positions(b) / 100.0;
+  at::Tensor pos = body::bvh_global_positions(b) / 100.0;
   body::SMPLInput in;
   in.pose = poses;
   in.betas = betas.expand({T, 10});

@@ -6,6 +6,7 @@
 
 #include <cctype>
 
+#include "smplcap/body/bvh_kinematics.h"
 #include "smplcap/core/error.h"
 
 namespace smplcap::body {
@@ -101,8 +102,8 @@ BvhKeypointMap resolve_bvh_keypoints(const io::Bvh& bvh, const std::string& what
 }
 
 at::Tensor bvh_keypoints(const io::Bvh& bvh, const BvhKeypointMap& map, double unit) {
-  at::Tensor joints = io::bvh_global_positions(bvh);   // [F, J, 3]
-  at::Tensor sites = io::bvh_end_site_positions(bvh);  // [F, E, 3]
+  at::Tensor joints = body::bvh_global_positions(bvh);   // [F, J, 3]
+  at::Tensor sites = body::bvh_end_site_positions(bvh);  // [F, E, 3]
   const int64_t F = bvh.num_frames;
   at::Tensor out = torch::zeros({F, kNumKeypoints, 4}, torch::kDouble);
   for (int k = 0; k < kNumKeypoints; ++k) {

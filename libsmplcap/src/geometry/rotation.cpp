@@ -55,26 +55,27 @@ std::vector<int> parse_axes(const std::string& axes, bool distinct) {
 
 }  // namespace
 
+at::Tensor axis_rotation(const at::Tensor& degrees, char axis) {
+  const int a = axis_index(axis);
+  SMPLCAP_CHECK(a >= 0, ConfigError, "axis_rotation: the axis must be X, Y or Z, got '", std::string(1, axis), "'");
+  const at::Tensor t = degrees.to(at::kDouble) * (M_PI / 180.0);
+  const at::Tensor c = at::cos(t), s = at::sin(t), o = at::ones_like(t), z = at::zeros_like(t);
+  at::Tensor m = a == 0 ? at::stack({o, z, z, z, c, -s, z, s, c}, -1)
+               : a == 1 ? at::stack({c, z, s, z, o, z, -s, z, c}, -1)
+                        : at::stack({c, -s, z, s, c, z, z, z, o}, -1);
+  std::vector<int64_t> shape = t.sizes().vec();
+  shape.push_back(3);
+  shape.push_back(3);
+  return m.reshape(shape);
+}
+
 at::Tensor euler_to_matrix(const at::Tensor& degrees, const std::string& axes) {
-  const std::vector<int> a = parse_axes(axes, false);
+  parse_axes(axes, false);
   SMPLCAP_CHECK(degrees.dim() >= 1 && degrees.size(-1) == 3, ConfigError,
                 "euler_to_matrix: angles must be [..., 3], got ", degrees.sizes());
-  at::Tensor rad = degrees.to(at::kDouble) * (M_PI / 180.0);
   at::Tensor R;
   for (int k = 0; k < 3; ++k) {
-    at::Tensor t = rad.select(-1, k), c = at::cos(t), s = at::sin(t), o = at::ones_like(t),
-               z = at::zeros_like(t);
-    at::Tensor m;
-    if (a[static_cast<size_t>(k)] == 0)
-      m = at::stack({o, z, z, z, c, -s, z, s, c}, -1);
-    else if (a[static_cast<size_t>(k)] == 1)
-      m = at::stack({c, z, s, z, o, z, -s, z, c}, -1);
-    else
-      m = at::stack({c, -s, z, s, c, z, z, z, o}, -1);
-    std::vector<int64_t> shape = t.sizes().vec();
-    shape.push_back(3);
-    shape.push_back(3);
-    m = m.reshape(shape);
+    const at::Tensor m = axis_rotation(degrees.select(-1, k), axes[static_cast<size_t>(k)]);
     R = R.defined() ? at::matmul(R, m) : m;
   }
   return R;

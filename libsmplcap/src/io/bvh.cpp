@@ -316,74 +316,6 @@ struct Parser {
   }
 };
 
-// 3×3 row-major matrices and rigid transforms in plain doubles (the FK inner loop).
-struct Rigid {
-  double R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  double t[3] = {0, 0, 0};
-};
-
-void axis_rotation(int axis, double degrees, double* R) {
-  const double a = degrees * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
-  const double X[9] = {1, 0, 0, 0, c, -s, 0, s, c};
-  const double Y[9] = {c, 0, s, 0, 1, 0, -s, 0, c};
-  const double Z[9] = {c, -s, 0, s, c, 0, 0, 0, 1};
-  const double* src = axis == 0 ? X : axis == 1 ? Y : Z;
-  std::copy(src, src + 9, R);
-}
-
-void matmul3(const double* A, const double* B, double* out) {
-  double r[9];
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-  std::copy(r, r + 9, out);
-}
-
-Rigid compose(const Rigid& a, const Rigid& b) {
-  Rigid out;
-  matmul3(a.R, b.R, out.R);
-  for (int i = 0; i < 3; ++i)
-    out.t[i] = a.R[3 * i] * b.t[0] + a.R[3 * i + 1] * b.t[1] + a.R[3 * i + 2] * b.t[2] + a.t[i];
-  return out;
-}
-
-// Global transforms of every joint, frame-major: out[f * J + j].
-std::vector<Rigid> forward_kinematics(const Bvh& bvh) {
-  bvh.validate(bvh.source.empty() ? "bvh" : bvh.source);
-  const int64_t F = bvh.num_frames, J = static_cast<int64_t>(bvh.joints.size()), C = bvh.num_channels();
-  const std::vector<int64_t> first = bvh.channel_offsets();
-  at::Tensor motion = bvh.motion.defined() ? bvh.motion.to(torch::kCPU, torch::kDouble).contiguous()
-                                           : torch::zeros({F, C}, torch::kDouble);
-  const double* m = motion.data_ptr<double>();
-  // Channel kinds per joint, decoded once.
-  std::vector<std::vector<int>> kinds(static_cast<size_t>(J));
-  for (int64_t j = 0; j < J; ++j)
-    for (const auto& c : bvh.joints[static_cast<size_t>(j)].channels)
-      kinds[static_cast<size_t>(j)].push_back(channel_index(c));
-  std::vector<Rigid> out(static_cast<size_t>(F * J));
-  double Rk[9];
-  for (int64_t f = 0; f < F; ++f) {
-    const double* row = m + f * C;
-    for (int64_t j = 0; j < J; ++j) {
-      const BvhJoint& joint = bvh.joints[static_cast<size_t>(j)];
-      Rigid local;
-      for (int k = 0; k < 3; ++k) local.t[k] = joint.offset[static_cast<size_t>(k)];
-      const auto& kj = kinds[static_cast<size_t>(j)];
-      for (size_t c = 0; c < kj.size(); ++c) {
-        const double v = row[first[static_cast<size_t>(j)] + static_cast<int64_t>(c)];
-        if (kj[c] < 3) {
-          local.t[kj[c]] += v;
-        } else {
-          axis_rotation(kj[c] - 3, v, Rk);
-          matmul3(local.R, Rk, local.R);
-        }
-      }
-      out[static_cast<size_t>(f * J + j)] =
-          joint.parent < 0 ? local : compose(out[static_cast<size_t>(f * J + joint.parent)], local);
-    }
-  }
-  return out;
-}
-
 void append_number(std::string& out, double v, int precision) {
   char buf[64];
   std::to_chars_result r = precision < 0
@@ -526,48 +458,6 @@ std::string format_bvh(const Bvh& bvh, const BvhWriteOptions& options) {
 void write_bvh(const Bvh& bvh, const std::string& path, const BvhWriteOptions& options) {
   bvh.validate(path);
   write_file_atomically(path, format_bvh(bvh, options));
-}
-
-at::Tensor bvh_global_transforms(const Bvh& bvh) {
-  const std::vector<Rigid> g = forward_kinematics(bvh);
-  const int64_t F = bvh.num_frames, J = static_cast<int64_t>(bvh.joints.size());
-  at::Tensor out = torch::zeros({F, J, 4, 4}, torch::kDouble);
-  double* p = out.data_ptr<double>();
-  for (size_t i = 0; i < g.size(); ++i) {
-    double* T = p + 16 * i;
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) T[4 * r + c] = g[i].R[3 * r + c];
-      T[4 * r + 3] = g[i].t[r];
-    }
-    T[15] = 1;
-  }
-  return out;
-}
-
-at::Tensor bvh_global_positions(const Bvh& bvh) {
-  const std::vector<Rigid> g = forward_kinematics(bvh);
-  const int64_t F = bvh.num_frames, J = static_cast<int64_t>(bvh.joints.size());
-  at::Tensor out = torch::empty({F, J, 3}, torch::kDouble);
-  double* p = out.data_ptr<double>();
-  for (size_t i = 0; i < g.size(); ++i) std::copy(g[i].t, g[i].t + 3, p + 3 * i);
-  return out;
-}
-
-at::Tensor bvh_end_site_positions(const Bvh& bvh) {
-  const std::vector<Rigid> g = forward_kinematics(bvh);
-  const int64_t F = bvh.num_frames, J = static_cast<int64_t>(bvh.joints.size()),
-                E = static_cast<int64_t>(bvh.end_sites.size());
-  at::Tensor out = torch::empty({F, E, 3}, torch::kDouble);
-  double* p = out.data_ptr<double>();
-  for (int64_t f = 0; f < F; ++f)
-    for (int64_t e = 0; e < E; ++e) {
-      const BvhEndSite& s = bvh.end_sites[static_cast<size_t>(e)];
-      const Rigid& G = g[static_cast<size_t>(f * J + s.parent)];
-      for (int i = 0; i < 3; ++i)
-        p[3 * (f * E + e) + i] =
-            G.R[3 * i] * s.offset[0] + G.R[3 * i + 1] * s.offset[1] + G.R[3 * i + 2] * s.offset[2] + G.t[i];
-    }
-  return out;
 }
 
 }  // namespace smplcap::io

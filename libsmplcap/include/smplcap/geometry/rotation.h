@@ -23,6 +23,10 @@ at::Tensor rotation_matrix_to_axis_angle(const at::Tensor& rot_mats);
 /// orthogonal to b1, normalised, b3 = b1 × b2; norms clamped at 1e-12 as torch's F.normalize).
 at::Tensor rot6d_to_rotmat(const at::Tensor& x);
 
+/// Rotations by `degrees` [...] about one coordinate axis ('X', 'Y' or 'Z', either case) →
+/// [..., 3, 3] float64 (right-handed: Rz(90°) takes x onto y). ConfigError for another axis.
+at::Tensor axis_rotation(const at::Tensor& degrees, char axis);
+
 /// Rotation matrices of Euler angles in degrees [..., 3], intrinsic, in the BVH channel sense:
 /// `axes` "ZXY" gives R = Rz(a0)·Rx(a1)·Ry(a2) [..., 3, 3]. float64. ConfigError for axes that are
 /// not three of X, Y, Z.

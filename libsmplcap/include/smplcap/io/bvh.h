@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// \file
-/// BVH motion capture files (FORMATS.md §8): reading, writing and forward kinematics.
+/// BVH motion capture files (FORMATS.md §8): reading and writing. Their forward kinematics is
+/// body/bvh_kinematics.h.
 ///
 /// The reader is tolerant: tokens may be separated by any whitespace (tabs, CRLF and LF mixed in
 /// one file), keywords are matched case-insensitively, `{`/`}` may touch a name, each joint may list
@@ -8,18 +9,11 @@
 /// blocks carry only an OFFSET. Motion data must hold one frame per line. Errors are FormatError
 /// naming the file and line.
 ///
-/// Forward kinematics (FORMATS.md §8): the local transform of joint j is
-/// T(offset_j + position channels) · R_j, where R_j is the product of its rotation channels in the
-/// order listed (`Zrotation Xrotation Yrotation` → R = Rz·Rx·Ry acting on column vectors), angles in
-/// degrees; global_j = global_parent(j) · local_j. Position channels are *added* to the OFFSET; files
-/// whose root OFFSET is 0 (CMU, the exporters seen) read the same under the "position replaces
-/// offset" reading of other tools.
-///
 /// Example:
 /// \code
 ///   smplcap::io::Bvh walk = smplcap::io::read_bvh("cmu_12_01_walk.bvh");
 ///   walk.joints.size();                                  // 31
-///   at::Tensor p = smplcap::io::bvh_global_positions(walk);  // [524, 31, 3] file units
+///   walk.num_frames;                                     // 524
 ///   smplcap::io::write_bvh(walk, "copy.bvh");
 /// \endcode
 #pragma once
@@ -88,12 +82,5 @@ struct BvhWriteOptions {
 std::string format_bvh(const Bvh& bvh, const BvhWriteOptions& options = {});
 /// Writes `bvh` to `path` atomically; with the default options read_bvh gives back equal values.
 void write_bvh(const Bvh& bvh, const std::string& path, const BvhWriteOptions& options = {});
-
-/// Global 4×4 transform of every joint in every frame [F, J, 4, 4] float64 (file units).
-at::Tensor bvh_global_transforms(const Bvh& bvh);
-/// Global joint positions [F, J, 3] float64 (file units).
-at::Tensor bvh_global_positions(const Bvh& bvh);
-/// Global end-site positions [F, E, 3] float64, in the order of Bvh::end_sites.
-at::Tensor bvh_end_site_positions(const Bvh& bvh);
 
 }  // namespace smplcap::io
