@@ -89,8 +89,7 @@ void register_nets_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_flag("--vertices", a->vertices, "also write the mesh vertices");
     cmd->add_option("--out", a->out, "output folder")->required();
     cmd->callback([a]() {
-      // io::read_image gives RGB; predict() and the keypoint drawing take OpenCV's BGR order.
-      const at::Tensor image = io::read_image(a->image).flip({2}).contiguous();
+      const at::Tensor image = io::read_image(a->image);  // RGB, as predict() and the drawing take
       nets::PersonHint hint;
       if (!a->keypoints.empty()) hint = nets::PersonHint::from_keypoints(read_openpose_first_person(a->keypoints));
       else if (a->box.size() == 4) hint = nets::PersonHint::from_box(a->box[0], a->box[1], a->box[2], a->box[3]);
@@ -100,8 +99,8 @@ void register_nets_commands(CLI::App& app, GlobalOptions& global) {
       auto p = hmr->predict({image}, {hint}, nets::PredictOptions().smpl(&smpl).vertices(a->vertices));
       const auto base = (fs::path(a->out) / fs::path(a->image).stem()).string();
       nets::write_prediction(p, 0, base, a->image);
-      // Overlay: projected keypoints (green) and LSP-14 bones, drawn on the BGR image.
-      render::write_image(base + "_overlay.png", render::draw_keypoints(image, p.keypoints2d[0]));
+      // Overlay: projected keypoints (green) and LSP-14 bones.
+      io::write_image(base + "_overlay.png", render::draw_keypoints(image, p.keypoints2d[0]));
       log_info("wrote ", base, "_smpl.json, _smpl.h5, _overlay.png");
     });
   }

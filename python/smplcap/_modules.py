@@ -246,7 +246,7 @@ class Hmr(_NativeModule):
                 vertices: bool = False) -> Prediction:
         """Single-image inference (SPEC section 5), cropping at the network's input_size.
 
-        images: a list of uint8 HxWx3 BGR arrays (OpenCV) or float 3xHxW RGB tensors in [0, 1];
+        images: a list of uint8 HxWx3 RGB arrays (smplcap.io.read_image) or float 3xHxW RGB tensors in [0, 1];
         boxes: [x0, y0, x1, y1] per image, or keypoints: [J, 2|3] per image (image pixels).
         With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (pixels), vertices.
         """

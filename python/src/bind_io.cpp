@@ -13,6 +13,7 @@
 #include "smplcap/io/bvh.h"
 #include "smplcap/io/capture_result.h"
 #include "smplcap/io/image.h"
+#include "smplcap/io/video_writer.h"
 #include "smplcap/io/npy.h"
 #include "smplcap/io/openpose.h"
 #include "smplcap/io/pickle.h"
@@ -274,6 +275,28 @@ void bind_io(py::module_& m) {
       "write_image", [](const std::string& path, py::object image) { io::write_image(path, to_tensor(image, "image")); },
       py::arg("path"), py::arg("image"),
       "Writes [H, W, 3] uint8 RGB or [H, W] grey (tensor or numpy); format by extension; atomic.");
+  py::class_<io::VideoWriter>(io, "VideoWriter", R"doc(The one video writer (io/video_writer.h): uint8 [H, W, 3] RGB frames in.
+
+A .mp4 path is written as H.264 or MPEG-4 Part 2, whichever this OpenCV build has, else Motion-JPEG
+.avi beside it. Frames go to a temporary file renamed onto the final name by close(); a writer that is
+not closed leaves nothing under the final name. Use as a context manager to close on success:
+
+    with smplcap.io.VideoWriter("overlay.mp4", fps=30) as video:
+        for frame in frames:
+            video.write(frame)
+)doc")
+      .def(py::init([](py::object path, double fps) { return std::make_unique<io::VideoWriter>(path_arg(path, "path"), fps); }),
+           py::arg("path"), py::arg("fps"))
+      .def("write", [](io::VideoWriter& w, py::object rgb) { w.write(to_tensor(rgb, "frame")); }, py::arg("frame"),
+           "Appends one uint8 [H, W, 3] RGB frame (tensor or numpy); every frame the first one's size.")
+      .def("close", [](io::VideoWriter& w) { return fs_str(w.close()); },
+           "Finishes the file and renames it onto its final name; returns that name (.avi when it fell back).")
+      .def_property_readonly("frames", &io::VideoWriter::frames)
+      .def_property_readonly("path", [](const io::VideoWriter& w) { return fs_str(w.path()); })
+      .def("__enter__", [](io::VideoWriter& w) -> io::VideoWriter& { return w; }, py::return_value_policy::reference)
+      .def("__exit__", [](io::VideoWriter& w, py::object type, py::object, py::object) {
+        if (type.is_none() && w.frames() > 0) w.close();  // on an exception: no file under the final name
+      });
   io.def("read_array_dict", &io::read_array_dict, py::arg("path"),
          "Reads the numeric arrays of a model file (.pkl, .npz, .h5/.hdf5) as a dict of CPU tensors.\n"
          "Chumpy objects are unwrapped to their `x`; scipy sparse matrices densified to float64; "

@@ -243,7 +243,7 @@ void bind_plots(py::module_& m) {
                                        render::PlotOptions().title(title).ylabel(ylabel).width(w).height(h));
       },
       py::arg("x"), py::arg("ours"), py::arg("reference"), py::arg("title") = "", py::arg("ylabel") = "", py::arg("width") = 960,
-      py::arg("height") = 540, "The paper's comparison figure [H, W, 3] uint8 BGR.");
+      py::arg("height") = 540, "The paper's comparison figure [H, W, 3] uint8 RGB.");
   m.def(
       "plot_curves",
       [](py::object x, const std::vector<py::object>& ys, std::vector<std::string> labels, const std::string& title,
@@ -253,7 +253,7 @@ void bind_plots(py::module_& m) {
         return render::plot_curves(to_tensor(x, "x"), t, labels, render::PlotOptions().title(title).ylabel(ylabel).width(w).height(h));
       },
       py::arg("x"), py::arg("ys"), py::arg("labels") = std::vector<std::string>{}, py::arg("title") = "", py::arg("ylabel") = "",
-      py::arg("width") = 960, py::arg("height") = 540, "Curves over x, one panel [H, W, 3] uint8 BGR.");
+      py::arg("width") = 960, py::arg("height") = 540, "Curves over x, one panel [H, W, 3] uint8 RGB.");
 }
 
 }  // namespace

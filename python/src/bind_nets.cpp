@@ -236,7 +236,7 @@ decode(z) → Θ [B, 85] in HMR's order [s, tx, ty | global_orient | body_pose |
           },
           py::arg("images"), py::arg("boxes") = py::none(), py::arg("keypoints") = py::none(), py::arg("smpl") = py::none(),
           py::arg("vertices") = false,
-          R"doc(Single-image inference (SPEC §5). images: a list of uint8 HxWx3 BGR arrays (OpenCV) or float
+          R"doc(Single-image inference (SPEC §5). images: a list of uint8 HxWx3 RGB arrays (smplcap.io.read_image) or float
 3xHxW RGB tensors in [0, 1]; boxes: [x0, y0, x1, y1] per image, or keypoints: [J, 2|3] per image (pixels).
 With smpl (an smplcap.SMPL) also returns joints, keypoints3d, keypoints2d (image pixels), vertices.)doc")
       .def("crop_image", [](const HmrImpl& h, const at::Tensor& image, const at::Tensor& box) {

@@ -53,7 +53,8 @@ void bind_render(py::module_& parent) {
         return render::draw_keypoints(to_tensor(image, "image"), to_tensor(keypoints, "keypoints"), s);
       },
       py::arg("image"), py::arg("keypoints"), py::arg("thickness") = 0, py::arg("min_visibility") = 0.1,
-      "Keypoints [K, 2|3] (x, y[, visibility]) and LSP-14 bones drawn over image [H, W, 3] uint8 (a copy).");
+      "Keypoints [K, 2|3] (x, y[, visibility]) and LSP-14 bones drawn over image [H, W, 3] uint8 RGB (a copy): "
+      "points green, bones light blue.");
   m.def(
       "render_body_view",
       [](py::object vertices, py::object faces, py::object weights, int size, int background) {
@@ -62,12 +63,6 @@ void bind_render(py::module_& parent) {
       },
       py::arg("vertices"), py::arg("faces"), py::arg("weights"), py::arg("size") = 512, py::arg("background") = 255,
       "A y-up body mesh [V, 3] seen from the front, framed to fill a [size, size, 3] uint8 RGB picture.");
-  m.def("read_image", &render::read_image, py::arg("path"),
-        "Image file → [H, W, 3] uint8 BGR (the drawing functions' order). smplcap.io.read_image gives RGB.");
-  m.def(
-      "write_image", [](const std::string& path, py::object image) { render::write_image(path, to_tensor(image, "image")); },
-      py::arg("path"), py::arg("image"),
-      "Writes a BGR [H, W, 3] uint8 image by extension, atomically. smplcap.io.write_image takes RGB.");
 }
 
 }  // namespace smplcap::python

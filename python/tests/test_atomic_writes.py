@@ -89,7 +89,7 @@ def _old_motion_outputs(g, out):
     # Another result, grey frames, metres, 5 overlay frames: none of them is the new file.
     smplcap.write_motion_outputs(g.result2, "", str(out), unit="m", max_frames=5)
     for png in out.glob("*.png"):  # the plots do not depend on the camera: old plots of their own
-        smplcap.render.write_image(str(png), torch.full((8, 8, 3), 200, dtype=torch.uint8))
+        smplcap.io.write_image(str(png), torch.full((8, 8, 3), 200, dtype=torch.uint8))
 
 
 WRITERS = [
@@ -118,7 +118,7 @@ def _parse_motion_output(name, path):
     if name.endswith(".mp4"):
         return _mp4_complete(path)
     if name.endswith(".png"):
-        return tuple(smplcap.render.read_image(str(path)).shape)
+        return tuple(smplcap.io.read_image(str(path)).shape)
     return pathlib.Path(path).read_bytes()
 
 
@@ -148,7 +148,7 @@ def inputs(tmp_path_factory, synthetic_model_path):
     frames = d / "frames"
     frames.mkdir()
     for i in range(T):
-        smplcap.render.write_image(str(frames / f"f_{i:04d}.png"),
+        smplcap.io.write_image(str(frames / f"f_{i:04d}.png"),
                                    torch.full((120, 160, 3), 40 + 5 * i, dtype=torch.uint8))
     return type("Inputs", (), dict(model=synthetic_model_path, result=result, result2=result2, frames=str(frames)))
 

@@ -678,7 +678,7 @@ def _grey_frames(d, n=2):
     out = d / "grey"
     out.mkdir()
     for i in range(n):
-        smplcap.render.write_image(str(out / f"f_{i:03d}.png"), torch.full((64, 64, 3), 128, dtype=torch.uint8))
+        smplcap.io.write_image(str(out / f"f_{i:03d}.png"), torch.full((64, 64, 3), 128, dtype=torch.uint8))
     return str(out)
 
 

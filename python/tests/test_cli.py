@@ -25,7 +25,7 @@ def test_body_demo_writes_mesh_joints_and_picture(tmp_path):
     assert sum(1 for line in obj if line.startswith("v ")) == 6890
     joints = json.loads((tmp_path / "posed_joints.json").read_text())
     assert len(joints["joints"]) == 24 and 1.6 < joints["height_m"] < 1.8
-    img = smplcap.render.read_image(str(tmp_path / "posed.png")).numpy()
+    img = smplcap.io.read_image(str(tmp_path / "posed.png")).numpy()
     assert img.shape == (512, 1024, 3)
     # Both halves (rest pose, posed) show a body: many non-white pixels, white corners.
     for half in (img[:, :512], img[:, 512:]):
@@ -40,7 +40,7 @@ def test_predict_writes_parameters_and_overlay(tmp_path, synthetic_model_path, s
     run("init-checkpoint", ckpt, "--depth", 18, "--input-size", size, "--seed", 3)
     rng = np.random.default_rng(0)
     image = rng.integers(0, 255, (300, 400, 3), dtype=np.uint8)
-    smplcap.render.write_image(str(tmp_path / "frame.png"), torch.from_numpy(image))
+    smplcap.io.write_image(str(tmp_path / "frame.png"), torch.from_numpy(image))
     # OpenPose BODY_25 for one person: a box from (150, 40) to (250, 280).
     kp = np.zeros((25, 3))
     kp[:, 0] = np.linspace(150, 250, 25)
@@ -66,7 +66,7 @@ def test_predict_writes_parameters_and_overlay(tmp_path, synthetic_model_path, s
     expect = (cam[0] * k3[:, :2] + cam[1:]) * (size / 2) / scale + center
     np.testing.assert_allclose(k2, expect, rtol=1e-4, atol=1e-2)
     np.testing.assert_allclose(np.asarray(j["keypoints2d"]).reshape(-1, 2), k2, atol=1e-4)
-    overlay = smplcap.render.read_image(str(out / "frame_overlay.png")).numpy()
+    overlay = smplcap.io.read_image(str(out / "frame_overlay.png")).numpy()
     assert overlay.shape == image.shape
     assert (overlay != image).any()
 

@@ -59,7 +59,7 @@ def write_clip(root, T=4, width=160, height=120):
     rng = np.random.default_rng(0)
     for t in range(T):
         img = torch.from_numpy(rng.integers(0, 255, (height, width, 3), dtype=np.uint8))
-        smplcap.render.write_image(str(frames / f"f{t:03d}.png"), img)
+        smplcap.io.write_image(str(frames / f"f{t:03d}.png"), img)
         k = np.zeros((25, 3))
         k[:, 0] = np.linspace(60, 100, 25) + 2 * t
         k[:, 1] = np.linspace(15, 105, 25)

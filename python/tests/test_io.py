@@ -230,3 +230,27 @@ def test_bvh_errors_name_file_and_line(tmp_path):
         _io.write_bvh(str(tmp_path / "x.bvh"), {"names": ["A"], "parents": [-1], "offsets": [[0, 0, 0]],
                                                   "channels": [["Xrotation"]], "frame_time": 0.1,
                                                   "motion": np.zeros((2, 3))})
+
+
+def test_video_writer_round_trip_and_abort(tmp_path):
+    # smplcap.io.VideoWriter (io/video_writer.h; its colours and frame rate are checked in
+    # tests/io/video_test.cpp): the file appears under its final name only on a clean exit from the
+    # with-block; an exception inside leaves nothing.
+    frames = [np.full((32, 48, 3), c, np.uint8) for c in ((230, 20, 20), (20, 230, 20), (20, 20, 230))]
+    with _io.VideoWriter(str(tmp_path / "v.mp4"), fps=20) as v:
+        for f in frames:
+            v.write(f)
+        assert v.frames == 3
+    written = v.path
+    assert written in (str(tmp_path / "v.mp4"), str(tmp_path / "v.avi"))
+    assert os.path.getsize(written) > 0
+    with pytest.raises(RuntimeError, match="boom"):
+        with _io.VideoWriter(str(tmp_path / "w.mp4"), fps=20) as w:
+            w.write(frames[0])
+            raise RuntimeError("boom")
+    del w
+    assert os.listdir(tmp_path) == [os.path.basename(written)]
+    x = _io.VideoWriter(str(tmp_path / "x.mp4"), fps=20)
+    x.write(frames[0])
+    with pytest.raises(ValueError, match="frame 1 is 48 x 16"):
+        x.write(np.zeros((16, 48, 3), np.uint8))

@@ -152,8 +152,6 @@ def test_io_image_files_are_rgb(tmp_path):
     tv = torchvision.io.read_image(str(tmp_path / "a.png"))
     np.testing.assert_array_equal(tv.permute(1, 2, 0).numpy(), rgb)
     np.testing.assert_array_equal(smplcap.io.read_image(tmp_path / "a.png").numpy(), rgb)
-    # render.read_image keeps its BGR order.
-    np.testing.assert_array_equal(smplcap.render.read_image(tmp_path / "a.png").numpy(), rgb[..., ::-1])
     with pytest.raises(smplcap.IoError, match="none.png"):
         smplcap.io.read_image(tmp_path / "none.png")
 

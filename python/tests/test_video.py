@@ -77,7 +77,7 @@ def test_capture_cli_end_to_end(tmp_path, synthetic_model_path):
     rng = np.random.default_rng(0)
     T = 5
     for t in range(T):
-        smplcap.render.write_image(str(frames / f"f{t:03d}.png"), torch.from_numpy(rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)))
+        smplcap.io.write_image(str(frames / f"f{t:03d}.png"), torch.from_numpy(rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)))
         kp = np.zeros((25, 3))
         kp[:, 0] = np.linspace(120, 200, 25) + 2 * t
         kp[:, 1] = np.linspace(30, 210, 25)

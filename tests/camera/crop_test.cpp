@@ -106,9 +106,9 @@ TEST(Crop, TrainingAndPredictSeeTheSamePixels) {
   ann.has_2d = true;
   // Training path, no augmentation, default options (224 px, ImageNet-normalised).
   data::Sample s = data::preprocess(rgb, ann, data::SampleOptions());
-  // Inference: predict takes uint8 BGR (as cv::imread gives it) and the same keypoints.
+  // Inference: predict takes the same uint8 RGB picture (as io::read_image gives it) and keypoints.
   nets::Hmr hmr(nets::HmrOptions().depth(18));
-  auto p = hmr->predict({rgb.flip({2}).contiguous()}, {nets::PersonHint::from_keypoints(ann.keypoints2d)});
+  auto p = hmr->predict({rgb}, {nets::PersonHint::from_keypoints(ann.keypoints2d)});
   ASSERT_EQ(p.crops.sizes(), (std::vector<int64_t>{1, 3, 224, 224}));
   EXPECT_TRUE(torch::equal(p.crops[0], s.image));
   EXPECT_GT(s.image.abs().sum().item<double>(), 0);

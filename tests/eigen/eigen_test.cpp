@@ -69,7 +69,7 @@ TEST(Eigen, BodyForwardIsTheTorchForward) {
 
 TEST(Eigen, PredictTakesRgbAsThePixelsSay) {
   // A fresh generator; its prediction on interleaved RGB bytes must equal predict() on the same
-  // picture given as OpenCV-order BGR bytes (the torch API's other input form).
+  // picture as a uint8 [H, W, 3] RGB tensor (the torch API's other input form).
   const auto dir = smplcap::testing::temp_dir("eigen_predict");
   torch::manual_seed(5);
   nets::Hmr hmr(nets::HmrOptions().depth(18).input_size(64));
@@ -90,11 +90,12 @@ TEST(Eigen, PredictTakesRgbAsThePixelsSay) {
     }
   const Eigen::Vector4d box(20, 10, 70, 75);
   const auto p = gen.predict(rgb.data(), W, H, box, body);
-  at::Tensor bgr = torch::from_blob(rgb.data(), {H, W, 3}, torch::kUInt8).flip({2}).contiguous();
+  const at::Tensor rgb_t = torch::from_blob(rgb.data(), {H, W, 3}, torch::kUInt8).clone();
+  const at::Tensor bgr = rgb_t.flip({2}).contiguous();
   auto loaded = nets::HmrImpl::load(ck);
   loaded->eval();
   const body::SMPL& native = body.native();
-  const auto want = loaded->predict({bgr}, {nets::PersonHint::from_box(20, 10, 70, 75)}, nets::PredictOptions().smpl(&native));
+  const auto want = loaded->predict({rgb_t}, {nets::PersonHint::from_box(20, 10, 70, 75)}, nets::PredictOptions().smpl(&native));
   EXPECT_LT(max_diff(p.pose.transpose(), want.pose[0].unsqueeze(0)), 1e-5);
   EXPECT_LT(max_diff(p.betas.transpose(), want.betas[0].unsqueeze(0)), 1e-5);
   EXPECT_LT(max_diff(p.camera.transpose(), want.cam[0].unsqueeze(0)), 1e-5);

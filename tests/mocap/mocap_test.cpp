@@ -21,6 +21,7 @@
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
 #include "smplcap/mocap/outputs.h"
+#include "smplcap/io/image.h"
 #include "smplcap/render/overlay.h"
 #include "smplcap/render/plot.h"
 #include "smplcap/render/rasterizer.h"
@@ -359,7 +360,7 @@ TEST(Compare, RecoversTimeShiftAndKnownError) {
   EXPECT_NE(c.to_json().find("time_offset_s"), std::string::npos);
   std::printf("%s", c.to_text().c_str());
   const std::string dir = smplcap::testing::temp_dir("compare");
-  render::write_image(dir + "/wrist.png", render::plot_comparison(h.time, h.ours, h.reference,
+  io::write_image(dir + "/wrist.png", render::plot_comparison(h.time, h.ours, h.reference,
                                                                   render::PlotOptions().title("right wrist height").ylabel("cm")));
   EXPECT_THROW(mocap::compare_to_reference(model(), ours, ref, mocap::CompareOptions().joint("tail")), ConfigError);
 }

@@ -382,7 +382,7 @@ void write_wrist_height_figure(const ClipRun& run, const std::string& path, cons
     auto img = render::plot_curves(gt_h->time, {gt_h->reference, s_h->ours, gt_h->ours, f_h->ours},
                                    {"ground truth", "single frame (cam0)", "refined (cam0)", "fused"},
                                    render::PlotOptions().title(title).ylabel("cm"));
-    io::write_image(path, img.flip(2));  // plots are BGR, io takes RGB
+    io::write_image(path, img);
   } else {
     log_warning("demo: the fits cover different frames; ", path, " not drawn");
   }

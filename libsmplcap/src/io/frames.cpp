@@ -26,12 +26,11 @@ struct FrameReader::Impl {
 };
 
 namespace {
+// OpenCV's BGR (or grey, or BGRA) → RGB: the only place frames change channel order.
 at::Tensor to_tensor(const cv::Mat& img) {
-  cv::Mat bgr;
-  if (img.channels() == 1) cv::cvtColor(img, bgr, cv::COLOR_GRAY2BGR);
-  else if (img.channels() == 4) cv::cvtColor(img, bgr, cv::COLOR_BGRA2BGR);
-  else bgr = img;
-  return torch::from_blob(bgr.data, {bgr.rows, bgr.cols, 3}, {int64_t(bgr.step[0]), 3, 1}, torch::kUInt8).clone();
+  cv::Mat rgb;
+  cv::cvtColor(img, rgb, img.channels() == 1 ? cv::COLOR_GRAY2RGB : img.channels() == 4 ? cv::COLOR_BGRA2RGB : cv::COLOR_BGR2RGB);
+  return torch::from_blob(rgb.data, {rgb.rows, rgb.cols, 3}, {int64_t(rgb.step[0]), 3, 1}, torch::kUInt8).clone();
 }
 bool is_image(const fs::path& p) {
   auto e = p.extension().string();

@@ -268,8 +268,7 @@ Detections detect_video(MoveNet net, const std::string& video, const DetectVideo
   FrameDetection prev;
   at::Tensor frame;
   while ((limit <= 0 || int64_t(keypoints.size()) < limit) && reader.next(frame)) {
-    // io's frames are BGR (OpenCV's order); the detector takes RGB.
-    prev = net->detect_frame(frame.flip(2), prev, options.detect());
+    prev = net->detect_frame(frame, prev, options.detect());  // io's frames are RGB, as the detector takes
     keypoints.push_back(prev.keypoints);
     coco.push_back(prev.coco);
     crops.push_back(torch::tensor({prev.crop.x0, prev.crop.y0, prev.crop.x1, prev.crop.y1}, torch::kDouble));

@@ -16,6 +16,7 @@
 #include "smplcap/body/bvh_keypoints.h"
 #include "smplcap/eval/metrics.h"
 #include "smplcap/geometry/procrustes.h"
+#include "smplcap/io/image.h"
 #include "smplcap/render/overlay.h"
 #include "smplcap/render/plot.h"
 
@@ -360,7 +361,7 @@ std::vector<std::string> write_comparison(const Comparison& c, const std::string
   for (const auto& m : c.measures) {
     const std::string title = m.name == "height" ? m.joint + " height above the floor" : m.joint + " angle";
     written.push_back((dir / (m.name + ".png")).string());
-    render::write_image(written.back(), render::plot_comparison(m.time, m.ours, m.reference,
+    io::write_image(written.back(), render::plot_comparison(m.time, m.ours, m.reference,
                                                                 render::PlotOptions().title(title).ylabel(m.unit)));
   }
   return written;

@@ -1,9 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "smplcap/mocap/outputs.h"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <torch/types.h>
 
 #include <filesystem>
@@ -17,6 +14,8 @@
 #include "smplcap/mocap/compare.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/io/frames.h"
+#include "smplcap/io/image.h"
+#include "smplcap/io/video_writer.h"
 #include "smplcap/render/overlay.h"
 #include "smplcap/render/plot.h"
 #include "smplcap/render/rasterizer.h"
@@ -115,12 +114,8 @@ std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult
   WorldMotion w = world_motion(model, r);
   at::Tensor faces = model.faces().to(torch::kCPU);
   at::Tensor side_colors = render::part_colors(model.lbs_weights().to(torch::kCPU), faces);
-  side_colors = side_colors.flip(1).contiguous();  // RGB palette → BGR frames
   if (!o.png_dir().empty()) fs::create_directories(o.png_dir());
-  if (fs::path(out_path).has_parent_path()) fs::create_directories(fs::path(out_path).parent_path());
-  cv::VideoWriter writer;
-  std::string written;
-  const std::string tmp_suffix = ".partial";
+  io::VideoWriter writer(out_path, r.frame_rate());
   Progress progress("overlay", n, "frame");
   int64_t missing = 0, first_missing = -1;  // result frames the video or folder does not have
   for (int64_t k = 0; k < n; ++k) {
@@ -147,47 +142,16 @@ std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult
     if (!o.png_dir().empty()) {
       char name[32];
       std::snprintf(name, sizeof(name), "frame_%06lld.png", static_cast<long long>(fi));
-      render::write_image((fs::path(o.png_dir()) / name).string(), composed);
+      io::write_image((fs::path(o.png_dir()) / name).string(), composed);
     }
-    cv::Mat m(static_cast<int>(composed.size(0)), static_cast<int>(composed.size(1)), CV_8UC3, composed.data_ptr());
-    if (k == 0) {
-      const cv::Size size(m.cols, m.rows);
-      for (const char* cc : {"avc1", "mp4v"}) {
-        written = out_path;
-        // OpenCV picks the container by extension: keep it and write under a temporary name.
-        const std::string tmp = (fs::path(out_path).parent_path() / (".tmp_" + fs::path(out_path).filename().string())).string();
-        cv::VideoWriter vw(tmp, cv::VideoWriter::fourcc(cc[0], cc[1], cc[2], cc[3]), r.frame_rate(), size);
-        if (vw.isOpened()) {
-          writer = std::move(vw);
-          written = tmp;
-          break;
-        }
-      }
-      if (!writer.isOpened()) {
-        fs::path avi = fs::path(out_path).replace_extension(".avi");
-        const std::string tmp = (avi.parent_path() / (".tmp_" + avi.filename().string())).string();
-        log_warning("overlay: no MP4 encoder (avc1, mp4v) in this OpenCV build; writing MJPG ", avi.string());
-        writer.open(tmp, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), r.frame_rate(), size);
-        SMPLCAP_CHECK(writer.isOpened(), IoError, out_path, ": OpenCV cannot open a video writer (avc1, mp4v, MJPG)");
-        written = tmp;
-      }
-    }
-    writer.write(m);
+    writer.write(composed);
     progress.advance();
   }
   progress.finish();
-  writer.release();
   if (missing > 0)
     log_warning("overlay: ", frames, " has no frame ", first_missing, " and ", missing - 1, " more of the result's ", n,
                 " frames (a shorter video?); those overlay frames are drawn on grey");
-  // Rename the temporary file onto its final name.
-  const fs::path tmp(written);
-  const std::string final_name = tmp.filename().string().substr(5);
-  const fs::path dst = tmp.parent_path() / final_name;
-  std::error_code ec;
-  fs::rename(tmp, dst, ec);
-  SMPLCAP_CHECK(!ec, IoError, dst.string(), ": cannot write the video (", ec.message(), ")");
-  return dst.string();
+  return writer.close();  // renamed onto its final name (.avi without an MP4 encoder)
 }
 
 MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::string& video_or_frames,
@@ -210,7 +174,7 @@ MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::s
     const auto& names = body::smpl_joint_names();
     auto save = [&](const std::string& name, const at::Tensor& img) {
       const std::string p = (fs::path(out_dir) / name).string();
-      render::write_image(p, img);
+      io::write_image(p, img);
       out.plots.push_back(p);
     };
     save("trajectories.png", render::plot_trajectories(t, w.joints, {0, 20, 21, 7, 8}, names,

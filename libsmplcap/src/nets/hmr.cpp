@@ -115,12 +115,13 @@ at::Tensor HmrImpl::forward(const at::Tensor& images) { return decode(encode(ima
 
 Crop HmrImpl::crop_image(const at::Tensor& image_in, const PersonHint& hint, const CropOptions& crop_in) const {
   const CropOptions crop = crop_options(crop_in);
-  // uint8 BGR [H, W, 3] → uint8 RGB (the training path's pixels); float [3, H, W] RGB as it is.
+  // uint8 RGB [H, W, 3] (the training path's pixels; io::read_image and io::FrameReader give it);
+  // float [3, H, W] RGB as it is.
   at::Tensor image = image_in;
   if (image.scalar_type() == torch::kUInt8) {
     SMPLCAP_CHECK(image.dim() == 3 && image.size(2) == 3, ConfigError,
-                  "uint8 images must be [H, W, 3] BGR, got ", image.sizes());
-    image = image.cpu().flip({2}).contiguous();
+                  "uint8 images must be [H, W, 3] RGB, got ", image.sizes());
+    image = image.cpu().contiguous();
   } else {
     SMPLCAP_CHECK(image.dim() == 3 && image.size(0) == 3, ConfigError,
                   "float images must be [3, H, W] RGB in [0, 1], got ", image.sizes());

@@ -10,7 +10,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include "smplcap/core/error.h"
-#include "smplcap/io/image.h"
 #include "smplcap/core/fs.h"
 
 namespace smplcap::render {
@@ -74,13 +73,6 @@ at::Tensor render_body_view(const at::Tensor& vertices, const at::Tensor& faces,
   auto bg = torch::full({size, size, 3}, std::clamp(background, 0, 255), torch::kUInt8);
   auto colors = part_colors(weights.to(torch::kCPU), faces.to(torch::kCPU));
   return render_mesh(bg, cam_pts, faces.to(torch::kCPU), colors, cam).image;
-}
-
-at::Tensor read_image(const std::string& path) { return io::read_image(path).flip({2}).contiguous(); }
-
-void write_image(const std::string& path, const at::Tensor& image) {
-  check_image(image, "write_image");
-  io::write_image(path, image.to(torch::kCPU).flip({2}));
 }
 
 }  // namespace smplcap::render

@@ -94,8 +94,11 @@ void panel(cv::Mat& img, cv::Rect r, const std::vector<double>& x, const std::ve
   if (!ylabel.empty()) cv::putText(img, ylabel, {r.x + 5, top - 8}, font, 0.45, black, 1, cv::LINE_AA);
 }
 
-at::Tensor to_tensor(const cv::Mat& img) {
-  return torch::from_blob(img.data, {img.rows, img.cols, 3}, torch::kUInt8).clone();
+// The plots are drawn in OpenCV's BGR order (kColors, cv::Scalar); they leave RGB, as every image.
+at::Tensor to_tensor(const cv::Mat& bgr) {
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return torch::from_blob(rgb.data, {rgb.rows, rgb.cols, 3}, torch::kUInt8).clone();
 }
 
 std::vector<cv::Scalar> palette() { return std::vector<cv::Scalar>(std::begin(kColors), std::end(kColors)); }

@@ -134,8 +134,7 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
     for (int64_t t = 0; t < N; ++t) {
       SMPLCAP_CHECK(frames.next(img), IoError, video, ": ended after ", t, " frames, expected ", N);
       width = img.size(1), height = img.size(0);
-      // FrameReader's BGR → the RGB that the network takes.
-      batch.push_back(camera::crop_image(img.flip({2}).contiguous(), *transforms[static_cast<size_t>(t)], crop));
+      batch.push_back(camera::crop_image(img, *transforms[static_cast<size_t>(t)], crop));  // RGB, as the network takes
       if (int64_t(batch.size()) == bs) flush();
     }
     flush();

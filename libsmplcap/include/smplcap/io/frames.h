@@ -6,7 +6,7 @@
 /// Example:
 /// \code
 ///   smplcap::io::FrameReader video("walk.mp4");
-///   at::Tensor frame;                 // uint8 [H, W, 3] BGR
+///   at::Tensor frame;                 // uint8 [H, W, 3] RGB
 ///   while (video.next(frame)) { ... }
 /// \endcode
 #pragma once
@@ -28,7 +28,7 @@ class FrameReader {
   FrameReader(FrameReader&&) noexcept;
   FrameReader& operator=(FrameReader&&) noexcept;
 
-  /// Reads the next frame as uint8 [H, W, 3] BGR; false at the end. IoError for an unreadable image.
+  /// Reads the next frame as uint8 [H, W, 3] RGB (as io::read_image); false at the end. IoError for an unreadable image.
   bool next(at::Tensor& frame);
   /// Index of the frame that next() returns next.
   int64_t position() const;

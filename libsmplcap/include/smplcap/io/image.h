@@ -11,7 +11,6 @@
 ///   smplcap::io::write_image("copy.png", rgb);
 /// \endcode
 ///
-/// (render::read_image / render::write_image are older BGR variants kept for compatibility.)
 #pragma once
 
 #include <ATen/core/Tensor.h>

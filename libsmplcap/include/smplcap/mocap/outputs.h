@@ -30,8 +30,8 @@ struct OverlayOptions {
   TORCH_ARG(std::string, png_dir) = "";
   /// Write at most this many frames (0 = all).
   TORCH_ARG(int64_t, max_frames) = 0;
-  /// Mesh colour (in the frame's channel order, BGR for video frames), 0..1.
-  TORCH_ARG(std::vector<double>, color) = std::vector<double>({0.95, 0.75, 0.55});
+  /// Mesh colour, RGB 0..1 (frames are RGB, io::FrameReader).
+  TORCH_ARG(std::vector<double>, color) = std::vector<double>({0.55, 0.75, 0.95});
 };
 
 /// One composed frame.

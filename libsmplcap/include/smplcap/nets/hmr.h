@@ -126,8 +126,9 @@ class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
   /// decode(encode(images)).theta: [B, 3, S, S] → [B, 85].
   at::Tensor forward(const at::Tensor& images);
 
-  /// Single-image inference (SPEC.md §5). `images`: each either uint8 [H, W, 3] in BGR order (as
-  /// OpenCV's cv::imread gives it) or float [3, H, W] RGB in [0, 1]. One hint per image.
+  /// Single-image inference (SPEC.md §5). `images`: each either uint8 [H, W, 3] RGB (as
+  /// io::read_image and io::FrameReader give it; flip a cv::imread BGR matrix first) or float
+  /// [3, H, W] RGB in [0, 1]. One hint per image.
   /// Runs in eval mode without autograd; the module's train/eval state is restored after. Crops
   /// at the network's input size (see crop_image()).
   Prediction predict(const std::vector<at::Tensor>& images, const std::vector<PersonHint>& hints,

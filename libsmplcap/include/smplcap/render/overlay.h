@@ -1,14 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// \file
 /// Pictures people look at: the 19 keypoints (LSP-14 + 5 face points) and their bones drawn over an
-/// image, a posed mesh shown from a virtual camera, and PNG/JPEG encoding. Images are tensors
-/// [H, W, 3] uint8 (channel order is the caller's; colours are given in that order too).
+/// image and a posed mesh shown from a virtual camera. Images are tensors [H, W, 3] uint8 RGB, as
+/// everywhere in smplcap (io::read_image, io::FrameReader); colours are RGB too. Files are read and
+/// written by io (io::read_image, io::write_image).
 ///
 /// Example:
 /// \code
-///   auto img = smplcap::render::read_image("frame.jpg");            // [H, W, 3] uint8, BGR
+///   auto img = smplcap::io::read_image("frame.jpg");                // [H, W, 3] uint8 RGB
 ///   auto out = smplcap::render::draw_keypoints(img, keypoints2d);   // keypoints2d [19, 2|3]
-///   smplcap::render::write_image("overlay.png", out);               // atomic
+///   smplcap::io::write_image("overlay.png", out);                   // atomic
 /// \endcode
 #pragma once
 
@@ -26,8 +27,8 @@ namespace smplcap::render {
 using body::lsp_bones;
 
 struct KeypointStyle {
-  std::array<double, 3> point_color{0, 255, 0};
-  std::array<double, 3> bone_color{255, 128, 0};
+  std::array<double, 3> point_color{0, 255, 0};  ///< RGB, 0-255: green
+  std::array<double, 3> bone_color{0, 128, 255};  ///< RGB, 0-255: light blue
   /// Line thickness in pixels; 0 = about max(H, W) / 300.
   int thickness = 0;
   /// Keypoints whose third column (visibility or confidence) is below this are not drawn.
@@ -44,12 +45,5 @@ at::Tensor draw_keypoints(const at::Tensor& image, const at::Tensor& keypoints, 
 /// `background` 0-255 grey level. Returns [size, size, 3] uint8 RGB.
 at::Tensor render_body_view(const at::Tensor& vertices, const at::Tensor& faces, const at::Tensor& weights,
                             int size = 512, int background = 255);
-
-/// io::read_image with the channels in OpenCV's BGR order, the order the drawing functions here
-/// use: [H, W, 3] uint8 BGR. Kept for compatibility; new code uses io::read_image (RGB).
-at::Tensor read_image(const std::string& path);
-/// io::write_image for a BGR image [H, W, 3] uint8 (atomic; format by extension). Kept for
-/// compatibility; new code uses io::write_image (RGB).
-void write_image(const std::string& path, const at::Tensor& image);
 
 }  // namespace smplcap::render

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /// \file
-/// Line plots drawn with OpenCV (cv::line, cv::putText) into images [H, W, 3] uint8 BGR, for the
+/// Line plots drawn with OpenCV (cv::line, cv::putText) into images [H, W, 3] uint8 RGB, for the
 /// motion outputs: curves over time, per-joint trajectories, and the paper's comparison figure
 /// (Section 3: our curve, the reference curve and their absolute difference, with max / mean /
 /// variance printed on the picture).
@@ -8,7 +8,7 @@
 /// Example:
 /// \code
 ///   auto img = smplcap::render::plot_comparison(t, ours, ref, smplcap::render::PlotOptions().title("right wrist height").ylabel("cm"));
-///   smplcap::render::write_image("wrist.png", img);
+///   smplcap::io::write_image("wrist.png", img);
 /// \endcode
 #pragma once
 
@@ -29,7 +29,7 @@ struct PlotOptions {
 };
 
 /// Curves `ys` (each [T]) over `x` [T] in one panel with a legend of `labels`; axes with ticks.
-/// Returns [height, width, 3] uint8 BGR. ConfigError when shapes disagree or nothing is finite.
+/// Returns [height, width, 3] uint8 RGB. ConfigError when shapes disagree or nothing is finite.
 at::Tensor plot_curves(const at::Tensor& x, const std::vector<at::Tensor>& ys, const std::vector<std::string>& labels,
                        const PlotOptions& options = {});
 
