@@ -28,8 +28,8 @@ void register_body_commands(CLI::App& app, GlobalOptions& global) {
     auto out = std::make_shared<std::string>();
     auto o = std::make_shared<body::SyntheticModelOptions>();
     cmd->add_option("OUT", *out, "a .h5/.npz/.pkl file, or a folder to get all three")->required();
-    cmd->add_option("--num-betas", o->num_betas, "shape directions (up to 300)");
-    cmd->add_option("--seed", o->seed, "seed for the shape directions beyond the first 10");
+    cmd->add_option("--num-betas", o->num_betas(), "shape directions (up to 300)");
+    cmd->add_option("--seed", o->seed(), "seed for the shape directions beyond the first 10");
     cmd->callback([out, o]() { body::write_synthetic_model(*out, *o); });
   }
   {

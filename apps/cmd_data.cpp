@@ -21,37 +21,37 @@ void register_data_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--model", *model, "SMPL model file (.pkl/.npz/.h5), or 'synthetic' for the built-in stand-in")
         ->capture_default_str();
     cmd->add_option("--out", *out, "output folder")->required();
-    cmd->add_option("--format", opts->format, "lsp, lsp_ext, mpii, coco, h36m, mocap, video or ipi")
+    cmd->add_option("--format", opts->format(), "lsp, lsp_ext, mpii, coco, h36m, mocap, video or ipi")
         ->capture_default_str();
-    cmd->add_option("--count", opts->count, "samples (frames per camera and sequence for video and ipi)")
+    cmd->add_option("--count", opts->count(), "samples (frames per camera and sequence for video and ipi)")
         ->capture_default_str();
-    cmd->add_option("--sequences", opts->sequences, "ipi: sequences, one subject each")->capture_default_str();
-    cmd->add_option("--seed", opts->seed, "random seed")->capture_default_str();
-    cmd->add_option("--width", opts->width, "image width (px)")->capture_default_str();
-    cmd->add_option("--height", opts->height, "image height (px)")->capture_default_str();
-    cmd->add_option("--focal", opts->focal, "focal length (px)")->capture_default_str();
-    cmd->add_option("--keypoint-noise", opts->keypoint_noise,
+    cmd->add_option("--sequences", opts->sequences(), "ipi: sequences, one subject each")->capture_default_str();
+    cmd->add_option("--seed", opts->seed(), "random seed")->capture_default_str();
+    cmd->add_option("--width", opts->width(), "image width (px)")->capture_default_str();
+    cmd->add_option("--height", opts->height(), "image height (px)")->capture_default_str();
+    cmd->add_option("--focal", opts->focal(), "focal length (px)")->capture_default_str();
+    cmd->add_option("--keypoint-noise", opts->keypoint_noise(),
                     "video: Gaussian noise (px) on the OpenPose keypoints written beside the frames")
         ->capture_default_str();
-    cmd->add_option("--keypoint-drop", opts->keypoint_drop, "video: fraction of the visible keypoints dropped")
+    cmd->add_option("--keypoint-drop", opts->keypoint_drop(), "video: fraction of the visible keypoints dropped")
         ->capture_default_str();
-    cmd->add_option("--keypoint-swap", opts->keypoint_swap, "video: fraction of the frames with left/right swapped")
+    cmd->add_option("--keypoint-swap", opts->keypoint_swap(), "video: fraction of the frames with left/right swapped")
         ->capture_default_str();
-    cmd->add_option("--motion", opts->motion, "ipi: random, arm_raise (the paper's Section 3 task) or arm_raise_fast")
+    cmd->add_option("--motion", opts->motion(), "ipi: random, arm_raise (the paper's Section 3 task) or arm_raise_fast")
         ->capture_default_str();
-    cmd->add_option("--subject-offset-x", opts->subject_offset_x,
+    cmd->add_option("--subject-offset-x", opts->subject_offset_x(),
                     "ipi: subject moved from the centre point along its left (m; the paper's position task: 0.5)")
         ->capture_default_str();
-    cmd->add_option("--subject-offset-z", opts->subject_offset_z,
+    cmd->add_option("--subject-offset-z", opts->subject_offset_z(),
                     "ipi: subject moved from the centre point towards camera 0 (m)")
         ->capture_default_str();
-    cmd->add_option("--subject-yaw", opts->subject_yaw_deg, "ipi: subject turned about the vertical (degrees; 90 = facing its left)")
+    cmd->add_option("--subject-yaw", opts->subject_yaw_deg(), "ipi: subject turned about the vertical (degrees; 90 = facing its left)")
         ->capture_default_str();
-    cmd->add_option("--camera-separation", opts->camera_separation_deg, "ipi: angle between the two cameras (degrees)")
+    cmd->add_option("--camera-separation", opts->camera_separation_deg(), "ipi: angle between the two cameras (degrees)")
         ->capture_default_str();
-    cmd->add_option("--camera-tilt", opts->camera_tilt_deg, "ipi: camera 1 pitched down by this (degrees)")
+    cmd->add_option("--camera-tilt", opts->camera_tilt_deg(), "ipi: camera 1 pitched down by this (degrees)")
         ->capture_default_str();
-    cmd->add_flag("--floor", opts->floor, "ipi: render a tiled floor");
+    cmd->add_flag("--floor", opts->floor(), "ipi: render a tiled floor");
     cmd->callback([opts, model, out]() {
       body::SMPL smpl = body::load_body_model(*model == "SMPL" || model->empty() ? "synthetic" : *model);
       std::cout << data::make_synthetic_data(smpl, *out, *opts) << std::endl;

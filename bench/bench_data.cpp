@@ -20,9 +20,9 @@ const Annotations& toy_set() {
   static Annotations a = [] {
     std::string dir = (fs::temp_directory_path() / "smplcap_bench_data").string();
     SyntheticDataOptions o;
-    o.format = "lsp";
-    o.count = 64;
-    o.width = o.height = 320;
+    o.format("lsp");
+    o.count(64);
+    o.width(320).height(320);
     smplcap::body::SMPL model(smplcap::body::make_synthetic_model());
     return read_lsp(make_synthetic_data(model, dir, o));
   }();
@@ -31,9 +31,9 @@ const Annotations& toy_set() {
 
 void BM_MixedLoader(benchmark::State& state) {
   LoaderOptions o;
-  o.batch_size = 64;
-  o.num_workers = static_cast<int>(state.range(0));
-  o.seed = 1;
+  o.batch_size(64);
+  o.num_workers(static_cast<int>(state.range(0)));
+  o.seed(1);
   MocapSet mocap;
   mocap.pose = torch::randn({1000, 72});
   mocap.betas = torch::randn({1000, 10});
@@ -42,7 +42,7 @@ void BM_MixedLoader(benchmark::State& state) {
     Batch b = loader.next();
     benchmark::DoNotOptimize(b.images.data_ptr());
   }
-  state.SetItemsProcessed(state.iterations() * o.batch_size);
+  state.SetItemsProcessed(state.iterations() * o.batch_size());
 }
 }  // namespace
 

@@ -183,8 +183,8 @@ Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are
       "make_synthetic_model",
       [](const std::string& path, int64_t num_betas, uint64_t seed) {
         body::SyntheticModelOptions o;
-        o.num_betas = num_betas;
-        o.seed = seed;
+        o.num_betas(num_betas);
+        o.seed(seed);
         return fs_str(body::write_synthetic_model(path, o).front());
       },
       py::arg("path"), py::arg("num_betas") = 10, py::arg("seed") = 0,

@@ -83,20 +83,20 @@ py::dict batch_dict(const Batch& b) {
 SampleOptions sample_options(int crop_size, bool augment, double scale_min, double scale_max, double translate_max,
                              double flip_probability, bool imagenet_normalize) {
   SampleOptions o;
-  o.crop.crop_size(crop_size).imagenet_normalize(imagenet_normalize);
-  o.augment = augment;
-  o.scale_min = scale_min;
-  o.scale_max = scale_max;
-  o.translate_max = translate_max;
-  o.flip_probability = flip_probability;
+  o.crop().crop_size(crop_size).imagenet_normalize(imagenet_normalize);
+  o.augment(augment);
+  o.scale_min(scale_min);
+  o.scale_max(scale_max);
+  o.translate_max(translate_max);
+  o.flip_probability(flip_probability);
   return o;
 }
 
 ReaderOptions reader_options(bool check_images, bool skip_bad, const std::string& image_root) {
   ReaderOptions o;
-  o.check_images = check_images;
-  o.skip_bad = skip_bad;
-  o.image_root = image_root;
+  o.check_images(check_images);
+  o.skip_bad(skip_bad);
+  o.image_root(image_root);
   return o;
 }
 }  // namespace
@@ -127,12 +127,12 @@ void bind_data(py::module_& parent) {
          double keypoint_swap, const std::string& motion, double camera_separation_deg, double camera_tilt_deg, bool floor,
          double subject_offset_x, double subject_offset_z, double subject_yaw_deg) {
         SyntheticDataOptions o;
-        o.format = format, o.count = count, o.sequences = sequences, o.seed = seed;
-        o.width = width, o.height = height, o.focal = focal;
-        o.keypoint_noise = keypoint_noise, o.keypoint_drop = keypoint_drop, o.keypoint_swap = keypoint_swap;
-        o.motion = motion, o.camera_separation_deg = camera_separation_deg, o.camera_tilt_deg = camera_tilt_deg;
-        o.floor = floor, o.subject_offset_x = subject_offset_x, o.subject_offset_z = subject_offset_z;
-        o.subject_yaw_deg = subject_yaw_deg;
+        o.format(format).count(count).sequences(sequences).seed(seed);
+        o.width(width).height(height).focal(focal);
+        o.keypoint_noise(keypoint_noise).keypoint_drop(keypoint_drop).keypoint_swap(keypoint_swap);
+        o.motion(motion).camera_separation_deg(camera_separation_deg).camera_tilt_deg(camera_tilt_deg);
+        o.floor(floor).subject_offset_x(subject_offset_x).subject_offset_z(subject_offset_z);
+        o.subject_yaw_deg(subject_yaw_deg);
         const body::SMPL& smpl = unwrap_native(model).cast<const body::SMPL&>();
         py::gil_scoped_release nogil;
         return make_synthetic_data(smpl, out_dir, o);
@@ -272,7 +272,7 @@ towards camera 0, m) and turned (subject_yaw_deg) as in the paper's position and
         [](const py::object& image, const Annotations& a, int64_t i, int crop_size, double scale, double tx, double ty,
            bool flip, bool imagenet) {
           SampleOptions o;
-          o.crop.crop_size(crop_size).imagenet_normalize(imagenet);
+          o.crop().crop_size(crop_size).imagenet_normalize(imagenet);
           return sample_dict(preprocess(to_tensor(image, "image"), a.at(i), o, AugmentParams{scale, tx, ty, flip}));
         },
         py::arg("image"), py::arg("ann"), py::arg("i"), py::arg("crop_size") = 224, py::arg("scale") = 1.0,
@@ -284,14 +284,14 @@ towards camera 0, m) and turned (subject_yaw_deg) as in the paper's position and
                        int mocap_factor, int num_workers, int prefetch, uint64_t seed, int crop_size, bool augment,
                        bool skip_bad) {
              LoaderOptions o;
-             o.batch_size = batch_size;
-             o.mocap_factor = mocap_factor;
-             o.num_workers = num_workers;
-             o.prefetch = prefetch;
-             o.seed = seed;
-             o.sample.crop.crop_size(crop_size);
-             o.sample.augment = augment;
-             o.skip_bad = skip_bad;
+             o.batch_size(batch_size);
+             o.mocap_factor(mocap_factor);
+             o.num_workers(num_workers);
+             o.prefetch(prefetch);
+             o.seed(seed);
+             o.sample().crop().crop_size(crop_size);
+             o.sample().augment(augment);
+             o.skip_bad(skip_bad);
              return std::make_unique<MixedLoader>(std::move(ds), std::move(w), std::move(mocap), o);
            }),
            py::arg("datasets"), py::arg("weights") = std::vector<double>{}, py::arg("mocap") = std::vector<MocapSet>{},

@@ -12,7 +12,7 @@ namespace smplcap::testing {
 inline const body::ModelData& synthetic_model() {
   static const body::ModelData m = [] {
     body::SyntheticModelOptions o;
-    o.num_betas = 10;
+    o.num_betas(10);
     return body::make_synthetic_model(o);
   }();
   return m;

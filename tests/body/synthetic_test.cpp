@@ -129,7 +129,7 @@ TEST(SyntheticModel, RestPoseHasHumanStature) {
   EXPECT_NEAR(xv.max().item<double>(), -xv.min().item<double>(), 1e-9);
 
   SyntheticModelOptions tall;
-  tall.height_m = 1.85;
+  tall.height_m(1.85);
   EXPECT_NEAR(height_of(make_synthetic_model(tall).v_template), 1.85, 1e-9);
 }
 
@@ -299,7 +299,7 @@ TEST(SyntheticModel, JointRegressorTracksShapedBodies) {
 
 TEST(SyntheticModel, BlendShapesAreSmoothAndSmall) {
   SyntheticModelOptions opts;
-  opts.num_betas = 30;
+  opts.num_betas(30);
   const auto m = make_synthetic_model(opts);
   auto faces = faces_of(m);
   auto parts = synthetic_model_parts();
@@ -337,8 +337,8 @@ TEST(SyntheticModel, BlendShapesAreSmoothAndSmall) {
 
 TEST(SyntheticModel, IsDeterministicForASeed) {
   SyntheticModelOptions opts;
-  opts.num_betas = 20;
-  opts.seed = 42;
+  opts.num_betas(20);
+  opts.seed(42);
   const auto a = make_synthetic_model(opts), b = make_synthetic_model(opts);
   for (auto [x1, x2] : std::vector<std::pair<at::Tensor, at::Tensor>>{
            {a.v_template, b.v_template}, {a.shapedirs, b.shapedirs}, {a.posedirs, b.posedirs},
@@ -347,7 +347,7 @@ TEST(SyntheticModel, IsDeterministicForASeed) {
     ASSERT_TRUE(torch::equal(x1, x2));
   }
   // The seed only changes the random directions.
-  opts.seed = 43;
+  opts.seed(43);
   const auto c = make_synthetic_model(opts);
   EXPECT_TRUE(torch::equal(a.v_template, c.v_template));
   EXPECT_TRUE(torch::equal(a.shapedirs.slice(2, 0, 10), c.shapedirs.slice(2, 0, 10)));
@@ -359,19 +359,19 @@ TEST(SyntheticModel, IsDeterministicForASeed) {
 
 TEST(SyntheticModel, AcceptsUpToThreeHundredBetas) {
   SyntheticModelOptions opts;
-  opts.num_betas = 300;
+  opts.num_betas(300);
   const auto m = make_synthetic_model(opts);
   EXPECT_EQ(m.shapedirs.sizes(), (std::vector<int64_t>{6890, 3, 300}));
   EXPECT_TRUE(torch::isfinite(m.shapedirs).all().item<bool>());
   EXPECT_NO_THROW(m.validate());
-  opts.num_betas = 0;
+  opts.num_betas(0);
   EXPECT_EQ(make_synthetic_model(opts).shapedirs.size(2), 0);
-  opts.num_betas = 301;
+  opts.num_betas(301);
   EXPECT_THROW(make_synthetic_model(opts), ConfigError);
-  opts.num_betas = -1;
+  opts.num_betas(-1);
   EXPECT_THROW(make_synthetic_model(opts), ConfigError);
-  opts.num_betas = 10;
-  opts.height_m = 0;
+  opts.num_betas(10);
+  opts.height_m(0);
   EXPECT_THROW(make_synthetic_model(opts), ConfigError);
 }
 

@@ -30,13 +30,13 @@ const body::SMPL& model() {
 
 SyntheticDataOptions small_ipi(int64_t frames) {
   SyntheticDataOptions o;
-  o.format = "ipi";
-  o.count = frames;
-  o.sequences = 2;
-  o.width = 160;
-  o.height = 160;
-  o.focal = 300;
-  o.seed = 11;
+  o.format("ipi");
+  o.count(frames);
+  o.sequences(2);
+  o.width(160);
+  o.height(160);
+  o.focal(300);
+  o.seed(11);
   return o;
 }
 
@@ -63,7 +63,7 @@ TEST(Ipi, SyntheticSetRoundTripsThroughTheReader) {
   const int64_t T = 4;
   ASSERT_EQ(make_synthetic_data(model(), root, small_ipi(T)), root);
   ReaderOptions check;
-  check.check_images = true;
+  check.check_images(true);
   Annotations a = read_ipi(root, check);
   // 2 sequences × 2 cameras × 4 frames, sequence-major, then camera, then frame.
   ASSERT_EQ(a.size(), 2 * 2 * T);

@@ -57,7 +57,7 @@ TEST(Preprocess, DrawnKeypointLandsOnItsLabel) {
   const int W = 480, H = 400;
   Annotation ann = random_annotation(W, H, 3);
   SampleOptions opt;
-  opt.crop.imagenet_normalize(false);  // the centroid weighs raw intensities
+  opt.crop().imagenet_normalize(false);  // the centroid weighs raw intensities
   std::vector<AugmentParams> augs = {{}, {1.2, 0, 0, false}, {0.85, 13, -7, false}, {1, 0, 0, true}, {1.1, -11, 15, true}};
   int checked = 0;
   for (const auto& aug : augs) {
@@ -70,7 +70,7 @@ TEST(Preprocess, DrawnKeypointLandsOnItsLabel) {
       const int k = aug.flip ? perm[s] : s;
       at::Tensor px = out.transform.normalized_to_crop(out.keypoints2d[k]);
       double u = px[0].item<double>(), v = px[1].item<double>();
-      if (u < 10 || v < 10 || u > opt.crop.crop_size() - 11 || v > opt.crop.crop_size() - 11) continue;  // blob clipped
+      if (u < 10 || v < 10 || u > opt.crop().crop_size() - 11 || v > opt.crop().crop_size() - 11) continue;  // blob clipped
       auto [gx, gy] = centroid(out.image, u, v, 9);
       EXPECT_NEAR(gx, u, 0.35) << "keypoint " << s << " flip " << aug.flip << " scale " << aug.scale;
       EXPECT_NEAR(gy, v, 0.35) << "keypoint " << s << " flip " << aug.flip << " scale " << aug.scale;
@@ -104,7 +104,7 @@ TEST(Preprocess, BoxDiagonalAndFlipOfLabels) {
 
 TEST(Preprocess, AugmentRanges) {
   SampleOptions opt;
-  opt.augment = true;
+  opt.augment(true);
   std::mt19937_64 rng(1);
   int flips = 0;
   for (int i = 0; i < 2000; ++i) {
@@ -138,11 +138,11 @@ TEST(Loader, DeterministicForASeedWhateverTheWorkers) {
   mocap.pose = torch::randn({50, 72});
   mocap.betas = torch::randn({50, 10});
   LoaderOptions o;
-  o.batch_size = 8;
-  o.seed = 42;
+  o.batch_size(8);
+  o.seed(42);
   std::vector<std::vector<Batch>> runs;
   for (int workers : {0, 1, 3}) {
-    o.num_workers = workers;
+    o.num_workers(workers);
     MixedLoader loader({a, a}, {1, 3}, {mocap}, o);
     runs.emplace_back();
     for (int b = 0; b < 4; ++b) runs.back().push_back(loader.next());
@@ -157,15 +157,15 @@ TEST(Loader, DeterministicForASeedWhateverTheWorkers) {
     }
   EXPECT_EQ(runs[0][0].mocap_pose.size(0), 24);
   EXPECT_EQ(runs[0][0].images.sizes(), (std::vector<int64_t>{8, 3, 224, 224}));
-  o.seed = 43;
-  o.num_workers = 2;
+  o.seed(43);
+  o.num_workers(2);
   MixedLoader other({a, a}, {1, 3}, {mocap}, o);
   EXPECT_FALSE(torch::equal(other.next().images, runs[0][0].images));
   // A missing image names the file and the sample.
   Annotations bad = a;
   bad.image_paths[0] = "missing.jpg";
   bad = bad.select(torch::tensor({0}, torch::kLong));
-  o.num_workers = 1;
+  o.num_workers(1);
   MixedLoader broken({bad}, {}, {}, o);
   try {
     broken.next();

@@ -105,7 +105,7 @@ TEST(Readers, LspRoundTripBothPolarities) {
 TEST(Readers, MissingImagesNameFileAndSample) {
   SMPLCAP_REQUIRE_SAMPLE("lsp_ext/joints.mat");
   ReaderOptions opt;
-  opt.check_images = true;
+  opt.check_images(true);
   try {
     read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat"), opt);
     FAIL();
@@ -113,7 +113,7 @@ TEST(Readers, MissingImagesNameFileAndSample) {
     EXPECT_NE(std::string(e.what()).find("im00001.jpg"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("sample 0"), std::string::npos) << e.what();
   }
-  opt.skip_bad = true;
+  opt.skip_bad(true);
   auto ann = read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat"), opt);
   EXPECT_EQ(ann.size(), 0);
   EXPECT_EQ(ann.skipped, 10000);

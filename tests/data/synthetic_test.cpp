@@ -24,12 +24,12 @@ const body::SMPL& model() {
 }
 SyntheticDataOptions small(const std::string& fmt) {
   SyntheticDataOptions o;
-  o.format = fmt;
-  o.count = 3;
-  o.width = 160;
-  o.height = 160;
-  o.focal = 300;
-  o.seed = 7;
+  o.format(fmt);
+  o.count(3);
+  o.width(160);
+  o.height(160);
+  o.focal(300);
+  o.seed(7);
   return o;
 }
 }  // namespace
@@ -39,7 +39,7 @@ TEST(Synthetic, FormatsRoundTripThroughTheReaders) {
   // The reference labels: the h36m format keeps everything (2D, 3D, SMPL).
   std::string h36m = make_synthetic_data(model(), base + "/h36m", small("h36m"));
   ReaderOptions check;
-  check.check_images = true;
+  check.check_images(true);
   Annotations ref = read_h36m(h36m, check);
   ASSERT_EQ(ref.size(), 3);
   EXPECT_TRUE(ref.has_smpl.all().item<bool>());
@@ -72,7 +72,7 @@ TEST(Synthetic, FormatsRoundTripThroughTheReaders) {
 TEST(Synthetic, VideoHasTPoseFirstAndTwoCameras) {
   std::string dir = smplcap::testing::temp_dir("synthetic_video");
   auto o = small("video");
-  o.count = 4;
+  o.count(4);
   std::string gt = make_synthetic_data(model(), dir, o);
   auto arrays = io::read_npz(gt);
   EXPECT_EQ(arrays.at("pose").tensor.sizes(), (std::vector<int64_t>{4, 72}));
@@ -86,7 +86,7 @@ TEST(Synthetic, VideoWritesOpenPoseThatTheReaderTakesBack) {
   // Clean: the OpenPose files are the ground-truth 2D labels (head top: no BODY_25 joint).
   std::string dir = smplcap::testing::temp_dir("synthetic_video_openpose");
   auto o = small("video");
-  o.count = 5;
+  o.count(5);
   std::string gt = make_synthetic_data(model(), dir + "/clean", o);
   const at::Tensor labels = io::read_npz(gt).at("keypoints2d").tensor.to(torch::kFloat);  // [2, 5, 19, 3]
   for (int c = 0; c < 2; ++c) {
@@ -105,10 +105,10 @@ TEST(Synthetic, VideoWritesOpenPoseThatTheReaderTakesBack) {
     }
   }
   // Detector-like: the same frames, keypoints moved by about the noise, some dropped, some frames swapped.
-  o.count = 40;
-  o.keypoint_noise = 2.0;
-  o.keypoint_drop = 0.1;
-  o.keypoint_swap = 0.1;
+  o.count(40);
+  o.keypoint_noise(2.0);
+  o.keypoint_drop(0.1);
+  o.keypoint_swap(0.1);
   std::string gt2 = make_synthetic_data(model(), dir + "/noisy", o);
   const at::Tensor ref = io::read_npz(gt2).at("keypoints2d").tensor.to(torch::kFloat)[0];  // camera 0 [40, 19, 3]
   io::OpenPoseSequence seq = io::read_openpose(dir + "/noisy/openpose_cam0");

@@ -40,16 +40,16 @@ const std::vector<std::pair<std::string, at::Tensor>>& renders() {
     for (size_t k = 0; k < sizes.size(); ++k) {
       const auto dir = smplcap::testing::temp_dir("movenet_renders_" + std::to_string(k));
       data::SyntheticDataOptions o;
-      o.format = "lsp";
-      o.count = 2;
-      o.seed = 11 + k;
-      o.width = sizes[k][0];
-      o.height = sizes[k][1];
+      o.format("lsp");
+      o.count(2);
+      o.seed(11 + k);
+      o.width(sizes[k][0]);
+      o.height(sizes[k][1]);
       data::make_synthetic_data(model, dir, o);
-      for (int i = 1; i <= o.count; ++i) {
+      for (int i = 1; i <= o.count(); ++i) {
         char name[32];
         std::snprintf(name, sizeof name, "im%04d.jpg", i);
-        out.emplace_back(std::to_string(o.width) + "x" + std::to_string(o.height) + "/" + name,
+        out.emplace_back(std::to_string(o.width()) + "x" + std::to_string(o.height()) + "/" + name,
                          io::read_image(dir + "/images/" + name));
       }
     }

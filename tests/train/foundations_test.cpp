@@ -101,11 +101,11 @@ TEST(Foundations, FlippedPoseGivesMirroredBodyOnSymmetricModel) {
 TEST(Foundations, MixedLoaderSharesAndMocapRows) {
   const auto& s = smplcap::testing::sets();
   data::LoaderOptions o;
-  o.batch_size = 16;
-  o.mocap_factor = 2;
-  o.num_workers = 0;
-  o.seed = 11;
-  o.sample.crop.crop_size(16);
+  o.batch_size(16);
+  o.mocap_factor(2);
+  o.num_workers(0);
+  o.seed(11);
+  o.sample().crop().crop_size(16);
   data::MixedLoader loader({data::read_annotations(s.h36m, "h36m"), data::read_annotations(s.lsp, "lsp")}, {1, 3},
                            {data::read_mocap(s.mocap)}, o);
   const auto file = data::read_mocap(s.mocap);

@@ -32,11 +32,11 @@ inline const Sets& sets() {
     body::SMPL model(body::make_synthetic_model());
     const auto make = [&](const char* fmt, const char* sub, int64_t n, uint64_t seed) {
       data::SyntheticDataOptions o;
-      o.format = fmt;
-      o.count = n;
-      o.seed = seed;
-      o.width = o.height = 96;
-      o.focal = 180;
+      o.format(fmt);
+      o.count(n);
+      o.seed(seed);
+      o.width(96).height(96);
+      o.focal(180);
       data::make_synthetic_data(model, (tmp / sub).string(), o);
     };
     make("h36m", "h36m", 12, 1);

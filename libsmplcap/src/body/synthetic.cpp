@@ -720,10 +720,10 @@ double scale_for(const Mesh& m, double height_m) {
 }
 
 void check_options(const SyntheticModelOptions& o) {
-  SMPLCAP_CHECK(o.num_betas >= 0 && o.num_betas <= kMaxBetas, ConfigError,
-                "SyntheticModelOptions.num_betas must be in [0, ", kMaxBetas, "], got ", o.num_betas);
-  SMPLCAP_CHECK(std::isfinite(o.height_m) && o.height_m > 0, ConfigError,
-                "SyntheticModelOptions.height_m must be a positive number of metres, got ", o.height_m);
+  SMPLCAP_CHECK(o.num_betas() >= 0 && o.num_betas() <= kMaxBetas, ConfigError,
+                "SyntheticModelOptions.num_betas must be in [0, ", kMaxBetas, "], got ", o.num_betas());
+  SMPLCAP_CHECK(std::isfinite(o.height_m()) && o.height_m() > 0, ConfigError,
+                "SyntheticModelOptions.height_m must be a positive number of metres, got ", o.height_m());
 }
 
 at::Tensor dense_rows(const std::vector<Row>& rows, int64_t n) {
@@ -765,8 +765,8 @@ ModelData make_synthetic_model(const SyntheticModelOptions& opts) {
   check_options(opts);
   const Mesh& m = mesh();
   const int64_t N = kNumVertices;
-  const int64_t S = opts.num_betas;
-  const double k = scale_for(m, opts.height_m);
+  const int64_t S = opts.num_betas();
+  const double k = scale_for(m, opts.height_m());
   ModelData out;
   out.source = "<synthetic>";
 
@@ -817,7 +817,7 @@ ModelData make_synthetic_model(const SyntheticModelOptions& opts) {
     }
     constexpr int kWaves = 4;
     for (int64_t b = 10; b < S; ++b) {
-      Rng rng{opts.seed * 0x100000001B3ull + static_cast<uint64_t>(b) * 0x9E3779B97F4A7C15ull};
+      Rng rng{opts.seed() * 0x100000001B3ull + static_cast<uint64_t>(b) * 0x9E3779B97F4A7C15ull};
       const double amp = 0.008 / std::sqrt(1.0 + 0.1 * (b - 10)) / std::sqrt(static_cast<double>(kWaves));
       std::array<V3, kWaves> dir, omega;
       std::array<double, kWaves> phase;
@@ -921,7 +921,7 @@ ModelData make_synthetic_model(const SyntheticModelOptions& opts) {
 at::Tensor synthetic_rest_joints(const SyntheticModelOptions& opts) {
   check_options(opts);
   const Mesh& m = mesh();
-  const double k = scale_for(m, opts.height_m);
+  const double k = scale_for(m, opts.height_m());
   auto J = torch::zeros({kJ, 3}, torch::kFloat64);
   auto a = J.accessor<double, 2>();
   for (const auto& d : m.defs) {
@@ -941,13 +941,13 @@ std::string describe_synthetic_model(const SyntheticModelOptions& opts) {
   std::ostringstream os;
   os << "synthetic SMPL-format body model (not SMPL; no SMPL data): " << kNumVertices << " vertices, "
      << kNumFaces << " faces (one closed genus-0 surface), " << kJ << " joints (SMPL tree), "
-     << opts.num_betas << " shape directions, " << kPoseDim << " pose directions, stature " << opts.height_m
+     << opts.num_betas() << " shape directions, " << kPoseDim << " pose directions, stature " << opts.height_m()
      << " m\n";
   os << "parts:";
   for (const auto& p : m.layout) os << " " << p.name << " (" << p.num_vertices << " v)";
   os << "\nbetas: 0 stature (+8 cm/unit), 1 girth, 2 shoulder width, 3 leg length, 4 belly, 5 arm length, "
         "6 hip width, 7 head size, 8 torso length, 9 limb muscle, 10.. smooth random fields (seed "
-     << opts.seed << ")\n";
+     << opts.seed() << ")\n";
   return os.str();
 }
 

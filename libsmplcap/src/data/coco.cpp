@@ -110,10 +110,10 @@ Annotations read_coco(const std::string& path, const ReaderOptions& options, int
       r.image = prefix + it->second;
       rows.push_back(r);
     } catch (const json::exception& e) {
-      SMPLCAP_CHECK(options.skip_bad, FormatError, file, ": annotation ", k - 1, ": ", e.what());
+      SMPLCAP_CHECK(options.skip_bad(), FormatError, file, ": annotation ", k - 1, ": ", e.what());
       ++skipped;
     } catch (const FormatError&) {
-      if (!options.skip_bad) throw;
+      if (!options.skip_bad()) throw;
       ++skipped;
     }
   }

@@ -38,7 +38,7 @@ struct MixedLoader::Impl {
       ready.clear();
       next_consume = next_produce = first;
     }
-    for (int w = 0; w < options.num_workers; ++w) workers.emplace_back([this] { work(); });
+    for (int w = 0; w < options.num_workers(); ++w) workers.emplace_back([this] { work(); });
   }
   void halt() {
     {
@@ -54,7 +54,7 @@ struct MixedLoader::Impl {
       int64_t b;
       {
         std::unique_lock<std::mutex> lock(mu);
-        cv_work.wait(lock, [&] { return stop || next_produce < next_consume + options.prefetch; });
+        cv_work.wait(lock, [&] { return stop || next_produce < next_consume + options.prefetch(); });
         if (stop) return;
         b = next_produce++;
       }
@@ -75,10 +75,10 @@ struct MixedLoader::Impl {
 
   Batch make(int64_t b) const {
     const LoaderOptions& o = options;
-    const int B = o.batch_size, S = static_cast<int>(o.sample.crop.crop_size());
+    const int B = o.batch_size(), S = static_cast<int>(o.sample().crop().crop_size());
     // One generator per batch, seeded from (seed, b): the result does not depend on which worker
     // runs it or in what order batches finish.
-    std::seed_seq seq{static_cast<uint32_t>(o.seed), static_cast<uint32_t>(o.seed >> 32), static_cast<uint32_t>(b),
+    std::seed_seq seq{static_cast<uint32_t>(o.seed()), static_cast<uint32_t>(o.seed() >> 32), static_cast<uint32_t>(b),
                       static_cast<uint32_t>(static_cast<uint64_t>(b) >> 32), 0x5eedu};
     std::mt19937_64 rng(seq);
     std::discrete_distribution<int> pick(weights.begin(), weights.end());
@@ -102,18 +102,18 @@ struct MixedLoader::Impl {
         const int d = pick(rng);
         const Annotations& ds = datasets[static_cast<size_t>(d)];
         const int64_t i = std::uniform_int_distribution<int64_t>(0, ds.size() - 1)(rng);
-        const AugmentParams aug = sample_augment(o.sample, rng);
+        const AugmentParams aug = sample_augment(o.sample(), rng);
         Annotation ann = ds.at(i);
         cv::Mat rgb;
         try {
           rgb = detail::imread_rgb(ann.image_path, str(ds.source, ": sample ", i));
         } catch (const IoError& e) {
-          if (!o.skip_bad || attempt >= 100) throw;
+          if (!o.skip_bad() || attempt >= 100) throw;
           log_warning(e.what(), " (skipped)");
           continue;
         }
-        const CropTransform t = crop_transform(ann, o.sample.crop, aug);
-        detail::warp_to_chw(rgb, t, o.sample.crop, out.images[j].data_ptr<float>());
+        const CropTransform t = crop_transform(ann, o.sample().crop(), aug);
+        detail::warp_to_chw(rgb, t, o.sample().crop(), out.images[j].data_ptr<float>());
         detail::transform_labels(ann, t, out.keypoints2d[j].data_ptr<float>(), out.keypoints3d[j].data_ptr<float>(),
                                  out.pose[j].data_ptr<float>());
         out.betas[j].copy_(ann.betas);
@@ -128,7 +128,7 @@ struct MixedLoader::Impl {
         break;
       }
     }
-    const int64_t M = static_cast<int64_t>(o.mocap_factor) * B;
+    const int64_t M = static_cast<int64_t>(o.mocap_factor()) * B;
     if (mocap_pose.defined() && M > 0) {
       std::uniform_int_distribution<int64_t> u(0, mocap_pose.size(0) - 1);
       std::vector<int64_t> idx(static_cast<size_t>(M));
@@ -148,7 +148,7 @@ MixedLoader::MixedLoader(std::vector<Annotations> datasets, std::vector<double> 
                          LoaderOptions options)
     : impl_(std::make_unique<Impl>()) {
   SMPLCAP_CHECK(!datasets.empty(), ConfigError, "MixedLoader: no datasets");
-  SMPLCAP_CHECK(options.batch_size > 0 && options.prefetch > 0 && options.num_workers >= 0, ConfigError,
+  SMPLCAP_CHECK(options.batch_size() > 0 && options.prefetch() > 0 && options.num_workers() >= 0, ConfigError,
                 "MixedLoader: batch_size and prefetch must be > 0, num_workers >= 0");
   if (weights.empty())
     for (const auto& d : datasets) weights.push_back(static_cast<double>(d.size()));
@@ -184,7 +184,7 @@ Batch MixedLoader::batch(int64_t b) const { return impl_->make(b); }
 
 Batch MixedLoader::next() {
   Impl& s = *impl_;
-  if (s.options.num_workers == 0) return s.make(s.next_consume++);
+  if (s.options.num_workers() == 0) return s.make(s.next_consume++);
   std::unique_lock<std::mutex> lock(s.mu);
   const int64_t b = s.next_consume;
   s.cv_done.wait(lock, [&] { return s.ready.count(b) > 0; });

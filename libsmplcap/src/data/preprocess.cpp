@@ -17,14 +17,14 @@ namespace smplcap::data {
 
 AugmentParams sample_augment(const SampleOptions& o, std::mt19937_64& rng) {
   AugmentParams p;
-  if (!o.augment) return p;
+  if (!o.augment()) return p;
   std::uniform_real_distribution<double> u01(0.0, 1.0);
-  p.scale = o.scale_min + (o.scale_max - o.scale_min) * u01(rng);
+  p.scale = o.scale_min() + (o.scale_max() - o.scale_min()) * u01(rng);
   // Translation of length uniform in [0, max] in a uniformly random direction.
-  double r = o.translate_max * u01(rng), phi = 2 * M_PI * u01(rng);
+  double r = o.translate_max() * u01(rng), phi = 2 * M_PI * u01(rng);
   p.tx = r * std::cos(phi);
   p.ty = r * std::sin(phi);
-  p.flip = u01(rng) < o.flip_probability;
+  p.flip = u01(rng) < o.flip_probability();
   return p;
 }
 
@@ -90,9 +90,9 @@ CropTransform crop_transform(const Annotation& ann, const camera::CropOptions& o
 namespace {
 Sample make_sample(const cv::Mat& rgb, const Annotation& ann, const SampleOptions& o, const AugmentParams& aug) {
   Sample s;
-  s.transform = crop_transform(ann, o.crop, aug);
-  s.image = torch::empty({3, o.crop.crop_size(), o.crop.crop_size()});
-  detail::warp_to_chw(rgb, s.transform, o.crop, s.image.data_ptr<float>());
+  s.transform = crop_transform(ann, o.crop(), aug);
+  s.image = torch::empty({3, o.crop().crop_size(), o.crop().crop_size()});
+  detail::warp_to_chw(rgb, s.transform, o.crop(), s.image.data_ptr<float>());
   s.keypoints2d = torch::empty({body::kNumKeypoints, 3});
   s.keypoints3d = torch::empty({body::kNumKeypoints, 4});
   s.pose = torch::empty({72});

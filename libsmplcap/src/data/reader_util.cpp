@@ -27,7 +27,7 @@ std::string resolve_file(const std::string& path, const std::vector<std::string>
 Annotations finish(Annotations ann, const ReaderOptions& options) {
   const int64_t n = ann.size();
   if (!ann.has_2d.defined()) ann.has_2d = torch::ones({n}, torch::kBool);
-  if (!options.image_root.empty()) ann.image_root = options.image_root;
+  if (!options.image_root().empty()) ann.image_root = options.image_root();
   ann.validate();
   // Box from labelled keypoints where the file gave no centre/scale.
   {
@@ -54,14 +54,14 @@ Annotations finish(Annotations ann, const ReaderOptions& options) {
   auto fin = finite.accessor<bool, 1>();
   for (int64_t i = 0; i < n; ++i) {
     if (!fin[i]) {
-      SMPLCAP_CHECK(options.skip_bad, FormatError, ann.source, ": sample ", i, " (", ann.image_paths[i],
+      SMPLCAP_CHECK(options.skip_bad(), FormatError, ann.source, ": sample ", i, " (", ann.image_paths[i],
                     ") has non-finite labels");
       continue;
     }
-    if (options.check_images) {
+    if (options.check_images()) {
       std::string img = ann.image_path(i);
       if (!fs::is_regular_file(img)) {
-        SMPLCAP_CHECK(options.skip_bad, IoError, ann.source, ": sample ", i, ": image not found: ", img);
+        SMPLCAP_CHECK(options.skip_bad(), IoError, ann.source, ": sample ", i, ": image not found: ", img);
         continue;
       }
     }

@@ -365,17 +365,17 @@ at::Tensor smooth_motion(int64_t T, std::mt19937_64& rng) {
 }  // namespace
 
 std::string make_synthetic_data(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
-  const std::string& fmt = o.format;
+  const std::string& fmt = o.format();
   if (fmt == "video") return make_synthetic_video(model, out_dir, o);
   if (fmt == "ipi") return make_synthetic_ipi(model, out_dir, o);
   SMPLCAP_CHECK(fmt == "lsp" || fmt == "lsp_ext" || fmt == "mpii" || fmt == "coco" || fmt == "h36m" || fmt == "mocap",
                 ConfigError, "make-synthetic-data: unknown format '", fmt,
                 "' (expected lsp, lsp_ext, mpii, coco, h36m, mocap, video or ipi)");
-  SMPLCAP_CHECK(o.count >= 1, ConfigError, "make-synthetic-data: count must be >= 1, got ", o.count);
+  SMPLCAP_CHECK(o.count() >= 1, ConfigError, "make-synthetic-data: count must be >= 1, got ", o.count());
   fs::create_directories(out_dir);
-  std::mt19937_64 rng(o.seed);
+  std::mt19937_64 rng(o.seed());
   std::uniform_real_distribution<double> u01(0, 1);
-  const int64_t n = o.count;
+  const int64_t n = o.count();
   at::Tensor body_pose = sample_plausible_poses(n, rng);
   at::Tensor betas = torch::zeros({n, 10});  // drawn from `rng` below (not torch's global generator)
   {
@@ -394,8 +394,8 @@ std::string make_synthetic_data(const body::SMPL& model, const std::string& out_
     log_info("make-synthetic-data: wrote ", n, " mocap samples to ", path);
     return path;
   }
-  const int W = o.width, H = o.height;
-  render::PinholeCamera cam{o.focal, o.focal, 0.5 * (W - 1), 0.5 * (H - 1)};
+  const int W = o.width(), H = o.height();
+  render::PinholeCamera cam{o.focal(), o.focal(), 0.5 * (W - 1), 0.5 * (H - 1)};
   at::Tensor colors = render::part_colors(model.lbs_weights(), model.faces());
   at::Tensor faces = model.faces();
   Annotations ann = Annotations::zeros(n);
@@ -408,14 +408,14 @@ std::string make_synthetic_data(const body::SMPL& model, const std::string& out_
     // Place the body centre at the sampled distance, slightly off the optical axis.
     Posed rest = pose_body(model, pose, betas[i], torch::zeros({3}));
     at::Tensor centre = (rest.keypoints.narrow(0, 0, 14).amax(0) + rest.keypoints.narrow(0, 0, 14).amin(0)) / 2;
-    const double d = o.distance_min + (o.distance_max - o.distance_min) * u01(rng);
+    const double d = o.distance_min() + (o.distance_max() - o.distance_min()) * u01(rng);
     const double ox = (u01(rng) - 0.5) * 0.15 * d, oy = (u01(rng) - 0.5) * 0.15 * d;
     at::Tensor transl = torch::tensor({ox, oy, d}, torch::kDouble) - centre;
     at::Tensor vertices = rest.vertices + transl, kp3 = rest.keypoints + transl;
     cv::Mat bg = make_background(W, H, rng);
     render::RenderOutput r = render::render_mesh(to_tensor_rgb(bg), vertices, faces, colors, cam);
     ann.image_paths[static_cast<size_t>(i)] = image_name(fmt, i);
-    write_jpeg((fs::path(out_dir) / ann.image_paths[static_cast<size_t>(i)]).string(), r.image, o.jpeg_quality);
+    write_jpeg((fs::path(out_dir) / ann.image_paths[static_cast<size_t>(i)]).string(), r.image, o.jpeg_quality());
     ann.keypoints2d[i].copy_(labels2d(kp3, cam, W, H));
     ann.keypoints3d[i].narrow(1, 0, 3).copy_(kp3);
     ann.keypoints3d[i].select(1, 3).fill_(1);
@@ -466,13 +466,13 @@ namespace {
 /// files with confidence 0.9 where visible, corrupted as the options say. Its own random stream
 /// (seed + 1), so the rendered frames do not depend on the corruption.
 void write_synthetic_openpose(const at::Tensor& kp2d, const std::string& out_dir, const SyntheticDataOptions& o) {
-  SMPLCAP_CHECK(o.keypoint_noise >= 0 && std::isfinite(o.keypoint_noise), ConfigError,
-                "make-synthetic-data: keypoint noise must be >= 0 px, got ", o.keypoint_noise);
-  SMPLCAP_CHECK(o.keypoint_drop >= 0 && o.keypoint_drop <= 1, ConfigError,
-                "make-synthetic-data: keypoint drop must be a fraction in [0, 1], got ", o.keypoint_drop);
-  SMPLCAP_CHECK(o.keypoint_swap >= 0 && o.keypoint_swap <= 1, ConfigError,
-                "make-synthetic-data: keypoint swap must be a fraction in [0, 1], got ", o.keypoint_swap);
-  std::mt19937_64 rng(o.seed + 1);
+  SMPLCAP_CHECK(o.keypoint_noise() >= 0 && std::isfinite(o.keypoint_noise()), ConfigError,
+                "make-synthetic-data: keypoint noise must be >= 0 px, got ", o.keypoint_noise());
+  SMPLCAP_CHECK(o.keypoint_drop() >= 0 && o.keypoint_drop() <= 1, ConfigError,
+                "make-synthetic-data: keypoint drop must be a fraction in [0, 1], got ", o.keypoint_drop());
+  SMPLCAP_CHECK(o.keypoint_swap() >= 0 && o.keypoint_swap() <= 1, ConfigError,
+                "make-synthetic-data: keypoint swap must be a fraction in [0, 1], got ", o.keypoint_swap());
+  std::mt19937_64 rng(o.seed() + 1);
   std::normal_distribution<double> noise(0, 1);
   std::uniform_real_distribution<double> u01(0, 1);
   const auto& flip = body::keypoint_flip_permutation();
@@ -488,11 +488,11 @@ void write_synthetic_openpose(const at::Tensor& kp2d, const std::string& out_dir
           continue;
         }
         a[j][2] = 0.9;
-        a[j][0] += o.keypoint_noise * noise(rng);
-        a[j][1] += o.keypoint_noise * noise(rng);
-        if (u01(rng) < o.keypoint_drop) a[j][0] = a[j][1] = a[j][2] = 0;
+        a[j][0] += o.keypoint_noise() * noise(rng);
+        a[j][1] += o.keypoint_noise() * noise(rng);
+        if (u01(rng) < o.keypoint_drop()) a[j][0] = a[j][1] = a[j][2] = 0;
       }
-      if (u01(rng) < o.keypoint_swap) k = k.index_select(0, torch::tensor(flip, torch::kLong));
+      if (u01(rng) < o.keypoint_swap()) k = k.index_select(0, torch::tensor(flip, torch::kLong));
       frames.push_back(body::unmap_joints(k, body25).unsqueeze(0));  // [1, 25, 3]
     }
     io::write_openpose((fs::path(out_dir) / str("openpose_cam", c)).string(), frames, "frame");
@@ -501,11 +501,11 @@ void write_synthetic_openpose(const at::Tensor& kp2d, const std::string& out_dir
 }  // namespace
 
 std::string make_synthetic_video(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
-  SMPLCAP_CHECK(o.count >= 2, ConfigError, "make-synthetic-data --format video: count (frames) must be >= 2");
+  SMPLCAP_CHECK(o.count() >= 2, ConfigError, "make-synthetic-data --format video: count (frames) must be >= 2");
   fs::create_directories(out_dir);
-  std::mt19937_64 rng(o.seed);
-  const int64_t T = o.count;
-  const int W = o.width, H = o.height;
+  std::mt19937_64 rng(o.seed());
+  const int64_t T = o.count();
+  const int W = o.width(), H = o.height();
   // Key poses every ~15 frames, interpolated with a smooth (cosine) ease; frame 0 = T-pose.
   at::Tensor pose = smooth_motion(T, rng);
   for (int64_t t = 0; t < T; ++t) pose[t].narrow(0, 0, 3).copy_(global_orient(0.3 * std::sin(0.05 * t)));
@@ -514,15 +514,15 @@ std::string make_synthetic_video(const body::SMPL& model, const std::string& out
     std::normal_distribution<double> g(0, 0.7);
     for (int k = 0; k < 10; ++k) betas.select(1, k).fill_(std::clamp(g(rng), -2.0, 2.0));
   }
-  const double d = 0.5 * (o.distance_min + o.distance_max);
+  const double d = 0.5 * (o.distance_min() + o.distance_max());
   // World = camera 0's frame. Camera 1 looks at the body centre from 40° to the side.
   const double ang = 40.0 * M_PI / 180;
   at::Tensor centre = torch::tensor({0.0, 0.0, d}, torch::kDouble);
   at::Tensor R1 = geometry::batch_rodrigues(torch::tensor({0.0, ang, 0.0}, torch::kDouble).view({1, 3}))[0];
   at::Tensor t1 = centre - R1.matmul(centre);
   at::Tensor R = torch::stack({torch::eye(3, torch::kDouble), R1}), tt = torch::stack({torch::zeros({3}, torch::kDouble), t1});
-  render::PinholeCamera cam{o.focal, o.focal, 0.5 * (W - 1), 0.5 * (H - 1)};
-  at::Tensor K = torch::tensor({o.focal, 0.0, cam.cx, 0.0, o.focal, cam.cy, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
+  render::PinholeCamera cam{o.focal(), o.focal(), 0.5 * (W - 1), 0.5 * (H - 1)};
+  at::Tensor K = torch::tensor({o.focal(), 0.0, cam.cx, 0.0, o.focal(), cam.cy, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
   at::Tensor colors = render::part_colors(model.lbs_weights(), model.faces());
   cv::Mat bg0 = make_background(W, H, rng), bg1 = make_background(W, H, rng);
   at::Tensor joints3d = torch::zeros({2, T, 19, 3}), kp2d = torch::zeros({2, T, 19, 3}), transl = torch::zeros({T, 3});
@@ -539,7 +539,7 @@ std::string make_synthetic_video(const body::SMPL& model, const std::string& out
       at::Tensor v = p.vertices.matmul(R[c].t()) + tt[c], k = p.keypoints.matmul(R[c].t()) + tt[c];
       render::RenderOutput r = render::render_mesh(to_tensor_rgb(c ? bg1 : bg0), v, model.faces(), colors, cam);
       std::snprintf(name, sizeof(name), "cam%d/frame_%06lld.jpg", c, static_cast<long long>(t));
-      write_jpeg((fs::path(out_dir) / name).string(), r.image, o.jpeg_quality);
+      write_jpeg((fs::path(out_dir) / name).string(), r.image, o.jpeg_quality());
       joints3d[c][t].copy_(k);
       kp2d[c][t].copy_(labels2d(k, cam, W, H));
     }
@@ -576,28 +576,28 @@ constexpr IpiJoint kIpiJoints[] = {
 }  // namespace
 
 std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
-  SMPLCAP_CHECK(o.count >= 1, ConfigError, "make-synthetic-data --format ipi: count (frames) must be >= 1, got ",
-                o.count);
-  SMPLCAP_CHECK(o.sequences >= 1, ConfigError, "make-synthetic-data --format ipi: sequences must be >= 1, got ",
-                o.sequences);
+  SMPLCAP_CHECK(o.count() >= 1, ConfigError, "make-synthetic-data --format ipi: count (frames) must be >= 1, got ",
+                o.count());
+  SMPLCAP_CHECK(o.sequences() >= 1, ConfigError, "make-synthetic-data --format ipi: sequences must be >= 1, got ",
+                o.sequences());
   SMPLCAP_CHECK(model.num_joints() == 24, ConfigError,
                 "make-synthetic-data --format ipi needs a 24-joint SMPL model, got ", model.num_joints(), " joints");
-  const bool scripted = std::find(complex_motions().begin(), complex_motions().end(), o.motion) != complex_motions().end();
-  SMPLCAP_CHECK(o.motion == "random" || o.motion == "arm_raise" || o.motion == "arm_raise_fast" || scripted, ConfigError,
+  const bool scripted = std::find(complex_motions().begin(), complex_motions().end(), o.motion()) != complex_motions().end();
+  SMPLCAP_CHECK(o.motion() == "random" || o.motion() == "arm_raise" || o.motion() == "arm_raise_fast" || scripted, ConfigError,
                 "make-synthetic-data --format ipi: motion must be 'random', 'arm_raise', 'arm_raise_fast', "
-                "'crossing_arms', 'kneel', 'jump' or 'walk', got '", o.motion, "'");
-  SMPLCAP_CHECK(std::isfinite(o.subject_offset_x) && std::isfinite(o.subject_offset_z) && std::isfinite(o.subject_yaw_deg) &&
-                    std::abs(o.subject_offset_x) < 0.5 * o.distance_min && std::abs(o.subject_offset_z) < 0.5 * o.distance_min,
+                "'crossing_arms', 'kneel', 'jump' or 'walk', got '", o.motion(), "'");
+  SMPLCAP_CHECK(std::isfinite(o.subject_offset_x()) && std::isfinite(o.subject_offset_z()) && std::isfinite(o.subject_yaw_deg()) &&
+                    std::abs(o.subject_offset_x()) < 0.5 * o.distance_min() && std::abs(o.subject_offset_z()) < 0.5 * o.distance_min(),
                 ConfigError, "make-synthetic-data --format ipi: the subject offset must be finite and within half the camera distance");
   fs::create_directories(out_dir);
-  std::mt19937_64 rng(o.seed);
-  const int64_t T = o.count, S = o.sequences;
+  std::mt19937_64 rng(o.seed());
+  const int64_t T = o.count(), S = o.sequences();
   constexpr int kCams = 2, kFirstFrame = 1;
-  const int W = o.width, H = o.height;
-  const double d = 0.5 * (o.distance_min + o.distance_max);
-  render::PinholeCamera cam{o.focal, o.focal, 0.5 * (W - 1), 0.5 * (H - 1)};
+  const int W = o.width(), H = o.height();
+  const double d = 0.5 * (o.distance_min() + o.distance_max());
+  render::PinholeCamera cam{o.focal(), o.focal(), 0.5 * (W - 1), 0.5 * (H - 1)};
   at::Tensor K =
-      torch::tensor({o.focal, 0.0, cam.cx, 0.0, o.focal, cam.cy, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
+      torch::tensor({o.focal(), 0.0, cam.cx, 0.0, o.focal(), cam.cy, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
   at::Tensor colors = render::part_colors(model.lbs_weights(), model.faces());
   const int64_t J = static_cast<int64_t>(sizeof(kIpiJoints) / sizeof(kIpiJoints[0]));
   std::vector<int64_t> smpl_of(static_cast<size_t>(J)), bvh_of(24, -1);
@@ -624,14 +624,14 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
       for (int k = 0; k < 10; ++k) betas[0][k] = std::clamp(g(rng), -2.0, 2.0);
     }
     // Scripted tasks (the arm raise and the complex ones) on a plain background; "random" elsewhere.
-    const bool arm_raise = o.motion == "arm_raise" || o.motion == "arm_raise_fast" || scripted;
+    const bool arm_raise = o.motion() == "arm_raise" || o.motion() == "arm_raise_fast" || scripted;
     ScriptedMotion script;
-    if (scripted) script = complex_motion(o.motion, T);
+    if (scripted) script = complex_motion(o.motion(), T);
     at::Tensor pose = scripted    ? script.pose.to(torch::kFloat)
-                      : arm_raise ? arm_raise_motion(T, o.motion == "arm_raise_fast")
+                      : arm_raise ? arm_raise_motion(T, o.motion() == "arm_raise_fast")
                                   : smooth_motion(T, rng);
     const double phase = 2 * M_PI * std::uniform_real_distribution<double>(0, 1)(rng);
-    const double yaw = o.subject_yaw_deg * M_PI / 180.0;
+    const double yaw = o.subject_yaw_deg() * M_PI / 180.0;
     for (int64_t t = 0; t < T; ++t) {  // the root turns about y only (arm_raise: none but the facing)
       const double sway = arm_raise ? 0.0 : 0.3 * std::sin(0.05 * static_cast<double>(t) + phase);
       const double own = scripted ? script.pose[t][1].item<double>() : 0.0;  // a scripted turn (walk)
@@ -647,8 +647,8 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     for (int64_t t = 0; t < T; ++t) {
       transl[t][0] = arm_raise ? 0.0 : 0.3 * std::sin(0.03 * static_cast<double>(t));
       transl[t][1] = floor_y;
-      transl[t][0] += o.subject_offset_x;
-      transl[t][2] = o.subject_offset_z;
+      transl[t][0] += o.subject_offset_x();
+      transl[t][2] = o.subject_offset_z();
     }
     if (scripted) {
       // The script's path (turned with the subject) and floor contact: in every frame the lowest
@@ -660,8 +660,8 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
       at::Tensor low = model.forward(pin).vertices.select(2, 1).amin(1).to(torch::kDouble);  // [T]
       for (int64_t t = 0; t < T; ++t) {
         const double px = script.path[t][0].item<double>(), pz = script.path[t][2].item<double>();
-        transl[t][0] = o.subject_offset_x + c * px + sn * pz;
-        transl[t][2] = o.subject_offset_z - sn * px + c * pz;
+        transl[t][0] = o.subject_offset_x() + c * px + sn * pz;
+        transl[t][2] = o.subject_offset_z() - sn * px + c * pz;
         transl[t][1] = -low[t].item<double>() + script.lift[t].item<double>();
       }
     }
@@ -726,17 +726,17 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     io::write_bvh(bvh, (dir / "motion.bvh").string(), wo);
     // Cameras on a horizontal circle around the body centre, looking at it (image y down).
     // (The centre point: where the subject would stand without subject_offset.)
-    at::Tensor centre_shift = torch::tensor({o.subject_offset_x, 0.0, o.subject_offset_z}, torch::kDouble);
+    at::Tensor centre_shift = torch::tensor({o.subject_offset_x(), 0.0, o.subject_offset_z()}, torch::kDouble);
     at::Tensor c0 = (rest_kp.narrow(0, 0, 14).amax(0) + rest_kp.narrow(0, 0, 14).amin(0)) / 2 + transl[0] - centre_shift;
     nlohmann::json cams = nlohmann::json::array();
     at::Tensor height = model.height(betas.to(model.dtype())).to(torch::kDouble);
     for (int c = 0; c < kCams; ++c) {
-      const double phi = c * o.camera_separation_deg * M_PI / 180.0;
+      const double phi = c * o.camera_separation_deg() * M_PI / 180.0;
       at::Tensor z = torch::tensor({-std::sin(phi), 0.0, -std::cos(phi)}, torch::kDouble);
       at::Tensor y = torch::tensor({0.0, -1.0, 0.0}, torch::kDouble);
       at::Tensor R = torch::stack({torch::cross(y, z, 0), y, z});
-      if (c == 1 && o.camera_tilt_deg != 0) {  // pitched down about the camera's own x axis
-        const double a = o.camera_tilt_deg * M_PI / 180.0;
+      if (c == 1 && o.camera_tilt_deg() != 0) {  // pitched down about the camera's own x axis
+        const double a = o.camera_tilt_deg() * M_PI / 180.0;
         at::Tensor pitch = torch::tensor({1.0, 0.0, 0.0, 0.0, std::cos(a), -std::sin(a), 0.0, std::sin(a), std::cos(a)},
                                          torch::kDouble).view({3, 3});
         R = torch::matmul(pitch, R);
@@ -767,7 +767,7 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     // The floor (y = 0 around the subject) is drawn with the body as one mesh, so it is occluded right.
     FloorMesh floor;
     at::Tensor faces = model.faces(), face_colors = colors;
-    if (o.floor) {
+    if (o.floor()) {
       floor = floor_mesh(transl[0][0].item<double>(), transl[0][2].item<double>(), 2.5, 10);
       faces = torch::cat({model.faces().to(torch::kLong), floor.faces + model.num_vertices()});
       face_colors = torch::cat({colors.to(torch::kFloat), floor.colors});
@@ -784,11 +784,11 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
       gt3.push_back(torch::cat({Xc * present, present}, 2));
       gt2.push_back(torch::cat({uv * v2, v2}, 2));
       for (int64_t f = 0; f < T; ++f) {
-        at::Tensor v = torch::matmul(o.floor ? torch::cat({vertices[f], floor.vertices}) : vertices[f], R.t()) + t;
+        at::Tensor v = torch::matmul(o.floor() ? torch::cat({vertices[f], floor.vertices}) : vertices[f], R.t()) + t;
         render::RenderOutput r =
             render::render_mesh(to_tensor_rgb(backgrounds[static_cast<size_t>(c)]), v, faces, face_colors, cam);
         std::snprintf(name, sizeof(name), "frame_%06lld.jpg", static_cast<long long>(f + kFirstFrame));
-        write_jpeg((dir / "frames" / ("cam" + std::to_string(c)) / name).string(), r.image, o.jpeg_quality);
+        write_jpeg((dir / "frames" / ("cam" + std::to_string(c)) / name).string(), r.image, o.jpeg_quality());
         if (c == kCams - 1) progress.advance();
       }
     }

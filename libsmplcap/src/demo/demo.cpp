@@ -97,11 +97,11 @@ GeneratorCheckpoint demo_generator(const PipelineOptions& o, bool quick) {
     if (fs::exists(d / ".done")) return;
     fs::remove_all(d);
     data::SyntheticDataOptions so;
-    so.format = format;
-    so.count = count;
-    so.seed = seed;
-    so.width = so.height = 256;
-    so.focal = 480;
+    so.format(format);
+    so.count(count);
+    so.seed(seed);
+    so.width(256).height(256);
+    so.focal(480);
     data::make_synthetic_data(model, d.string(), so);
     write_file_atomically((d / ".done").string(), "");
   };
@@ -257,18 +257,18 @@ namespace detail {
 
 data::SyntheticDataOptions clip_options(int64_t frames) {
   data::SyntheticDataOptions o;
-  o.format = "ipi";
-  o.count = frames;
-  o.sequences = 1;
-  o.seed = 7;
-  o.width = 640;
-  o.height = 480;
-  o.focal = 650;
-  o.distance_min = o.distance_max = 3.6;
-  o.motion = "arm_raise";
-  o.camera_separation_deg = 75;
-  o.camera_tilt_deg = 5;
-  o.floor = true;
+  o.format("ipi");
+  o.count(frames);
+  o.sequences(1);
+  o.seed(7);
+  o.width(640);
+  o.height(480);
+  o.focal(650);
+  o.distance_min(3.6).distance_max(3.6);
+  o.motion("arm_raise");
+  o.camera_separation_deg(75);
+  o.camera_tilt_deg(5);
+  o.floor(true);
   return o;
 }
 

@@ -162,10 +162,10 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
     const std::string eta = k == 0 ? std::string("?") : smplcap::str(std::lround(elapsed / k * (n - k)), " s");
     log_info("reproduce [", k + 1, "/", n, "] ", t.group, ": ", t.name, " (", std::lround(elapsed), " s elapsed, ETA ", eta, ")");
     data::SyntheticDataOptions so = detail::clip_options(T);
-    so.motion = t.motion;
-    so.subject_offset_x = t.x;
-    so.subject_offset_z = t.z;
-    so.subject_yaw_deg = t.yaw;
+    so.motion(t.motion);
+    so.subject_offset_x(t.x);
+    so.subject_offset_z(t.z);
+    so.subject_yaw_deg(t.yaw);
     const fs::path clip = out / "clips" / t.name;
     fs::remove_all(clip);
     data::make_synthetic_data(model, clip.string(), so);

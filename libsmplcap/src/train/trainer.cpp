@@ -75,8 +75,8 @@ std::string format_duration(double s) {
 
 data::Annotations read_set(const DatasetEntry& e, const std::string& key, bool skip_bad) {
   data::ReaderOptions ro;
-  ro.image_root = e.image_root;
-  ro.skip_bad = skip_bad;
+  ro.image_root(e.image_root);
+  ro.skip_bad(skip_bad);
   data::Annotations a;
   try {
     a = data::read_annotations(e.path, e.format, ro);
@@ -107,8 +107,8 @@ nets::HmrOptions hmr_options(const TrainConfig& c) {
 // The one crop of camera/crop.h (the same that predict() and capture use), plus augmentation.
 data::SampleOptions sample_options(const TrainConfig& c, bool augment) {
   data::SampleOptions o;
-  o.crop.crop_size(c.input_size).imagenet_normalize(c.imagenet_normalize);
-  o.augment = augment;
+  o.crop().crop_size(c.input_size).imagenet_normalize(c.imagenet_normalize);
+  o.augment(augment);
   return o;
 }
 
@@ -520,12 +520,12 @@ void Trainer::setup() {
 
   // 3. The loader, positioned at the next batch (batch b is a pure function of (seed, b)).
   data::LoaderOptions lopt;
-  lopt.batch_size = static_cast<int>(c.batch_size);
-  lopt.mocap_factor = static_cast<int>(c.mocap_factor);
-  lopt.num_workers = static_cast<int>(c.num_workers);
-  lopt.seed = c.seed;
-  lopt.sample = sample_options(c, c.augment);
-  lopt.skip_bad = c.skip_bad;
+  lopt.batch_size(static_cast<int>(c.batch_size));
+  lopt.mocap_factor(static_cast<int>(c.mocap_factor));
+  lopt.num_workers(static_cast<int>(c.num_workers));
+  lopt.seed(c.seed);
+  lopt.sample(sample_options(c, c.augment));
+  lopt.skip_bad(c.skip_bad);
   s.loader = std::make_unique<data::MixedLoader>(std::move(sets.train), sets.weights, std::move(sets.mocap), lopt);
   if (s.step > 0) s.loader->reset(s.step);
 

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include <cstdint>
 #include <string>
@@ -30,13 +31,13 @@ namespace smplcap::body {
 struct SyntheticModelOptions {
   /// Number of shape directions S in `shapedirs` [N, 3, S], 0..300 (SMPL 1.1 files have 300).
   /// Directions 0..9 are designed (0 = stature, see docs); 10.. are smooth random fields.
-  int64_t num_betas = 10;
+  TORCH_ARG(int64_t, num_betas) = 10;
   /// Seeds the random shape directions 10.. (the template, weights, regressors and directions
   /// 0..9 do not depend on it). Same seed, same bytes.
-  uint64_t seed = 0;
+  TORCH_ARG(uint64_t, seed) = 0;
   /// Rest-pose stature with betas = 0 (max − min of v_template's y), metres. The whole model
   /// (template, blend shapes) is scaled about the origin to reach it.
-  double height_m = 1.70;
+  TORCH_ARG(double, height_m) = 1.70;
 };
 
 /// Builds the synthetic model: float64 CPU tensors, `source` = "<synthetic>".

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include <cstdint>
 #include <string>
@@ -64,12 +65,12 @@ struct Annotations {
 struct ReaderOptions {
   /// Check that each referenced image exists. A missing one throws IoError naming the image, the
   /// annotation file and the sample index, or is skipped (and counted) with skip_bad.
-  bool check_images = false;
+  TORCH_ARG(bool, check_images) = false;
   /// Drop samples with corrupt labels (non-finite values, no labelled joint) or missing images
   /// instead of throwing; the count is in Annotations::skipped and is logged.
-  bool skip_bad = false;
+  TORCH_ARG(bool, skip_bad) = false;
   /// Folder the image paths are relative to; "" = the reader's default for that dataset layout.
-  std::string image_root;
+  TORCH_ARG(std::string, image_root) = "";
 };
 
 /// A set of SMPL parameters for the discriminator (mocap: CMU / H36M MoSh, AMASS exports).

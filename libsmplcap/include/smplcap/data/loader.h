@@ -15,6 +15,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include <cstdint>
 #include <memory>
@@ -26,20 +27,16 @@
 namespace smplcap::data {
 
 struct LoaderOptions {
-  int batch_size = 64;     ///< image samples per batch
-  int mocap_factor = 3;    ///< mocap samples per batch = mocap_factor × batch_size (0 = none)
-  int num_workers = 2;     ///< worker threads (0 = load on the calling thread)
-  int prefetch = 4;        ///< batches prepared ahead, at most
-  uint64_t seed = 0;
+  TORCH_ARG(int, batch_size) = 64;     ///< image samples per batch
+  TORCH_ARG(int, mocap_factor) = 3;    ///< mocap samples per batch = mocap_factor × batch_size (0 = none)
+  TORCH_ARG(int, num_workers) = 2;     ///< worker threads (0 = load on the calling thread)
+  TORCH_ARG(int, prefetch) = 4;        ///< batches prepared ahead, at most
+  TORCH_ARG(uint64_t, seed) = 0;
   /// Crop (camera::CropOptions, ImageNet-normalised by default) and augmentation (on).
-  SampleOptions sample = [] {
-    SampleOptions c;
-    c.augment = true;
-    return c;
-  }();
+  TORCH_ARG(SampleOptions, sample) = SampleOptions().augment(true);
   /// When an image cannot be read: false = throw (IoError naming image and sample), true = log it
   /// and draw another sample (deterministically).
-  bool skip_bad = false;
+  TORCH_ARG(bool, skip_bad) = false;
 };
 
 /// One training batch. Masks say which labels each sample has.

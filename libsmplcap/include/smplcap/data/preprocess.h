@@ -10,6 +10,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include <array>
 #include <cstdint>
@@ -28,11 +29,12 @@ using AugmentParams = camera::CropJitter;
 /// How training samples are cropped (`crop`, the one crop options struct) and augmented.
 struct SampleOptions {
   /// Crop size, box diagonal and ImageNet normalisation (on by default, as the encoder expects).
-  camera::CropOptions crop;
-  bool augment = false;         ///< random scale / translation / flip (training)
-  double scale_min = 0.8, scale_max = 1.25;  ///< random scale range
-  double translate_max = 20;    ///< random translation, uniform in [0, translate_max] px (crop pixels), random direction
-  double flip_probability = 0.5;  ///< horizontal flip probability when augmenting
+  TORCH_ARG(camera::CropOptions, crop) = camera::CropOptions();
+  TORCH_ARG(bool, augment) = false;          ///< random scale / translation / flip (training)
+  TORCH_ARG(double, scale_min) = 0.8;        ///< random scale range, smallest
+  TORCH_ARG(double, scale_max) = 1.25;       ///< random scale range, largest
+  TORCH_ARG(double, translate_max) = 20;     ///< random translation, uniform in [0, translate_max] px (crop pixels), random direction
+  TORCH_ARG(double, flip_probability) = 0.5;  ///< horizontal flip probability when augmenting
 };
 
 /// Draws parameters from `rng` (identity when !options.augment).

@@ -21,6 +21,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <torch/arg.h>
 
 #include <cstdint>
 #include <random>
@@ -32,41 +33,44 @@
 namespace smplcap::data {
 
 struct SyntheticDataOptions {
-  std::string format = "lsp";  ///< lsp, lsp_ext, mpii, coco, h36m, mocap, video, ipi
-  int64_t count = 100;         ///< samples (frames per camera and sequence for video and ipi)
-  int sequences = 2;           ///< ipi: sequences, one subject (shape, height) each
-  uint64_t seed = 0;
-  int width = 320, height = 320;  ///< image size (px)
-  double focal = 600;             ///< focal length (px)
-  double distance_min = 3.0, distance_max = 5.5;  ///< camera-to-body distance (m)
-  int jpeg_quality = 92;
+  TORCH_ARG(std::string, format) = "lsp";  ///< lsp, lsp_ext, mpii, coco, h36m, mocap, video, ipi
+  TORCH_ARG(int64_t, count) = 100;         ///< samples (frames per camera and sequence for video and ipi)
+  TORCH_ARG(int, sequences) = 2;           ///< ipi: sequences, one subject (shape, height) each
+  TORCH_ARG(uint64_t, seed) = 0;
+  TORCH_ARG(int, width) = 320;              ///< image width (px)
+  TORCH_ARG(int, height) = 320;             ///< image height (px)
+  TORCH_ARG(double, focal) = 600;           ///< focal length (px)
+  TORCH_ARG(double, distance_min) = 3.0;    ///< camera-to-body distance (m), nearest
+  TORCH_ARG(double, distance_max) = 5.5;    ///< camera-to-body distance (m), farthest
+  TORCH_ARG(int, jpeg_quality) = 92;
   /// video: the OpenPose JSON written beside each camera's frames (openpose_cam<c>/), made
   /// detector-like: Gaussian noise of this standard deviation (px) on every visible joint, ...
-  double keypoint_noise = 0;
+  TORCH_ARG(double, keypoint_noise) = 0;
   /// ... this fraction of the visible joints dropped (0, 0, 0), ...
-  double keypoint_drop = 0;
+  TORCH_ARG(double, keypoint_drop) = 0;
   /// ... and this fraction of the frames with left and right swapped (a detector's typical flip).
-  double keypoint_swap = 0;
+  TORCH_ARG(double, keypoint_swap) = 0;
   /// ipi: "random" (smooth motion through sampled key poses, a sideways sway), "arm_raise" (the
   /// paper's Section 3 task, arm_raise_motion(): T-pose, then the right arm raised laterally three
   /// times slowly and once fast; plain background; frames scaled to `count`) or "arm_raise_fast"
   /// (the same with every raise fast, the paper's speed task), or one of complex_motion()'s
   /// (crossing_arms, kneel, jump, walk: the paper's complex tasks; the lowest point of the body
   /// touches the floor in every frame, but in a jump's flight).
-  std::string motion = "random";
+  TORCH_ARG(std::string, motion) = "random";
   /// ipi: the subject moved from the cameras' centre point by this much (m) along the subject's
   /// left (+x) and front (+z, towards camera 0): the paper's position task (±0.5). The cameras keep
   /// looking at the centre point.
-  double subject_offset_x = 0, subject_offset_z = 0;
+  TORCH_ARG(double, subject_offset_x) = 0;
+  TORCH_ARG(double, subject_offset_z) = 0;
   /// ipi: the subject turned about the vertical by this much (degrees; 90 = facing its left, the
   /// paper's orientation task).
-  double subject_yaw_deg = 0;
+  TORCH_ARG(double, subject_yaw_deg) = 0;
   /// ipi: angle between the two cameras about the vertical through the body centre (degrees).
-  double camera_separation_deg = 40;
+  TORCH_ARG(double, camera_separation_deg) = 40;
   /// ipi: camera 1 pitched down by this much (degrees; 0 = level, as camera 0 always is).
-  double camera_tilt_deg = 0;
+  TORCH_ARG(double, camera_tilt_deg) = 0;
   /// ipi: render a grey tiled floor under the subject (y = 0).
-  bool floor = false;
+  TORCH_ARG(bool, floor) = false;
 };
 
 /// The paper's arm-raise task as SMPL poses [T, 72] (global orientation and legs zero; the body
