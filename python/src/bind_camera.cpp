@@ -34,6 +34,11 @@ void bind_camera(py::module_& m) {
       py::arg("boxes"), py::arg("target_diagonal") = 150.0, py::arg("crop_size") = 224,
       "Boxes [N, 4] → [N, 2, 3] float64 affine maps from normalised crop coordinates to image pixels (the crop\n"
       "predict() and training make: the box diagonal scaled to target_diagonal px in a crop_size square).");
+  c.def("whole_image_crop_to_image", &camera::whole_image_crop_to_image, py::arg("width"), py::arg("height"),
+        "The whole image as one square crop (the fallback of results without a crop): [2, 3] float64, side "
+        "max(W, H) about ((W - 1)/2, (H - 1)/2).");
+  c.def("image_centre", &camera::image_centre, py::arg("width"), py::arg("height"),
+        "((W - 1)/2, (H - 1)/2): the image centre in smplcap's pixel convention (pixel j spans [j - 1/2, j + 1/2]).");
   c.def(
       "crop_to_image_points",
       [](const py::object& p, const py::object& A) {

@@ -123,3 +123,25 @@ TEST(Crop, TrainingAndPredictSeeTheSamePixels) {
   // And through the deprecated data alias of the transform.
   EXPECT_TRUE(torch::allclose(s.transform.normalized_to_image(n).index({vis}), back.index({vis}), 0, 1e-9));
 }
+
+TEST(Crop, WholeImageFallbackIsTheCentredSquareCrop) {
+  // The fallback of results without a crop: a square of side max(W, H) about ((W − 1)/2, (H − 1)/2),
+  // the same map as crop_transform about that centre with the scale that gives that side.
+  for (auto [W, H] : {std::pair<int64_t, int64_t>{640, 480}, {480, 640}, {101, 101}}) {
+    const at::Tensor M = camera::whole_image_crop_to_image(W, H);
+    const double L = static_cast<double>(std::max(W, H));
+    camera::CropOptions opt;
+    // f = S/L = box_diagonal / diagonal.
+    const double diagonal = opt.box_diagonal() * L / static_cast<double>(opt.crop_size());
+    const auto c = camera::image_centre(W, H);
+    EXPECT_DOUBLE_EQ(c[0], 0.5 * static_cast<double>(W - 1));
+    const auto want = camera::crop_transform(c[0], c[1], diagonal, opt).normalized_to_image_matrix();
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(M.view({6})[i].item<double>(), want[static_cast<size_t>(i)], 1e-9) << W << "x" << H;
+    // The longer side's outer pixel edges are x_n = ±1: −½ and L − ½.
+    const at::Tensor edges = camera::crop_to_image_points(torch::tensor({{{-1.0, -1.0}, {1.0, 1.0}}}, torch::kDouble), M.unsqueeze(0));
+    const int64_t longer = W >= H ? 0 : 1;
+    EXPECT_NEAR(edges[0][0][longer].item<double>(), -0.5, 1e-12);
+    EXPECT_NEAR(edges[0][1][longer].item<double>(), L - 0.5, 1e-12);
+  }
+  EXPECT_THROW(camera::whole_image_crop_to_image(0, 480), ConfigError);
+}

@@ -153,6 +153,18 @@ void check_points_and_transforms(const char* what, const at::Tensor& points, con
 }
 }  // namespace
 
+std::array<double, 2> image_centre(int64_t width, int64_t height) {
+  return {0.5 * static_cast<double>(width - 1), 0.5 * static_cast<double>(height - 1)};
+}
+
+at::Tensor whole_image_crop_to_image(int64_t width, int64_t height) {
+  SMPLCAP_CHECK(width > 0 && height > 0, ConfigError, "whole_image_crop_to_image: the image size must be positive, got ",
+                width, " x ", height);
+  const double half = 0.5 * static_cast<double>(std::max(width, height));
+  const auto c = image_centre(width, height);
+  return torch::tensor({half, 0.0, c[0], 0.0, half, c[1]}, at::kDouble).view({2, 3});
+}
+
 at::Tensor crop_to_image_points(const at::Tensor& points, const at::Tensor& A) {
   check_points_and_transforms("crop_to_image_points", points, A);
   const at::Tensor Ad = A.to(at::kDouble);

@@ -7,6 +7,7 @@
 
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/synthetic.h"
+#include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/geometry/rotation.h"
@@ -53,8 +54,11 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   if (r.crop_to_image.defined()) {
     A = r.crop_to_image;
   } else {
-    const double half = std::max(W, H) > 0 ? 0.5 * std::max(W, H) : 1.0;
-    A = torch::tensor({half, 0.0, 0.5 * W, 0.0, half, 0.5 * H}, f64).view({1, 2, 3}).expand({n, 2, 3});
+    // No image size: any scale gives the same motion up to scale.
+    A = (W > 0 && H > 0 ? camera::whole_image_crop_to_image(r.image_width, r.image_height)
+                        : torch::tensor({1.0, 0.0, 0.0, 0.0, 1.0, 0.0}, f64).view({2, 3}))
+            .view({1, 2, 3})
+            .expand({n, 2, 3});
   }
   at::Tensor s = r.cameras.select(1, 0);
   at::Tensor t = r.cameras.narrow(1, 1, 2);
@@ -63,7 +67,8 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   at::Tensor A2 = A.narrow(2, 0, 2);
   at::Tensor a = torch::linalg_det(A2).abs().sqrt();                         // px per crop unit
   at::Tensor p0 = torch::matmul(A2, t.unsqueeze(2)).squeeze(2) + A.select(2, 2);  // [n, 2] px
-  at::Tensor c = torch::tensor({0.5 * W, 0.5 * H}, f64);
+  const auto centre = camera::image_centre(r.image_width, r.image_height);  // the camera's principal point
+  at::Tensor c = torch::tensor({centre[0], centre[1]}, f64);
   at::Tensor Z = w.focal / (a * s);
   at::Tensor T = torch::cat({(p0 - c) * (Z / w.focal).unsqueeze(1), Z.unsqueeze(1)}, 1);  // [n, 3]
   w.camera_translation = T;
@@ -328,8 +333,8 @@ io::CaptureResult synthetic_capture_result(const body::SMPL& model, const at::Te
   r.image_width = c.width();
   r.image_height = c.height();
   const double half = 0.5 * static_cast<double>(std::max(c.width(), c.height()));
-  const double W = static_cast<double>(c.width()), H = static_cast<double>(c.height());
-  r.crop_to_image = torch::tensor({half, 0.0, 0.5 * W, 0.0, half, 0.5 * H}, f64).view({1, 2, 3}).expand({n, 2, 3}).contiguous();
+  const auto centre = camera::image_centre(c.width(), c.height());
+  r.crop_to_image = camera::whole_image_crop_to_image(c.width(), c.height()).view({1, 2, 3}).expand({n, 2, 3}).contiguous();
   at::Tensor Z = T.select(1, 2);
   SMPLCAP_CHECK((Z > 0.1).all().item<bool>(), ConfigError, "synthetic result: the body is behind the camera");
   at::Tensor s = c.focal() / (half * Z);
@@ -342,7 +347,7 @@ io::CaptureResult synthetic_capture_result(const body::SMPL& model, const at::Te
   r.joints = out.joints.to(f64);
   r.keypoints = out.keypoints.to(f64);
   r.keypoints_2d = (s.view({n, 1, 1}) * r.keypoints.narrow(2, 0, 2) + t.unsqueeze(1)) * half +
-                   torch::tensor({0.5 * W, 0.5 * H}, f64);
+                   torch::tensor({centre[0], centre[1]}, f64);
   r.frame_index = torch::arange(n, torch::kLong);
   r.model = "<synthetic>";
   r.derive_parameters();

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "smplcap/body/joint_sets.h"
+#include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
@@ -74,8 +75,7 @@ OverlayFrame render_overlay_frame(const body::SMPL& model, const io::CaptureResu
   if (r.crop_to_image.defined()) {
     A = r.crop_to_image[k];
   } else {
-    const double half = 0.5 * static_cast<double>(std::max(W, H));
-    A = torch::tensor({half, 0.0, 0.5 * W, 0.0, half, 0.5 * H}, f64).view({2, 3});
+    A = camera::whole_image_crop_to_image(W, H);
   }
   const double s = r.cameras[k][0].item<double>();
   at::Tensor t = r.cameras[k].narrow(0, 1, 2);

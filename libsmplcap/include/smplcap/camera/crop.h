@@ -113,6 +113,15 @@ std::vector<std::optional<CropTransform>> box_crop_transforms(const at::Tensor& 
 /// The [N, 2, 3] float64 normalized_to_image matrices of `transforms` (NaN rows for std::nullopt).
 at::Tensor normalized_to_image_matrices(const std::vector<std::optional<CropTransform>>& transforms);
 
+/// The whole image taken as one square crop, the fallback of a result that has no crop: the
+/// crop_to_image matrix [2, 3] float64 of a crop of side max(W, H) px about the image's centre
+/// ((W − 1)/2, (H − 1)/2) in the pixel convention above, x_img = max(W, H)/2 · x_norm + (W − 1)/2
+/// (= crop_transform about that centre, normalized_to_image). ConfigError unless W, H > 0.
+at::Tensor whole_image_crop_to_image(int64_t width, int64_t height);
+/// The image's centre in the pixel convention above, ((W − 1)/2, (H − 1)/2): the principal point of
+/// a centred camera, as the synthetic renderer and whole_image_crop_to_image take it.
+std::array<double, 2> image_centre(int64_t width, int64_t height);
+
 /// Maps normalised crop points [N, P, 2] to image pixels with `crop_to_image` [N, 2, 3] (one
 /// crop_transforms row per frame); the result has the points' dtype.
 at::Tensor crop_to_image_points(const at::Tensor& points, const at::Tensor& crop_to_image);
