@@ -729,6 +729,10 @@ CLI_CASES = [
     ("video", "empty",
      lambda g, d: ["detect", _frames_with(g, d, "frame_000002.jpg", b""), "--out", str(d / "kp"), "--max-frames", "3"],
      lambda g, d: ["frame_000002.jpg: cannot decode the image (not an image, or truncated)"]),
+    ("video", "truncated",  # GAP-10: libjpeg would decode half a frame with a warning only
+     lambda g, d: ["detect", _frames_with(g, d, "frame_000002.jpg", _cut(pathlib.Path(g.frames) / "frame_000002.jpg", 0.6)),
+                   "--out", str(d / "kp"), "--max-frames", "3"],
+     lambda g, d: ["frame_000002.jpg: truncated JPEG (no end-of-image marker after its last scan"]),
     ("bvh", "wrong type", lambda g, d: ["compare", g.result, _copy(g.result, d, "result.bvh")],
      lambda g, d: ["result.bvh:1: expected HIERARCHY, got '"]),
     ("bvh", "NaN/Inf", lambda g, d: ["compare", g.result, _bvh_lines(_bvh_value("nan"))(g, d)],

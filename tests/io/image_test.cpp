@@ -6,9 +6,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 
 #include "smplcap/core/error.h"
+#include "io/image_cv.h"
 #include "smplcap/io/image.h"
 #include "test_util.h"
 
@@ -71,4 +73,37 @@ TEST(Image, ErrorsNameTheFileAndLeaveNothingHalfWritten) {
   EXPECT_TRUE(torch::equal(io::read_image(dir + "/keep.png"), pattern(3, 3)));
   for (const auto& e : std::filesystem::directory_iterator(dir))
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << "leftover " << e.path();
+}
+
+TEST(Image, TruncatedJpegIsRefusedNotHalfDecoded) {
+  // GAP-10 of docs/bad_input.md: libjpeg decodes a cut-off JPEG with a warning and grey rows below
+  // the cut; read_image (and so io::FrameReader's image folders and the dataset loaders) refuses it.
+  const std::string dir = smplcap::testing::temp_dir("image_truncated");
+  const at::Tensor img = torch::randint(0, 255, {64, 80, 3}, torch::kUInt8);
+  const std::string full = dir + "/full.jpg";
+  io::write_image(full, img);
+  std::string bytes;
+  {
+    std::ifstream in(full, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GT(bytes.size(), 1000u);
+  EXPECT_TRUE(io::detail::jpeg_is_complete(bytes));
+  EXPECT_EQ(io::read_image(full).sizes(), img.sizes());
+  // Cut at 60 %: OpenCV itself still decodes it (the half picture this check is for).
+  const std::string cut = dir + "/cut.jpg";
+  std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() * 6 / 10);
+  EXPECT_FALSE(cv::imread(cut, cv::IMREAD_COLOR).empty()) << "OpenCV no longer decodes cut JPEGs: the check is moot";
+  try {
+    io::read_image(cut);
+    ADD_FAILURE() << "a truncated JPEG was read";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find(cut + ": truncated JPEG"), std::string::npos) << e.what();
+  }
+  // Bytes after the end-of-image marker (camera trailers) are fine; so is every other format.
+  const std::string trailer = dir + "/trailer.jpg";
+  std::ofstream(trailer, std::ios::binary) << bytes << std::string("TRAILER\xFF\xD8 of a camera", 21);
+  EXPECT_EQ(io::read_image(trailer).sizes(), img.sizes());
+  EXPECT_TRUE(io::detail::jpeg_is_complete(std::string("\x89PNG\r\n\x1a\n", 8)));
+  EXPECT_FALSE(io::detail::jpeg_is_complete(std::string("\xFF\xD8\xFF\xE0", 4)));  // no scan at all
 }

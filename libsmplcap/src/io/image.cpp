@@ -19,11 +19,35 @@ namespace smplcap::io {
 
 namespace detail {
 
+bool jpeg_is_complete(const std::string& bytes) {
+  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
+  const size_t n = bytes.size();
+  if (n < 4 || p[0] != 0xFF || p[1] != 0xD8) return true;  // not a JPEG: not ours to judge
+  // Inside entropy-coded data a 0xFF byte is followed by 0x00 or a restart marker (0xD0-0xD7), so
+  // FF DA (start of scan) and FF D9 (end of image) occur only as markers. An EXIF thumbnail has its
+  // own SOS ... EOI before the main image's scans; data appended after the EOI (camera trailers)
+  // does not matter.
+  size_t last_sos = std::string::npos;
+  for (size_t i = 2; i + 1 < n; ++i)
+    if (p[i] == 0xFF && p[i + 1] == 0xDA) last_sos = i;
+  if (last_sos == std::string::npos) return false;  // no image data at all
+  for (size_t i = last_sos + 2; i + 1 < n; ++i)
+    if (p[i] == 0xFF && p[i + 1] == 0xD9) return true;
+  return false;
+}
+
 cv::Mat read_image_mat(const std::string& path, bool rgb, const std::string& what) {
   const std::string pre = what.empty() ? std::string() : what + ": ";
   std::error_code ec;
   SMPLCAP_CHECK(std::filesystem::is_regular_file(path, ec), IoError, pre, path, ": no such image file");
-  cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);  // grey → 3 channels, alpha dropped
+  const std::string bytes = read_file(path);
+  // libjpeg decodes a cut-off JPEG with a warning and grey rows below the cut (GAP-10 of
+  // docs/bad_input.md): refuse it instead of feeding half a picture to the network.
+  SMPLCAP_CHECK(jpeg_is_complete(bytes), FormatError, pre, path,
+                ": truncated JPEG (no end-of-image marker after its last scan: the file was cut off; "
+                "copy or export it again)");
+  const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
+  cv::Mat bgr = bytes.empty() ? cv::Mat() : cv::imdecode(buf, cv::IMREAD_COLOR);  // grey → 3 channels, alpha dropped
   SMPLCAP_CHECK(!bgr.empty(), IoError, pre, path, ": cannot decode the image (not an image, or truncated)");
   if (!rgb) return bgr;
   cv::Mat out;
