@@ -254,6 +254,31 @@ void bind_plots(py::module_& m) {
       },
       py::arg("x"), py::arg("ys"), py::arg("labels") = std::vector<std::string>{}, py::arg("title") = "", py::arg("ylabel") = "",
       py::arg("width") = 960, py::arg("height") = 540, "Curves over x, one panel [H, W, 3] uint8 RGB.");
+  m.def(
+      "plot_series",
+      [](const std::vector<std::tuple<std::string, std::vector<double>, std::vector<double>>>& series,
+         const std::string& title, const std::string& xlabel, const std::string& ylabel, bool log_y, int w, int h) {
+        std::vector<render::Series> s;
+        for (const auto& [label, x, y] : series) s.push_back({label, x, y});
+        return render::plot_series(s, render::PlotOptions().title(title).xlabel(xlabel).ylabel(ylabel).log_y(log_y).width(w).height(h));
+      },
+      py::arg("series"), py::arg("title") = "", py::arg("xlabel") = "step", py::arg("ylabel") = "", py::arg("log_y") = false,
+      py::arg("width") = 900, py::arg("height") = 540,
+      "Curves with their own x, [(label, x, y), ...], in one panel (as the training curves) -> [H, W, 3] uint8 RGB; "
+      "log_y leaves out non-positive values; nothing finite gives a 'no data' panel.");
+  m.def(
+      "plot_stacked",
+      [](py::object x, const std::vector<py::object>& ys, const std::vector<std::string>& titles, const std::string& xlabel,
+         bool log_y, const std::vector<double>& marks, int w, int h) {
+        std::vector<at::Tensor> t;
+        for (const auto& y : ys) t.push_back(to_tensor(y, "ys"));
+        return render::plot_stacked(to_tensor(x, "x"), t, titles,
+                                    render::PlotOptions().xlabel(xlabel).log_y(log_y).marks(marks).width(w).height(h));
+      },
+      py::arg("x"), py::arg("ys"), py::arg("titles"), py::arg("xlabel") = "", py::arg("log_y") = false,
+      py::arg("marks") = std::vector<double>{}, py::arg("width") = 900, py::arg("height") = 480,
+      "One panel per curve over a shared x, stacked (as the refinement's loss plot) -> [H, W, 3] uint8 RGB; marks: "
+      "x positions of vertical lines.");
 }
 
 }  // namespace

@@ -34,30 +34,49 @@ std::string fmt(double v) {
   return b;
 }
 
-// Draws one panel into `img` inside rect `r`.
-void panel(cv::Mat& img, cv::Rect r, const std::vector<double>& x, const std::vector<std::vector<double>>& ys,
-           const std::vector<std::string>& labels, const std::string& title, const std::string& xlabel,
-           const std::string& ylabel, const std::vector<cv::Scalar>& colors, bool zero_based = false) {
+// One panel's curves: each y with its x (xs.size() == 1: one x shared by every y).
+struct Curves {
+  std::vector<std::vector<double>> xs, ys;
+  std::vector<std::string> labels;
+  const std::vector<double>& x(size_t k) const { return xs.size() == 1 ? xs[0] : xs[k]; }
+};
+
+// Draws one panel into `img` inside rect `r`. log_y: log10 of the y values (non-positive ones left
+// out), tick labels in the values; marks: vertical lines at these x. Nothing finite: ConfigError,
+// or (allow_empty) the frame with "no data".
+void panel(cv::Mat& img, cv::Rect r, Curves c, const std::string& title, const std::string& xlabel,
+           const std::string& ylabel, const std::vector<cv::Scalar>& colors, bool zero_based = false, bool log_y = false,
+           const std::vector<double>& marks = {}, bool allow_empty = false) {
+  if (log_y)
+    for (auto& y : c.ys)
+      for (double& v : y) v = v > 0 ? std::log10(v) : std::nan("");
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-  for (double v : x)
-    if (std::isfinite(v)) x0 = std::min(x0, v), x1 = std::max(x1, v);
-  for (const auto& y : ys)
-    for (double v : y)
-      if (std::isfinite(v)) y0 = std::min(y0, v), y1 = std::max(y1, v);
-  SMPLCAP_CHECK(x0 <= x1 && y0 <= y1, ConfigError, "plot: nothing finite to plot in \"", title, "\"");
+  for (size_t k = 0; k < c.ys.size(); ++k)
+    for (size_t i = 0; i < c.ys[k].size() && i < c.x(k).size(); ++i)
+      if (std::isfinite(c.ys[k][i]) && std::isfinite(c.x(k)[i])) {
+        x0 = std::min(x0, c.x(k)[i]), x1 = std::max(x1, c.x(k)[i]);
+        y0 = std::min(y0, c.ys[k][i]), y1 = std::max(y1, c.ys[k][i]);
+      }
+  const auto font = cv::FONT_HERSHEY_SIMPLEX;
+  const cv::Scalar black(0, 0, 0), grid(225, 225, 225);
+  const int left = r.x + 70, right = r.x + r.width - 15, top = r.y + 30, bottom = r.y + r.height - 40;
+  if (!(x0 <= x1 && y0 <= y1)) {
+    SMPLCAP_CHECK(allow_empty, ConfigError, "plot: nothing finite to plot in \"", title, "\"");
+    cv::rectangle(img, {left, top}, {right, bottom}, black, 1);
+    cv::putText(img, title, {left, r.y + 20}, font, 0.55, black, 1, cv::LINE_AA);
+    cv::putText(img, "no data", {left + 20, top + 30}, font, 0.55, black, 1, cv::LINE_AA);
+    return;
+  }
   if (zero_based) y0 = std::min(0.0, y0);
   if (x1 - x0 < 1e-12) x1 = x0 + 1;
   if (y1 - y0 < 1e-12) y0 -= 0.5, y1 += 0.5;
   const double pad = 0.05 * (y1 - y0);
   y0 -= zero_based && y0 == 0 ? 0 : pad;
   y1 += pad;
-  const int left = r.x + 70, right = r.x + r.width - 15, top = r.y + 30, bottom = r.y + r.height - 40;
   auto px = [&](double v) { return left + (v - x0) / (x1 - x0) * (right - left); };
   auto py = [&](double v) { return bottom - (v - y0) / (y1 - y0) * (bottom - top); };
-  const auto font = cv::FONT_HERSHEY_SIMPLEX;
-  const cv::Scalar black(0, 0, 0), grid(225, 225, 225);
-  // Grid and ticks.
-  const double xs = nice_step(x1 - x0, 8), ysz = nice_step(y1 - y0, 5);
+  // Grid and ticks (log_y: at whole and half decades when they fit, labelled with the values).
+  const double xs = nice_step(x1 - x0, 8), ysz = log_y ? std::max(0.5, nice_step(y1 - y0, 5)) : nice_step(y1 - y0, 5);
   for (double v = std::ceil(x0 / xs) * xs; v <= x1 + 1e-9; v += xs) {
     const int p = static_cast<int>(std::lround(px(v)));
     cv::line(img, {p, top}, {p, bottom}, grid, 1);
@@ -66,27 +85,39 @@ void panel(cv::Mat& img, cv::Rect r, const std::vector<double>& x, const std::ve
   for (double v = std::ceil(y0 / ysz) * ysz; v <= y1 + 1e-9; v += ysz) {
     const int p = static_cast<int>(std::lround(py(v)));
     cv::line(img, {left, p}, {right, p}, grid, 1);
-    cv::putText(img, fmt(v), {r.x + 5, p + 4}, font, 0.4, black, 1, cv::LINE_AA);
+    char b[32];
+    // Whole decades in full ("1000"), half decades to two digits ("3.2").
+    if (log_y) std::snprintf(b, sizeof(b), "%.*g", std::abs(v - std::round(v)) < 1e-9 ? 6 : 2, std::pow(10.0, v));
+    cv::putText(img, log_y ? std::string(b) : fmt(v), {r.x + 5, p + 4}, font, 0.4, black, 1, cv::LINE_AA);
   }
+  for (double m : marks)
+    if (std::isfinite(m) && m >= x0 && m <= x1) {
+      const int p = static_cast<int>(std::lround(px(m)));
+      cv::line(img, {p, top}, {p, bottom}, cv::Scalar(200, 200, 230), 1);
+    }
   cv::rectangle(img, {left, top}, {right, bottom}, black, 1);
-  for (size_t k = 0; k < ys.size(); ++k) {
+  for (size_t k = 0; k < c.ys.size(); ++k) {
+    const std::vector<double>& x = c.x(k);
     std::vector<cv::Point> pts;
+    int drawn = 0;
     auto flush = [&]() {
       if (pts.size() >= 2) cv::polylines(img, pts, false, colors[k % colors.size()], 2, cv::LINE_AA);
+      else if (pts.size() == 1) cv::circle(img, pts[0], 3, colors[k % colors.size()], cv::FILLED, cv::LINE_AA);
+      drawn += static_cast<int>(pts.size());
       pts.clear();
     };
-    for (size_t i = 0; i < x.size() && i < ys[k].size(); ++i) {
-      if (!std::isfinite(ys[k][i]) || !std::isfinite(x[i])) {
+    for (size_t i = 0; i < x.size() && i < c.ys[k].size(); ++i) {
+      if (!std::isfinite(c.ys[k][i]) || !std::isfinite(x[i])) {
         flush();
         continue;
       }
-      pts.emplace_back(static_cast<int>(std::lround(px(x[i]))), static_cast<int>(std::lround(py(ys[k][i]))));
+      pts.emplace_back(static_cast<int>(std::lround(px(x[i]))), static_cast<int>(std::lround(py(c.ys[k][i]))));
     }
     flush();
-    if (k < labels.size() && !labels[k].empty()) {
+    if (k < c.labels.size() && !c.labels[k].empty()) {
       const int ly = top + 16 + 18 * static_cast<int>(k);
       cv::line(img, {right - 150, ly - 4}, {right - 125, ly - 4}, colors[k % colors.size()], 2, cv::LINE_AA);
-      cv::putText(img, labels[k], {right - 118, ly}, font, 0.45, black, 1, cv::LINE_AA);
+      cv::putText(img, c.labels[k], {right - 118, ly}, font, 0.45, black, 1, cv::LINE_AA);
     }
   }
   cv::putText(img, title, {left, r.y + 20}, font, 0.55, black, 1, cv::LINE_AA);
@@ -118,7 +149,8 @@ at::Tensor plot_curves(const at::Tensor& x, const std::vector<at::Tensor>& ys, c
   cv::Mat img(o.height(), o.width(), CV_8UC3, cv::Scalar(255, 255, 255));
   std::vector<std::vector<double>> yv;
   for (const auto& y : ys) yv.push_back(to_vec(y));
-  panel(img, {0, 0, o.width(), o.height()}, to_vec(x), yv, labels, o.title(), o.xlabel(), o.ylabel(), palette());
+  panel(img, {0, 0, o.width(), o.height()}, {{to_vec(x)}, yv, labels}, o.title(), o.xlabel(), o.ylabel(), palette(), false,
+        o.log_y(), o.marks());
   return to_tensor(img);
 }
 
@@ -130,12 +162,12 @@ at::Tensor plot_comparison(const at::Tensor& x, const at::Tensor& ours, const at
   at::Tensor d = (ours.to(torch::kDouble) - reference.to(torch::kDouble)).abs();
   at::Tensor fin = d.masked_select(torch::isfinite(d));
   SMPLCAP_CHECK(fin.numel() > 0, ConfigError, "plot_comparison: no finite difference");
-  panel(img, {0, 0, o.width(), top_h}, to_vec(x), {to_vec(ours), to_vec(reference)}, {"ours", "reference"}, o.title(),
+  panel(img, {0, 0, o.width(), top_h}, {{to_vec(x)}, {to_vec(ours), to_vec(reference)}, {"ours", "reference"}}, o.title(),
         o.xlabel(), o.ylabel(), palette());
   char stats[160];
   std::snprintf(stats, sizeof(stats), "|difference|   max %.2f   mean %.2f   var %.2f", fin.max().item<double>(),
                 fin.mean().item<double>(), fin.var(false).item<double>());
-  panel(img, {0, top_h, o.width(), o.height() - top_h}, to_vec(x), {to_vec(d)}, {""}, stats, o.xlabel(), o.ylabel(),
+  panel(img, {0, top_h, o.width(), o.height() - top_h}, {{to_vec(x)}, {to_vec(d)}, {""}}, stats, o.xlabel(), o.ylabel(),
         {cv::Scalar(40, 160, 40)}, true);
   return to_tensor(img);
 }
@@ -157,9 +189,41 @@ at::Tensor plot_trajectories(const at::Tensor& t, const at::Tensor& positions, c
   for (int a = 0; a < 3; ++a) {
     std::vector<std::vector<double>> ys;
     for (int64_t j : joints) ys.push_back(to_vec(positions.select(1, j).select(1, a)));
-    panel(img, {0, a * h, o.width(), h}, to_vec(t), ys, labels, smplcap::str(o.title(), o.title().empty() ? "" : ": ", axis[a]),
+    panel(img, {0, a * h, o.width(), h}, {{to_vec(t)}, ys, labels}, smplcap::str(o.title(), o.title().empty() ? "" : ": ", axis[a]),
           o.xlabel(), o.ylabel(), palette());
   }
+  return to_tensor(img);
+}
+
+at::Tensor plot_series(const std::vector<Series>& series, const PlotOptions& o) {
+  SMPLCAP_CHECK(o.width() >= 200 && o.height() >= 150, ConfigError, "plot: size should be at least 200×150");
+  Curves c;
+  for (const auto& s : series) {
+    SMPLCAP_CHECK(s.x.size() == s.y.size(), ConfigError, "plot_series: '", s.label, "' has ", s.x.size(), " x and ",
+                  s.y.size(), " y values");
+    c.xs.push_back(s.x);
+    c.ys.push_back(s.y);
+    c.labels.push_back(s.label);
+  }
+  cv::Mat img(o.height(), o.width(), CV_8UC3, cv::Scalar(255, 255, 255));
+  if (c.xs.empty()) c.xs.emplace_back();
+  panel(img, {0, 0, o.width(), o.height()}, c, o.title(), o.xlabel(), o.ylabel(), palette(), false, o.log_y(), o.marks(),
+        /*allow_empty=*/true);
+  return to_tensor(img);
+}
+
+at::Tensor plot_stacked(const at::Tensor& x, const std::vector<at::Tensor>& ys, const std::vector<std::string>& titles,
+                        const PlotOptions& o) {
+  check_series(x, ys, "plot_stacked");
+  SMPLCAP_CHECK(!ys.empty() && titles.size() == ys.size(), ConfigError, "plot_stacked: ", ys.size(), " curves but ",
+                titles.size(), " titles");
+  const int h = o.height() / static_cast<int>(ys.size());
+  SMPLCAP_CHECK(o.width() >= 200 && h >= 100, ConfigError, "plot_stacked: panels should be at least 200×100, got ",
+                o.width(), "×", h);
+  cv::Mat img(o.height(), o.width(), CV_8UC3, cv::Scalar(255, 255, 255));
+  for (size_t k = 0; k < ys.size(); ++k)
+    panel(img, {0, static_cast<int>(k) * h, o.width(), h}, {{to_vec(x)}, {to_vec(ys[k])}, {""}}, titles[k], o.xlabel(),
+          o.ylabel(), {kColors[0]}, false, o.log_y(), o.marks(), /*allow_empty=*/true);
   return to_tensor(img);
 }
 

@@ -31,8 +31,9 @@
 #include "smplcap/nets/checkpoint.h"
 #include "smplcap/nets/discriminator.h"
 #include "smplcap/nets/hmr.h"
+#include "smplcap/io/image.h"
+#include "smplcap/render/plot.h"
 #include "io/json_number.h"
-#include "train/curves.h"
 #include "train/distributed.h"
 
 namespace smplcap::train {
@@ -235,7 +236,7 @@ struct Trainer::State {
   std::string best_key;
   Metrics baseline;
   // History for the curves.
-  std::map<std::string, detail::Series> history;
+  std::map<std::string, render::Series> history;  // the log's numbers, for the curves
   double run_images = 0, run_seconds = 0;
 };
 
@@ -428,7 +429,7 @@ void join_group(Trainer::State& s, const TrainConfig& c) {
 
 /// On resume: keeps the log lines the checkpoint covers (steps ≤ `step`), drops the lost steps
 /// and a line torn by a kill, rewrites the log atomically, and refills the curves' history.
-void trim_log(const std::string& log_path, int64_t step, std::map<std::string, detail::Series>& history) {
+void trim_log(const std::string& log_path, int64_t step, std::map<std::string, render::Series>& history) {
   std::ifstream in(log_path);
   std::string line, kept;
   while (std::getline(in, line)) {
@@ -443,7 +444,7 @@ void trim_log(const std::string& log_path, int64_t step, std::map<std::string, d
     for (const auto& [k, v] : j.items())
       if (v.is_number() && k != "step" && k != "epoch") {
         auto& ser = history[k];
-        ser.name = k;
+        ser.label = k;
         ser.x.push_back(j["step"].get<double>());
         ser.y.push_back(v.get<double>());
       }
@@ -663,7 +664,7 @@ void Trainer::summaries(const Metrics& metrics) {
   for (const auto& [k, v] : metrics) {
     j[k] = v;
     auto& ser = s.history[k];
-    ser.name = k;
+    ser.label = k;
     ser.x.push_back(static_cast<double>(s.step));
     ser.y.push_back(v);
   }
@@ -676,15 +677,17 @@ void Trainer::summaries(const Metrics& metrics) {
 
 namespace {
 void write_curves(const Trainer::State& s, const std::string& run_dir) {
-  std::vector<detail::Series> loss, val;
+  std::vector<render::Series> loss, val;
   for (const auto& [k, ser] : s.history) {
     if (k.rfind("loss/", 0) == 0) loss.push_back(ser);
     else if (k.rfind("val/", 0) == 0 && k.find("samples") == std::string::npos) val.push_back(ser);
   }
-  detail::write_curves_png((fs::path(run_dir) / "curves_loss.png").string(), "training losses (log scale)", loss, true);
+  const auto o = render::PlotOptions().width(900).height(540).xlabel("step");
+  io::write_image((fs::path(run_dir) / "curves_loss.png").string(),
+                  render::plot_series(loss, render::PlotOptions(o).title("training losses (log scale)").log_y(true)));
   if (!val.empty())
-    detail::write_curves_png((fs::path(run_dir) / "curves_val.png").string(),
-                             "validation (mpjpe, pa_mpjpe in mm; pck in [0, 1])", val, false);
+    io::write_image((fs::path(run_dir) / "curves_val.png").string(),
+                    render::plot_series(val, render::PlotOptions(o).title("validation (mpjpe, pa_mpjpe in mm; pck in [0, 1])")));
 }
 }  // namespace
 
