@@ -51,6 +51,16 @@ void bind_body(py::module_& m) {
                    o.keypoints.defined() ? smplcap::str(o.keypoints.sizes()) : "None", ")");
       });
 
+  // SMPL.forward and SMPL.__call__: one function (smplx's calling convention).
+  const auto forward = [](const body::SMPL& b, py::object betas, py::object body_pose, py::object global_orient,
+                          py::object transl, py::object pose, bool return_verts, bool return_keypoints) {
+    auto in = make_input(betas, body_pose, global_orient, transl, pose);
+    body::SMPLOutputOptions what;
+    what.vertices(return_verts);
+    what.keypoints(return_keypoints);
+    py::gil_scoped_release nogil;
+    return b.forward(in, what);
+  };
   py::class_<body::SMPL>(m, "SMPL", R"doc(The SMPL body model (smplx's lbs computation).
 
     body = smplcap.SMPL("SMPL_NEUTRAL.pkl")          # .pkl, .npz or .h5
@@ -106,32 +116,14 @@ Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are
           py::arg("source") = "")
       .def_property_readonly("has_keypoint_regressor_from_file", &body::SMPL::has_keypoint_regressor_from_file)
       .def(
-          "forward",
-          [](const body::SMPL& b, py::object betas, py::object body_pose, py::object global_orient,
-             py::object transl, py::object pose, bool return_verts, bool return_keypoints) {
-            auto in = make_input(betas, body_pose, global_orient, transl, pose);
-            body::SMPLOutputOptions what;
-            what.vertices(return_verts);
-            what.keypoints(return_keypoints);
-            py::gil_scoped_release nogil;
-            return b.forward(in, what);
-          },
+          "forward", forward,
           py::arg("betas") = py::none(), py::arg("body_pose") = py::none(), py::arg("global_orient") = py::none(),
           py::arg("transl") = py::none(), py::arg("pose") = py::none(), py::arg("return_verts") = true,
           py::arg("return_keypoints") = true,
           "betas [B,S'<=S], body_pose [B,69]/[B,23,3]/[B,23,3,3], global_orient [B,3]/[B,1,3,3], transl [B,3]; "
           "or pose [B,72]/[B,24,3]/[B,24,3,3] instead of body_pose+global_orient.")
       .def(
-          "__call__",
-          [](const body::SMPL& b, py::object betas, py::object body_pose, py::object global_orient,
-             py::object transl, py::object pose, bool return_verts, bool return_keypoints) {
-            auto in = make_input(betas, body_pose, global_orient, transl, pose);
-            body::SMPLOutputOptions what;
-            what.vertices(return_verts);
-            what.keypoints(return_keypoints);
-            py::gil_scoped_release nogil;
-            return b.forward(in, what);
-          },
+          "__call__", forward,
           py::arg("betas") = py::none(), py::arg("body_pose") = py::none(), py::arg("global_orient") = py::none(),
           py::arg("transl") = py::none(), py::arg("pose") = py::none(), py::arg("return_verts") = true,
           py::arg("return_keypoints") = true)

@@ -35,6 +35,18 @@ Csr to_csr(const at::Tensor& weights) {
   return c;
 }
 
+// Vertex i's blended transform: the top three rows of Σ_p w_p · A[idx_p] (the sparse skinning
+// weights of row i, CSR `ptr`/`idx`/`val`), row-major into t[12].
+template <typename T>
+inline void blend_transform(const int64_t* ptr, const int64_t* idx, const T* val, const T* Ab, int64_t i, T* t) {
+  for (int r = 0; r < 12; ++r) t[r] = T(0);
+  for (int64_t p = ptr[i]; p < ptr[i + 1]; ++p) {
+    const T w = val[p];
+    const T* a = Ab + idx[p] * 16;
+    for (int r = 0; r < 12; ++r) t[r] += w * a[r];
+  }
+}
+
 template <typename T>
 void skin_forward(const T* vp, const int64_t* ptr, const int64_t* idx, const T* val, const T* A, const T* transl,
                   T* out, int64_t B, int64_t M, int64_t J) {
@@ -49,12 +61,8 @@ void skin_forward(const T* vp, const int64_t* ptr, const int64_t* idx, const T* 
       const T tx = transl ? transl[3 * b] : T(0), ty = transl ? transl[3 * b + 1] : T(0),
               tz = transl ? transl[3 * b + 2] : T(0);
       for (int64_t i = i0; i < i1; ++i) {
-        T t[12] = {0};
-        for (int64_t p = ptr[i]; p < ptr[i + 1]; ++p) {
-          const T w = val[p];
-          const T* a = Ab + idx[p] * 16;
-          for (int r = 0; r < 12; ++r) t[r] += w * a[r];
-        }
+        T t[12];
+        blend_transform(ptr, idx, val, Ab, i, t);
         const T* v = vp + (b * M + i) * 3;
         const T v0 = v[0], v1 = v[1], v2 = v[2];
         T* o = out + (b * M + i) * 3;
@@ -80,12 +88,8 @@ void skin_backward(const T* vp, const int64_t* ptr, const int64_t* idx, const T*
       const T* Ab = A + b * J * 16;
       T* dA = partial.data() + task * J * 12;
       for (int64_t i = i0; i < i1; ++i) {
-        T t[12] = {0};
-        for (int64_t p = ptr[i]; p < ptr[i + 1]; ++p) {
-          const T w = val[p];
-          const T* a = Ab + idx[p] * 16;
-          for (int r = 0; r < 12; ++r) t[r] += w * a[r];
-        }
+        T t[12];
+        blend_transform(ptr, idx, val, Ab, i, t);
         const T* v = vp + (b * M + i) * 3;
         const T* gi = g + (b * M + i) * 3;
         if (g_vp) {
