@@ -48,8 +48,8 @@ void bind_render(py::module_& parent) {
       "draw_keypoints",
       [](py::object image, py::object keypoints, int thickness, double min_visibility) {
         render::KeypointStyle s;
-        s.thickness = thickness;
-        s.min_visibility = min_visibility;
+        s.thickness(thickness);
+        s.min_visibility(min_visibility);
         return render::draw_keypoints(to_tensor(image, "image"), to_tensor(keypoints, "keypoints"), s);
       },
       py::arg("image"), py::arg("keypoints"), py::arg("thickness") = 0, py::arg("min_visibility") = 0.1,

@@ -37,16 +37,16 @@ at::Tensor draw_keypoints(const at::Tensor& image, const at::Tensor& keypoints, 
   const auto* p = k.data_ptr<double>();
   const int64_t K = k.size(0), C = k.size(1);
   auto visible = [&](int64_t i) {
-    return std::isfinite(p[i * C]) && std::isfinite(p[i * C + 1]) && (C < 3 || p[i * C + 2] >= style.min_visibility);
+    return std::isfinite(p[i * C]) && std::isfinite(p[i * C + 1]) && (C < 3 || p[i * C + 2] >= style.min_visibility());
   };
   auto pt = [&](int64_t i) {
     return cv::Point(static_cast<int>(std::lround(std::clamp(p[i * C], -1e6, 1e6))),
                      static_cast<int>(std::lround(std::clamp(p[i * C + 1], -1e6, 1e6))));
   };
-  const int thick = style.thickness > 0 ? style.thickness
+  const int thick = style.thickness() > 0 ? style.thickness()
                                         : std::max(1, static_cast<int>(std::lround(std::max(m.cols, m.rows) / 300.0)));
-  const cv::Scalar bone(style.bone_color[0], style.bone_color[1], style.bone_color[2]);
-  const cv::Scalar point(style.point_color[0], style.point_color[1], style.point_color[2]);
+  const cv::Scalar bone(style.bone_color()[0], style.bone_color()[1], style.bone_color()[2]);
+  const cv::Scalar point(style.point_color()[0], style.point_color()[1], style.point_color()[2]);
   if (K >= 14)
     for (const auto& b : lsp_bones())
       if (visible(b[0]) && visible(b[1])) cv::line(m, pt(b[0]), pt(b[1]), bone, thick, cv::LINE_AA);

@@ -13,6 +13,7 @@
 /// \endcode
 #pragma once
 
+#include <torch/arg.h>
 #include <torch/types.h>
 
 #include <array>
@@ -26,13 +27,16 @@ namespace smplcap::render {
 /// LSP-14 bones as keypoint index pairs (the table lives in body/joint_sets.h).
 using body::lsp_bones;
 
+/// An RGB colour, 0-255 per channel.
+using Rgb = std::array<double, 3>;
+
 struct KeypointStyle {
-  std::array<double, 3> point_color{0, 255, 0};  ///< RGB, 0-255: green
-  std::array<double, 3> bone_color{0, 128, 255};  ///< RGB, 0-255: light blue
+  TORCH_ARG(Rgb, point_color) = Rgb{0, 255, 0};  ///< green
+  TORCH_ARG(Rgb, bone_color) = Rgb{0, 128, 255};  ///< light blue
   /// Line thickness in pixels; 0 = about max(H, W) / 300.
-  int thickness = 0;
+  TORCH_ARG(int, thickness) = 0;
   /// Keypoints whose third column (visibility or confidence) is below this are not drawn.
-  double min_visibility = 0.1;
+  TORCH_ARG(double, min_visibility) = 0.1;
 };
 
 /// Draws `keypoints` [K, 2] or [K, 3] (x, y[, visibility]) in pixels over `image` [H, W, 3]
