@@ -12,7 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (int min_keypoints : {0, 3}) {
     SMPLCAP_FUZZ_EXPECT_CLEAN({
       smplcap::data::ReaderOptions o;
-      o.skip_bad = min_keypoints > 0;
+      o.skip_bad(min_keypoints > 0);
       const auto ann = smplcap::data::read_coco(path, o, min_keypoints);
       ann.validate();
       if (ann.size() > 0) (void)ann.at(-1);

@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string& path = smplcap::fuzz::input_file(data + 1, size - 1, kExt[which]);
   SMPLCAP_FUZZ_EXPECT_CLEAN({
     ReaderOptions o;
-    o.skip_bad = true;
+    o.skip_bad(true);
     switch (which) {
       case 0: read_lsp(path, o).validate(); break;
       case 1: read_mpii_h5(path, o).validate(); break;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// smplcap.mocap (+ eval comparison, render plots): motion outputs (mocap/motion.h, fuse.h, outputs.h,
-// mocap/compare.h, render/plot.h) of smplcap.io.CaptureResult (bound in bind_io.cpp; every `result`
+// smplcap.mocap (+ eval comparison): motion outputs (mocap/motion.h, fuse.h, outputs.h,
+// mocap/compare.h) of smplcap.io.CaptureResult (bound in bind_io.cpp; every `result`
 // argument also takes a path or a dict, as_capture_result). The friendly wrappers smplcap.bvh /
 // smplcap.fuse live in Python.
 #include <torch/types.h>
@@ -12,7 +12,6 @@
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
 #include "smplcap/mocap/outputs.h"
-#include "smplcap/render/plot.h"
 
 namespace smplcap::python {
 
@@ -234,52 +233,6 @@ void bind_outputs(py::module_& m) {
       "returns the paths.");
 }
 
-/// Plots (render/plot.h).
-void bind_plots(py::module_& m) {
-  m.def(
-      "plot_comparison",
-      [](py::object x, py::object ours, py::object ref, const std::string& title, const std::string& ylabel, int w, int h) {
-        return render::plot_comparison(to_tensor(x, "x"), to_tensor(ours, "ours"), to_tensor(ref, "reference"),
-                                       render::PlotOptions().title(title).ylabel(ylabel).width(w).height(h));
-      },
-      py::arg("x"), py::arg("ours"), py::arg("reference"), py::arg("title") = "", py::arg("ylabel") = "", py::arg("width") = 960,
-      py::arg("height") = 540, "The paper's comparison figure [H, W, 3] uint8 RGB.");
-  m.def(
-      "plot_curves",
-      [](py::object x, const std::vector<py::object>& ys, std::vector<std::string> labels, const std::string& title,
-         const std::string& ylabel, int w, int h) {
-        std::vector<at::Tensor> t;
-        for (const auto& y : ys) t.push_back(to_tensor(y, "ys"));
-        return render::plot_curves(to_tensor(x, "x"), t, labels, render::PlotOptions().title(title).ylabel(ylabel).width(w).height(h));
-      },
-      py::arg("x"), py::arg("ys"), py::arg("labels") = std::vector<std::string>{}, py::arg("title") = "", py::arg("ylabel") = "",
-      py::arg("width") = 960, py::arg("height") = 540, "Curves over x, one panel [H, W, 3] uint8 RGB.");
-  m.def(
-      "plot_series",
-      [](const std::vector<std::tuple<std::string, std::vector<double>, std::vector<double>>>& series,
-         const std::string& title, const std::string& xlabel, const std::string& ylabel, bool log_y, int w, int h) {
-        std::vector<render::Series> s;
-        for (const auto& [label, x, y] : series) s.push_back({label, x, y});
-        return render::plot_series(s, render::PlotOptions().title(title).xlabel(xlabel).ylabel(ylabel).log_y(log_y).width(w).height(h));
-      },
-      py::arg("series"), py::arg("title") = "", py::arg("xlabel") = "step", py::arg("ylabel") = "", py::arg("log_y") = false,
-      py::arg("width") = 900, py::arg("height") = 540,
-      "Curves with their own x, [(label, x, y), ...], in one panel (as the training curves) -> [H, W, 3] uint8 RGB; "
-      "log_y leaves out non-positive values; nothing finite gives a 'no data' panel.");
-  m.def(
-      "plot_stacked",
-      [](py::object x, const std::vector<py::object>& ys, const std::vector<std::string>& titles, const std::string& xlabel,
-         bool log_y, const std::vector<double>& marks, int w, int h) {
-        std::vector<at::Tensor> t;
-        for (const auto& y : ys) t.push_back(to_tensor(y, "ys"));
-        return render::plot_stacked(to_tensor(x, "x"), t, titles,
-                                    render::PlotOptions().xlabel(xlabel).log_y(log_y).marks(marks).width(w).height(h));
-      },
-      py::arg("x"), py::arg("ys"), py::arg("titles"), py::arg("xlabel") = "", py::arg("log_y") = false,
-      py::arg("marks") = std::vector<double>{}, py::arg("width") = 900, py::arg("height") = 480,
-      "One panel per curve over a shared x, stacked (as the refinement's loss plot) -> [H, W, 3] uint8 RGB; marks: "
-      "x positions of vertical lines.");
-}
 
 }  // namespace
 
@@ -289,7 +242,6 @@ void bind_mocap(py::module_& parent) {
   bind_bvh(m);
   bind_fuse_compare(m);
   bind_outputs(m);
-  bind_plots(m);
 }
 
 }  // namespace smplcap::python

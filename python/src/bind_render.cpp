@@ -5,6 +5,7 @@
 #include "bind.h"
 #include "smplcap/core/error.h"
 #include "smplcap/render/overlay.h"
+#include "smplcap/render/plot.h"
 #include "smplcap/render/rasterizer.h"
 
 namespace smplcap::python {
@@ -63,6 +64,50 @@ void bind_render(py::module_& parent) {
       },
       py::arg("vertices"), py::arg("faces"), py::arg("weights"), py::arg("size") = 512, py::arg("background") = 255,
       "A y-up body mesh [V, 3] seen from the front, framed to fill a [size, size, 3] uint8 RGB picture.");
+  // Plots (render/plot.h).
+  m.def(
+      "plot_comparison",
+      [](py::object x, py::object ours, py::object ref, const std::string& title, const std::string& ylabel, int w, int h) {
+        return render::plot_comparison(to_tensor(x, "x"), to_tensor(ours, "ours"), to_tensor(ref, "reference"),
+                                       render::PlotOptions().title(title).ylabel(ylabel).width(w).height(h));
+      },
+      py::arg("x"), py::arg("ours"), py::arg("reference"), py::arg("title") = "", py::arg("ylabel") = "", py::arg("width") = 960,
+      py::arg("height") = 540, "The paper's comparison figure [H, W, 3] uint8 RGB.");
+  m.def(
+      "plot_curves",
+      [](py::object x, const std::vector<py::object>& ys, std::vector<std::string> labels, const std::string& title,
+         const std::string& ylabel, int w, int h) {
+        std::vector<at::Tensor> t;
+        for (const auto& y : ys) t.push_back(to_tensor(y, "ys"));
+        return render::plot_curves(to_tensor(x, "x"), t, labels, render::PlotOptions().title(title).ylabel(ylabel).width(w).height(h));
+      },
+      py::arg("x"), py::arg("ys"), py::arg("labels") = std::vector<std::string>{}, py::arg("title") = "", py::arg("ylabel") = "",
+      py::arg("width") = 960, py::arg("height") = 540, "Curves over x, one panel [H, W, 3] uint8 RGB.");
+  m.def(
+      "plot_series",
+      [](const std::vector<std::tuple<std::string, std::vector<double>, std::vector<double>>>& series,
+         const std::string& title, const std::string& xlabel, const std::string& ylabel, bool log_y, int w, int h) {
+        std::vector<render::Series> s;
+        for (const auto& [label, x, y] : series) s.push_back({label, x, y});
+        return render::plot_series(s, render::PlotOptions().title(title).xlabel(xlabel).ylabel(ylabel).log_y(log_y).width(w).height(h));
+      },
+      py::arg("series"), py::arg("title") = "", py::arg("xlabel") = "step", py::arg("ylabel") = "", py::arg("log_y") = false,
+      py::arg("width") = 900, py::arg("height") = 540,
+      "Curves with their own x, [(label, x, y), ...], in one panel (as the training curves) -> [H, W, 3] uint8 RGB; "
+      "log_y leaves out non-positive values; nothing finite gives a 'no data' panel.");
+  m.def(
+      "plot_stacked",
+      [](py::object x, const std::vector<py::object>& ys, const std::vector<std::string>& titles, const std::string& xlabel,
+         bool log_y, const std::vector<double>& marks, int w, int h) {
+        std::vector<at::Tensor> t;
+        for (const auto& y : ys) t.push_back(to_tensor(y, "ys"));
+        return render::plot_stacked(to_tensor(x, "x"), t, titles,
+                                    render::PlotOptions().xlabel(xlabel).log_y(log_y).marks(marks).width(w).height(h));
+      },
+      py::arg("x"), py::arg("ys"), py::arg("titles"), py::arg("xlabel") = "", py::arg("log_y") = false,
+      py::arg("marks") = std::vector<double>{}, py::arg("width") = 900, py::arg("height") = 480,
+      "One panel per curve over a shared x, stacked (as the refinement's loss plot) -> [H, W, 3] uint8 RGB; marks: "
+      "x positions of vertical lines.");
 }
 
 }  // namespace smplcap::python

@@ -295,18 +295,18 @@ def test_write_motion_outputs(tmp_path, body):
 
 
 def test_plots_are_rgb_pictures():
-    # render/plot.h through smplcap.mocap: RGB [H, W, 3] uint8; the first curve's colour is the
+    # render/plot.h through smplcap.render: RGB [H, W, 3] uint8; the first curve's colour is the
     # palette's RGB (20, 90, 200) (OpenCV's BGR (200, 90, 20) stays inside).
     x = np.linspace(0, 1, 40)
-    img = np.asarray(smplcap.mocap.plot_curves(x, [x ** 2], ["x^2"], width=400, height=300))
+    img = np.asarray(smplcap.render.plot_curves(x, [x ** 2], ["x^2"], width=400, height=300))
     assert img.shape == (300, 400, 3) and img.dtype == np.uint8
     first = (img == (20, 90, 200)).all(2).sum()
     assert first > 30 and (img == (200, 90, 20)).all(2).sum() == 0
-    s = np.asarray(smplcap.mocap.plot_series([("loss", list(range(10)), [2.0 ** -i for i in range(10)]),
+    s = np.asarray(smplcap.render.plot_series([("loss", list(range(10)), [2.0 ** -i for i in range(10)]),
                                               ("val", [0, 9], [0.5, 0.25])], log_y=True, width=400, height=300))
     assert s.shape == (300, 400, 3) and (s == (20, 90, 200)).all(2).sum() > 30
-    empty = np.asarray(smplcap.mocap.plot_series([], log_y=True, width=400, height=300))
+    empty = np.asarray(smplcap.render.plot_series([], log_y=True, width=400, height=300))
     assert (empty == (20, 90, 200)).all(2).sum() == 0
-    st = np.asarray(smplcap.mocap.plot_stacked(x, [x + 1, np.zeros(40)], ["a", "b"], log_y=True, width=400, height=300))
+    st = np.asarray(smplcap.render.plot_stacked(x, [x + 1, np.zeros(40)], ["a", "b"], log_y=True, width=400, height=300))
     assert st.shape == (300, 400, 3)
     assert (st[:150] == (20, 90, 200)).all(2).sum() > 30 and (st[150:] == (20, 90, 200)).all(2).sum() == 0
