@@ -11,8 +11,9 @@ import torch
 
 from conftest import sample_file
 
-_io = pytest.importorskip("smplcap._smplcap").io
-_body = pytest.importorskip("smplcap._smplcap")  # body/ is bound at the top level
+_native = pytest.importorskip("smplcap._smplcap")
+_io = _native.io
+_body = _native  # body/ is bound at the top level
 
 
 def _data(rel):
