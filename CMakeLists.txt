@@ -16,13 +16,21 @@ option(SMPLCAP_BUILD_BENCH "Build the Google Benchmark programs" ${SMPLCAP_MASTE
 option(SMPLCAP_BUILD_APPS "Build the smplcap command-line tool" ${SMPLCAP_MASTER_PROJECT})
 option(SMPLCAP_INSTALL "Generate the install target" ${SMPLCAP_MASTER_PROJECT})
 option(SMPLCAP_USE_PCH "Use precompiled headers for libtorch" ON)
+# Unity builds (docs/build.md): batches of units compiled as one. OFF: unit by unit, so an edit
+# recompiles one unit, not its batch.
+option(SMPLCAP_UNITY "Unity builds of the library, the CLI, the Python extension and the tests" ON)
 
 if(SMPLCAP_MASTER_PROJECT)
   if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
     set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
   endif()
-  find_program(SMPLCAP_CCACHE ccache)
-  if(SMPLCAP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  # ccache only on request: it cannot share objects between two checkouts (the precompiled
+  # headers carry absolute paths and are not byte-reproducible), so a first build of a clone only
+  # pays for it -- 18 % more wall time for the library on 2 cores (docs/build.md). It pays back
+  # when one build folder is rebuilt from scratch or branches are switched back and forth.
+  option(SMPLCAP_USE_CCACHE "Compile through ccache (rebuilds of one checkout)" OFF)
+  if(SMPLCAP_USE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+    find_program(SMPLCAP_CCACHE ccache REQUIRED)
     set(CMAKE_CXX_COMPILER_LAUNCHER ${SMPLCAP_CCACHE})
   endif()
 endif()

@@ -76,6 +76,14 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/train/distributed.cpp)
     message(STATUS "smplcap: gloo headers not found (libgloo-dev): training on one process only")
   endif()
 endif()
+# Unity builds (docs/build.md): a batch of units compiled as one, so the precompiled header is
+# loaded and libtorch's inline code generated once per batch instead of once per unit. The glob's
+# sorted order keeps each module's units together. SMPLCAP_UNITY=OFF (top-level CMakeLists.txt)
+# compiles unit by unit; the sanitized build of fuzz/ always does.
+if(SMPLCAP_UNITY)
+  set_target_properties(smplcap PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+  set_target_properties(smplcap_torch_units PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 3)
+endif()
 if(SMPLCAP_USE_PCH)
   target_precompile_headers(smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/pch.h)
   target_precompile_headers(smplcap_torch_units PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/pch_torch.h)

@@ -8,9 +8,29 @@ find_library(TORCH_PYTHON_LIBRARY torch_python PATHS "${TORCH_INSTALL_PREFIX}/li
 
 # One bind_<module>.cpp per module, globbed (a new file joins without editing this list).
 file(GLOB _bind_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# No link-time optimisation (pybind11_add_module's Release default): the bindings are glue around
+# libsmplcap, which is not built with LTO either, and the LTO link ran 18 s on one core at the end
+# of every build (docs/build.md).
+set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_smplcap MODULE ${_bind_src})
 target_link_libraries(_smplcap PRIVATE smplcap::smplcap ${TORCH_PYTHON_LIBRARY})
 target_include_directories(_smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+if(SMPLCAP_UNITY)
+  # The binding files that parse <torch/torch.h> themselves in one unity group, the rest in batches
+  # of the other (docs/build.md).
+  set_target_properties(_smplcap PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+  set(_i 0)
+  foreach(f IN LISTS _bind_src)
+    file(STRINGS ${f} _full REGEX "^#include <torch/torch.h>")
+    if(_full)
+      set_source_files_properties(${f} PROPERTIES UNITY_GROUP heavy)
+    else()
+      math(EXPR _g "${_i} / 7")
+      math(EXPR _i "${_i} + 1")
+      set_source_files_properties(${f} PROPERTIES UNITY_GROUP light${_g})
+    endif()
+  endforeach()
+endif()
 if(SMPLCAP_USE_PCH)
   target_precompile_headers(_smplcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/bind_pch.h)
 endif()

@@ -13,18 +13,27 @@ else()
   get_filename_component(_ext_default "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 endif()
 set(SMPLCAP_EXTERNAL_DATA "${_ext_default}" CACHE PATH "Folder with sample files that are not shipped (LSP, OpenPose)")
+# test_main.cpp once for every test executable, without a precompiled header (it needs only gtest
+# and core/fs.h): compiled in each of the 16 executables with their PCH it cost 63 CPU s.
+add_library(smplcap_test_main OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/test_main.cpp)
+target_link_libraries(smplcap_test_main PRIVATE smplcap::smplcap GTest::gtest)
+target_compile_options(smplcap_test_main PRIVATE -O0)
 function(smplcap_add_test_module mod)
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${mod}/*_test.cpp)
   if(NOT _src)
     return()
   endif()
-  add_executable(test_${mod} ${_src} ${CMAKE_CURRENT_SOURCE_DIR}/test_main.cpp)
+  add_executable(test_${mod} ${_src} $<TARGET_OBJECTS:smplcap_test_main>)
   target_link_libraries(test_${mod} PRIVATE smplcap::smplcap GTest::gtest
                         opencv_core opencv_imgproc opencv_imgcodecs hdf5::hdf5 nlohmann_json::nlohmann_json)
   target_include_directories(test_${mod} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/libsmplcap/src)
   # The tests' own code is glue around the library (built optimised, where the work runs): compile
   # it without optimisation, which costs less build time than -O3 (see docs/build.md).
   target_compile_options(test_${mod} PRIVATE -O0)
+  if(SMPLCAP_UNITY)
+    # A module's test files in unity batches (docs/build.md); test_main's object is not a source.
+    set_target_properties(test_${mod} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+  endif()
   # SMPLCAP_CLI: the `smplcap` program, for the tests that run it as a process (crash tests).
   if(TARGET smplcap_cli)
     set(_cli "$<TARGET_FILE:smplcap_cli>")

@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const body::SMPL& model() {
+const body::SMPL& body_model() {
   static body::SMPL m(body::make_synthetic_model());
   return m;
 }
@@ -61,7 +61,7 @@ std::string make_sequence(const std::string& dir, const std::string& bvh_text, d
 TEST(Ipi, SyntheticSetRoundTripsThroughTheReader) {
   const std::string root = smplcap::testing::temp_dir("ipi_synth");
   const int64_t T = 4;
-  ASSERT_EQ(make_synthetic_data(model(), root, small_ipi(T)), root);
+  ASSERT_EQ(make_synthetic_data(body_model(), root, small_ipi(T)), root);
   ReaderOptions check;
   check.check_images(true);
   Annotations a = read_ipi(root, check);
@@ -86,7 +86,7 @@ TEST(Ipi, SyntheticSetRoundTripsThroughTheReader) {
   EXPECT_EQ(a.keypoints2d.narrow(1, 14, 5).abs().sum().item<float>(), 0);
   // Heights: f_h(β) of each subject, recomputed here from the stored betas.
   at::Tensor betas = gt.at("betas").tensor;
-  at::Tensor h = model().height(betas.to(torch::kFloat)).to(torch::kDouble);
+  at::Tensor h = body_model().height(betas.to(torch::kFloat)).to(torch::kDouble);
   EXPECT_NEAR(a.height[0].item<float>(), h[0].item<double>(), 1e-5);
   EXPECT_NEAR(a.height[2 * T].item<float>(), h[1].item<double>(), 1e-5);
   EXPECT_NE(h[0].item<double>(), h[1].item<double>());
@@ -99,7 +99,7 @@ TEST(Ipi, SyntheticSetRoundTripsThroughTheReader) {
   in.pose = gt.at("pose").tensor[s].to(torch::kFloat);
   in.betas = betas[s].expand({T, 10}).to(torch::kFloat);
   in.transl = gt.at("transl").tensor[s].to(torch::kFloat);
-  at::Tensor joints = model().forward_joints(in).joints.to(torch::kDouble);  // [T, 24, 3]
+  at::Tensor joints = body_model().forward_joints(in).joints.to(torch::kDouble);  // [T, 24, 3]
   at::Tensor R = gt.at("R").tensor[s][c], t = gt.at("t").tensor[s][c];
   const int64_t smpl_of_lsp[13] = {8, 5, 2, 1, 4, 7, 21, 19, 17, 16, 18, 20, 12};
   for (int k = 0; k < 13; ++k) {

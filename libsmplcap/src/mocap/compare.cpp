@@ -23,8 +23,6 @@
 namespace smplcap::mocap {
 
 namespace {
-const auto f64 = torch::kDouble;
-
 int lsp_index(const std::string& joint) {
   const auto& names = body::keypoint_names();
   for (int k = 0; k < 14; ++k)
@@ -38,7 +36,7 @@ int lsp_index(const std::string& joint) {
 // `valid` [Q] marks queries inside [t0, t_{M-1}].
 at::Tensor interp(const at::Tensor& t, const at::Tensor& v, const at::Tensor& q, at::Tensor* valid) {
   const int64_t M = t.size(0), Q = q.size(0), D = v.size(1);
-  at::Tensor out = torch::zeros({Q, D}, f64), ok = torch::zeros({Q}, torch::kBool);
+  at::Tensor out = torch::zeros({Q, D}, torch::kDouble), ok = torch::zeros({Q}, torch::kBool);
   auto ta = t.accessor<double, 1>();
   auto qa = q.accessor<double, 1>();
   auto va = v.accessor<double, 2>();
@@ -81,13 +79,13 @@ double lowest_ankle(const at::Tensor& lsp) {
 }
 
 at::Tensor joint_height_cm(const at::Tensor& lsp, const std::string& joint, double floor_m) {
-  return (lsp.select(1, lsp_index(joint)).select(1, 1).to(f64) - floor_m) * 100.0;
+  return (lsp.select(1, lsp_index(joint)).select(1, 1).to(torch::kDouble) - floor_m) * 100.0;
 }
 
 at::Tensor knee_angle_deg(const at::Tensor& lsp, bool right) {
   const int hip = right ? 2 : 3, knee = right ? 1 : 4, ankle = right ? 0 : 5;
-  at::Tensor a = lsp.select(1, hip).to(f64) - lsp.select(1, knee).to(f64);
-  at::Tensor b = lsp.select(1, ankle).to(f64) - lsp.select(1, knee).to(f64);
+  at::Tensor a = lsp.select(1, hip).to(torch::kDouble) - lsp.select(1, knee).to(torch::kDouble);
+  at::Tensor b = lsp.select(1, ankle).to(torch::kDouble) - lsp.select(1, knee).to(torch::kDouble);
   at::Tensor c = ((a * b).sum(-1) / (a.norm(2, -1) * b.norm(2, -1)).clamp_min(1e-12)).clamp(-1, 1);
   return 180.0 - c.acos() * (180.0 / M_PI);
 }
@@ -100,7 +98,7 @@ std::pair<double, double> estimate_time_offset(const at::Tensor& t_ours, const a
   SMPLCAP_CHECK(dt > 0, ConfigError, "compare: our frame times do not increase");
   const int64_t L = static_cast<int64_t>(std::floor(max_offset / dt));
   const int64_t min_overlap = std::max<int64_t>(8, N / 3);
-  at::Tensor o = ours.to(f64), tr = t_ref.to(f64), r = reference.to(f64).view({-1, 1}), to = t_ours.to(f64);
+  at::Tensor o = ours.to(torch::kDouble), tr = t_ref.to(torch::kDouble), r = reference.to(torch::kDouble).view({-1, 1}), to = t_ours.to(torch::kDouble);
   std::vector<double> corr(static_cast<size_t>(2 * L + 1), -2.0);
   for (int64_t l = -L; l <= L; ++l) {
     at::Tensor valid;
@@ -143,13 +141,13 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
   mocap::RootMotionOptions root = o.root();
   mocap::WorldMotion w = mocap::world_motion(model, result, root);
   const int64_t N = w.joints.size(0);
-  at::Tensor ours = body::lsp14_from_smpl(w.joints, w.keypoints).to(f64);
+  at::Tensor ours = body::lsp14_from_smpl(w.joints, w.keypoints).to(torch::kDouble);
   const at::Tensor fidx = result.frame_index.defined() && result.frame_index.numel() == N
                              ? result.frame_index.to(torch::kLong).contiguous()
                              : torch::arange(N, torch::kLong);
   SMPLCAP_CHECK(N < 2 || (fidx.diff() > 0).all().item<bool>(), FormatError, result.source,
                 ": 'frame_index' must increase for a comparison by time");
-  at::Tensor t_ours = fidx.to(f64) / result.frame_rate();
+  at::Tensor t_ours = fidx.to(torch::kDouble) / result.frame_rate();
   // Reference: LSP keypoints by name, metres.
   body::BvhKeypointMap map = body::resolve_bvh_keypoints(reference, ref_what);
   double unit = o.reference_unit();
@@ -164,7 +162,7 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
   for (int k = 0; k < 14; ++k) c.has_lsp14 = c.has_lsp14 && map.has(k);
   at::Tensor ref = ref_raw.narrow(1, 0, 14).narrow(2, 0, 3) * unit;  // [F, 14, 3] m
   const int64_t F = ref.size(0);
-  at::Tensor t_ref = torch::arange(F, f64) * reference.frame_time;
+  at::Tensor t_ref = torch::arange(F, torch::kDouble) * reference.frame_time;
   c.floor_ours_m = lowest_ankle(ours);
   c.floor_reference_m = lowest_ankle(ref);
   // Time offset.
@@ -339,7 +337,7 @@ std::string Comparison::to_json(bool series) const {
                      {"variance", m.variance}};
     if (series) {
       auto vec = [](const at::Tensor& t) {
-        at::Tensor c = t.to(f64).contiguous();
+        at::Tensor c = t.to(torch::kDouble).contiguous();
         return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
       };
       x["time"] = vec(m.time);

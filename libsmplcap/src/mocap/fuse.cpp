@@ -13,17 +13,12 @@
 
 namespace smplcap::mocap {
 
-namespace {
-const auto f64 = torch::kDouble;
-}  // namespace
-
-
 FuseResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureResult>& inputs, const FuseOptions& o) {
   const int64_t K = static_cast<int64_t>(inputs.size());
   SMPLCAP_CHECK(K >= 2, ConfigError, "fuse: needs at least 2 results, got ", K);
   std::vector<io::CaptureResult> results;
   for (int64_t k = 0; k < K; ++k) {
-    results.push_back(inputs[static_cast<size_t>(k)].to(f64));
+    results.push_back(inputs[static_cast<size_t>(k)].to(torch::kDouble));
     results.back().validate(results.back().source.empty() ? smplcap::str("fuse: result ", k) : results.back().source);
   }
   std::vector<double> wv = o.weights().empty() ? std::vector<double>(static_cast<size_t>(K), 1.0) : o.weights();
@@ -81,16 +76,16 @@ FuseResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureRe
     local.push_back(R.narrow(1, 1, 23));
     betas.push_back(slice(k, r.betas));
   }
-  at::Tensor rel = torch::zeros({K, 3, 3}, f64);
+  at::Tensor rel = torch::zeros({K, 3, 3}, torch::kDouble);
   if (o.extrinsics().defined()) {
-    at::Tensor E = o.extrinsics().to(f64);
+    at::Tensor E = o.extrinsics().to(torch::kDouble);
     SMPLCAP_CHECK(E.dim() == 3 && E.size(0) == K && E.size(1) == 3 && E.size(2) == 3, ConfigError,
                   "fuse: extrinsics should be [K, 3, 3] world→camera rotations with K = ", K, ", got ", E.sizes());
     for (int64_t k = 0; k < K; ++k) rel[k] = torch::matmul(E[ref], E[k].t());
   } else {
     for (int64_t k = 0; k < K; ++k) rel[k] = geometry::relative_rotation(roots[static_cast<size_t>(ref)], roots[static_cast<size_t>(k)]);
   }
-  at::Tensor w = torch::tensor(wv, f64);
+  at::Tensor w = torch::tensor(wv, torch::kDouble);
   std::vector<at::Tensor> roots_ref;
   for (int64_t k = 0; k < K; ++k) roots_ref.push_back(torch::matmul(rel[k], roots[static_cast<size_t>(k)]));
   at::Tensor root = geometry::rotation_average(torch::stack(roots_ref), w);            // [n, 3, 3]
@@ -110,8 +105,8 @@ FuseResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureRe
   in.pose = poses.to(model.dtype());
   in.betas = beta.to(model.dtype());
   body::SMPLOutput out = model.forward_joints(in);
-  f.joints = out.joints.to(f64);
-  f.keypoints = out.keypoints.to(f64);
+  f.joints = out.joints.to(torch::kDouble);
+  f.keypoints = out.keypoints.to(torch::kDouble);
   f.keypoints_2d = at::Tensor();
   if (f.crop_to_image.defined()) {
     // Project with the reference camera (Eq. 3, or HMR's reading as the result says) and map the

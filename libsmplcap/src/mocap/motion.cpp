@@ -15,12 +15,10 @@
 namespace smplcap::mocap {
 
 namespace {
-const auto f64 = torch::kDouble;
-
 // Rotation of the model (camera-aligned, y down) frame into the world frame (y up): 180° about x.
-at::Tensor flip() { return torch::diag(torch::tensor({1.0, -1.0, -1.0}, f64)); }
+at::Tensor flip() { return torch::diag(torch::tensor({1.0, -1.0, -1.0}, torch::kDouble)); }
 
-at::Tensor rodrigues(const at::Tensor& aa) { return geometry::batch_rodrigues(aa.to(f64)); }
+at::Tensor rodrigues(const at::Tensor& aa) { return geometry::batch_rodrigues(aa.to(torch::kDouble)); }
 }  // namespace
 
 body::SMPL load_result_model(const io::CaptureResult& r, const std::string& path) {
@@ -40,7 +38,7 @@ double unit_scale(const std::string& unit) {
 }
 
 WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& result, const RootMotionOptions& o) {
-  const io::CaptureResult r = result.to(f64);
+  const io::CaptureResult r = result.to(torch::kDouble);
   r.validate(r.source.empty() ? "capture result" : r.source);
   const int64_t n = r.num_frames();
   WorldMotion w;
@@ -56,7 +54,7 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   } else {
     // No image size: any scale gives the same motion up to scale.
     A = (W > 0 && H > 0 ? camera::whole_image_crop_to_image(r.image_width, r.image_height)
-                        : torch::tensor({1.0, 0.0, 0.0, 0.0, 1.0, 0.0}, f64).view({2, 3}))
+                        : torch::tensor({1.0, 0.0, 0.0, 0.0, 1.0, 0.0}, torch::kDouble).view({2, 3}))
             .view({1, 2, 3})
             .expand({n, 2, 3});
   }
@@ -68,7 +66,7 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   at::Tensor a = torch::linalg_det(A2).abs().sqrt();                         // px per crop unit
   at::Tensor p0 = torch::matmul(A2, t.unsqueeze(2)).squeeze(2) + A.select(2, 2);  // [n, 2] px
   const auto centre = camera::image_centre(r.image_width, r.image_height);  // the camera's principal point
-  at::Tensor c = torch::tensor({centre[0], centre[1]}, f64);
+  at::Tensor c = torch::tensor({centre[0], centre[1]}, torch::kDouble);
   at::Tensor Z = w.focal / (a * s);
   at::Tensor T = torch::cat({(p0 - c) * (Z / w.focal).unsqueeze(1), Z.unsqueeze(1)}, 1);  // [n, 3]
   w.camera_translation = T;
@@ -82,22 +80,22 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   body::SMPLInput rest_in;
   rest_in.betas = betas.to(model.dtype());
   body::SMPLOutput rest = model.forward(rest_in);
-  at::Tensor J0 = rest.joints[0][0].to(f64);
-  const double sole = (rest.joints[0].select(1, 1).min() - rest.vertices[0].select(1, 1).min()).to(f64).item<double>();
+  at::Tensor J0 = rest.joints[0][0].to(torch::kDouble);
+  const double sole = (rest.joints[0].select(1, 1).min() - rest.vertices[0].select(1, 1).min()).to(torch::kDouble).item<double>();
   SMPLCAP_CHECK(o.up() == "body" || o.up() == "camera", ConfigError, "root motion: unknown up \"", o.up(),
                 "\" (expected body or camera)");
   at::Tensor F = flip();
   at::Tensor R0 = rodrigues(r.poses.narrow(1, 0, 3));
   at::Tensor R0w = torch::matmul(F, R0);
   // The vertical (file comment): plumb lines ankles → neck of the standing frames.
-  w.up = torch::tensor({0.0, 1.0, 0.0}, f64);
+  w.up = torch::tensor({0.0, 1.0, 0.0}, torch::kDouble);
   if (o.up() == "body" && n > 0) {
     body::SMPLInput pin;
     pin.pose = r.poses.clone();
     pin.pose.narrow(1, 0, 3).copy_(geometry::rotation_matrix_to_axis_angle(R0w));
     pin.pose = pin.pose.to(model.dtype());
     pin.betas = betas.expand({n, betas.size(1)}).to(model.dtype());
-    at::Tensor J = model.forward_joints(pin).joints.to(f64);  // [n, 24, 3], y up
+    at::Tensor J = model.forward_joints(pin).joints.to(torch::kDouble);  // [n, 24, 3], y up
     auto straight = [&](int hip, int knee, int ankle) {
       at::Tensor a = J.select(1, hip) - J.select(1, knee), b = J.select(1, ankle) - J.select(1, knee);
       at::Tensor c = (a * b).sum(-1) / (a.norm(2, -1) * b.norm(2, -1)).clamp_min(1e-12);
@@ -110,7 +108,7 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
     at::Tensor v = plumb(J);
     // Each leg (hip → ankle) at its rest-pose angle to the plumb line, within 5°: a swinging leg
     // moves the mid-ankle point and tilts the line.
-    at::Tensor Jr = rest.joints[0].to(f64);
+    at::Tensor Jr = rest.joints[0].to(torch::kDouble);
     at::Tensor vr = plumb(Jr);
     auto leg_angle = [](const at::Tensor& j, const at::Tensor& p, int hip, int ankle) {
       at::Tensor l = j.select(-2, hip) - j.select(-2, ankle);
@@ -131,7 +129,7 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
       // The rest pose's own lean: D takes its plumb line u₀ onto the model's +y; frame t's
       // correction is R_t·D·R_tᵀ with R_t its global orientation (exact for a straight, unposed body).
       at::Tensor u0 = vr;
-      at::Tensor D = geometry::rotation_between(u0, torch::tensor({0.0, 1.0, 0.0}, f64));
+      at::Tensor D = geometry::rotation_between(u0, torch::tensor({0.0, 1.0, 0.0}, torch::kDouble));
       at::Tensor Rt = R0w.index_select(0, standing.nonzero().squeeze(1));
       at::Tensor corr = torch::matmul(torch::matmul(Rt, D), Rt.transpose(1, 2));
       at::Tensor ups = torch::matmul(corr, v.index_select(0, standing.nonzero().squeeze(1)).unsqueeze(2)).squeeze(2);
@@ -143,7 +141,7 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
     }
   }
   w.tilt_deg = std::acos(std::clamp(w.up[1].item<double>(), -1.0, 1.0)) * 180.0 / M_PI;
-  at::Tensor L = geometry::rotation_between(w.up, torch::tensor({0.0, 1.0, 0.0}, f64));  // level ← tilted
+  at::Tensor L = geometry::rotation_between(w.up, torch::tensor({0.0, 1.0, 0.0}, torch::kDouble));  // level ← tilted
   F = torch::matmul(L, F);
   R0w = torch::matmul(F, R0);
   at::Tensor go = geometry::rotation_matrix_to_axis_angle(R0w);
@@ -156,8 +154,8 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   in.betas = betas.expand({n, betas.size(1)}).to(model.dtype());
   in.transl = transl.to(model.dtype());
   body::SMPLOutput out = model.forward_joints(in);
-  at::Tensor joints = out.joints.to(f64);
-  at::Tensor shift = torch::zeros({3}, f64);
+  at::Tensor joints = out.joints.to(torch::kDouble);
+  at::Tensor shift = torch::zeros({3}, torch::kDouble);
   w.floor = joints.select(2, 1).min().item<double>() - sole;
   if (o.ground()) shift[1] = -w.floor;
   if (o.center()) {
@@ -166,7 +164,7 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
   }
   w.transl = transl + shift;
   w.joints = joints + shift;
-  w.keypoints = out.keypoints.to(f64) + shift;
+  w.keypoints = out.keypoints.to(torch::kDouble) + shift;
   w.betas = betas;
   return w;
 }
@@ -195,9 +193,9 @@ io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas_in, 
   }
   SMPLCAP_CHECK(std::isfinite(o.fps()) && o.fps() > 0, ConfigError, "BVH export: fps should be positive, got ", o.fps());
   const double scale = 1.0 / unit_scale(o.unit());
-  at::Tensor poses = poses_in.to(f64);
-  at::Tensor betas = betas_in.to(f64).mean(0, true);
-  at::Tensor transl = transl_in.defined() ? transl_in.to(f64) : torch::zeros({T, 3}, f64);
+  at::Tensor poses = poses_in.to(torch::kDouble);
+  at::Tensor betas = betas_in.to(torch::kDouble).mean(0, true);
+  at::Tensor transl = transl_in.defined() ? transl_in.to(torch::kDouble) : torch::zeros({T, 3}, torch::kDouble);
   SMPLCAP_CHECK(torch::isfinite(poses).all().item<bool>() && torch::isfinite(transl).all().item<bool>() &&
                     torch::isfinite(betas).all().item<bool>(),
                 ConfigError, "BVH export: poses, betas and transl must be finite");
@@ -205,7 +203,7 @@ io::Bvh smpl_motion_to_bvh(const body::SMPL& model, const at::Tensor& betas_in, 
   body::SMPLInput rest_in;
   rest_in.betas = betas.to(model.dtype());
   body::SMPLOutput rest = model.forward(rest_in);
-  at::Tensor rj = rest.joints[0].to(f64), rkp = rest.keypoints[0].to(f64);
+  at::Tensor rj = rest.joints[0].to(torch::kDouble), rkp = rest.keypoints[0].to(torch::kDouble);
   const std::vector<int64_t>& parents = model.parents();
   const auto& names = body::smpl_joint_names();
 
@@ -307,24 +305,23 @@ at::Tensor synthetic_camera_rotation(const SyntheticCameraOptions& c) {
 
 io::CaptureResult synthetic_capture_result(const body::SMPL& model, const at::Tensor& poses_in, const at::Tensor& betas_in,
                                       const at::Tensor& transl_in, const SyntheticCameraOptions& c) {
-  const auto f64 = torch::kDouble;
   SMPLCAP_CHECK(poses_in.dim() == 2 && poses_in.size(1) == 72, ConfigError, "synthetic result: poses should be [T, 72]");
   const int64_t n = poses_in.size(0);
   SMPLCAP_CHECK(transl_in.dim() == 2 && transl_in.size(0) == n && transl_in.size(1) == 3, ConfigError,
                 "synthetic result: transl should be [T, 3]");
   SMPLCAP_CHECK(betas_in.dim() == 2 && (betas_in.size(0) == 1 || betas_in.size(0) == n), ConfigError,
                 "synthetic result: betas should be [1|T, 10]");
-  at::Tensor betas = betas_in.to(f64).expand({n, betas_in.size(1)}).contiguous();
+  at::Tensor betas = betas_in.to(torch::kDouble).expand({n, betas_in.size(1)}).contiguous();
   const double phi = c.yaw_deg() * M_PI / 180.0;
   at::Tensor Rc = synthetic_camera_rotation(c);
-  at::Tensor C = torch::tensor({c.distance() * std::sin(phi), c.camera_height(), c.distance() * std::cos(phi)}, f64);
-  at::Tensor poses = poses_in.to(f64).clone();
+  at::Tensor C = torch::tensor({c.distance() * std::sin(phi), c.camera_height(), c.distance() * std::cos(phi)}, torch::kDouble);
+  at::Tensor poses = poses_in.to(torch::kDouble).clone();
   at::Tensor R0 = geometry::batch_rodrigues(poses.narrow(1, 0, 3));
   poses.narrow(1, 0, 3).copy_(geometry::rotation_matrix_to_axis_angle(torch::matmul(Rc, R0)));
   body::SMPLInput rin;
   rin.betas = betas.to(model.dtype());
-  at::Tensor J0 = model.forward_joints(rin).joints.select(1, 0).to(f64);  // [n, 3]
-  at::Tensor pelvis_w = transl_in.to(f64) + J0;
+  at::Tensor J0 = model.forward_joints(rin).joints.select(1, 0).to(torch::kDouble);  // [n, 3]
+  at::Tensor pelvis_w = transl_in.to(torch::kDouble) + J0;
   at::Tensor T = torch::matmul(pelvis_w - C, Rc.t()) - J0;  // model origin in the camera frame
   io::CaptureResult r;
   r.poses = poses;
@@ -344,10 +341,10 @@ io::CaptureResult synthetic_capture_result(const body::SMPL& model, const at::Te
   in.pose = poses.to(model.dtype());
   in.betas = betas.to(model.dtype());
   body::SMPLOutput out = model.forward_joints(in);
-  r.joints = out.joints.to(f64);
-  r.keypoints = out.keypoints.to(f64);
+  r.joints = out.joints.to(torch::kDouble);
+  r.keypoints = out.keypoints.to(torch::kDouble);
   r.keypoints_2d = (s.view({n, 1, 1}) * r.keypoints.narrow(2, 0, 2) + t.unsqueeze(1)) * half +
-                   torch::tensor({centre[0], centre[1]}, f64);
+                   torch::tensor({centre[0], centre[1]}, torch::kDouble);
   r.frame_index = torch::arange(n, torch::kLong);
   r.model = "<synthetic>";
   r.derive_parameters();

@@ -26,7 +26,6 @@ namespace fs = std::filesystem;
 namespace smplcap::mocap {
 
 namespace {
-const auto f64 = torch::kDouble;
 constexpr double kBigFocal = 1e5;  // px: a pinhole this long is a weak-perspective camera to < 0.01 px
 
 // Model-frame vertices of frame k [V, 3].
@@ -37,7 +36,7 @@ at::Tensor frame_vertices(const body::SMPL& model, const io::CaptureResult& r, i
   body::SMPLOutputOptions what;
   what.keypoints(false);
   what.transforms(false);
-  return model.forward(in, what).vertices[0].to(f64);
+  return model.forward(in, what).vertices[0].to(torch::kDouble);
 }
 
 at::Tensor uniform_colors(int64_t F, const std::vector<double>& c) {
@@ -48,9 +47,9 @@ at::Tensor uniform_colors(int64_t F, const std::vector<double>& c) {
 // Side view: world-frame vertices seen from +x (camera y down), fixed framing (2.4 m tall) about `centre`.
 at::Tensor side_view(const at::Tensor& verts_world, const at::Tensor& faces, const at::Tensor& colors,
                      const at::Tensor& centre, int size) {
-  at::Tensor M = torch::tensor({0.0, 0.0, -1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 0.0}, f64).view({3, 3});
+  at::Tensor M = torch::tensor({0.0, 0.0, -1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 0.0}, torch::kDouble).view({3, 3});
   const double f = 4.0 * size, dist = f * 2.4 / size;
-  at::Tensor p = torch::matmul(verts_world - centre, M.t()) + torch::tensor({0.0, 0.0, dist}, f64);
+  at::Tensor p = torch::matmul(verts_world - centre, M.t()) + torch::tensor({0.0, 0.0, dist}, torch::kDouble);
   render::PinholeCamera cam{f, f, size / 2.0, size / 2.0};
   at::Tensor bg = torch::full({size, size, 3}, 235, torch::kUInt8);
   return render::render_mesh(bg, p, faces, colors, cam).image;
@@ -59,7 +58,7 @@ at::Tensor side_view(const at::Tensor& verts_world, const at::Tensor& faces, con
 
 OverlayFrame render_overlay_frame(const body::SMPL& model, const io::CaptureResult& result, int64_t k,
                                   const at::Tensor& image_in, const OverlayOptions& o) {
-  const io::CaptureResult r = result.to(f64);
+  const io::CaptureResult r = result.to(torch::kDouble);
   SMPLCAP_CHECK(k >= 0 && k < r.num_frames(), ConfigError, "overlay: frame ", k, " out of range [0, ", r.num_frames(), ")");
   SMPLCAP_CHECK(o.alpha() >= 0 && o.alpha() <= 1, ConfigError, "overlay: alpha should be in [0, 1], got ", o.alpha());
   at::Tensor image = image_in;
@@ -85,7 +84,7 @@ OverlayFrame render_overlay_frame(const body::SMPL& model, const io::CaptureResu
   const double cx = 0.5 * static_cast<double>(W), cy = 0.5 * static_cast<double>(H);
   const double Z = kBigFocal / (a * s);
   at::Tensor V = frame_vertices(model, r, k);
-  at::Tensor off = torch::stack({(p0[0] - cx) / (a * s), (p0[1] - cy) / (a * s), torch::tensor(Z, f64)});
+  at::Tensor off = torch::stack({(p0[0] - cx) / (a * s), (p0[1] - cy) / (a * s), torch::tensor(Z, torch::kDouble)});
   at::Tensor faces = model.faces().to(torch::kCPU);
   at::Tensor colors = uniform_colors(faces.size(0), o.color());
   render::PinholeCamera cam{kBigFocal, kBigFocal, cx, cy};
@@ -100,7 +99,7 @@ OverlayFrame render_overlay_frame(const body::SMPL& model, const io::CaptureResu
 
 std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult& result, const std::string& frames,
                                 const std::string& out_path, const OverlayOptions& o) {
-  const io::CaptureResult r = result.to(f64);  // once: render_overlay_frame's conversion is then free
+  const io::CaptureResult r = result.to(torch::kDouble);  // once: render_overlay_frame's conversion is then free
   r.validate(r.source.empty() ? "overlay" : r.source);
   // The frames by the result's frame numbers (io::FrameReader, random access); none: grey frames.
   std::optional<io::FrameReader> src;
@@ -132,8 +131,8 @@ std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult
       body::SMPLOutputOptions what;
       what.keypoints(false);
       what.transforms(false);
-      at::Tensor vw = model.forward(in, what).vertices[0].to(f64);
-      at::Tensor centre = torch::stack({w.joints[k][0][0], torch::tensor(1.0, f64), w.joints[k][0][2]});
+      at::Tensor vw = model.forward(in, what).vertices[0].to(torch::kDouble);
+      at::Tensor centre = torch::stack({w.joints[k][0][0], torch::tensor(1.0, torch::kDouble), w.joints[k][0][2]});
       const int size = static_cast<int>(composed.size(0));
       composed = torch::cat({composed, side_view(vw, faces, side_colors, centre, size)}, 1);
     }
@@ -156,7 +155,7 @@ std::string write_overlay_video(const body::SMPL& model, const io::CaptureResult
 
 MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::string& video_or_frames,
                                    const std::string& out_dir, const MotionOutputOptions& o) {
-  const io::CaptureResult r = result.to(f64);
+  const io::CaptureResult r = result.to(torch::kDouble);
   r.validate(r.source.empty() ? "motion outputs" : r.source);
   if (!(r.fps > 0))
     log_warning("motion outputs: ", r.source.empty() ? std::string("the result") : r.source,
@@ -170,7 +169,7 @@ MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::s
   }
   if (o.write_plots()) {
     WorldMotion w = world_motion(model, r, o.root());
-    at::Tensor t = r.frame_index.to(f64) / r.frame_rate();
+    at::Tensor t = r.frame_index.to(torch::kDouble) / r.frame_rate();
     const auto& names = body::smpl_joint_names();
     auto save = [&](const std::string& name, const at::Tensor& img) {
       const std::string p = (fs::path(out_dir) / name).string();
@@ -179,7 +178,7 @@ MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::s
     };
     save("trajectories.png", render::plot_trajectories(t, w.joints, {0, 20, 21, 7, 8}, names,
                                                        render::PlotOptions().height(900).title("joint position (m, world)")));
-    const at::Tensor lsp = body::lsp14_from_smpl(w.joints, w.keypoints).to(f64);
+    const at::Tensor lsp = body::lsp14_from_smpl(w.joints, w.keypoints).to(torch::kDouble);
     const double floor = lowest_ankle(lsp);
     save("wrist_height.png",
          render::plot_curves(t, {joint_height_cm(lsp, "right_wrist", floor), joint_height_cm(lsp, "left_wrist", floor)},
