@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", smplcap::version());
   app.require_subcommand(1);
   smplcap::cli::GlobalOptions global;
-  app.add_option("--threads", global.threads, "libtorch threads (0 = all cores)");
+  app.add_option("--threads", global.threads, "libtorch threads (0 = OMP_NUM_THREADS when set, else all cores)");
   app.add_flag("-q,--quiet", global.quiet, "only warnings and errors");
   app.add_flag("--no-caching-allocator", global.no_caching_allocator,
                "use libtorch's plain CPU allocator instead of smplcap's caching one (also: "

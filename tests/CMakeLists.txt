@@ -70,7 +70,9 @@ function(smplcap_add_test_module mod)
       set_property(GLOBAL PROPERTY SMPLCAP_TEST_PCH_OWNER_${_kind} test_${mod})
     endif()
   endif()
-  gtest_discover_tests(test_${mod} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${mod})
+  # One libtorch thread per test (OMP_NUM_THREADS, which set_num_threads(0) honours): ctest runs
+  # a test per core, and two tests each spinning up a thread per core ran up to 10x slower.
+  gtest_discover_tests(test_${mod} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${mod} ENVIRONMENT OMP_NUM_THREADS=1)
 endfunction()
 
 file(GLOB _test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
@@ -106,7 +108,7 @@ if(SMPLCAP_BUILD_PYTHON)
     set(_smplcap_bin ${PROJECT_BINARY_DIR}/bin)
   endif()
   add_test(NAME pytest
-    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python
+    COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1 PYTHONPATH=${PROJECT_BINARY_DIR}/python
             SMPLCAP_SAMPLES=${SMPLCAP_SAMPLES} SMPLCAP_EXTERNAL_DATA=${SMPLCAP_EXTERNAL_DATA} SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -rs --durations=25 -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
             --ignore=${PROJECT_SOURCE_DIR}/python/tests/test_demo.py
@@ -120,15 +122,15 @@ if(SMPLCAP_BUILD_PYTHON)
   # 60-step generator: the lock runs them one after the other, so the first trains it and the
   # second reuses it (never two writers in one cache).
   add_test(NAME demo_quick
-    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
+    COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1 PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_demo.py)
   add_test(NAME reproduce_quick
-    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
+    COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1 PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_reproduce.py)
   # docs/demo.md's Python block (the full demo, smplcap.demo.run_demo) through test_docs.py: also a
   # user of the cached generator, so after demo_quick (inside pytest it trained a second one).
   add_test(NAME docs_demo
-    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
+    COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1 PYTHONPATH=${PROJECT_BINARY_DIR}/python SMPLCAP_BIN=${_smplcap_bin}
             /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_docs.py
             -k "docs/demo.md")
   set_tests_properties(demo_quick reproduce_quick docs_demo PROPERTIES LABELS python TIMEOUT 1200 RESOURCE_LOCK demo_cache)

@@ -29,7 +29,10 @@ at::Tensor to_tensor(const py::handle& obj, const char* name) {
 void bind_core(py::module_& m) {
   m.def("version", &smplcap::version, "The library version string.");
   m.def("set_num_threads", &smplcap::set_num_threads, py::arg("n") = 0,
-        "Sets libtorch's intra-op thread count (n <= 0: all cores). Debian's libtorch defaults to 1.");
+        "Sets libtorch's intra-op thread count (n <= 0: OMP_NUM_THREADS when set, else all cores). Debian's "
+        "libtorch defaults to 1.");
+  m.def("default_num_threads", &smplcap::default_num_threads,
+        "The count set_num_threads(0) uses: OMP_NUM_THREADS's first entry when positive, else all cores.");
   m.def("num_threads", &smplcap::num_threads, "libtorch's current intra-op thread count.");
 
   m.def(

@@ -22,6 +22,7 @@ def cli():
 
 
 def run(*args):
-    r = subprocess.run([cli(), "--threads", "2", *map(str, args)], capture_output=True, text=True, timeout=600)
+    # Threads: the CLI's default (OMP_NUM_THREADS, which ctest sets to 1: one core per test).
+    r = subprocess.run([cli(), *map(str, args)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, f"smplcap {' '.join(map(str, args))} failed:\n{r.stdout}\n{r.stderr}"
     return r

@@ -47,9 +47,9 @@ def shared_data():
 
 # Under SMPLCAP_NO_SKIP=1 (.ci/run sets it) a skip is a failure, so a test CI is expected to run
 # cannot vanish: a missing package, a CLI that was not built, a fixture that did not install. The
-# skips that stay allowed say why in their reason: a sample file whose licence keeps it out of the
-# project, and the opt-in pip-install test.
-_ALLOWED_SKIPS = ("so it is not shipped in tests/samples", "SMPLCAP_TEST_PIP_INSTALL")
+# skip that stays allowed says why in its reason: a sample file whose licence keeps it out of the
+# project.
+_ALLOWED_SKIPS = ("so it is not shipped in tests/samples",)
 
 
 def _skip_reason(rep):

@@ -4,10 +4,12 @@
 
 The copy is `git clone` of the repository when the working tree is clean, else the tracked and
 untracked-but-not-ignored files as they are on disk (what a clone of the next commit would hold).
-It is placed under the build tree (so under ccache's base_dir when the checkout is) and built in
-its own `build/`, the layout of the developer build, so ccache serves the compiled objects.
-Opt-in (SMPLCAP_TEST_PIP_INSTALL=1, e.g. in CI): even with ccache it relinks and rebuilds what
-misses, which takes minutes on 2 cores."""
+When the smplcap under test comes from a CMake build tree (ctest, PYTHONPATH=build/python), pip is
+given that build (SMPLCAP_BUILD_DIR): setup.py packages it without configuring it for the copy, so
+the test checks the packaging -- pyproject.toml, setup.py, the package files and stubs, libsmplcap
+beside the extension, the RPATH, no source tree needed afterwards -- in seconds, and runs in CI.
+Without a build tree it builds the extension in the copy from nothing (minutes on 2 cores), so it
+then runs only with SMPLCAP_TEST_PIP_INSTALL=1."""
 import os
 import pathlib
 import shutil
@@ -33,9 +35,18 @@ def work_dir():
     shutil.rmtree(base, ignore_errors=True)
 
 
-@pytest.mark.skipif(os.environ.get("SMPLCAP_TEST_PIP_INSTALL") != "1",
-                    reason="builds the extension again in a fresh clone (minutes); set SMPLCAP_TEST_PIP_INSTALL=1")
+def _build_tree():
+    """The CMake build folder the imported smplcap was built in (build/python/smplcap/...), or None."""
+    import smplcap
+    build = pathlib.Path(smplcap.__file__).resolve().parents[2]
+    return build if (build / "CMakeCache.txt").is_file() else None
+
+
 def test_pip_install_into_fresh_venv(work_dir):
+    build = _build_tree()
+    if build is None and os.environ.get("SMPLCAP_TEST_PIP_INSTALL") != "1":
+        pytest.skip("smplcap is not imported from a CMake build tree, so this would build the extension again "
+                    "in a fresh clone (minutes); set SMPLCAP_TEST_PIP_INSTALL=1")
     if shutil.which("git") is None or not (ROOT / ".git").exists():
         pytest.skip("needs git and a git checkout of smplcap")
     src = work_dir / "src"
@@ -51,9 +62,12 @@ def test_pip_install_into_fresh_venv(work_dir):
     subprocess.run(["/usr/bin/python3", "-m", "venv", "--system-site-packages", str(venv)], check=True)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
     env.setdefault("JOBS", str(os.cpu_count() or 1))
+    if build is not None:
+        env["SMPLCAP_BUILD_DIR"] = str(build)
     r = subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "--no-index", "--no-build-isolation", str(src)],
                        env=env, capture_output=True, text=True, timeout=3000)
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-4000:]
+    assert build is None or not (src / "build" / "CMakeCache.txt").exists(), "the build tree was reused, not a new one made"
     shutil.rmtree(src)  # the installed package must not need the source or build tree
     code = ("import os, pathlib, torch, smplcap; p = pathlib.Path(smplcap.__file__).parent; "
             "print(p); print(smplcap.version()); "

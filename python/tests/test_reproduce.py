@@ -33,8 +33,9 @@ RUN = ["slow", "right", "back", "jump"]  # the run keeps this order (--task, rep
 def repro(tmp_path_factory):
     require_movenet("lightning")
     out = tmp_path_factory.mktemp("reproduce") / "out"
-    # Its own timeout (cli_util.run's is 600 s): beside the rest of the suite on 2 cores.
-    r = subprocess.run([cli(), "--threads", "2", "reproduce", "--quick", *[a for t in RUN for a in ("--task", t)],
+    # Its own timeout (cli_util.run's is 600 s): beside the rest of the suite on 2 cores. Threads:
+    # the default (ctest sets OMP_NUM_THREADS=1, one core per test).
+    r = subprocess.run([cli(), "reproduce", "--quick", *[a for t in RUN for a in ("--task", t)],
                         "--out", str(out)],
                        capture_output=True, text=True, timeout=1100)
     assert r.returncode == 0, f"smplcap reproduce --quick failed:\n{r.stdout}\n{r.stderr}"

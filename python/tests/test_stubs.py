@@ -66,8 +66,13 @@ def test_mypy_accepts_a_usage_file(tmp_path):
     import smplcap
     os.environ["MYPYPATH"] = str(pathlib.Path(smplcap.__file__).resolve().parents[1])
     args = ["--no-incremental", "--cache-dir", str(tmp_path / "cache"), "--follow-imports=silent"]
-    out, err, rc = api.run(args + [str(f)])
-    assert rc == 0, out + err
-    # ...and it is the stubs that decide: a wrong annotation or argument count is an error.
-    out, err, rc = api.run(args + [str(bad)])
-    assert rc == 1 and "incompatible types" in out.lower() and "too many arguments" in out.lower(), out + err
+    # One run for both files (most of its time is reading torch's own annotations): the usage file
+    # passes, and it is the stubs that decide, since the same text with a wrong annotation and a
+    # wrong argument count appended fails on exactly those two lines.
+    out, err, rc = api.run(args + [str(f), str(bad)])
+    errors = [line for line in out.splitlines() if ": error:" in line]
+    assert rc == 1, out + err
+    assert not [e for e in errors if not e.startswith(str(bad))], out + err
+    n = USAGE.count("\n") + 1
+    assert sorted(int(e.split(":")[1]) for e in errors) == [n + 1, n + 2], out + err
+    assert "incompatible types" in out.lower() and "too many arguments" in out.lower(), out + err

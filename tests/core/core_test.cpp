@@ -1,7 +1,16 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <gtest/gtest.h>
 
+#include <ATen/Parallel.h>
+
+#include <cstdlib>
 #include <filesystem>
+#include <algorithm>
+#include <optional>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
 
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
@@ -56,4 +65,28 @@ TEST(Log, SinkReceivesMessagesAboveLevel) {
 TEST(FileExtension, LowerCased) {
   EXPECT_EQ(file_extension("/a/B.PKL"), ".pkl");
   EXPECT_EQ(file_extension("noext"), "");
+}
+
+// set_num_threads(0) takes OMP_NUM_THREADS's first entry when it is a positive count, else all
+// cores (the expectation is std::thread's count, not the function's own).
+TEST(Threads, ZeroMeansOmpNumThreadsElseAllCores) {
+  const char* old = std::getenv("OMP_NUM_THREADS");
+  const std::optional<std::string> saved = old ? std::optional<std::string>(old) : std::nullopt;
+  const int saved_threads = at::get_num_threads();
+  const int all = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const std::vector<std::pair<const char*, int>> cases{
+      {"3", 3}, {"1", 1}, {"5,2", 5}, {"0", all}, {"-2", all}, {"abc", all}, {"4x", all}, {"", all},
+      {"99999999999999999999", all}};
+  for (const auto& [value, want] : cases) {
+    ::setenv("OMP_NUM_THREADS", value, 1);
+    EXPECT_EQ(default_num_threads(), want) << "OMP_NUM_THREADS=" << value;
+    set_num_threads(0);
+    EXPECT_EQ(at::get_num_threads(), want) << "OMP_NUM_THREADS=" << value;
+  }
+  ::unsetenv("OMP_NUM_THREADS");
+  EXPECT_EQ(default_num_threads(), all);
+  set_num_threads(2);
+  EXPECT_EQ(at::get_num_threads(), 2);  // an explicit count is kept whatever the environment says
+  if (saved) ::setenv("OMP_NUM_THREADS", saved->c_str(), 1);
+  at::set_num_threads(saved_threads);
 }

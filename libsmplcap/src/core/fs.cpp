@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -73,10 +74,18 @@ std::string file_extension(const std::string& path) {
   return ext;
 }
 
-void set_num_threads(int n) {
-  if (n <= 0) n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  at::set_num_threads(n);
+int default_num_threads() {
+  if (const char* env = std::getenv("OMP_NUM_THREADS")) {
+    char* end = nullptr;
+    errno = 0;
+    const long v = std::strtol(env, &end, 10);
+    // "4" or "4,2" (one count per nesting level): the first; anything else is not a count.
+    if (end != env && errno == 0 && v > 0 && v <= 1 << 16 && (*end == '\0' || *end == ',')) return static_cast<int>(v);
+  }
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
+
+void set_num_threads(int n) { at::set_num_threads(n > 0 ? n : default_num_threads()); }
 
 int num_threads() { return at::get_num_threads(); }
 

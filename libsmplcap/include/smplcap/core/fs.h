@@ -23,8 +23,14 @@ std::string read_file(const std::string& path);
 /// Lower-cased extension with the dot (".pkl"), or "" when none.
 std::string file_extension(const std::string& path);
 
-/// Sets libtorch's intra-op thread count; n <= 0 means all cores. libtorch on Debian defaults to 1.
+/// Sets libtorch's intra-op thread count. n <= 0 means the default: OMP_NUM_THREADS when it is set
+/// to a positive count (its first entry, as OpenMP reads "4,2"), else all cores, so several
+/// processes on one machine (ctest -j, a batch of captures) can share the cores without each
+/// being told. libtorch on Debian defaults to 1.
 void set_num_threads(int n);
+
+/// The count set_num_threads(0) uses: OMP_NUM_THREADS's first entry when positive, else all cores.
+int default_num_threads();
 /// Threads libtorch currently uses for intra-op work.
 int num_threads();
 
