@@ -7,7 +7,7 @@
 #   tools/sanitize.sh [GTEST_FILTER]
 #
 # Environment: SMPLCAP_FUZZ_BUILD_DIR (default build-fuzz/, shared with tools/fuzz.sh),
-# SMPLCAP_FUZZ_JOBS (ninja -j, default 2).
+# SMPLCAP_FUZZ_JOBS (ninja -j, default 2), SMPLCAP_SAN_SHARDS (test processes at a time, default 2).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${SMPLCAP_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
@@ -25,9 +25,19 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/fuzz/lsan.supp:print_suppressions=0}
 log=$BUILD/logs/test_san.log
 mkdir -p "$(dirname "$log")"
+# SMPLCAP_SAN_SHARDS processes (GoogleTest's sharding; default: the cores, at most 2), one core
+# each; their logs are joined into $log, shard by shard.
+shards=${SMPLCAP_SAN_SHARDS:-$(( $(nproc) < 2 ? 1 : 2 ))}
 set +e
-"$BUILD/test_san" --gtest_filter="${1:-*}" 2>&1 | tee "$log" | grep -E '^\[ *(PASSED|FAILED|SKIPPED) *\]|^\[==========\]|ERROR: |runtime error:|SUMMARY: '
-rc=${PIPESTATUS[0]}
+pids=()
+for ((i = 0; i < shards; i++)); do
+  GTEST_TOTAL_SHARDS=$shards GTEST_SHARD_INDEX=$i "$BUILD/test_san" --gtest_filter="${1:-*}" >"$log.$i" 2>&1 &
+  pids+=($!)
+done
+rc=0
+for p in "${pids[@]}"; do wait "$p" || rc=1; done
+for ((i = 0; i < shards; i++)); do cat "$log.$i"; rm -f "$log.$i"; done >"$log"
+grep -E '^\[ *(PASSED|FAILED|SKIPPED) *\]|^\[==========\]|ERROR: |runtime error:|SUMMARY: ' "$log"
 set -e
 t2=$(date +%s)
 if grep -qE 'ERROR: (Address|Leak)Sanitizer|runtime error:' "$log"; then
