@@ -8,7 +8,8 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 BUILD_DIR=${SMPLCAP_BUILD_DIR:-build}
-JOBS=${JOBS:-$(nproc)}
+# The cores, whatever OMP_NUM_THREADS says (coreutils' nproc obeys it; it sets libtorch's threads).
+JOBS=${JOBS:-$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc)}
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config ccache

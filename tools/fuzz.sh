@@ -207,7 +207,9 @@ fuzz_one() {
 }
 
 # SMPLCAP_FUZZ_PARALLEL targets at a time (default: the number of cores, at most 2), each one process.
-par=${SMPLCAP_FUZZ_PARALLEL:-$(( $(nproc) < 2 ? 1 : 2 ))}
+# (`nproc` without OMP_NUM_THREADS, which coreutils' nproc obeys and which is 1 here.)
+cores=$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc)
+par=${SMPLCAP_FUZZ_PARALLEL:-$(( cores < 2 ? 1 : 2 ))}
 status=0
 pids=()
 for t in "${targets[@]}"; do

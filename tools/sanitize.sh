@@ -27,7 +27,9 @@ log=$BUILD/logs/test_san.log
 mkdir -p "$(dirname "$log")"
 # SMPLCAP_SAN_SHARDS processes (GoogleTest's sharding; default: the cores, at most 2), one core
 # each; their logs are joined into $log, shard by shard.
-shards=${SMPLCAP_SAN_SHARDS:-$(( $(nproc) < 2 ? 1 : 2 ))}
+# (`nproc` without OMP_NUM_THREADS, which coreutils' nproc obeys and which is 1 here.)
+cores=$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc)
+shards=${SMPLCAP_SAN_SHARDS:-$(( cores < 2 ? 1 : 2 ))}
 set +e
 pids=()
 for ((i = 0; i < shards; i++)); do
