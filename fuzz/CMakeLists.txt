@@ -114,6 +114,9 @@ if(SMPLCAP_FUZZ_TESTS)
   target_link_libraries(test_san PRIVATE smplcap_san GTest::gtest opencv_core opencv_imgproc opencv_imgcodecs hdf5::hdf5
                         nlohmann_json::nlohmann_json)
   target_precompile_headers(test_san PRIVATE ${SMPLCAP_ROOT}/tests/test_pch.h)
+  # The tests in unity batches, as in the main build (the library above stays unit by unit, which
+  # also checks that each of its units compiles on its own includes).
+  set_target_properties(test_san PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
   target_compile_definitions(test_san PRIVATE
     SMPLCAP_SAMPLES="${SMPLCAP_ROOT}/tests/samples"
     SMPLCAP_EXTERNAL_DATA="${SMPLCAP_FUZZ_EXTERNAL_DATA}"
