@@ -13,7 +13,7 @@ namespace smplcap::cli {
 
 /// Options every subcommand shares.
 struct GlobalOptions {
-  int threads = 0;  ///< libtorch threads; 0 = all cores
+  int threads = 0;  ///< libtorch threads; 0 = OMP_NUM_THREADS if set, else all cores
   bool quiet = false;
   bool no_caching_allocator = false;
 };

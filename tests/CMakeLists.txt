@@ -97,7 +97,8 @@ if(SMPLCAP_INSTALL)
       -DCONSUMER_SRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer
       -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
-  set_tests_properties(consumer_find_package PROPERTIES LABELS consumer TIMEOUT 900)
+  # COST: ~30 s, started among the first so that it does not run alone at the end.
+  set_tests_properties(consumer_find_package PROPERTIES LABELS consumer TIMEOUT 900 COST 500)
 endif()
 
 if(SMPLCAP_BUILD_PYTHON)

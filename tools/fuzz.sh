@@ -31,10 +31,7 @@ shift || true
 [[ $SECS =~ ^[0-9]+$ ]] || { echo "usage: tools/fuzz.sh [SECONDS] [TARGET...]" >&2; exit 2; }
 
 t0=$(date +%s)
-if [[ ! -f $BUILD/build.ninja ]]; then
-  CC=${CC:-clang} CXX=${CXX:-clang++} cmake -G Ninja -S "$ROOT/fuzz" -B "$BUILD" -DCMAKE_BUILD_TYPE=Debug >/dev/null
-fi
-ninja -C "$BUILD" -j "$JOBS" fuzz_targets fuzz_make_seeds
+SMPLCAP_FUZZ_BUILD_DIR=$BUILD SMPLCAP_FUZZ_JOBS=$JOBS "$ROOT/tools/fuzz_build.sh" fuzz_targets fuzz_make_seeds
 t1=$(date +%s)
 echo "fuzz: build $((t1 - t0)) s"
 

@@ -13,10 +13,7 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${SMPLCAP_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
 JOBS=${SMPLCAP_FUZZ_JOBS:-2}
 t0=$(date +%s)
-if [[ ! -f $BUILD/build.ninja ]]; then
-  CC=${CC:-clang} CXX=${CXX:-clang++} cmake -G Ninja -S "$ROOT/fuzz" -B "$BUILD" -DCMAKE_BUILD_TYPE=Debug >/dev/null
-fi
-ninja -C "$BUILD" -j "$JOBS" test_san
+SMPLCAP_FUZZ_BUILD_DIR=$BUILD SMPLCAP_FUZZ_JOBS=$JOBS "$ROOT/tools/fuzz_build.sh" test_san
 t1=$(date +%s)
 echo "sanitize: build $((t1 - t0)) s"
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1

@@ -39,7 +39,7 @@ struct TrainConfig {
   // --- run ---
   std::string run_dir = "runs/hmr";  ///< `run.dir`: output folder (created; must be empty or absent unless resuming)
   std::string device = "cpu";        ///< `run.device`: "cpu", "cuda", "cuda:1", ...
-  int threads = 0;                   ///< `run.threads`: libtorch intra-op threads, 0 = all cores
+  int threads = 0;                   ///< `run.threads`: libtorch intra-op threads, 0 = OMP_NUM_THREADS if set, else all cores
   uint64_t seed = 0;                 ///< `run.seed`
   int64_t log_every = 10;            ///< `run.log_every`: steps between progress lines
   int64_t checkpoint_every = 1000;   ///< `run.checkpoint_every`: steps between checkpoints (latest + step_<N>); 0 = epoch ends only
