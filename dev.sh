@@ -54,22 +54,6 @@ fuzz() {
   tools/sanitize.sh && tools/fuzz.sh "${1:-30}"
 }
 
-# Everything: the build, the tests, then the sanitizers and fuzz targets. The sanitized build of
-# fuzz/ runs beside the tests at the lowest priority (nice 19), so it takes only the cores the
-# tests leave idle, and all of them once the tests are done (docs/build.md).
-test_all() {
-  deps
-  build
-  fuzz_deps
-  local log=$BUILD_DIR/fuzz_prebuild.log rc=0 pre
-  echo "dev.sh: building the sanitized fuzz/ project beside the tests (nice 19; log: $log)"
-  nice -n 19 tools/fuzz_build.sh >"$log" 2>&1 &
-  pre=$!
-  run_tests || rc=$?
-  wait "$pre" || echo "dev.sh: the sanitized build beside the tests failed (log: $log); tools/sanitize.sh builds it again"
-  [ "$rc" -eq 0 ] || return "$rc"
-  fuzz "${SMPLCAP_FUZZ_SECONDS:-30}"
-}
 
 apt_install() {
   local sudo=""
@@ -141,7 +125,7 @@ case "${1:-}" in
   deps) deps ;;
   build) deps && build ;;
   demo) deps && build smplcap_cli && demo "${2:-demo_out}" ;;
-  test) test_all ;;
+  test) deps && build && run_tests && fuzz "${SMPLCAP_FUZZ_SECONDS:-30}" ;;
   fuzz) deps && fuzz "${2:-30}" ;;
   bench) deps && build bench_body _smplcap && "$BUILD_DIR/bin/bench_body" --benchmark_counters_tabular=true &&
          PYTHONPATH="$BUILD_DIR/python" /usr/bin/python3 bench/bench_body_baseline.py ;;

@@ -4,8 +4,7 @@
 #
 #   tools/fuzz_build.sh [TARGET...]     default: test_san fuzz_targets fuzz_make_seeds
 #
-# tools/sanitize.sh and tools/fuzz.sh build what they run through it; `./dev.sh test` runs it
-# beside the tests at the lowest priority (nice 19), so it takes the cores the tests leave idle.
+# tools/sanitize.sh and tools/fuzz.sh build what they run through it.
 # Environment: SMPLCAP_FUZZ_BUILD_DIR (default build-fuzz/), SMPLCAP_FUZZ_JOBS (ninja -j, default 2).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
