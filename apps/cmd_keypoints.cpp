@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "commands.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/io/openpose.h"
@@ -41,7 +42,8 @@ void register_keypoints_commands(CLI::App& app, GlobalOptions& global) {
             .progress(!global.quiet));
     const std::string stem = fs::path(a->input).filename().empty() ? fs::path(a->input).parent_path().filename().string()
                                                                    : fs::path(a->input).stem().string();
-    const auto people = det.keypoints.unsqueeze(1).unbind(0);  // one person per frame
+    // One person per frame, the 19 keypoints in OpenPose's COCO-18 layout (head top has no joint there).
+    const auto people = body::unmap_joints(det.keypoints, body::joint_map("coco18")).unsqueeze(1).unbind(0);
     const int64_t n = det.keypoints.size(0);
     fs::create_directories(a->out);
     io::write_openpose(a->out, std::vector<at::Tensor>(people.begin(), people.end()), stem);

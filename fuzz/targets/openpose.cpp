@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "fuzz_util.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/camera/crop.h"
 #include "smplcap/io/openpose.h"
 #include "smplcap/video/track.h"
@@ -14,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   SMPLCAP_FUZZ_EXPECT_CLEAN({
     at::Tensor people = smplcap::io::read_openpose_file(path);
     if (people.defined() && people.size(0) > 0) {
-      at::Tensor kp = smplcap::io::openpose_to_keypoints(people);
+      at::Tensor kp = smplcap::body::map_joints(people, smplcap::body::joint_map(smplcap::io::openpose_layout(people)));
       (void)smplcap::camera::keypoint_boxes(kp);
       (void)smplcap::video::track_person({kp});
     }

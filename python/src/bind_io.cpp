@@ -8,6 +8,7 @@
 #include <set>
 
 #include "bind.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
 #include "smplcap/io/array_dict.h"
 #include "smplcap/io/bvh.h"
@@ -199,6 +200,20 @@ io::CaptureResult result_from_dict(const py::dict& d) {
   if (!get("source").is_none()) r.source = path_arg(get("source"), "source");
   return r;
 }
+
+/// Python's OpenPose functions take and give the 19 keypoints too: body's joint table maps them
+/// (C++ io keeps OpenPose's own order, io/openpose.h). J = 19 → COCO-18; 25 / 18 pass through.
+at::Tensor keypoints_as_openpose(const at::Tensor& people) {
+  if (people.defined() && people.dim() >= 2 && people.size(-2) == body::kNumKeypoints)
+    return body::unmap_joints(people, body::joint_map("coco18"));
+  return people;
+}
+std::vector<at::Tensor> openpose_as_keypoints(const io::OpenPoseSequence& seq) {
+  const body::JointMap& map = body::joint_map(seq.layout);
+  std::vector<at::Tensor> out;
+  for (const auto& p : seq.people) out.push_back(body::map_joints(p, map));
+  return out;
+}
 }  // namespace
 
 /// The inverse of bvh_to_dict; missing end-site keys mean none, num_frames defaults to motion's rows.
@@ -347,8 +362,8 @@ not closed leaves nothing under the final name. Use as a context manager to clos
   io.def(
       "write_openpose",
       [](const std::string& folder, const py::object& people, const std::string& stem, int64_t first_frame) {
-        // [N, P, J, 3] or a list of [P_t, J, 3]; J = 19 (the library's keypoints, written as BODY_25
-        // through body's joint table; head top has no BODY_25 joint) or OpenPose's own 25 / 18.
+        // [N, P, J, 3] or a list of [P_t, J, 3]; J = 19 (the library's keypoints, written as COCO-18
+        // through body's joint table; head top has no COCO-18 joint) or OpenPose's own 25 / 18.
         std::vector<at::Tensor> frames;
         if (THPVariable_Check(people.ptr())) {
           auto t = THPVariable_Unpack(people.ptr());
@@ -358,6 +373,7 @@ not closed leaves nothing under the final name. Use as a context manager to clos
         } else {
           for (const auto& item : people) frames.push_back(to_tensor(item, "people"));
         }
+        for (auto& f : frames) f = keypoints_as_openpose(f);
         std::vector<std::string> files;
         {
           py::gil_scoped_release release;
@@ -369,14 +385,18 @@ not closed leaves nothing under the final name. Use as a context manager to clos
       "Writes OpenPose JSON files that read_openpose reads back, one <stem>_<12-digit frame>_keypoints.json per\n"
       "frame (atomically): people [N, P, J, 3] or a list of [P_t, J, 3] (x px, y px, confidence), J = 19 (the\n"
       "library's keypoints, written in the COCO-18 layout), 25 (BODY_25) or 18 (COCO-18). Returns the file paths.");
-  io.def("write_openpose_file", &io::write_openpose_file, py::arg("path"), py::arg("people"),
+  io.def(
+      "write_openpose_file",
+      [](const std::string& path, const at::Tensor& people) { io::write_openpose_file(path, keypoints_as_openpose(people)); },
+      py::arg("path"), py::arg("people"),
          "One OpenPose JSON file from people [P, 19|25|18, 3] (19: the library's keypoints) (atomic).");
   io.def(
       "read_openpose",
       [](const std::string& folder, bool padded) -> py::object {
         auto seq = io::read_openpose(folder);
-        if (padded) return py::cast(io::pad_people(seq.people));
-        return py::cast(seq.people);
+        const auto people = openpose_as_keypoints(seq);
+        if (padded) return py::cast(io::pad_people(people));
+        return py::cast(people);
       },
       py::arg("folder"), py::arg("padded") = true,
       "Every *_keypoints.json of a folder (BODY_25 or COCO-18, mapped to the 19 keypoints) → [N, P, 19, 3]\n"
@@ -388,15 +408,24 @@ not closed leaves nothing under the final name. Use as a context manager to clos
         py::dict d;
         d["files"] = fs_str_list(seq.files);
         d["frame_index"] = seq.frame_index;
-        d["people"] = seq.people;
+        d["people"] = openpose_as_keypoints(seq);
+        d["raw"] = seq.people;
         d["layout"] = seq.layout;
         return d;
       },
-      py::arg("folder"), "read_openpose with file names, frame numbers and the layout ('body25'/'coco18').");
+      py::arg("folder"),
+      "read_openpose with file names, frame numbers, the layout ('body25'/'coco18', a joint map name) and\n"
+      "'raw', the people in OpenPose's own order (C++ io::OpenPoseSequence::people).");
   io.def("read_openpose_file", &io::read_openpose_file, py::arg("path"),
          "One OpenPose JSON file → [P, J, 3] in its own joint order (J = 25 or 18).");
-  io.def("openpose_to_keypoints", &io::openpose_to_keypoints, py::arg("openpose"),
-         "[..., 25|18, 3] BODY_25/COCO-18 → [..., 19, 3] (head top absent: zeros).");
+  io.def(
+      "openpose_to_keypoints",
+      [](const at::Tensor& op) { return body::map_joints(op, body::joint_map(io::openpose_layout(op))); },
+      py::arg("openpose"),
+      "[..., 25|18, 3] BODY_25/COCO-18 → [..., 19, 3] (head top absent: zeros): body.map_joints with the\n"
+      "joint map io.openpose_layout names.");
+  io.def("openpose_layout", &io::openpose_layout, py::arg("people"),
+         "'body25' (J = 25) or 'coco18' (J = 18) for OpenPose people [..., J, 3]: the name of body's joint map.");
   io.def(
       "read_bvh",
       [](const std::string& path) {

@@ -65,6 +65,22 @@ TEST(Joints, MapsAndFlip) {
   EXPECT_FLOAT_EQ(f[5][0].item<float>(), 199 - kp[0][0].item<float>());
   EXPECT_EQ(f[13].abs().sum().item<float>(), 0);
   EXPECT_THROW(body::joint_map("nope"), ConfigError);
+  // The named indices spell the same joints as the name tables.
+  namespace sj = body::smpl_joint;
+  namespace kp19 = body::keypoint;
+  for (auto [i, name] : {std::pair<int, const char*>{sj::kPelvis, "pelvis"}, {sj::kLeftKnee, "left_knee"},
+                         {sj::kRightAnkle, "right_ankle"}, {sj::kNeck, "neck"}, {sj::kHead, "head"},
+                         {sj::kLeftWrist, "left_wrist"}, {sj::kRightHand, "right_hand"}})
+    EXPECT_EQ(body::smpl_joint_names()[static_cast<size_t>(i)], name);
+  for (auto [i, name] : {std::pair<int, const char*>{kp19::kRightAnkle, "right_ankle"}, {kp19::kLeftHip, "left_hip"},
+                         {kp19::kHeadTop, "head_top"}, {kp19::kRightEar, "right_ear"}})
+    EXPECT_EQ(body::keypoint_names()[static_cast<size_t>(i)], name);
+  // OpenPose's COCO-18 is BODY_25 without the mid-hip (8) and the feet (19..24).
+  const auto& b25 = body::joint_map("body25");
+  const auto& c18 = body::joint_map("coco18");
+  for (int k = 0; k < body::kNumKeypoints; ++k)
+    EXPECT_EQ(c18.index[static_cast<size_t>(k)], b25.index[static_cast<size_t>(k)] > 8 ? b25.index[static_cast<size_t>(k)] - 1
+                                                                                       : b25.index[static_cast<size_t>(k)]);
 }
 
 TEST(Readers, LspExtendedRealFile) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/body/synthetic.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/data/synthetic.h"
@@ -96,7 +97,8 @@ TEST(Synthetic, VideoWritesOpenPoseThatTheReaderTakesBack) {
     for (int64_t t = 0; t < 5; ++t) {
       EXPECT_EQ(seq.frame_index[static_cast<size_t>(t)], t);
       ASSERT_EQ(seq.people[static_cast<size_t>(t)].size(0), 1);
-      const at::Tensor got = seq.people[static_cast<size_t>(t)][0], want = labels[c][t];
+      const at::Tensor got = body::map_joints(seq.people[static_cast<size_t>(t)][0], body::joint_map(seq.layout)),
+                       want = labels[c][t];
       const at::Tensor vis = want.select(1, 2) > 0;
       vis[13] = false;  // head top
       EXPECT_TRUE(torch::allclose(got.index({vis}).narrow(1, 0, 2), want.index({vis}).narrow(1, 0, 2), 0, 1e-3));
@@ -116,7 +118,7 @@ TEST(Synthetic, VideoWritesOpenPoseThatTheReaderTakesBack) {
   double err2 = 0;
   int64_t n_err = 0;
   for (int64_t t = 0; t < 40; ++t) {
-    const at::Tensor got = seq.people[static_cast<size_t>(t)][0];
+    const at::Tensor got = body::map_joints(seq.people[static_cast<size_t>(t)][0], body::joint_map(seq.layout));
     // A swapped frame has its right wrist where the left one is (x differs by the body's width).
     const bool swap = (got[6][2].item<float>() > 0 && ref[t][11][2].item<float>() > 0 &&
                        (got[6].narrow(0, 0, 2) - ref[t][11].narrow(0, 0, 2)).norm().item<double>() < 10 &&

@@ -41,11 +41,14 @@ TEST(OpenPose, Body25MatchesTheJointTableAndCoco18MapsTheSameJoints) {
   ASSERT_EQ(raw.sizes(), (at::IntArrayRef{1, 25, 3}));
   // Independent expectation: data's BODY_25 column of the joint table.
   auto expect = body::map_joints(raw, body::joint_map("body25"));
-  EXPECT_TRUE(torch::equal(io::openpose_to_keypoints(raw), expect));
+  EXPECT_EQ(io::openpose_layout(raw), "body25");
+  EXPECT_EQ(body::joint_map("body25").num_source_joints, 25);
   // COCO-18 is BODY_25 without mid-hip (8) and the feet (19..24): build it from the BODY_25 rows.
   std::vector<int64_t> keep = {0, 1, 2, 3, 4, 5, 6, 7, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18};
   auto coco = raw.index_select(1, torch::tensor(keep));
-  EXPECT_TRUE(torch::equal(io::openpose_to_keypoints(coco), expect));
+  ASSERT_EQ(io::openpose_layout(coco), "coco18");
+  EXPECT_TRUE(torch::equal(body::map_joints(coco, body::joint_map("coco18")), expect));
+  EXPECT_THROW(io::openpose_layout(torch::zeros({1, 19, 3})), ConfigError);
   EXPECT_EQ(expect.select(1, 13).abs().sum().item<double>(), 0.0);  // head top: no OpenPose joint
 }
 
@@ -59,11 +62,11 @@ TEST(OpenPose, FoldersEmptyPeopleV1KeyAndErrors) {
   auto seq = io::read_openpose(dir);
   ASSERT_EQ(seq.people.size(), 3u);
   EXPECT_EQ(seq.frame_index, (std::vector<int64_t>{0, 1, 2}));
-  EXPECT_EQ(seq.people[0].size(0), 0);
+  EXPECT_EQ(seq.people[0].sizes(), (at::IntArrayRef{0, 18, 3}));  // nobody: the folder's layout
   EXPECT_EQ(seq.people[1].size(0), 2);
   EXPECT_EQ(seq.people[1][0].abs().sum().item<double>(), 0.0);  // the person without keypoints
   EXPECT_EQ(seq.layout, "coco18");
-  auto padded = io::pad_people(seq.people);
+  auto padded = body::map_joints(io::pad_people(seq.people), body::joint_map(seq.layout));
   EXPECT_EQ(padded.sizes(), (at::IntArrayRef{3, 2, 19, 3}));
   // Right ankle of COCO-18 is joint 10: (10 + 10, 10 + 20).
   EXPECT_FLOAT_EQ(padded[2][0][0][0].item<float>(), 20.0f);
@@ -74,6 +77,15 @@ TEST(OpenPose, FoldersEmptyPeopleV1KeyAndErrors) {
     FAIL();
   } catch (const FormatError& e) {
     EXPECT_NE(std::string(e.what()).find("v_000000000003_keypoints.json"), std::string::npos) << e.what();
+  }
+  // A BODY_25 person in a COCO-18 folder: one layout per folder, the odd file named.
+  write(dir + "/v_000000000003_keypoints.json", "{\"people\":[" + person(25, 1, 1) + "]}");
+  try {
+    io::read_openpose(dir);
+    FAIL();
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("v_000000000003_keypoints.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("coco18"), std::string::npos) << e.what();
   }
   write(dir + "/v_000000000003_keypoints.json", "{\"people\": [");
   EXPECT_THROW(io::read_openpose(dir), FormatError);
@@ -86,7 +98,9 @@ TEST(OpenPose, SharedBody25Sequence) {
   auto seq = io::read_openpose(dir);
   EXPECT_EQ(seq.layout, "body25");
   ASSERT_EQ(seq.people.size(), 4u);
-  auto kp = video::track_person(seq.people).keypoints;
+  std::vector<at::Tensor> people;
+  for (const auto& p : seq.people) people.push_back(body::map_joints(p, body::joint_map(seq.layout)));
+  auto kp = video::track_person(people).keypoints;
   EXPECT_GT((kp.select(2, 2) > 0).sum().item<int64_t>(), 4 * 10);
 }
 

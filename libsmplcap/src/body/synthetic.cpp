@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
@@ -29,11 +30,9 @@ constexpr int kPoseDim = 9 * (kJ - 1);
 constexpr int64_t kMaxBetas = 300;
 constexpr double kPi = 3.14159265358979323846;
 
-// SMPL's kinematic tree (FORMATS.md §6) and its left/right flip permutation.
-constexpr std::array<int, kJ> kParents = {-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8,
-                                          9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
-constexpr std::array<int, kJ> kFlip = {0, 2, 1, 3, 5, 4, 6, 8, 7, 9, 11, 10,
-                                       12, 14, 13, 15, 17, 16, 19, 18, 21, 20, 23, 22};
+// SMPL's kinematic tree (FORMATS.md §6) and its left/right flip permutation: body/joint_sets.h's tables.
+int parent_of(int j) { return static_cast<int>(smpl_parents()[static_cast<size_t>(j)]); }
+int mirror_of(int j) { return static_cast<int>(smpl_flip_permutation()[static_cast<size_t>(j)]); }
 
 struct V3 {
   double x = 0, y = 0, z = 0;
@@ -166,9 +165,9 @@ PartDef mirrored(PartDef d) {
   d.e.x = -d.e.x;
   for (auto& k : d.keys) {
     k.c.x = -k.c.x;
-    if (k.joint >= 0) k.joint = kFlip[k.joint];
+    if (k.joint >= 0) k.joint = mirror_of(k.joint);
   }
-  for (auto& j : d.chain) j = kFlip[j];
+  for (auto& j : d.chain) j = mirror_of(j);
   return d;
 }
 
@@ -791,7 +790,7 @@ ModelData make_synthetic_model(const SyntheticModelOptions& opts) {
   out.kintree_table = torch::empty({2, kJ}, torch::kInt64);
   {
     auto kt = out.kintree_table.accessor<int64_t, 2>();
-    for (int j = 0; j < kJ; ++j) kt[0][j] = kParents[j], kt[1][j] = j;
+    for (int j = 0; j < kJ; ++j) kt[0][j] = parent_of(j), kt[1][j] = j;
   }
 
   std::vector<Weights> W(N);
@@ -849,16 +848,16 @@ ModelData make_synthetic_model(const SyntheticModelOptions& opts) {
     for (int j = 1; j < kJ; ++j) {
       int child = -1;
       for (int c = j + 1; c < kJ && child < 0; ++c) {
-        if (kParents[c] == j) child = c;
+        if (parent_of(c) == j) child = c;
       }
-      bone[j] = child >= 0 ? normalized(joint(child) - joint(j)) : normalized(joint(j) - joint(kParents[j]));
+      bone[j] = child >= 0 ? normalized(joint(child) - joint(j)) : normalized(joint(j) - joint(parent_of(j)));
     }
     constexpr double A = 0.004, B = 0.006;
     double* p = out.posedirs.data_ptr<double>();
     for (int64_t v = 0; v < N; ++v) {
       const V3 n = m.normal[v];
       for (int j = 1; j < kJ; ++j) {
-        const double mask = 4.0 * W[v][j] * W[v][kParents[j]];
+        const double mask = 4.0 * W[v][j] * W[v][parent_of(j)];
         if (mask <= 0) continue;
         for (int r = 0; r < 3; ++r) {
           for (int c = 0; c < 3; ++c) {

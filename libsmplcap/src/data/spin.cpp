@@ -26,10 +26,7 @@ const body::JointMap& map_for(int64_t j, const std::string& file, const char* ke
   if (j == 24) return body::joint_map("spin24");
   if (j == 17) return body::joint_map("h36m17");
   if (j == 14) return body::joint_map("lsp");
-  if (j == 19) {
-    static const body::JointMap identity{"identity19", 19, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18}};
-    return identity;
-  }
+  if (j == 19) return body::joint_map("keypoints");
   throw FormatError(str(file, ": '", key, "' has ", j, " joints; expected 24 (SPIN), 17 (H36M), 14 (LSP) or 19"));
 }
 

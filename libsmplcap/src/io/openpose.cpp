@@ -21,14 +21,8 @@ namespace smplcap::io {
 
 namespace {
 
-// Index in the OpenPose layout of each of the 19 keypoints (body/joint_sets.h order:
-// R ankle, R knee, R hip, L hip, L knee, L ankle, R wrist, R elbow, R shoulder, L shoulder,
-// L elbow, L wrist, neck, head top, nose, L eye, R eye, L ear, R ear); −1 = none (head top).
-// BODY_25: 0 nose 1 neck 2–4 R arm 5–7 L arm 8 mid-hip 9–11 R leg 12–14 L leg 15/16 R/L eye
-// 17/18 R/L ear 19–24 feet. COCO-18: as BODY_25 without mid-hip and feet: 8–10 R leg, 11–13 L leg,
-// 14/15 R/L eye, 16/17 R/L ear.
-constexpr int kBody25[19] = {11, 10, 9, 12, 13, 14, 4, 3, 2, 5, 6, 7, 1, -1, 0, 16, 15, 18, 17};
-constexpr int kCoco18[19] = {10, 9, 8, 11, 12, 13, 4, 3, 2, 5, 6, 7, 1, -1, 0, 15, 14, 17, 16};
+// OpenPose's two layouts by their joint count; what the joints are is body/joint_sets.h's table.
+constexpr int64_t kBody25Joints = 25, kCoco18Joints = 18;
 
 int64_t frame_number(const std::string& name, int64_t fallback) {
   const std::string suffix = "_keypoints.json";
@@ -44,16 +38,12 @@ int64_t frame_number(const std::string& name, int64_t fallback) {
 
 void write_openpose_file(const std::string& path, const at::Tensor& people) {
   SMPLCAP_CHECK(people.defined() && people.dim() == 3 &&
-                    (people.size(1) == 19 || people.size(1) == 25 || people.size(1) == 18) && people.size(2) == 3,
-                ConfigError, path, ": OpenPose people are [P, 19 | 25 | 18, 3] (x px, y px, confidence), got ",
+                    (people.size(1) == kBody25Joints || people.size(1) == kCoco18Joints) && people.size(2) == 3,
+                ConfigError, path,
+                ": OpenPose people are [P, 25 | 18, 3] (x px, y px, confidence) in BODY_25 or COCO-18 order "
+                "(map the 19 keypoints with body::unmap_joints), got ",
                 people.defined() ? smplcap::str(people.sizes()) : std::string("an undefined tensor"));
   at::Tensor p = people.to(torch::kCPU, torch::kDouble).contiguous();
-  if (p.size(1) == 19) {  // the library's keypoints → the COCO-18 layout (head top has no joint there)
-    at::Tensor coco = torch::zeros({p.size(0), 18, 3}, torch::kDouble);
-    for (int k = 0; k < 19; ++k)
-      if (kCoco18[k] >= 0) coco.select(1, kCoco18[k]).copy_(p.select(1, k));
-    p = coco;
-  }
   SMPLCAP_CHECK(torch::isfinite(p).all().item<bool>(), ConfigError, path,
                 ": OpenPose people must be finite (an undetected joint is 0, 0, 0)");
   nlohmann::json j;
@@ -122,23 +112,19 @@ at::Tensor read_openpose_file(const std::string& path) {
     }
     people.push_back(std::move(v));
   }
-  if (J == 0) J = 25;  // nobody with keypoints: shape [P, 25, 3] of zeros
+  if (J == 0) J = kBody25Joints;  // nobody with keypoints: shape [P, 25, 3] of zeros
   auto out = torch::zeros({int64_t(people.size()), J, 3});
   for (size_t i = 0; i < people.size(); ++i)
     if (!people[i].empty()) out[int64_t(i)].copy_(torch::tensor(people[i]).view({J, 3}));
   return out;
 }
 
-at::Tensor openpose_to_keypoints(const at::Tensor& op) {
-  SMPLCAP_CHECK(op.dim() >= 2 && (op.size(-2) == 25 || op.size(-2) == 18) && op.size(-1) == 3, ConfigError,
-                "OpenPose keypoints must be [..., 25 | 18, 3] (BODY_25 or COCO-18), got ", op.sizes());
-  const int* table = op.size(-2) == 25 ? kBody25 : kCoco18;
-  auto sizes = op.sizes().vec();
-  sizes[sizes.size() - 2] = 19;
-  auto out = torch::zeros(sizes, op.options());
-  for (int k = 0; k < 19; ++k)
-    if (table[k] >= 0) out.select(-2, k).copy_(op.select(-2, table[k]));
-  return out;
+std::string openpose_layout(const at::Tensor& op) {
+  SMPLCAP_CHECK(op.defined() && op.dim() >= 2 && (op.size(-2) == kBody25Joints || op.size(-2) == kCoco18Joints) &&
+                    op.size(-1) == 3,
+                ConfigError, "OpenPose keypoints must be [..., 25 | 18, 3] (BODY_25 or COCO-18), got ",
+                op.defined() ? smplcap::str(op.sizes()) : std::string("an undefined tensor"));
+  return op.size(-2) == kBody25Joints ? "body25" : "coco18";
 }
 
 OpenPoseSequence read_openpose(const std::string& folder) {
@@ -153,21 +139,38 @@ OpenPoseSequence read_openpose(const std::string& folder) {
   SMPLCAP_CHECK(!files.empty(), IoError, folder, ": no *_keypoints.json files");
   OpenPoseSequence seq;
   seq.files = files;
+  std::string first;  // the file that set the layout
   for (size_t i = 0; i < files.size(); ++i) {
     auto raw = read_openpose_file(files[i]);
-    if (seq.layout.empty() && raw.size(0) > 0 && raw.abs().sum().item<double>() > 0)
-      seq.layout = raw.size(1) == 25 ? "body25" : "coco18";
-    seq.people.push_back(openpose_to_keypoints(raw));
+    if (seq.layout.empty() && raw.size(0) > 0 && raw.abs().sum().item<double>() > 0) {
+      seq.layout = openpose_layout(raw);
+      first = files[i];
+    }
+    seq.people.push_back(raw);
     seq.frame_index.push_back(frame_number(fs::path(files[i]).filename().string(), int64_t(i)));
   }
   if (seq.layout.empty()) seq.layout = "body25";
+  const int64_t J = seq.layout == "body25" ? kBody25Joints : kCoco18Joints;
+  for (size_t i = 0; i < files.size(); ++i) {
+    at::Tensor& p = seq.people[i];
+    if (p.size(1) == J) continue;
+    // A file with nobody (or only people without keypoints) reads as [P, 25, 3] zeros: the layout's zeros.
+    SMPLCAP_CHECK(p.abs().sum().item<double>() == 0, FormatError, files[i], ": OpenPose people with ", p.size(1),
+                  " joints, but ", first, " set the folder's layout to ", seq.layout, " (", J, " joints)");
+    p = torch::zeros({p.size(0), J, 3});
+  }
   return seq;
 }
 
 at::Tensor pad_people(const std::vector<at::Tensor>& people) {
   int64_t P = 0;
-  for (const auto& p : people) P = std::max(P, p.size(0));
-  auto out = torch::zeros({int64_t(people.size()), P, 19, 3});
+  const int64_t J = people.empty() ? 19 : people[0].size(1);
+  for (const auto& p : people) {
+    SMPLCAP_CHECK(p.dim() == 3 && p.size(1) == J && p.size(2) == 3, ConfigError,
+                  "pad_people: every frame is [P_t, ", J, ", 3], got ", p.sizes());
+    P = std::max(P, p.size(0));
+  }
+  auto out = torch::zeros({int64_t(people.size()), P, J, 3});
   for (size_t i = 0; i < people.size(); ++i)
     if (people[i].size(0)) out[int64_t(i)].narrow(0, 0, people[i].size(0)).copy_(people[i]);
   return out;

@@ -83,7 +83,9 @@ at::Tensor joint_height_cm(const at::Tensor& lsp, const std::string& joint, doub
 }
 
 at::Tensor knee_angle_deg(const at::Tensor& lsp, bool right) {
-  const int hip = right ? 2 : 3, knee = right ? 1 : 4, ankle = right ? 0 : 5;
+  namespace kp = body::keypoint;
+  const int hip = right ? kp::kRightHip : kp::kLeftHip, knee = right ? kp::kRightKnee : kp::kLeftKnee,
+            ankle = right ? kp::kRightAnkle : kp::kLeftAnkle;
   at::Tensor a = lsp.select(1, hip).to(torch::kDouble) - lsp.select(1, knee).to(torch::kDouble);
   at::Tensor b = lsp.select(1, ankle).to(torch::kDouble) - lsp.select(1, knee).to(torch::kDouble);
   at::Tensor c = ((a * b).sum(-1) / (a.norm(2, -1) * b.norm(2, -1)).clamp_min(1e-12)).clamp(-1, 1);
@@ -153,7 +155,7 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
   double unit = o.reference_unit();
   at::Tensor ref_raw = body::bvh_keypoints(reference, map, 1.0);  // [F, 19, 4] file units
   if (unit <= 0) {
-    at::Tensor y = ref_raw.narrow(1, 0, 14).select(2, 1);
+    at::Tensor y = ref_raw.narrow(1, 0, body::kNumLsp).select(2, 1);
     const double size = (y.amax(1) - y.amin(1)).max().item<double>();
     unit = size > 3.0 ? 0.01 : 1.0;
   }

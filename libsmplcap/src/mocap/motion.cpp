@@ -101,8 +101,9 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
       at::Tensor c = (a * b).sum(-1) / (a.norm(2, -1) * b.norm(2, -1)).clamp_min(1e-12);
       return c < std::cos((180.0 - 15.0) * M_PI / 180.0);  // interior angle above 165°
     };
+    namespace sj = body::smpl_joint;
     auto plumb = [](const at::Tensor& j) {  // [.., 24, 3] → unit ankles-to-neck [.., 3]
-      at::Tensor v = j.select(-2, 12) - 0.5 * (j.select(-2, 7) + j.select(-2, 8));
+      at::Tensor v = j.select(-2, sj::kNeck) - 0.5 * (j.select(-2, sj::kLeftAnkle) + j.select(-2, sj::kRightAnkle));
       return v / v.norm(2, -1, true).clamp_min(1e-12);
     };
     at::Tensor v = plumb(J);
@@ -119,10 +120,10 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
       const double rest_angle = leg_angle(Jr, vr, hip, ankle).item<double>();
       return (leg_angle(J, v, hip, ankle) - rest_angle).abs() < 5.0 * M_PI / 180.0;
     };
-    at::Tensor standing = straight(1, 4, 7)
-                              .logical_and(straight(2, 5, 8))
-                              .logical_and(leg_still(1, 7))
-                              .logical_and(leg_still(2, 8))
+    at::Tensor standing = straight(sj::kLeftHip, sj::kLeftKnee, sj::kLeftAnkle)
+                              .logical_and(straight(sj::kRightHip, sj::kRightKnee, sj::kRightAnkle))
+                              .logical_and(leg_still(sj::kLeftHip, sj::kLeftAnkle))
+                              .logical_and(leg_still(sj::kRightHip, sj::kRightAnkle))
                               .logical_and(v.select(1, 1) > std::cos(M_PI / 6));
     w.up_frames = standing.sum().item<int64_t>();
     if (w.up_frames > 0) {

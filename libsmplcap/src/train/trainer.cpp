@@ -17,6 +17,7 @@
 #include <random>
 #include <sstream>
 
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/body/smpl.h"
 #include "smplcap/body/synthetic.h"
 #include "smplcap/camera/projection.h"
@@ -43,8 +44,9 @@ using nlohmann::json;
 
 namespace {
 
-constexpr int kLspJoints = 14;
-constexpr int kNeck = 12, kHeadTop = 13;
+constexpr int kLspJoints = body::kNumLsp;
+using body::keypoint::kHeadTop;
+using body::keypoint::kNeck;
 
 std::string hex_encode(const at::Tensor& bytes) {
   auto t = bytes.contiguous().to(torch::kUInt8);

@@ -199,6 +199,8 @@ io::CaptureResult capture(const std::string& video, const std::string& openpose_
   if (frames.count() > 0) N = std::min(N, frames.count());
   if (o.max_frames() > 0) N = std::min(N, o.max_frames());
   seq.people.resize(size_t(N));
+  const body::JointMap& layout = body::joint_map(seq.layout);  // OpenPose's order → the 19 keypoints
+  for (auto& p : seq.people) p = body::map_joints(p, layout);
   auto det = track_person(seq.people, o.track()).keypoints;  // [N, 19, 3] pixels
   auto fi = torch::tensor(std::vector<int64_t>(seq.frame_index.begin(), seq.frame_index.begin() + N), torch::kLong);
   return capture_from_keypoints(video, det, hmr, body, o, fi, "openpose:" + openpose_dir);

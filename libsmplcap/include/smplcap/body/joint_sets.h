@@ -5,31 +5,32 @@
 /// LSP-14 bones, the fallback mapping used when a model file has no `cocoplus_regressor`
 /// (docs/body_model.md), and every dataset's joints mapped to the 19 keypoints:
 ///
-/// | idx | name           | LSP | MPII-16 | COCO-17 | SPIN-24 | 3DHP-28 | 3DHP-17 | H36M-17 | BODY_25 |
-/// |----:|----------------|----:|--------:|--------:|--------:|--------:|--------:|--------:|--------:|
-/// |   0 | right_ankle    |   0 |       0 |      16 |       0 |      25 |      10 |       3 |      11 |
-/// |   1 | right_knee     |   1 |       1 |      14 |       1 |      24 |       9 |       2 |      10 |
-/// |   2 | right_hip      |   2 |       2 |      12 |       2 |      23 |       8 |       1 |       9 |
-/// |   3 | left_hip       |   3 |       3 |      11 |       3 |      18 |      11 |       4 |      12 |
-/// |   4 | left_knee      |   4 |       4 |      13 |       4 |      19 |      12 |       5 |      13 |
-/// |   5 | left_ankle     |   5 |       5 |      15 |       5 |      20 |      13 |       6 |      14 |
-/// |   6 | right_wrist    |   6 |      10 |      10 |       6 |      16 |       4 |      16 |       4 |
-/// |   7 | right_elbow    |   7 |      11 |       8 |       7 |      15 |       3 |      15 |       3 |
-/// |   8 | right_shoulder |   8 |      12 |       6 |       8 |      14 |       2 |      14 |       2 |
-/// |   9 | left_shoulder  |   9 |      13 |       5 |       9 |       9 |       5 |      11 |       5 |
-/// |  10 | left_elbow     |  10 |      14 |       7 |      10 |      10 |       6 |      12 |       6 |
-/// |  11 | left_wrist     |  11 |      15 |       9 |      11 |      11 |       7 |      13 |       7 |
-/// |  12 | neck           |  12 |       8 |       – |      12 |       5 |       1 |       8 |       1 |
-/// |  13 | head_top       |  13 |       9 |       – |      13 |       7 |       0 |      10 |       – |
-/// |  14 | nose           |   – |       – |       0 |      19 |       – |       – |       – |       0 |
-/// |  15 | left_eye       |   – |       – |       1 |      20 |       – |       – |       – |      16 |
-/// |  16 | right_eye      |   – |       – |       2 |      21 |       – |       – |       – |      15 |
-/// |  17 | left_ear       |   – |       – |       3 |      22 |       – |       – |       – |      18 |
-/// |  18 | right_ear      |   – |       – |       4 |      23 |       – |       – |       – |      17 |
+/// | idx | name           | LSP | MPII-16 | COCO-17 | SPIN-24 | 3DHP-28 | 3DHP-17 | H36M-17 | BODY_25 | COCO-18 |
+/// |----:|----------------|----:|--------:|--------:|--------:|--------:|--------:|--------:|--------:|--------:|
+/// |   0 | right_ankle    |   0 |       0 |      16 |       0 |      25 |      10 |       3 |      11 |      10 |
+/// |   1 | right_knee     |   1 |       1 |      14 |       1 |      24 |       9 |       2 |      10 |       9 |
+/// |   2 | right_hip      |   2 |       2 |      12 |       2 |      23 |       8 |       1 |       9 |       8 |
+/// |   3 | left_hip       |   3 |       3 |      11 |       3 |      18 |      11 |       4 |      12 |      11 |
+/// |   4 | left_knee      |   4 |       4 |      13 |       4 |      19 |      12 |       5 |      13 |      12 |
+/// |   5 | left_ankle     |   5 |       5 |      15 |       5 |      20 |      13 |       6 |      14 |      13 |
+/// |   6 | right_wrist    |   6 |      10 |      10 |       6 |      16 |       4 |      16 |       4 |       4 |
+/// |   7 | right_elbow    |   7 |      11 |       8 |       7 |      15 |       3 |      15 |       3 |       3 |
+/// |   8 | right_shoulder |   8 |      12 |       6 |       8 |      14 |       2 |      14 |       2 |       2 |
+/// |   9 | left_shoulder  |   9 |      13 |       5 |       9 |       9 |       5 |      11 |       5 |       5 |
+/// |  10 | left_elbow     |  10 |      14 |       7 |      10 |      10 |       6 |      12 |       6 |       6 |
+/// |  11 | left_wrist     |  11 |      15 |       9 |      11 |      11 |       7 |      13 |       7 |       7 |
+/// |  12 | neck           |  12 |       8 |       – |      12 |       5 |       1 |       8 |       1 |       1 |
+/// |  13 | head_top       |  13 |       9 |       – |      13 |       7 |       0 |      10 |       – |       – |
+/// |  14 | nose           |   – |       – |       0 |      19 |       – |       – |       – |       0 |       0 |
+/// |  15 | left_eye       |   – |       – |       1 |      20 |       – |       – |       – |      16 |      15 |
+/// |  16 | right_eye      |   – |       – |       2 |      21 |       – |       – |       – |      15 |      14 |
+/// |  17 | left_ear       |   – |       – |       3 |      22 |       – |       – |       – |      18 |      17 |
+/// |  18 | right_ear      |   – |       – |       4 |      23 |       – |       – |       – |      17 |      16 |
 ///
 /// "–" = the dataset has no such joint: it becomes (0, 0[, 0]) with visibility 0. Sources:
 /// FORMATS.md §1–5, §7 (HMR's convert_coco2universal, HMR's MPII ids, SPIN's J24, the 3DHP
-/// `all_joint_names`, the VideoPose3D H36M-17 order, OpenPose BODY_25). H36M-17: neck = thorax (8)
+/// `all_joint_names`, the VideoPose3D H36M-17 order, OpenPose BODY_25 and COCO-18: io/openpose.h reads
+/// them in OpenPose's own order and names the layout; callers map them here). H36M-17: neck = thorax (8)
 /// and head top = head (10), which is what HMR's h36m17→LSP map does.
 #pragma once
 
@@ -55,6 +56,15 @@ inline constexpr int kRightAnkle = 0, kRightKnee = 1, kRightHip = 2, kLeftHip = 
                      kLeftWrist = 11, kNeck = 12, kHeadTop = 13, kNose = 14, kLeftEye = 15, kRightEye = 16,
                      kLeftEar = 17, kRightEar = 18;
 }  // namespace keypoint
+
+/// Indices of the 24 SMPL joints by name (smpl_joint_names() spells them; smpl_parents() links them).
+namespace smpl_joint {
+inline constexpr int kPelvis = 0, kLeftHip = 1, kRightHip = 2, kSpine1 = 3, kLeftKnee = 4, kRightKnee = 5,
+                     kSpine2 = 6, kLeftAnkle = 7, kRightAnkle = 8, kSpine3 = 9, kLeftFoot = 10, kRightFoot = 11,
+                     kNeck = 12, kLeftCollar = 13, kRightCollar = 14, kHead = 15, kLeftShoulder = 16,
+                     kRightShoulder = 17, kLeftElbow = 18, kRightElbow = 19, kLeftWrist = 20, kRightWrist = 21,
+                     kLeftHand = 22, kRightHand = 23;
+}  // namespace smpl_joint
 
 /// SMPL joint names (smplx SMPL_JOINT_NAMES order).
 const std::vector<std::string>& smpl_joint_names();
@@ -86,7 +96,9 @@ struct JointMap {
 };
 
 /// The table above, one entry per source set: "lsp", "mpii", "coco", "spin24", "3dhp28",
-/// "3dhp17", "h36m17", "body25". ConfigError for an unknown name.
+/// "3dhp17", "h36m17", "body25", "coco18" (these two are OpenPose's layouts, the names
+/// io::OpenPoseSequence::layout gives) and "keypoints" (the 19 keypoints themselves, for files that
+/// store them already in this order). ConfigError for an unknown name.
 const JointMap& joint_map(const std::string& name);
 /// Names of every map in the table.
 std::vector<std::string> joint_map_names();

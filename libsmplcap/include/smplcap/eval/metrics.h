@@ -21,16 +21,18 @@
 #include <cstdint>
 #include <vector>
 
+#include "smplcap/body/joint_sets.h"
+
 namespace smplcap::eval {
 
-/// Root joints for LSP-14 ordered keypoints: the mid-hip (right hip 2, left hip 3), SPEC §5's
-/// alignment point for L_3d.
-inline const std::vector<int64_t> kLspMidHip{2, 3};
+/// Root joints for LSP-14 ordered keypoints: the mid-hip (right hip, left hip; body/joint_sets.h's
+/// named indices), SPEC §5's alignment point for L_3d.
+inline const std::vector<int64_t> kLspMidHip{body::keypoint::kRightHip, body::keypoint::kLeftHip};
 /// Root joint of the SMPL-24 set: the pelvis.
-inline const std::vector<int64_t> kSmplPelvis{0};
-/// LSP-14 head segment used by PCKh: neck (12) to head top (13).
-inline constexpr int64_t kLspNeck = 12;
-inline constexpr int64_t kLspHeadTop = 13;
+inline const std::vector<int64_t> kSmplPelvis{body::smpl_joint::kPelvis};
+/// LSP-14 head segment used by PCKh: neck to head top.
+inline constexpr int64_t kLspNeck = body::keypoint::kNeck;
+inline constexpr int64_t kLspHeadTop = body::keypoint::kHeadTop;
 
 /// Options shared by the 3D metrics.
 struct MetricOptions {
