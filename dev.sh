@@ -18,11 +18,13 @@ PACKAGES=(
   python3-dev python3-torch python3-torchvision python3-numpy python3-h5py python3-scipy python3-pytest python3-yaml
   python3-nbclient python3-nbformat python3-ipykernel python3-venv python3-setuptools python3-wheel python3-mypy git
   nodejs
+  # The real clients the export is checked in (python/tests/test_export.py): Blender and headless Chromium.
+  blender chromium
 )
 # npm: Debian's `npm` package, unless the installed nodejs brings its own (NodeSource's does).
 NPM_DIR=${SMPLCAP_NPM_DIR:-$HOME/.cache/smplcap/npm}
 # JavaScript references the tests compare with, pinned (installed once into $NPM_DIR).
-NPM_PACKAGES=(three@0.187.0)
+NPM_PACKAGES=(three@0.187.0 gltf-validator@2.0.0-dev.3.10)
 
 deps() {
   local missing=()

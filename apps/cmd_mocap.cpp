@@ -8,6 +8,7 @@
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/mocap/compare.h"
+#include "smplcap/mocap/export.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/io/capture_result.h"
 #include "smplcap/mocap/fuse.h"
@@ -22,6 +23,11 @@ namespace {
 struct ExportArgs {
   std::string result, out, model, order = "ZXY", unit = "cm", up = "body";
   double focal = 0;
+  int precision = 6;
+};
+struct AnimExportArgs {
+  std::string result, out, model, format, rest_pose = "smpl", naming = "smpl", unit, order = "ZXY", up = "body", blender;
+  double fps = 0, focal = 0;
   int precision = 6;
 };
 struct FuseArgs {
@@ -67,6 +73,36 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
                                                 io::BvhWriteOptions().precision(a->precision));
       std::cout << a->out << ": " << b.joints.size() << " joints, " << b.num_frames << " frames at " << 1.0 / b.frame_time
                 << " fps" << std::endl;
+    });
+  }
+  {
+    auto a = std::make_shared<AnimExportArgs>();
+    auto* cmd = app.add_subcommand(
+        "export", "Write a capture result's motion for animation tools: glb (mesh, skin, animation), retargeting BVH, "
+                  "or FBX through Blender (docs/outputs.md)");
+    cmd->add_option("RESULT", a->result, "capture result (.h5), one camera or fused")->required();
+    cmd->add_option("--out", a->out, "output file (.glb, .bvh, .fbx)")->required();
+    cmd->add_option("--format", a->format, "glb, bvh or fbx (default: from --out's extension)");
+    cmd->add_option("--rest-pose", a->rest_pose, "BVH rest pose: smpl or tpose (arms level)")->capture_default_str();
+    cmd->add_option("--naming", a->naming, "bone names: smpl or mixamo")->capture_default_str();
+    cmd->add_option("--unit", a->unit, "cm or m (default: cm for BVH, m for glb/fbx)");
+    cmd->add_option("--fps", a->fps, "frame rate of the file, resampled with slerp (0 = the clip's)")->capture_default_str();
+    cmd->add_option("--order", a->order, "BVH Euler order of the rotation channels")->capture_default_str();
+    cmd->add_option("--precision", a->precision, "BVH decimals")->capture_default_str();
+    cmd->add_option("--model", a->model, "body model file (default: the one the result names, else synthetic)");
+    cmd->add_option("--focal", a->focal, "focal length (px) for the root depth; 0 = max(image width, height)")
+        ->capture_default_str();
+    cmd->add_option("--up", a->up, "the vertical: body or camera")->capture_default_str();
+    cmd->add_option("--blender", a->blender, "FBX: the Blender executable (default: $SMPLCAP_BLENDER, else blender on PATH)");
+    cmd->callback([a]() {
+      io::CaptureResult r = io::read_capture_result(a->result);
+      body::SMPL model = mocap::load_result_model(r, a->model);
+      const mocap::ExportSummary s = mocap::export_result(
+          model, r, a->out,
+          mocap::ExportOptions().format(a->format).rest_pose(a->rest_pose).naming(a->naming).unit(a->unit).fps(a->fps)
+              .order(a->order).precision(a->precision).root(mocap::RootMotionOptions().focal(a->focal).up(a->up))
+              .blender(a->blender));
+      std::cout << s.path << ": " << s.format << ", " << s.num_frames << " frames at " << s.fps << " fps" << std::endl;
     });
   }
   {

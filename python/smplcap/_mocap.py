@@ -52,3 +52,22 @@ def write_motion_outputs(result, video_or_frames="", out_dir=".", *, model="", o
     smplcap.video.capture returned, or a path to RESULT.h5) into ``out_dir``; returns the paths."""
     return _C.write_motion_outputs(_arg(result), video_or_frames or "", out_dir, model or "", order, unit,
                                    bool(overlay), int(max_frames))
+
+
+def export(result, path, *, format="", rest_pose="smpl", naming="smpl", unit="", fps=0.0, body=None, order="ZXY",
+           precision=6, focal=0.0, up="body", blender=""):
+    """Writes a capture result's motion (a path to RESULT.h5, a smplcap.io.CaptureResult or a dict;
+    one camera or fused) for animation tools, atomically (docs/outputs.md "Export"), with the
+    options of ``smplcap export``:
+
+    - ``format``: "glb" (mesh, skin, animation; metres, y up), "bvh" (retargeting BVH) or "fbx"
+      (Blender's exporter run on the glb; needs Blender); "" = from ``path``'s extension.
+    - ``rest_pose``: "smpl" or "tpose" (arms level, BVH only; world joint positions unchanged).
+    - ``naming``: "smpl" or "mixamo" bone names (``smplcap.mocap.bone_names``).
+    - ``unit``: "cm" or "m" ("" = cm for BVH, m for glb/fbx). ``fps``: resampled (slerp); 0 = the clip's.
+    - ``body``: the model (path or smplcap.SMPL; default the result's). ``blender``: its executable.
+
+    Returns dict(path, format, num_frames, fps)."""
+    body = getattr(body, "_native", body)  # a smplcap.SMPL module: its native model
+    return _C.export_result(_arg(result), str(_os.fspath(path)), str(format), str(rest_pose), str(naming), str(unit),
+                            float(fps), _arg(body), str(order), int(precision), float(focal), str(up), str(blender))

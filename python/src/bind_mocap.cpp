@@ -7,7 +7,9 @@
 
 #include "bind.h"
 #include "smplcap/core/error.h"
+#include "smplcap/body/joint_sets.h"
 #include "smplcap/mocap/compare.h"
+#include "smplcap/mocap/export.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
@@ -234,6 +236,50 @@ void bind_outputs(py::module_& m) {
 }
 
 
+/// Export for animation tools (mocap/export.h) and its tables (body/joint_sets.h).
+void bind_export(py::module_& m) {
+  m.def(
+      "export_result",
+      [](const py::object& result, const std::string& path, const std::string& format, const std::string& rest_pose,
+         const std::string& naming, const std::string& unit, double fps, py::object body, const std::string& order,
+         int precision, double focal, const std::string& up, const std::string& blender) {
+        io::CaptureResult r = as_capture_result(result);
+        body::SMPL model = body.is_none() ? mocap::load_result_model(r)
+                           : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
+                                                           : body.cast<body::SMPL>();
+        mocap::ExportSummary s;
+        {
+          py::gil_scoped_release release;
+          s = mocap::export_result(model, r, path,
+                                   mocap::ExportOptions().format(format).rest_pose(rest_pose).naming(naming).unit(unit).fps(fps)
+                                       .order(order).precision(precision).root(mocap::RootMotionOptions().focal(focal).up(up))
+                                       .blender(blender));
+        }
+        py::dict d;
+        d["path"] = s.path;
+        d["format"] = s.format;
+        d["num_frames"] = s.num_frames;
+        d["fps"] = s.fps;
+        return d;
+      },
+      py::arg("result"), py::arg("path"), py::arg("format") = "", py::arg("rest_pose") = "smpl", py::arg("naming") = "smpl",
+      py::arg("unit") = "", py::arg("fps") = 0.0, py::arg("body") = py::none(), py::arg("order") = "ZXY",
+      py::arg("precision") = 6, py::arg("focal") = 0.0, py::arg("up") = "body", py::arg("blender") = "",
+      "Writes a capture result's motion as glb, retargeting BVH or FBX (through Blender), atomically;\n"
+      "returns dict(path, format, num_frames, fps).");
+  m.def("resample_motion",
+        [](py::object poses, py::object transl, double fps_in, double fps_out) {
+          auto pr = mocap::resample_motion(to_tensor(poses, "poses"), to_tensor(transl, "transl"), fps_in, fps_out);
+          return py::make_tuple(pr.first, pr.second);
+        },
+        py::arg("poses"), py::arg("transl"), py::arg("fps_in"), py::arg("fps_out"),
+        "Resamples poses [T,72] (slerp per joint) and transl [T,3] (linear) from fps_in to fps_out.");
+  m.def("bone_names", &body::bone_names, py::arg("naming"), "Bone names of the 24 SMPL joints: 'smpl' or 'mixamo'.");
+  m.def("smpl_tpose_rotations", [](py::object rest_joints) { return body::smpl_tpose_rotations(to_tensor(rest_joints, "rest_joints")); },
+        py::arg("rest_joints"), "Local rotations [24,3,3] of the T-pose (arms level) of shaped rest joints [24,3].");
+  m.def("find_blender", &mocap::find_blender, py::arg("hint") = "", "The Blender executable FBX export would run ('' = none).");
+}
+
 }  // namespace
 
 void bind_mocap(py::module_& parent) {
@@ -242,6 +288,7 @@ void bind_mocap(py::module_& parent) {
   bind_bvh(m);
   bind_fuse_compare(m);
   bind_outputs(m);
+  bind_export(m);
 }
 
 }  // namespace smplcap::python

@@ -134,3 +134,18 @@ struct KeypointSource {
 std::vector<KeypointSource> fallback_keypoint_sources(int64_t num_vertices);
 
 }  // namespace smplcap::body
+
+namespace smplcap::body {
+
+/// Bone names of the 24 SMPL joints for export (mocap/export.h; table in docs/outputs.md):
+/// "smpl" = smpl_joint_names(); "mixamo" = Mixamo's rig names (mixamorig:Hips, mixamorig:LeftUpLeg,
+/// ..., SMPL's hand joints as mixamorig:LeftHandMiddle1 / RightHandMiddle1). ConfigError naming
+/// `naming` otherwise.
+const std::vector<std::string>& bone_names(const std::string& naming);
+
+/// The T-pose of a shaped skeleton: local rotations [24, 3, 3] (float64) that put each arm's bones
+/// (shoulder → elbow → wrist → hand) level along the body's ±x (left +x), each by the smallest
+/// rotation, every other joint at rest. `rest_joints` [24, 3]: the shaped rest joints (y up).
+at::Tensor smpl_tpose_rotations(const at::Tensor& rest_joints);
+
+}  // namespace smplcap::body
