@@ -31,9 +31,10 @@ void bind_camera(py::module_& m) {
   c.def(
       "crop_transforms",
       [](const py::object& boxes, double d, int64_t s) { return camera::crop_transforms(to_tensor(boxes, "boxes"), d, s); },
-      py::arg("boxes"), py::arg("target_diagonal") = 150.0, py::arg("crop_size") = 224,
+      py::arg("boxes"), py::arg("target_diagonal") = 0.0, py::arg("crop_size") = 224,
       "Boxes [N, 4] → [N, 2, 3] float64 affine maps from normalised crop coordinates to image pixels (the crop\n"
-      "predict() and training make: the box diagonal scaled to target_diagonal px in a crop_size square).");
+      "predict() and training make: the box diagonal scaled to target_diagonal px in a crop_size square;\n"
+      "target_diagonal 0 = 150/224 of crop_size, SPEC's 150 px at 224 kept as a fraction at any size).");
   c.def("whole_image_crop_to_image", &camera::whole_image_crop_to_image, py::arg("width"), py::arg("height"),
         "The whole image as one square crop (the fallback of results without a crop): [2, 3] float64, side "
         "max(W, H) about ((W - 1)/2, (H - 1)/2).");

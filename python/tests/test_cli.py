@@ -59,9 +59,10 @@ def test_predict_writes_parameters_and_overlay(tmp_path, synthetic_model_path, s
         k2 = f["keypoints2d"][0]
         cam = f["cam"][0]
         center, scale = f["crop_center"][0], float(f["crop_scale"][0])
-    # The keypoint box centre is the crop centre; its diagonal is scaled to 150 px (SPEC.md §5).
+    # The keypoint box centre is the crop centre; its diagonal is scaled to 150/224 of the crop side
+    # (SPEC.md §5's 150 px at 224, the same framing at the checkpoint's 128 px).
     np.testing.assert_allclose(center, [200.0, 160.0], atol=1e-3)
-    assert scale == pytest.approx(150.0 / np.hypot(100.0, 240.0), rel=1e-5)
+    assert scale == pytest.approx(150.0 * size / 224 / np.hypot(100.0, 240.0), rel=1e-5)
     # Eq. (3) in the normalised crop, then crop pixels back to the original image.
     expect = (cam[0] * k3[:, :2] + cam[1:]) * (size / 2) / scale + center
     np.testing.assert_allclose(k2, expect, rtol=1e-4, atol=1e-2)

@@ -6,10 +6,14 @@
 
 #include <cmath>
 
+#include "smplcap/body/synthetic.h"
 #include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
 #include "smplcap/data/preprocess.h"
+#include "smplcap/data/synthetic.h"
+#include "smplcap/io/npy.h"
 #include "smplcap/nets/hmr.h"
+#include "test_util.h"
 
 using namespace smplcap;
 
@@ -132,7 +136,7 @@ TEST(Crop, WholeImageFallbackIsTheCentredSquareCrop) {
     const double L = static_cast<double>(std::max(W, H));
     camera::CropOptions opt;
     // f = S/L = box_diagonal / diagonal.
-    const double diagonal = opt.box_diagonal() * L / static_cast<double>(opt.crop_size());
+    const double diagonal = camera::box_diagonal_px(opt) * L / static_cast<double>(opt.crop_size());
     const auto c = camera::image_centre(W, H);
     EXPECT_DOUBLE_EQ(c[0], 0.5 * static_cast<double>(W - 1));
     const auto want = camera::crop_transform(c[0], c[1], diagonal, opt).normalized_to_image_matrix();
@@ -144,4 +148,82 @@ TEST(Crop, WholeImageFallbackIsTheCentredSquareCrop) {
     EXPECT_NEAR(edges[0][1][longer].item<double>(), L - 0.5, 1e-12);
   }
   EXPECT_THROW(camera::whole_image_crop_to_image(0, 480), ConfigError);
+}
+
+TEST(Crop, FramingIsTheSameFractionOfTheCropAtEverySize) {
+  // SPEC.md §5 at 224 px: a 150 px diagonal. By default the same fraction at any size.
+  EXPECT_DOUBLE_EQ(camera::box_diagonal_px(camera::CropOptions()), 150.0);
+  EXPECT_DOUBLE_EQ(camera::box_diagonal_px(camera::CropOptions().crop_size(128)), 150.0 * 128 / 224);
+  EXPECT_DOUBLE_EQ(camera::box_diagonal_px(camera::CropOptions().crop_size(128).box_diagonal(90)), 90.0);
+  EXPECT_THROW(camera::box_diagonal_px(camera::CropOptions().box_diagonal(-1)), ConfigError);
+  EXPECT_THROW(camera::box_diagonal_px(camera::CropOptions().crop_size(0)), ConfigError);
+  // Normalised crop coordinates n = 2f(x − c)/S with f = (150/224)·S/d: the same at every S, so a
+  // network at 128 px sees the body as HMR's does at 224.
+  const camera::Box box{100, 40, 180, 300};
+  const auto pts = torch::tensor({{100.0, 40.0}, {180.0, 300.0}, {150.0, 120.0}}, torch::kDouble);
+  const auto n224 = camera::crop_transform_for_box(box, camera::CropOptions()).image_to_normalized(pts);
+  for (int64_t S : {64, 128, 256}) {
+    const auto nS = camera::crop_transform_for_box(box, camera::CropOptions().crop_size(S)).image_to_normalized(pts);
+    EXPECT_TRUE(torch::allclose(nS, n224, 0, 1e-12)) << S;
+    // crop_transforms (the video path) frames alike.
+    const auto A = camera::crop_transforms(torch::tensor({{100.0, 40.0, 180.0, 300.0}}, torch::kDouble), 0.0, S);
+    EXPECT_TRUE(torch::allclose(camera::image_to_crop_points(pts.unsqueeze(0), A)[0], n224, 0, 1e-12)) << S;
+  }
+  // The augmentation's translation (20 px at 224) keeps its fraction too: same draws, scaled by S/224.
+  data::SampleOptions a224, a128;
+  a224.augment(true);
+  a128.augment(true).crop().crop_size(128);
+  std::mt19937_64 r1(5), r2(5);
+  for (int i = 0; i < 5; ++i) {
+    const auto p = data::sample_augment(a224, r1), q = data::sample_augment(a128, r2);
+    EXPECT_NEAR(q.tx, p.tx * 128 / 224, 1e-12);
+    EXPECT_NEAR(q.ty, p.ty * 128 / 224, 1e-12);
+    EXPECT_DOUBLE_EQ(q.scale, p.scale);
+  }
+}
+
+TEST(Crop, RenderedStandingSubjectWithArmsDownKeepsBothAnklesInside) {
+  // The demo's clip (640×480, focal 650, 3.6 m, the arm-raise script; here at a quarter of the size, the
+  // same view), whose last frames stand at rest with the arms down: the keypoint box is then about
+  // the body's height, and a 150 px diagonal in a 128 px crop put the ankles outside it (issue 27:
+  // 42 % of the slow task's camera-0 frames).
+  const std::string dir = smplcap::testing::temp_dir("crop_framing");
+  data::SyntheticDataOptions o;
+  o.format("ipi").count(60).sequences(1).seed(7).width(160).height(120).focal(162.5);
+  o.distance_min(3.6).distance_max(3.6).motion("arm_raise");
+  static const body::SMPL model(body::make_synthetic_model());
+  data::make_synthetic_data(model, dir, o);
+  const auto kp = io::read_npz(dir + "/ground_truth.npz").at("keypoints2d").tensor.to(torch::kFloat);  // [2·60, 19, 3]
+  const at::Tensor last = kp[59];  // camera 0, the last frame
+  for (int j : {0, 5, 6, 8, 9, 11}) ASSERT_GT(last[j][2].item<float>(), 0) << "keypoint " << j << " not visible";
+  // Standing, arms down: both wrists below the shoulders (image y grows down) and the ankles lowest.
+  EXPECT_GT(last[6][1].item<float>(), last[8][1].item<float>());   // right wrist below right shoulder
+  EXPECT_GT(last[11][1].item<float>(), last[9][1].item<float>());  // left wrist below left shoulder
+  EXPECT_GE(std::max(last[0][1].item<float>(), last[5][1].item<float>()), last.select(1, 1).max().item<float>() - 1e-3);
+  auto ankles_inside = [&](const camera::CropTransform& t, double margin) {
+    const auto n = t.image_to_normalized(last.index({torch::tensor({0, 5})}).narrow(1, 0, 2).to(torch::kDouble));
+    return n.abs().max().item<double>() < 1.0 - margin;
+  };
+  const auto box = camera::keypoint_box(last);
+  ASSERT_TRUE(box.has_value());
+  // Inference: the crop a 128 px network makes (predict, video capture) ...
+  nets::Hmr hmr(nets::HmrOptions().depth(18).input_size(128));
+  const auto infer = camera::crop_transform_for_box(*box, hmr->crop_options());
+  EXPECT_EQ(infer.crop_size, 128);
+  EXPECT_TRUE(ankles_inside(infer, 0.2));
+  // ... and the one its training samples get.
+  data::Annotation ann;
+  ann.keypoints2d = last.clone();
+  data::SampleOptions so;
+  so.crop().crop_size(128);
+  const auto train = data::crop_transform(ann, so.crop(), {});
+  EXPECT_TRUE(torch::allclose(torch::tensor(std::vector<double>(train.A.begin(), train.A.end())),
+                              torch::tensor(std::vector<double>(infer.A.begin(), infer.A.end())), 0, 1e-9));
+  // With the largest training augmentation (scale 1.25, a 20/224 shift down) they stay inside.
+  camera::CropJitter worst;
+  worst.scale = so.scale_max();
+  worst.ty = so.translate_max() * 128 / 224;
+  EXPECT_TRUE(ankles_inside(camera::crop_transform_for_box(*box, so.crop(), worst), 0.0));
+  // The old framing, 150 px kept at 128, loses them: the test can fail.
+  EXPECT_FALSE(ankles_inside(camera::crop_transform_for_box(*box, hmr->crop_options(camera::CropOptions().box_diagonal(150))), 0.0));
 }

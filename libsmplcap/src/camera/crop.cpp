@@ -180,11 +180,17 @@ at::Tensor image_to_crop_points(const at::Tensor& points, const at::Tensor& A) {
   return out.to(points.scalar_type());
 }
 
+double box_diagonal_px(const CropOptions& o) {
+  SMPLCAP_CHECK(o.crop_size() > 0, ConfigError, "crop_size must be > 0, got ", o.crop_size());
+  SMPLCAP_CHECK(std::isfinite(o.box_diagonal()) && o.box_diagonal() >= 0, ConfigError,
+                "box_diagonal must be > 0 (or 0: scaled with the crop size), got ", o.box_diagonal());
+  return o.box_diagonal() > 0 ? o.box_diagonal() : kBoxDiagonalFraction * static_cast<double>(o.crop_size());
+}
+
 CropTransform crop_transform(double cx, double cy, double diagonal, const CropOptions& o, const CropJitter& j) {
   SMPLCAP_CHECK(diagonal > 1e-6 && std::isfinite(diagonal), ConfigError, "the person box is empty (diagonal ",
                 diagonal, " px)");
-  SMPLCAP_CHECK(o.crop_size() > 0 && o.box_diagonal() > 0, ConfigError, "crop_size and box_diagonal must be > 0");
-  const double f = o.box_diagonal() / diagonal * j.scale;
+  const double f = box_diagonal_px(o) / diagonal * j.scale;
   const double half = 0.5 * static_cast<double>(o.crop_size() - 1);
   CropTransform t;
   t.crop_size = o.crop_size();

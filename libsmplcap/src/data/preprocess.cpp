@@ -20,8 +20,10 @@ AugmentParams sample_augment(const SampleOptions& o, std::mt19937_64& rng) {
   if (!o.augment()) return p;
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   p.scale = o.scale_min() + (o.scale_max() - o.scale_min()) * u01(rng);
-  // Translation of length uniform in [0, max] in a uniformly random direction.
-  double r = o.translate_max() * u01(rng), phi = 2 * M_PI * u01(rng);
+  // Translation of length uniform in [0, max] in a uniformly random direction; max is in pixels of
+  // a 224 px crop (SPEC.md §5), scaled with the crop as the box diagonal is (camera/crop.h).
+  const double px = static_cast<double>(o.crop().crop_size()) / static_cast<double>(camera::kReferenceCropSize);
+  double r = o.translate_max() * px * u01(rng), phi = 2 * M_PI * u01(rng);
   p.tx = r * std::cos(phi);
   p.ty = r * std::sin(phi);
   p.flip = u01(rng) < o.flip_probability();

@@ -42,6 +42,10 @@ namespace smplcap::demo {
 namespace {
 
 constexpr int64_t kFullFrames = 264, kQuickFrames = 90, kQuickSteps = 60;
+// Part of the cached generator's name: what it was trained with. Bump it when the training data or
+// the crop framing changes, so a cache from before is retrained, never used with crops it did not
+// see. 2: the box diagonal is 150/224 of the input size (85.7 px at 128; was 150 px, issue 27).
+constexpr int kGeneratorVersion = 2;
 using detail::kFps;
 
 DemoRow to_row(const std::string& name, const mocap::Comparison& c) {
@@ -82,7 +86,8 @@ GeneratorCheckpoint demo_generator(const PipelineOptions& o, bool quick) {
   }
   const int64_t steps = o.train_steps() > 0 ? o.train_steps() : (quick ? kQuickSteps : 0);
   const fs::path dir = o.cache_dir().empty() ? fs::path(cache_dir()) : fs::path(o.cache_dir());
-  const fs::path ckpt = dir / (steps > 0 ? smplcap::str("generator_", steps, "steps.pt") : std::string("generator.pt"));
+  const fs::path ckpt = dir / (steps > 0 ? smplcap::str("generator_v", kGeneratorVersion, "_", steps, "steps.pt")
+                                         : smplcap::str("generator_v", kGeneratorVersion, ".pt"));
   if (fs::exists(ckpt)) {
     log_info("demo: using the cached generator ", ckpt.string());
     return {ckpt.string(), false};
@@ -284,9 +289,10 @@ io::CaptureResult single_frame(const io::CaptureResult& r) {
   return s;
 }
 
-mocap::CompareOptions compare_options() {
+mocap::CompareOptions compare_options(double focal) {
   mocap::CompareOptions cmp;
   cmp.time_offset_s(0);  // the clip's frames and its motion.bvh start together
+  cmp.root().focal(focal);
   return cmp;
 }
 
@@ -313,8 +319,10 @@ ClipRun run_clip(const std::string& clip_dir, const std::string& out_dir, const 
   auto gt = io::read_npz((clip / "ground_truth.npz").string());
   run.height = gt.at("height").tensor.to(torch::kDouble)[0].item<double>();
   run.extrinsics = gt.at("R").tensor.to(torch::kDouble)[0];  // [2, 3, 3] world → camera
+  // Both cameras render with one K (make_synthetic_ipi): its focal length, not max(W, H), for the root.
+  run.focal = gt.at("K").tensor.to(torch::kDouble)[0][0][0].item<double>();
   run.reference = io::read_bvh((subject / "motion.bvh").string());
-  const mocap::CompareOptions cmp = compare_options();
+  const mocap::CompareOptions cmp = compare_options(run.focal);
   // 2D keypoints of both cameras first: the cameras are synchronised, so a T-pose found in one view
   // serves the other when its own view does not show it clearly (e.g. seen from the side).
   std::vector<video::TPoseFrames> tposes;
@@ -352,6 +360,7 @@ ClipRun run_clip(const std::string& clip_dir, const std::string& out_dir, const 
       io::write_capture_result((cam_out / "result.h5").string(), r);
       mocap::MotionOutputOptions mo;
       mo.model(o.model_path).write_overlay(o.overlay);
+      mo.root().focal(run.focal);
       mocap::write_motion_outputs(r, clip_frames(clip_dir, c), cam_out.string(), mo);
     }
     run.single.push_back(mocap::compare_to_reference(model, single_frame(r), run.reference, cmp));
@@ -368,6 +377,7 @@ ClipRun run_clip(const std::string& clip_dir, const std::string& out_dir, const 
     io::write_capture_result((fused_out / "result.h5").string(), run.fused);
     mocap::MotionOutputOptions fo;
     fo.model(o.model_path).write_overlay(false);
+    fo.root().focal(run.focal);
     mocap::write_motion_outputs(run.fused, "", fused_out.string(), fo);
   }
   run.fused_cmp = mocap::compare_to_reference(model, run.fused, run.reference, cmp);

@@ -47,6 +47,7 @@ struct ClipOptions {
 
 struct ClipRun {
   double height = 0;          ///< the subject's height (ground_truth.npz)
+  double focal = 0;           ///< the cameras' focal length (px, ground_truth.npz K[0][0][0])
   at::Tensor extrinsics;      ///< [2, 3, 3] world → camera
   io::Bvh reference;          ///< the ground-truth motion
   std::vector<at::Tensor> detections;  ///< MoveNet's, per camera [N, 19, 3]
@@ -58,8 +59,10 @@ struct ClipRun {
   mocap::Comparison fused_cmp;
 };
 
-/// The comparison options of both tools: the time offset known (0: frames and motion.bvh start together).
-mocap::CompareOptions compare_options();
+/// The comparison options of both tools: the time offset known (0: frames and motion.bvh start
+/// together) and the root motion read through the clip's focal length (`focal` px, the rendered
+/// cameras' K[0, 0]; 0 = the library's max(W, H), 640 for these clips where they render at 650).
+mocap::CompareOptions compare_options(double focal = 0);
 
 /// Runs the pipeline on the clip rendered at `clip` (make_synthetic_data format ipi, one sequence);
 /// outputs under `out` when options.write_outputs.

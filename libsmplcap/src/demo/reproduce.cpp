@@ -212,7 +212,7 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
           auto r = video::capture_from_keypoints(detail::clip_frames(clip.string(), 0), run.detections[0], hmr, model, cap, {},
                                                  "movenet-" + o.pipeline().detector());
           r.fps = detail::kFps;
-          const auto cmp = mocap::compare_to_reference(model, r, run.reference, detail::compare_options());
+          const auto cmp = mocap::compare_to_reference(model, r, run.reference, detail::compare_options(run.focal));
           AblationRow row;
           row.removed = removed;
           if (const auto* h = height_of(cmp)) row.wrist_mean_cm = h->mean;

@@ -139,7 +139,8 @@ Crop HmrImpl::crop_image(const at::Tensor& image_in, const PersonHint& hint, con
                   "predict() needs at least 2 visible keypoints (confidence > 0, not at (0, 0)) spanning a box");
     box = *kb;
   }
-  // SPEC.md §5: scale so the box diagonal is 150 px, crop S × S around the box centre, aspect kept.
+  // SPEC.md §5: scale so the box diagonal is 150/224 of S (150 px at 224), crop S × S around the box
+  // centre, aspect kept (camera::box_diagonal_px).
   Crop out;
   out.transform = camera::crop_transform_for_box(box, crop);
   out.image = camera::crop_image(image, out.transform, crop);

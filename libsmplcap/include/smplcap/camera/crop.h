@@ -17,6 +17,15 @@
 /// A jitter (training augmentation) multiplies f, shifts by (tx, ty) crop pixels and mirrors
 /// (u ← S − 1 − u). The whole chain is one affine map, applied the same way to pixels and labels.
 ///
+/// **Framing at any input size**: SPEC.md §5's numbers are HMR's at S = 224 (box diagonal 150 px,
+/// translation up to 20 px). By default (`box_diagonal` = 0) the diagonal is the same fraction of
+/// the crop at every S, kBoxDiagonalFraction · S = 150/224 · S (85.7 px at 128), so a network
+/// trained and run at 128 px sees the body as HMR does at 224: a standing subject with the arms
+/// down (box ≈ 1.04 × the body's height) fills about 64 % of the crop's height. (A fixed 150 px at
+/// 128 put the ankles outside the crop in 42 % of the slow task's frames.) Training
+/// (data::SampleOptions, whose translation scales the same way) and inference (nets::HmrImpl::predict,
+/// video::capture) both resolve it through box_diagonal_px().
+///
 /// Example:
 /// \code
 ///   smplcap::camera::CropOptions opt;                          // 224 px, 150 px diagonal, ImageNet
@@ -42,12 +51,22 @@ namespace smplcap::camera {
 struct CropOptions {
   /// S: the square crop's side in pixels (the network input size).
   TORCH_ARG(int64_t, crop_size) = 224;
-  /// The box diagonal after scaling, in crop pixels (150 in SPEC.md §5).
-  TORCH_ARG(double, box_diagonal) = 150.0;
+  /// The box diagonal after scaling, in crop pixels; 0 (the default) = kBoxDiagonalFraction ·
+  /// crop_size, SPEC.md §5's 150 px at 224 kept as the same fraction at any crop size.
+  TORCH_ARG(double, box_diagonal) = 0.0;
   /// Subtract the ImageNet mean and divide by its std per channel, as the ResNet encoder expects
   /// (else RGB in [0, 1]).
   TORCH_ARG(bool, imagenet_normalize) = true;
 };
+
+/// SPEC.md §5's framing as a fraction of the crop side: the box diagonal is 150 px of a 224 px crop.
+constexpr double kBoxDiagonalFraction = 150.0 / 224.0;
+/// The crop side SPEC.md §5's pixel numbers (box diagonal 150, translation 20) refer to.
+constexpr int64_t kReferenceCropSize = 224;
+
+/// The box diagonal `options` crops to, in crop pixels: options.box_diagonal() when > 0, else
+/// kBoxDiagonalFraction · crop_size (150 at 224, 85.71 at 128). ConfigError when negative or not finite.
+double box_diagonal_px(const CropOptions& options);
 
 /// ImageNet normalisation constants (RGB) used by torchvision.
 constexpr float kImagenetMean[3] = {0.485f, 0.456f, 0.406f};
@@ -104,10 +123,10 @@ std::optional<Box> keypoint_box(const float* keypoints, int64_t count, int64_t s
 at::Tensor keypoint_boxes(const at::Tensor& keypoints, double min_confidence = 0.05);
 
 /// Crop transforms [N, 2, 3] float64 of boxes [N, 4]: each row the normalized_to_image matrix of
-/// crop_transform_for_box with box_diagonal = `target_diagonal` and crop_size = `crop_size`, i.e.
-/// x_img = A[:, :2]·x_norm + A[:, 2] for normalised crop coordinates x_norm. NaN rows for NaN boxes
-/// (keypoint_boxes' frames without any box).
-at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal = 150.0, int64_t crop_size = 224);
+/// crop_transform_for_box with box_diagonal = `target_diagonal` (0 = scaled with the crop,
+/// box_diagonal_px) and crop_size = `crop_size`, i.e. x_img = A[:, :2]·x_norm + A[:, 2] for
+/// normalised crop coordinates x_norm. NaN rows for NaN boxes (keypoint_boxes' frames without any box).
+at::Tensor crop_transforms(const at::Tensor& boxes, double target_diagonal = 0.0, int64_t crop_size = 224);
 /// The same crops as CropTransform objects (for crop_image), one per box; std::nullopt for a NaN box.
 std::vector<std::optional<CropTransform>> box_crop_transforms(const at::Tensor& boxes, const CropOptions& options);
 /// The [N, 2, 3] float64 normalized_to_image matrices of `transforms` (NaN rows for std::nullopt).
@@ -128,7 +147,7 @@ at::Tensor crop_to_image_points(const at::Tensor& points, const at::Tensor& crop
 /// The inverse: image pixels [N, P, 2] → normalised crop coordinates.
 at::Tensor image_to_crop_points(const at::Tensor& points, const at::Tensor& crop_to_image);
 
-/// The crop around centre (cx, cy) whose `diagonal` (image px) is scaled to options.box_diagonal,
+/// The crop around centre (cx, cy) whose `diagonal` (image px) is scaled to box_diagonal_px(options),
 /// then `jitter` applied (see the file comment for the formula).
 CropTransform crop_transform(double cx, double cy, double diagonal, const CropOptions& options,
                              const CropJitter& jitter = {});

@@ -33,7 +33,9 @@ struct SampleOptions {
   TORCH_ARG(bool, augment) = false;          ///< random scale / translation / flip (training)
   TORCH_ARG(double, scale_min) = 0.8;        ///< random scale range, smallest
   TORCH_ARG(double, scale_max) = 1.25;       ///< random scale range, largest
-  TORCH_ARG(double, translate_max) = 20;     ///< random translation, uniform in [0, translate_max] px (crop pixels), random direction
+  /// Random translation, uniform in [0, translate_max] px in a random direction; pixels of a 224 px
+  /// crop (SPEC.md §5), scaled with crop().crop_size() like the default box diagonal (20 → 11.4 at 128).
+  TORCH_ARG(double, translate_max) = 20;
   TORCH_ARG(double, flip_probability) = 0.5;  ///< horizontal flip probability when augmenting
 };
 

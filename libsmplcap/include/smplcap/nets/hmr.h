@@ -138,7 +138,7 @@ class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
   /// `hint` through camera::crop_transform_for_box and camera::crop_image, exactly the crop the
   /// training samples get (data/preprocess) for the same keypoints. The crop's side is always
   /// this network's `input_size` (a checkpoint trained at 128 px crops at 128 px);
-  /// `crop.crop_size()` is not consulted.
+  /// `crop.crop_size()` is not consulted, and an unset box diagonal is 150/224 of it (camera::box_diagonal_px).
   Crop crop_image(const at::Tensor& image, const PersonHint& hint, const CropOptions& crop = {}) const;
   /// `crop` with its side set to this network's input size: the crop options predict() and
   /// crop_image() use.

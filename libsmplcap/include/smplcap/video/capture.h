@@ -30,8 +30,9 @@ namespace smplcap::video {
 struct CaptureOptions {
   TORCH_ARG(RefineOptions, refine) = {};
   TORCH_ARG(TrackOptions, track) = {};
-  /// Crops: the keypoint box diagonal is scaled to this many pixels (SPEC.md §5).
-  TORCH_ARG(double, target_diagonal) = 150.0;
+  /// Crops: the keypoint box diagonal is scaled to this many crop pixels; 0 (default) = the
+  /// network's framing, 150/224 of its input size (camera::box_diagonal_px: SPEC.md §5's 150 px at 224).
+  TORCH_ARG(double, target_diagonal) = 0.0;
   /// At most this many frames (0 = all).
   TORCH_ARG(int64_t, max_frames) = 0;
   /// The input's frame rate when > 0, in place of the video's own (an image folder has none: its
