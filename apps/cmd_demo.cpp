@@ -17,7 +17,7 @@ void add_pipeline_options(CLI::App* cmd, demo::PipelineOptions& p) {
   cmd->add_option("--train-steps", p.train_steps(), "training steps of the demo generator (default 300; --quick 60)");
   cmd->add_option("--detector", p.detector(), "MoveNet variant: lightning or thunder")->capture_default_str();
   cmd->add_option("--models", p.models_dir(), "folder of movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
-  cmd->add_option("--iterations", p.iterations(), "refinement iterations per window (default 100, the paper's)");
+  cmd->add_option("--iterations", p.iterations(), "refinement iterations per window (0 = the refiner's default, the paper's)")->capture_default_str();
   cmd->add_option("--lr", p.lr(), "refinement learning rate (the demo's 0.01; the paper's 0.001; docs/demo.md)")->capture_default_str();
 }
 }  // namespace

@@ -19,26 +19,29 @@ void register_keypoints_commands(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
       "detect", "Video or image folder → 2D keypoints per frame with MoveNet (OpenPose JSON, COCO-18 layout)");
   struct Args {
-    std::string input, out, variant = "lightning", models;
-    double min_score = 0.2;
-    int64_t max_frames = 0;
+    std::string input, out, models;
     bool no_track = false;
   };
+  // The defaults live once, in keypoints::MoveNetOptions, DetectOptions and DetectVideoOptions:
+  // the options below bind their fields, and CLI11 shows the defaults from there.
+  auto net_options = std::make_shared<keypoints::MoveNetOptions>();
+  auto video_options = std::make_shared<keypoints::DetectVideoOptions>();
   auto a = std::make_shared<Args>();
   cmd->add_option("VIDEO", a->input, "video file or folder of frame images")->required();
   cmd->add_option("--out", a->out, "output folder for <name>_<frame>_keypoints.json")->required();
-  cmd->add_option("--variant", a->variant, "MoveNet model: lightning (fast, default) or thunder (accurate)");
+  cmd->add_option("--variant", net_options->variant(), "MoveNet model: lightning (fast) or thunder (accurate)")
+      ->capture_default_str();
   cmd->add_option("--models", a->models, "folder of movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
-  cmd->add_option("--min-score", a->min_score, "keypoints scoring below this get confidence 0 (0.2)");
-  cmd->add_option("--max-frames", a->max_frames, "stop after this many frames (0 = all)");
+  cmd->add_option("--min-score", video_options->detect().min_score(), "keypoints scoring below this get confidence 0")
+      ->capture_default_str();
+  cmd->add_option("--max-frames", video_options->max_frames(), "stop after this many frames (0 = all)")->capture_default_str();
   cmd->add_flag("--no-track", a->no_track, "letterbox every frame instead of cropping around the previous frame's person");
-  cmd->callback([a, &global]() {
-    keypoints::MoveNet net(keypoints::MoveNetOptions().variant(a->variant).models_dir(a->models));
+  cmd->callback([a, net_options, video_options, &global]() {
+    keypoints::MoveNet net(keypoints::MoveNetOptions(*net_options).models_dir(a->models));
     const auto det = keypoints::detect_video(
         net, a->input,
-        keypoints::DetectVideoOptions()
-            .detect(keypoints::DetectOptions().min_score(a->min_score).track(!a->no_track))
-            .max_frames(a->max_frames)
+        keypoints::DetectVideoOptions(*video_options)
+            .detect(keypoints::DetectOptions(video_options->detect()).track(!a->no_track))
             .progress(!global.quiet));
     const std::string stem = fs::path(a->input).filename().empty() ? fs::path(a->input).parent_path().filename().string()
                                                                    : fs::path(a->input).stem().string();
@@ -47,7 +50,7 @@ void register_keypoints_commands(CLI::App& app, GlobalOptions& global) {
     const int64_t n = det.keypoints.size(0);
     fs::create_directories(a->out);
     io::write_openpose(a->out, std::vector<at::Tensor>(people.begin(), people.end()), stem);
-    log_info("detect: wrote ", n, " OpenPose files to ", a->out, " (MoveNet ", a->variant, ")");
+    log_info("detect: wrote ", n, " OpenPose files to ", a->out, " (MoveNet ", net_options->variant(), ")");
   });
 }
 

@@ -24,57 +24,52 @@ namespace smplcap::cli {
 void register_video_commands(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand("capture", "Video (+ OpenPose keypoints, or the built-in MoveNet detector) → refined per-frame SMPL motion (result.h5, motion.bvh, overlay.mp4, plots)");
   struct Args {
-    std::string video, keypoints, checkpoint, model, out, detector = "lightning", models;
-    double height = std::numeric_limits<double>::quiet_NaN();
-    int64_t tpose_frame = -1, iterations = 100, window = 1000, overlap = 100, max_frames = 0, batch = 32;
-    double lr = 1e-3, fps = 0.0;
-    bool recompute_weights = false, no_overlay = false, keep_left_right = false;
+    std::string video, keypoints, checkpoint, model, out;
+    bool no_overlay = false, keep_left_right = false;
     std::string projection = "paper";
   };
   auto a = std::make_shared<Args>();
+  // The capture options' defaults live once, in video::CaptureOptions and its RefineOptions: the
+  // options below bind their fields, and CLI11 shows the defaults from there.
+  auto opts = std::make_shared<video::CaptureOptions>();
+  video::RefineOptions& r = opts->refine();
   cmd->add_option("VIDEO", a->video, "video file or folder of frame images")->required();
   cmd->add_option("--keypoints", a->keypoints,
                   "OpenPose output folder (*_keypoints.json, BODY_25 or COCO-18); without it the built-in MoveNet "
                   "detector finds the 2D keypoints");
-  cmd->add_option("--detector", a->detector, "built-in detector when --keypoints is not given: lightning (default) or thunder");
-  cmd->add_option("--models", a->models, "folder of the detector's movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
+  cmd->add_option("--detector", opts->detector(), "built-in detector when --keypoints is not given: lightning or thunder")
+      ->capture_default_str();
+  cmd->add_option("--models", opts->models_dir(), "folder of the detector's movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
   cmd->add_option("--checkpoint", a->checkpoint, "generator checkpoint")->required();
   cmd->add_option("--model", a->model, "SMPL model file (.pkl, .npz, .h5)")->required();
   cmd->add_option("--out", a->out, "output folder")->required();
-  cmd->add_option("--height", a->height, "subject height in metres (enables the height term, Eq. 16)");
-  cmd->add_option("--tpose-frame", a->tpose_frame, "frame where the subject holds a T-pose (default with --height: found in the 2D keypoints)");
-  cmd->add_option("--iterations", a->iterations, "SGD iterations per window (100)");
-  cmd->add_option("--lr", a->lr, "SGD learning rate (0.001)");
-  cmd->add_option("--window", a->window, "frames per window (1000)");
-  cmd->add_option("--overlap", a->overlap, "frames shared by consecutive windows (100)");
-  cmd->add_option("--max-frames", a->max_frames, "use at most this many frames (0 = all)");
-  cmd->add_option("--batch", a->batch, "frames per encoder batch (32)");
+  cmd->add_option("--height", r.height(), "subject height in metres (enables the height term, Eq. 16)");
+  cmd->add_option("--tpose-frame", r.tpose_frame(), "frame where the subject holds a T-pose (default with --height: found in the 2D keypoints)");
+  cmd->add_option("--iterations", r.iterations(), "SGD iterations per window")->capture_default_str();
+  cmd->add_option("--lr", r.lr(), "SGD learning rate")->capture_default_str();
+  cmd->add_option("--window", r.window(), "frames per window")->capture_default_str();
+  cmd->add_option("--overlap", r.overlap(), "frames shared by consecutive windows (at most --window - 1)")->capture_default_str();
+  cmd->add_option("--max-frames", opts->max_frames(), "use at most this many frames (0 = all)")->capture_default_str();
+  cmd->add_option("--batch", r.encode_batch(), "frames per encoder batch")->capture_default_str();
   cmd->add_option("--projection", a->projection, "weak perspective: paper (Eq. 3: s*X + t) or hmr (s*(X + t))");
-  cmd->add_flag("--recompute-weights", a->recompute_weights, "recompute w_t every iteration");
-  cmd->add_option("--fps", a->fps, "frame rate of the input (default: the video's; an image folder's is unknown, stored as 0, and the outputs use 30)");
+  cmd->add_flag("--recompute-weights", r.recompute_weights(), "recompute w_t every iteration");
+  cmd->add_option("--fps", opts->fps(), "frame rate of the input (default: the video's; an image folder's is unknown, stored as 0, and the outputs use 30)");
   cmd->add_flag("--keep-left-right", a->keep_left_right,
                 "use the 2D keypoints as given (default: frames that fit the single-frame prediction better with left "
                 "and right swapped are swapped)");
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
-  cmd->callback([a, &global]() {
+  cmd->callback([a, opts, &global]() {
     const auto projection = camera::projection_from_name(a->projection, "--projection");
-    SMPLCAP_CHECK(a->detector == "lightning" || a->detector == "thunder", ConfigError,
-                  "--detector must be lightning or thunder, got ", a->detector);
+    SMPLCAP_CHECK(opts->detector() == "lightning" || opts->detector() == "thunder", ConfigError,
+                  "--detector must be lightning or thunder, got ", opts->detector());
     auto hmr = nets::HmrImpl::load(a->checkpoint);
     body::SMPL body(a->model);
-    video::CaptureOptions o;
+    video::CaptureOptions o = *opts;
     o.refine()
-        .height(a->height)
-        .tpose_frame(a->tpose_frame)
-        .iterations(a->iterations)
-        .lr(a->lr)
-        .window(a->window)
-        .overlap(std::min(a->overlap, a->window - 1))
-        .encode_batch(a->batch)
-        .recompute_weights(a->recompute_weights)
+        .overlap(std::min(o.refine().overlap(), o.refine().window() - 1))
         .projection(projection)
         .progress(!global.quiet);
-    o.max_frames(a->max_frames).fps(a->fps).model_path(a->model).detector(a->detector).models_dir(a->models).fix_left_right(!a->keep_left_right);
+    o.model_path(a->model).fix_left_right(!a->keep_left_right);
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
     fs::create_directories(a->out);
     const auto h5 = (fs::path(a->out) / "result.h5").string();

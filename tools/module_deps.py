@@ -13,10 +13,24 @@ Usage: /usr/bin/python3 tools/module_deps.py [--root DIR] [--edges FILE] MODE
   (no mode)        print the generated markdown block (table, Mermaid graph, notes)
   --check [DOC]    exit 1 on an edge or private include the allowed list lacks, a public header
                    that includes a private one, an edge into a top module, a cycle in the allowed
-                   list; and, when DOC is given, when DOC's generated block is out of date (ctest
-                   module_deps_current runs --check docs/architecture.md)
+                   list, a joint table outside body, an Options default repeated in apps/ (the two
+                   pattern checks below); and, when DOC is given, when DOC's generated block is out
+                   of date (ctest module_deps_current runs --check docs/architecture.md)
   --write DOC      the same rules, then replaces DOC's block (refuses while a rule fails)
   --files          every edge and the files behind it; allowed edges no include uses
+
+Pattern checks (text patterns, not a parser; docs/architecture.md "Rooms"):
+  joint tables     body/joint_sets.h is the one room for joint tables. In libsmplcap outside
+                   include/smplcap/body and src/body, in apps/ and in python/src, a braced list of
+                   JOINT_TABLE_MIN (10) or more integers, all within [-1, JOINT_INDEX_MAX] (30), reads
+                   as a joint table (a joint map, parents, a flip permutation, an index array) and
+                   fails. A list that is not one says so on its line or the line above:
+                   `// module-deps: not a joint table (why)`.
+  option defaults  a default lives once, in its C++ Options struct (TORCH_ARG(type, name) = value in
+                   libsmplcap/include). In apps/*.cpp, the help text of an add_option/add_flag whose
+                   name (--max-frames -> max_frames) is such a field fails when it spells that
+                   field's numeric default as "(N)", "(default N)" or "default N": bind the field and
+                   let CLI11 show its value (->capture_default_str()).
 """
 import argparse
 import pathlib
@@ -29,6 +43,12 @@ BEGIN, END = "<!-- module-deps:begin (tools/module_deps.py) -->", "<!-- module-d
 EDGE = re.compile(r'^(\w+)\s*->\s*(\*|\w+(?:/[\w./]+)?)\s*(?:#\s*(.*))?$')
 LAYERING = re.compile(r'^\[layering: (kept|to remove)\]\s*')
 SUFFIXES = (".h", ".hpp", ".cpp", ".in")
+JOINT_LIST = re.compile(r"\{([-\d\s,]+)\}")
+JOINT_TABLE_MIN, JOINT_INDEX_MAX = 10, 30
+NOT_A_TABLE = "module-deps: not a joint table"
+OPTION_DEFAULT = re.compile(r"TORCH_ARG\(\s*[^,]+?\s*,\s*(\w+)\s*\)\s*=\s*([^;{}]+);")
+CLI_OPTION = re.compile(r'add_(?:option|flag)\(\s*"(--[\w-]+)[^"]*"\s*,\s*[^,"]+,\s*((?:"(?:[^"\\]|\\.)*"\s*)+)')
+HELP_DEFAULT = re.compile(r"\((?:default:?\s*)?([-+]?\d[\d.eE+-]*)\)|default:?\s+([-+]?\d[\d.eE+-]*)")
 
 
 class Allowed:
@@ -175,6 +195,65 @@ def violations(deps, private, leaks, allowed):
     return msgs
 
 
+def _sources(folder):
+    return sorted(f for f in folder.rglob("*") if f.suffix in SUFFIXES and f.is_file()) if folder.is_dir() else []
+
+
+def joint_tables(root):
+    """A message per braced integer list outside body that reads as a joint table (see the docstring)."""
+    lib = root / "libsmplcap"
+    files = [f for base in (lib / "include" / "smplcap", lib / "src") for f in _sources(base)
+             if f.relative_to(base).parts[0] != "body"]
+    files += _sources(root / "apps") + _sources(root / "python" / "src")
+    msgs = []
+    for f in files:
+        text = f.read_text(encoding="utf-8", errors="replace")
+        lines = text.splitlines()
+        for m in JOINT_LIST.finditer(text):
+            items = [x.strip() for x in m.group(1).split(",") if x.strip()]
+            if len(items) < JOINT_TABLE_MIN or not all(re.fullmatch(r"-?\d+", x) for x in items):
+                continue
+            if not all(-1 <= int(x) <= JOINT_INDEX_MAX for x in items):
+                continue
+            n = text.count("\n", 0, m.start())  # 0-based line
+            if any(NOT_A_TABLE in lines[i] for i in (n - 1, n) if 0 <= i < len(lines)):
+                continue
+            msgs.append(f"joint table outside body: {f.relative_to(root)}:{n + 1} {{{', '.join(items[:6])}, ...}} "
+                        f"({len(items)} joint indices); joint tables live in body/joint_sets.h (name the "
+                        f"joints there and use them), or mark it '// {NOT_A_TABLE} (why)'")
+    return msgs
+
+
+def repeated_defaults(root):
+    """A message per apps/ help text that repeats a numeric Options default (see the docstring)."""
+    defaults = {}  # field -> [(value, header)]
+    for f in _sources(root / "libsmplcap" / "include"):
+        for name, value in OPTION_DEFAULT.findall(f.read_text(encoding="utf-8", errors="replace")):
+            try:
+                defaults.setdefault(name, []).append((float(value.strip().rstrip("fFlLuU")), f.name))
+            except ValueError:
+                pass
+    msgs = []
+    for f in _sources(root / "apps"):
+        text = f.read_text(encoding="utf-8", errors="replace")
+        for m in CLI_OPTION.finditer(text):
+            field = m.group(1)[2:].replace("-", "_")
+            if field not in defaults:
+                continue
+            help_text = "".join(re.findall(r'"((?:[^"\\]|\\.)*)"', m.group(2)))
+            for a, b in HELP_DEFAULT.findall(help_text):
+                try:
+                    said = float(a or b)
+                except ValueError:
+                    continue
+                for value, header in defaults[field]:
+                    if value == said:
+                        msgs.append(f"option default repeated: {f.relative_to(root)}:{text.count(chr(10), 0, m.start()) + 1} "
+                                    f"{m.group(1)}'s help says {a or b}, the default of {field} in {header}; bind "
+                                    f"the Options field and show it with ->capture_default_str()")
+    return msgs
+
+
 def unused(deps, private, allowed):
     used = {(m, d) for m in deps for d in deps[m]}
     used_private = {(m, h) for m, _, h in private}
@@ -253,7 +332,7 @@ def main(argv=None):
         print(text)
         return 0
 
-    msgs = violations(deps, private, leaks, allowed)
+    msgs = violations(deps, private, leaks, allowed) + joint_tables(args.root) + repeated_defaults(args.root)
     for m in msgs:
         print(f"module_deps: {m}", file=sys.stderr)
     if msgs:

@@ -92,3 +92,41 @@ def test_allowed_list_rules(tmp_path):
     assert "'train -> body' has no reason" in out, out
     assert "cycle: body -> train -> body" in out, out
     assert "'io -> demo': demo is a top module" in out, out
+
+
+def test_planted_joint_table_outside_body_fails(tmp_path):
+    fake_tree(tmp_path)
+    table = "{10, 9, 8, 11, 12, 13, 4, 3, 2, 5, 6, 7, 1, -1, 0, 15, 14, 17, 16}"  # COCO-18 -> 19 keypoints
+    write(tmp_path, "src/io/planted.cpp", f"constexpr int kCoco18[19] = {table};\n")
+    rc, out = run("--root", tmp_path, "--check")
+    assert rc == 1 and "joint table outside body: libsmplcap/src/io/planted.cpp:1" in out, out
+    # The same list in body (the joint table's room), or marked as not a joint table, passes; so do
+    # short index lists and lists of larger numbers.
+    (tmp_path / "libsmplcap/src/io/planted.cpp").unlink()
+    write(tmp_path, "src/body/table.cpp", f"constexpr int kCoco18[19] = {table};\n")
+    write(tmp_path, "src/io/marked.cpp", f"// module-deps: not a joint table (a test pattern)\nconst int k[] = {table};\n")
+    write(tmp_path, "src/io/other.cpp", "const int mid[] = {2, 3};\nconst int q[] = {16, 11, 10, 16, 24, 40, 51, 61, 12, 12};\n")
+    rc, out = run("--root", tmp_path, "--check")
+    assert rc == 0, out
+    write(tmp_path, "../apps/cmd_x.cpp", f"const std::vector<int64_t> parents = {{-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8}};\n")
+    rc, out = run("--root", tmp_path, "--check")
+    assert rc == 1 and "joint table outside body: apps/cmd_x.cpp:1" in out, out
+
+
+def test_option_default_repeated_in_apps_fails(tmp_path):
+    fake_tree(tmp_path)
+    write(tmp_path, "include/smplcap/io/options.h",
+          "struct RefineOptions {\n  TORCH_ARG(int64_t, iterations) = 100;\n  TORCH_ARG(double, lr) = 1e-3;\n};\n")
+    app = tmp_path / "apps" / "cmd_x.cpp"
+    app.parent.mkdir()
+    app.write_text('cmd->add_option("--iterations", o->iterations(), "SGD iterations")->capture_default_str();\n'
+                   'cmd->add_option("--lr", a->lr,\n                "SGD learning rate "\n                "(0.001)");\n')
+    rc, out = run("--root", tmp_path, "--check")
+    assert rc == 1, out
+    assert "option default repeated: apps/cmd_x.cpp:2 --lr's help says 0.001, the default of lr in options.h" in out, out
+    assert "--iterations" not in out, out
+    # A number that is not the default (a range, an example) passes.
+    app.write_text('cmd->add_option("--lr", o->lr(), "SGD learning rate (try 0.01 for short clips)");\n'
+                   'cmd->add_option("--iterations", o->iterations(), "SGD iterations (default 50 in --fast)");\n')
+    rc, out = run("--root", tmp_path, "--check")
+    assert rc == 0, out
