@@ -27,6 +27,14 @@ void register_keypoints_commands(CLI::App& app, GlobalOptions& global) {
   auto net_options = std::make_shared<keypoints::MoveNetOptions>();
   auto video_options = std::make_shared<keypoints::DetectVideoOptions>();
   auto a = std::make_shared<Args>();
+  auto person = std::make_shared<std::vector<double>>();
+  auto no_search = std::make_shared<bool>(false);
+  cmd->add_option("--person", *person, "the person to follow: a box around them in the first frame, pixels (top-left corner x, y, width, height); default: the largest person (docs/keypoints.md \"Which person\")")
+      ->delimiter(',')
+      ->expected(4)
+      ->type_name("X,Y,W,H");
+  cmd->add_flag("--no-search", *no_search,
+                "take MoveNet's own pick in the whole frame (the letterbox) instead of searching for the largest person");
   cmd->add_option("VIDEO", a->input, "video file or folder of frame images")->required();
   cmd->add_option("--out", a->out, "output folder for <name>_<frame>_keypoints.json")->required();
   cmd->add_option("--variant", net_options->variant(), "MoveNet model: lightning (fast) or thunder (accurate)")
@@ -36,12 +44,12 @@ void register_keypoints_commands(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--max-frames", video_options->max_frames(), "stop after this many frames (0 = all)")->capture_default_str();
   cmd->add_flag("--no-track", a->no_track, "letterbox every frame instead of cropping around the previous frame's person");
-  cmd->callback([a, net_options, video_options, &global]() {
+  cmd->callback([a, net_options, video_options, person, no_search, &global]() {
     keypoints::MoveNet net(keypoints::MoveNetOptions(*net_options).models_dir(a->models));
     const auto det = keypoints::detect_video(
         net, a->input,
         keypoints::DetectVideoOptions(*video_options)
-            .detect(keypoints::DetectOptions(video_options->detect()).track(!a->no_track))
+            .detect(keypoints::DetectOptions(video_options->detect()).track(!a->no_track).search(!*no_search).person(*person))
             .progress(!global.quiet));
     const std::string stem = fs::path(a->input).filename().empty() ? fs::path(a->input).parent_path().filename().string()
                                                                    : fs::path(a->input).stem().string();

@@ -29,6 +29,11 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
     std::string projection = "paper";
   };
   auto a = std::make_shared<Args>();
+  auto person = std::make_shared<std::vector<double>>();
+  cmd->add_option("--person", *person, "the person to follow: a box around them in the first frame, pixels (top-left corner x, y, width, height); default: the largest person (docs/video.md \"Which person\")")
+      ->delimiter(',')
+      ->expected(4)
+      ->type_name("X,Y,W,H");
   // The capture options' defaults live once, in video::CaptureOptions and its RefineOptions: the
   // options below bind their fields, and CLI11 shows the defaults from there.
   auto opts = std::make_shared<video::CaptureOptions>();
@@ -58,13 +63,14 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
                 "use the 2D keypoints as given (default: frames that fit the single-frame prediction better with left "
                 "and right swapped are swapped)");
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
-  cmd->callback([a, opts, &global]() {
+  cmd->callback([a, opts, person, &global]() {
     const auto projection = camera::projection_from_name(a->projection, "--projection");
     SMPLCAP_CHECK(opts->detector() == "lightning" || opts->detector() == "thunder", ConfigError,
                   "--detector must be lightning or thunder, got ", opts->detector());
     auto hmr = nets::HmrImpl::load(a->checkpoint);
     body::SMPL body(a->model);
     video::CaptureOptions o = *opts;
+    o.track().person(*person);
     o.refine()
         .overlap(std::min(o.refine().overlap(), o.refine().window() - 1))
         .projection(projection)

@@ -68,13 +68,20 @@ class MoveNet(nn.Module):
         return self._native.forward(images)
 
     def detect(self, frames: Union[Tensor, Sequence[Tensor]], *, min_score: float = 0.2,
-               crop_keypoint_score: float = 0.2, track: bool = True) -> Detections:
+               crop_keypoint_score: float = 0.2, track: bool = True, search: bool = True,
+               person: Optional[Sequence[float]] = None) -> Detections:
         """MoveNet's recommended inference on whole frames of any size (letterbox, then the crop
-        region from the previous frame's keypoints), in image pixels, scores below min_score zeroed."""
+        region from the previous frame's keypoints), in image pixels, scores below min_score zeroed.
+
+        Which person (docs/keypoints.md): a frame where nobody is followed yet is searched (the
+        letterbox and 13 smaller windows) and the largest person taken, or with person=(x, y, w, h)
+        (a box in the first frame's pixels: top-left corner, size) the one overlapping it most;
+        later frames are cropped around that person. search=False: the letterbox alone (MoveNet's
+        own pick)."""
         if isinstance(frames, Tensor) and frames.dim() == 3:
             frames = [frames]
         k, c, r = self._native.detect(frames, min_score=min_score, crop_keypoint_score=crop_keypoint_score,
-                                      track=track)
+                                      track=track, search=search, person=None if person is None else list(person))
         return Detections(k, c, r)
 
     def extra_repr(self) -> str:

@@ -48,7 +48,8 @@ void bind_keypoints(py::module_& parent) {
           "[B, S, S, 3] uint8/int RGB -> [B, 1, 17, 3] float32 (y, x, score), COCO-17 order.")
       .def(
           "detect",
-          [](MoveNetImpl& n, py::object frames, double min_score, double crop_keypoint_score, bool track) {
+          [](MoveNetImpl& n, py::object frames, double min_score, double crop_keypoint_score, bool track, bool search,
+             const std::optional<std::vector<double>>& person) {
             auto list = frame_list(frames);
             keypoints::Detections d;
             {
@@ -56,13 +57,16 @@ void bind_keypoints(py::module_& parent) {
               d = n.detect(list, keypoints::DetectOptions()
                                      .min_score(min_score)
                                      .crop_keypoint_score(crop_keypoint_score)
-                                     .track(track));
+                                     .track(track)
+                                     .search(search)
+                                     .person(person.value_or(std::vector<double>{})));
             }
             return py::make_tuple(d.keypoints, d.coco, d.crops);
           },
           py::arg("frames"), py::kw_only(), py::arg("min_score") = 0.2, py::arg("crop_keypoint_score") = 0.2,
-          py::arg("track") = true,
-          "MoveNet's recommended inference on frames (list of [H, W, 3] uint8 RGB, or [N, H, W, 3]).\n"
+          py::arg("track") = true, py::arg("search") = true, py::arg("person") = py::none(),
+          "MoveNet's recommended inference on frames (list of [H, W, 3] uint8 RGB, or [N, H, W, 3]); the person\n"
+          "followed: the largest, or with person=(x, y, w, h) the one in that box (docs/keypoints.md).\n"
           "Returns (keypoints [N, 19, 3] (x px, y px, confidence), coco [N, 17, 3], crops [N, 4] (x0, y0, x1, y1)).")
       .def("__repr__", [](const MoveNetImpl& n) {
         return smplcap::str("MoveNet(variant='", n.options.variant(), "', input_size=", n.input_size(), ")");

@@ -187,6 +187,7 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
           const auto k = item.first.cast<std::string>();
           if (k == "fix_left_right") o.fix_left_right(item.second.cast<bool>());
           else if (k == "fps") o.fps(item.second.cast<double>());
+          else if (k == "person") o.track().person(item.second.is_none() ? std::vector<double>{} : item.second.cast<std::vector<double>>());
           else refine_kw[item.first] = item.second;
         }
         apply_options(o.refine(), refine_kw);
@@ -219,7 +220,9 @@ left and right swapped are swapped first (detectors confuse them). fps=: the inp
 of the video's (an image folder has none). hmr: an smplcap.Hmr (e.g. smplcap.Hmr.load("generator.pt")); body: an
 smplcap.SMPL. One person is followed through the frames, cropped (the network's input size), encoded
 once, and the latent codes refined (Eq. 11-17). max_frames: at most this many frames (0 = all);
-model_path: stored in the result's `model`. Keyword options are VideoRefiner's (iterations=100,
+model_path: stored in the result's `model`. person=(x, y, w, h): a box around the person to follow in the
+first frame (pixels, top-left corner and size); default: the largest person (docs/video.md "Which person").
+Keyword options are VideoRefiner's (iterations=100,
 height=None (m), tpose_frame=None, window=1000, overlap=100, projection='paper', progress=True, ...).
 Returns a CaptureResult: theta/poses/betas/cameras (refined) and their *_init (single-frame),
 joints, keypoints, keypoints_2d in image pixels, detections, crop_to_image, frame_index, loss, fps
@@ -237,7 +240,8 @@ export it with smplcap.bvh.write(path, result). The GIL is released while it run
       });
   v.def(
       "track_person",
-      [](const py::object& people, double min_confidence, double min_iou, int64_t reacquire_after) {
+      [](const py::object& people, double min_confidence, double min_iou, int64_t reacquire_after,
+         const std::optional<std::vector<double>>& person) {
         std::vector<at::Tensor> p;
         if (THPVariable_Check(people.ptr())) {
           auto t = THPVariable_Unpack(people.ptr());
@@ -248,11 +252,14 @@ export it with smplcap.bvh.write(path, result). The GIL is released while it run
           for (const auto& item : people) p.push_back(to_tensor(item, "people"));
         }
         return video::track_person(
-            p, video::TrackOptions().min_confidence(min_confidence).min_iou(min_iou).reacquire_after(reacquire_after));
+            p, video::TrackOptions().min_confidence(min_confidence).min_iou(min_iou).reacquire_after(reacquire_after).person(
+                   person.value_or(std::vector<double>{})));
       },
       py::arg("people"), py::arg("min_confidence") = 0.05, py::arg("min_iou") = 0.1, py::arg("reacquire_after") = 5,
+      py::arg("person") = py::none(),
       "Follows one person: [N, P, 19, 3] or a list of [P_t, 19, 3] → TrackResult (keypoints [N, 19, 3], chosen [N];\n"
-      "unpacks as `keypoints, chosen = track_person(people)`).");
+      "unpacks as `keypoints, chosen = track_person(people)`). Default: the largest person first; person=(x, y, w, h):\n"
+      "the one whose box overlaps that box (first frame's pixels) most.");
 }
 
 }  // namespace smplcap::python

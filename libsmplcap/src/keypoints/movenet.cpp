@@ -5,6 +5,8 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -216,6 +218,62 @@ CropRegion MoveNetImpl::next_region(const at::Tensor& coco, int64_t height, int6
   return CropRegion{cx - half, cy - half, cx + half, cy + half};
 }
 
+std::optional<camera::Box> person_box(const std::vector<double>& p, const std::string& what) {
+  if (p.empty()) return std::nullopt;
+  SMPLCAP_CHECK(p.size() == 4, ConfigError, what, ": expected 4 numbers x, y, w, h (a box around the person in the "
+                "first frame, pixels), got ", p.size());
+  for (double v : p) SMPLCAP_CHECK(std::isfinite(v), ConfigError, what, ": x, y, w, h must be finite, got ", v);
+  SMPLCAP_CHECK(p[2] > 0 && p[3] > 0, ConfigError, what, ": width and height must be > 0 pixels, got ", p[2], " x ",
+                p[3], " (x, y, w, h: top-left corner and size)");
+  return camera::Box{p[0], p[1], p[0] + p[2], p[1] + p[3]};
+}
+
+namespace {
+
+constexpr int kMinSearchKeypoints = 5;  // keypoints above crop_keypoint_score a search candidate needs
+constexpr double kMinTargetIou = 0.1;   // overlap with the target a candidate needs to count as that person
+
+bool has_torso(const at::Tensor& coco, double thr) {
+  auto a = coco.accessor<float, 2>();
+  return (a[kLeftHip][2] > thr || a[kRightHip][2] > thr) && (a[kLeftShoulder][2] > thr || a[kRightShoulder][2] > thr);
+}
+
+double box_iou(const camera::Box& a, const camera::Box& b) {
+  const double ix = std::max(0.0, std::min(a.x1, b.x1) - std::max(a.x0, b.x0));
+  const double iy = std::max(0.0, std::min(a.y1, b.y1) - std::max(a.y0, b.y0));
+  const double inter = ix * iy, uni = (a.x1 - a.x0) * (a.y1 - a.y0) + (b.x1 - b.x0) * (b.y1 - b.y0) - inter;
+  return uni > 0 ? inter / uni : 0.0;
+}
+
+bool same_region(const CropRegion& a, const CropRegion& b) {
+  return a.x0 == b.x0 && a.y0 == b.y0 && a.x1 == b.x1 && a.y1 == b.y1;
+}
+
+/// The search windows: the letterbox, then 2 × 2 squares of 2/3 and 3 × 3 of 1/2 the longer side,
+/// spread evenly over the frame (one position along a side shorter than the square), no duplicates.
+std::vector<CropRegion> search_windows(int64_t height, int64_t width) {
+  std::vector<CropRegion> w{MoveNetImpl::letterbox(height, width)};
+  const double longer = double(std::max(height, width));
+  auto centres = [](double size, double side, int k) {
+    std::vector<double> c;
+    if (side >= size || k == 1) return std::vector<double>{0.5 * (size - 1)};
+    const double lo = 0.5 * (side - 1), hi = size - 1 - lo;
+    for (int i = 0; i < k; ++i) c.push_back(lo + (hi - lo) * i / (k - 1));
+    return c;
+  };
+  for (auto [frac, k] : {std::pair<double, int>{2.0 / 3.0, 2}, {0.5, 3}}) {
+    const double side = std::round(frac * longer), half = 0.5 * (side - 1);
+    for (double cy : centres(double(height), side, k))
+      for (double cx : centres(double(width), side, k)) {
+        CropRegion r{cx - half, cy - half, cx + half, cy + half};
+        if (std::none_of(w.begin(), w.end(), [&](const CropRegion& q) { return same_region(q, r); })) w.push_back(r);
+      }
+  }
+  return w;
+}
+
+}  // namespace
+
 FrameDetection MoveNetImpl::detect_frame(const at::Tensor& frame, const FrameDetection& previous,
                                          const DetectOptions& options_) {
   return detect_frame_impl(to_rgb(frame, 0), previous, options_);
@@ -226,11 +284,65 @@ FrameDetection MoveNetImpl::detect_frame_impl(const at::Tensor& rgb, const Frame
   FrameDetection d;
   d.height = rgb.size(0);
   d.width = rgb.size(1);
+  const double thr = options_.crop_keypoint_score();
   const bool follow =
       options_.track() && previous.coco.defined() && previous.height == d.height && previous.width == d.width;
-  d.crop = follow ? next_region(previous.coco, d.height, d.width, options_.crop_keypoint_score())
-                  : letterbox(d.height, d.width);
-  d.coco = detect_in_region(rgb, d.crop);
+  const CropRegion box = letterbox(d.height, d.width);
+  d.crop = follow ? next_region(previous.coco, d.height, d.width, thr) : box;
+  if (follow) {
+    d.target = previous.target;
+    d.target_seen = previous.target_seen;
+  } else {
+    d.target = person_box(options_.person());
+  }
+  if (!options_.search() || !same_region(d.crop, box)) {
+    // Following the person of the previous frame (or the tutorial's letterbox without a search).
+    d.coco = detect_in_region(rgb, d.crop);
+    if (auto b = camera::keypoint_box(d.coco, thr); b && has_torso(d.coco, thr)) d.target = b, d.target_seen = true;
+    d.keypoints = coco_to_keypoints(d.coco, options_.min_score());
+    return d;
+  }
+  // Nobody followed: search the frame and choose (movenet.h, "Which person").
+  struct Candidate {
+    CropRegion window;
+    at::Tensor coco;
+    camera::Box box;
+  };
+  std::vector<Candidate> found;
+  at::Tensor letterbox_coco;
+  for (const auto& w : search_windows(d.height, d.width)) {
+    auto coco = detect_in_region(rgb, w);
+    if (!letterbox_coco.defined()) letterbox_coco = coco;
+    const int64_t n = (coco.select(1, 2) > thr).sum().item<int64_t>();
+    auto b = camera::keypoint_box(coco, thr);
+    if (b && n >= kMinSearchKeypoints && has_torso(coco, thr)) found.push_back({w, coco, *b});
+  }
+  const Candidate* pick = nullptr;
+  double best = 0;
+  if (d.target) {  // the caller's box, or the followed person's last box
+    best = kMinTargetIou;
+    for (const auto& c : found)
+      if (double v = box_iou(c.box, *d.target); v >= best) best = v, pick = &c;
+  }
+  if (!pick && options_.person().empty()) {  // the largest person (after a loss: anyone, largest first)
+    best = 0;
+    for (const auto& c : found)
+      if (double v = std::hypot(c.box.x1 - c.box.x0, c.box.y1 - c.box.y0); v > best) best = v, pick = &c;
+  }
+  if (!pick) {
+    // Nobody (or nobody where the caller's person is): the letterbox's detection, and with a chosen
+    // person no one else's keypoints.
+    d.crop = box;
+    d.coco = letterbox_coco.clone();
+    if (!options_.person().empty()) d.coco.select(1, 2).zero_();
+  } else {
+    // The chosen person, detected again in their own crop (as the next frame will be).
+    d.crop = next_region(pick->coco, d.height, d.width, thr);
+    d.coco = same_region(d.crop, pick->window) ? pick->coco : detect_in_region(rgb, d.crop);
+    if (!has_torso(d.coco, thr)) d.crop = pick->window, d.coco = pick->coco;
+    d.target = camera::keypoint_box(d.coco, thr).value_or(pick->box);
+    d.target_seen = true;
+  }
   d.keypoints = coco_to_keypoints(d.coco, options_.min_score());
   return d;
 }

@@ -185,7 +185,7 @@ io::CaptureResult capture(const std::string& video, const std::string& openpose_
     keypoints::MoveNet net(keypoints::MoveNetOptions().variant(o.detector()).models_dir(o.models_dir()));
     auto det = keypoints::detect_video(net, video,
                                        keypoints::DetectVideoOptions()
-                                           .detect(keypoints::DetectOptions().min_score(o.min_score()))
+                                           .detect(keypoints::DetectOptions().min_score(o.min_score()).person(o.track().person()))
                                            .max_frames(o.max_frames())
                                            .progress(o.refine().progress()));
     return capture_from_keypoints(video, det.keypoints, hmr, body, o, {}, "movenet-" + o.detector());

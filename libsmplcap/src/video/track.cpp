@@ -10,6 +10,7 @@
 
 #include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
+#include "smplcap/keypoints/movenet.h"
 
 namespace smplcap::video {
 
@@ -32,6 +33,7 @@ TrackResult track_person(const std::vector<at::Tensor>& people, const TrackOptio
   r.chosen.assign(size_t(N), -1);
   std::optional<camera::Box> last;  // the last tracked box
   int64_t lost = 0;
+  const auto chosen = keypoints::person_box(o.person(), "track_person: person");
   for (int64_t t = 0; t < N; ++t) {
     const at::Tensor& P = people[size_t(t)];
     SMPLCAP_CHECK(P.defined() && P.dim() == 3 && P.size(1) == 19 && P.size(2) == 3, ConfigError, "track_person: frame ", t,
@@ -42,7 +44,14 @@ TrackResult track_person(const std::vector<at::Tensor>& people, const TrackOptio
     for (int64_t i = 0; i < Pf.size(0); ++i)
       boxes.push_back(camera::keypoint_box(Pf.data_ptr<float>() + i * 19 * 3, 19, 3, o.min_confidence()));
     int64_t pick = -1;
-    if (!last || lost > o.reacquire_after()) {
+    if (chosen && !last) {  // the caller's person: the best overlap with their box
+      double best = o.min_iou();
+      for (size_t i = 0; i < boxes.size(); ++i)
+        if (boxes[i]) {
+          const double v = iou(*boxes[i], *chosen);
+          if (v >= best) best = v, pick = int64_t(i);
+        }
+    } else if (!chosen && (!last || lost > o.reacquire_after())) {
       double best = 0;
       for (size_t i = 0; i < boxes.size(); ++i)
         if (boxes[i] && diagonal(*boxes[i]) > best) best = diagonal(*boxes[i]), pick = int64_t(i);

@@ -16,6 +16,20 @@
 ///   cast. Results are in image pixels (pixel (i, j) centred at (x, y) = (j, i), camera/crop.h);
 ///   the model's [0, 1] spans the crop's outer edges. Scores below `min_score` become confidence 0
 ///   with (x, y) = (0, 0), so a frame with nobody gives zeros, never NaN.
+/// - Which person (issue 32): MoveNet single-pose reports one person per crop, the one the network
+///   finds most salient, which on a whole frame with several people may be a small one far away.
+///   So with `search` on (the default), a frame where nobody is followed yet (the first, or one
+///   after the followed person was lost) is searched: the letterbox and 13 square windows (2 × 2
+///   of 2/3 the frame's longer side, 3 × 3 of 1/2), each run through the model; every window whose
+///   person has a torso (a shoulder and a hip above crop_keypoint_score) and at least 5 such
+///   keypoints is a candidate, and the chosen one is re-detected in its own crop
+///   (next_region). The choice: the candidate whose keypoint box overlaps `person` (the box the
+///   caller names, in the first frame) or the followed person's last box most; without either,
+///   the largest keypoint box (box diagonal): the person nearest the camera. Later frames are
+///   cropped around the followed person as above, so they stay on that person while the crop
+///   does. A person the model never sees as the most salient inside a window (heavily occluded,
+///   or under ~1/10 of the frame) is not found. With `search` off, the letterbox alone is used
+///   (the tutorial's inference, MoveNet's own pick).
 /// - The 19 keypoints (body/joint_sets.h): COCO-17 through body::joint_map("coco"); neck = the
 ///   shoulders' midpoint with the smaller of their two confidences (0 unless both pass); head top
 ///   has confidence 0: MoveNet has no such point, and an extrapolation from face and shoulders
@@ -47,6 +61,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -90,7 +105,17 @@ struct DetectOptions {
   /// Crop each frame from the previous frame's keypoints (false: letterbox every frame, for
   /// unrelated images).
   TORCH_ARG(bool, track) = true;
+  /// Search frames where nobody is followed yet for every person and choose one (file comment,
+  /// "Which person"); false: the letterbox alone (MoveNet's own pick, the tutorial's inference).
+  TORCH_ARG(bool, search) = true;
+  /// The person to follow: {x, y, w, h}, a box around them in the first frame's pixels (top-left
+  /// corner, width, height). Empty: the largest person. ConfigError for another size or w, h ≤ 0.
+  TORCH_ARG(std::vector<double>, person) = {};
 };
+
+/// DetectOptions::person as a box (x0, y0, x1, y1); none for an empty vector; ConfigError naming
+/// `what` for another size, non-finite values or w, h ≤ 0.
+std::optional<camera::Box> person_box(const std::vector<double>& person, const std::string& what = "person");
 
 /// detect()'s result for N frames.
 struct Detections {
@@ -105,6 +130,11 @@ struct FrameDetection {
   at::Tensor coco;       ///< [17, 3] float32 (x px, y px, score), unthresholded; undefined: no frame yet
   CropRegion crop;       ///< the region this frame was cropped with
   int64_t height = 0, width = 0;  ///< the frame's size
+  /// The followed person's keypoint box when last seen (or DetectOptions::person before that):
+  /// what a search after a loss looks for first.
+  std::optional<camera::Box> target;
+  /// Whether `target` was seen in a frame (false: it is still the caller's box).
+  bool target_seen = false;
 };
 
 class MoveNetImpl : public torch::nn::Cloneable<MoveNetImpl> {

@@ -29,6 +29,12 @@ struct TrackOptions {
   TORCH_ARG(double, min_iou) = 0.1;
   /// After more than this many frames without a match, the largest person is taken again.
   TORCH_ARG(int64_t, reacquire_after) = 5;
+  /// The person to follow: {x, y, w, h}, a box around them in the first frame's pixels (top-left
+  /// corner and size; CLI --person X,Y,W,H). Empty: the largest person. With a box, the first
+  /// person is the one whose keypoint box overlaps it most (IoU ≥ min_iou, in the first frame
+  /// that has one), and a lost track is taken up only by a person overlapping its last box. The
+  /// built-in detector takes the same box (keypoints::DetectOptions::person).
+  TORCH_ARG(std::vector<double>, person) = {};
 };
 
 /// The followed person.
