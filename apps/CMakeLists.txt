@@ -23,5 +23,8 @@ if(SMPLCAP_USE_PCH)
   target_precompile_headers(smplcap_cli PRIVATE ${PROJECT_SOURCE_DIR}/libsmplcap/src/pch.h)
 endif()
 if(SMPLCAP_INSTALL)
+  # The installed CLI finds the installed libsmplcap from any prefix.
+  file(RELATIVE_PATH _bin_to_lib /_p/${CMAKE_INSTALL_BINDIR} /_p/${CMAKE_INSTALL_LIBDIR})
+  set_target_properties(smplcap_cli PROPERTIES INSTALL_RPATH "\$ORIGIN/${_bin_to_lib}")
   install(TARGETS smplcap_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

@@ -54,11 +54,20 @@ add_custom_target(smplcap_python_files ALL DEPENDS ${_py_out})
 add_dependencies(_smplcap smplcap_python_files)
 
 if(SMPLCAP_INSTALL)
+  # <prefix>/lib/python3.X/dist-packages on Debian (site-packages elsewhere): with the default
+  # prefix /usr/local that is on Debian python3's sys.path; for another prefix, PYTHONPATH names it
+  # (docs/install.md). Debian's own scheme (posix_local) puts a "local/" in front, meant for base
+  # /usr, which under the prefix /usr/local made /usr/local/local/... (issue 32): stripped.
   execute_process(COMMAND ${Python3_EXECUTABLE} -c
-    "import sysconfig; print(sysconfig.get_path('platlib', vars={'platbase': '', 'base': ''}).lstrip('/'))"
+    "import sysconfig; p = sysconfig.get_path('platlib', vars={'platbase': '', 'base': ''}).lstrip('/'); print(p[6:] if p.startswith('local/') else p)"
     OUTPUT_VARIABLE _py_rel OUTPUT_STRIP_TRAILING_WHITESPACE)
-  set(SMPLCAP_PYTHON_INSTALL_DIR "${_py_rel}" CACHE STRING "Where `import smplcap` is installed")
-  install(TARGETS _smplcap LIBRARY DESTINATION ${SMPLCAP_PYTHON_INSTALL_DIR}/smplcap)
-  install(DIRECTORY smplcap/ DESTINATION ${SMPLCAP_PYTHON_INSTALL_DIR}/smplcap FILES_MATCHING PATTERN "*.py"
+  # (A new name: the old SMPLCAP_PYTHON_INSTALL_DIR cached the "local/..." path in existing builds.)
+  set(SMPLCAP_INSTALL_PYTHONDIR "${_py_rel}" CACHE STRING
+      "Where `import smplcap` is installed, relative to the prefix (lib/python3.X/dist-packages)")
+  # The installed extension finds the installed libsmplcap from any prefix.
+  file(RELATIVE_PATH _py_to_lib /_p/${SMPLCAP_INSTALL_PYTHONDIR}/smplcap /_p/${CMAKE_INSTALL_LIBDIR})
+  set_target_properties(_smplcap PROPERTIES INSTALL_RPATH "\$ORIGIN/${_py_to_lib}")
+  install(TARGETS _smplcap LIBRARY DESTINATION ${SMPLCAP_INSTALL_PYTHONDIR}/smplcap)
+  install(DIRECTORY smplcap/ DESTINATION ${SMPLCAP_INSTALL_PYTHONDIR}/smplcap FILES_MATCHING PATTERN "*.py"
           PATTERN "*.pyi" PATTERN "py.typed")
 endif()

@@ -95,10 +95,18 @@ if(SMPLCAP_INSTALL)
     COMMAND ${CMAKE_COMMAND}
       -DSMPLCAP_BUILD_DIR=${PROJECT_BINARY_DIR}
       -DCONSUMER_SRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work -DPYTHON=/usr/bin/python3
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
   # COST: ~30 s, started among the first so that it does not run alone at the end.
   set_tests_properties(consumer_find_package PROPERTIES LABELS consumer TIMEOUT 900 COST 500)
+  # The installed CLI and Python package run from a scratch prefix (RPATHs, the package folder;
+  # docs/install.md). COST: ~3 s.
+  if(SMPLCAP_BUILD_PYTHON AND SMPLCAP_BUILD_APPS)
+    add_test(NAME install_prefix
+      COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/consumer/install_prefix.py ${PROJECT_BINARY_DIR}
+              ${CMAKE_CURRENT_BINARY_DIR}/install_prefix_work ${SMPLCAP_INSTALL_PYTHONDIR} ${CMAKE_INSTALL_PREFIX})
+    set_tests_properties(install_prefix PROPERTIES LABELS consumer TIMEOUT 300)
+  endif()
 endif()
 
 if(SMPLCAP_BUILD_PYTHON)

@@ -6,8 +6,15 @@ execute_process(COMMAND ${CMAKE_COMMAND} --install ${SMPLCAP_BUILD_DIR} --prefix
 if(rc)
   message(FATAL_ERROR "install failed: ${rc}")
 endif()
+# The docs' C++ blocks as one unit, compiled with the consumer (tests/consumer/docs_cpp.py).
+execute_process(COMMAND ${PYTHON} ${CONSUMER_SRC}/docs_cpp.py ${CONSUMER_SRC}/../.. ${WORK_DIR}/docs_blocks.cpp
+                RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "extracting the docs' C++ blocks failed: ${rc}")
+endif()
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${CONSUMER_SRC} -B ${WORK_DIR}/build
                         -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_BUILD_TYPE=Release
+                        -DDOCS_CPP=${WORK_DIR}/docs_blocks.cpp
                 RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "consumer configure failed: ${rc}")

@@ -6,7 +6,10 @@
 /// Example:
 /// \code
 ///   smplcap::body::SMPL body("SMPL_NEUTRAL.pkl");
-///   auto out = body.forward({.betas = torch::zeros({4, 10}), .body_pose = torch::zeros({4, 69})});
+///   smplcap::body::SMPLInput in;                       // (C++17: no designated initialisers)
+///   in.betas = torch::zeros({4, 10});
+///   in.body_pose = torch::zeros({4, 69});
+///   auto out = body.forward(in);
 ///   out.vertices;   // [4, 6890, 3]
 /// \endcode
 #pragma once
