@@ -51,12 +51,38 @@ void bind_eval(py::module_& m) {
       "LSP-14 neck-to-head-top length per sample: [B, J>=14, D] -> [B].");
   e.def(
       "accel_error",
-      [](py::object pred, py::object gt, py::object valid) {
-        return eval::accel_error(to_tensor(pred, "pred"), to_tensor(gt, "gt"), to_tensor(valid, "valid"));
+      [](py::object pred, py::object gt, py::object valid, py::object frame_index) {
+        return eval::accel_error(to_tensor(pred, "pred"), to_tensor(gt, "gt"), to_tensor(valid, "valid"),
+                                 to_tensor(frame_index, "frame_index"));
       },
-      py::arg("pred"), py::arg("gt"), py::arg("valid") = py::none(),
+      py::arg("pred"), py::arg("gt"), py::arg("valid") = py::none(), py::kw_only(), py::arg("frame_index") = py::none(),
       "Acceleration error: mean over joints of |a_pred - a_gt|, a_t = x[t-1] - 2x[t] + x[t+1].\n"
-      "pred, gt: [T, J, 3] -> [T-2] (entry k is frame k+1); valid [T] masks frames (NaN where invalid).");
+      "pred, gt: [T, J, 3] -> [T-2] (entry k is frame k+1); valid [T] masks frames (NaN where invalid);\n"
+      "frame_index [T]: entries whose three frames are not one frame apart are NaN too.");
+  e.def(
+      "interior_angle_deg",
+      [](py::object a, py::object b, py::object c) {
+        return eval::interior_angle_deg(to_tensor(a, "a"), to_tensor(b, "b"), to_tensor(c, "c"));
+      },
+      py::arg("a"), py::arg("b"), py::arg("c"),
+      "The interior angle at b of the path a-b-c in degrees (180 = straight): [..., 2|3] points -> [...];\n"
+      "NaN where a segment has zero length.");
+  e.def(
+      "foot_skating",
+      [](py::object pred, py::object reference, py::object frame_index, double contact_height_m,
+         double contact_still_m, std::vector<int64_t> ankles) {
+        const auto s = eval::foot_skating(
+            to_tensor(pred, "pred"), to_tensor(reference, "reference"), to_tensor(frame_index, "frame_index"),
+            eval::FootSkatingOptions().contact_height_m(contact_height_m).contact_still_m(contact_still_m).ankles(ankles));
+        return py::make_tuple(s.mm_per_frame, s.steps);
+      },
+      py::arg("pred"), py::arg("reference"), py::arg("frame_index") = py::none(), py::kw_only(),
+      py::arg("contact_height_m") = eval::FootSkatingOptions().contact_height_m(),
+      py::arg("contact_still_m") = eval::FootSkatingOptions().contact_still_m(),
+      py::arg("ankles") = eval::FootSkatingOptions().ankles(),
+      "Foot skating: the mean horizontal (x, z) distance pred's ankles move per step (mm/frame) over the steps\n"
+      "where the reference's ankle rests (within contact_height_m of its lowest point, moving less than\n"
+      "contact_still_m). pred, reference [T, J, 3] m, y up. Returns (mm_per_frame, steps); NaN with no step.");
 }
 
 }  // namespace smplcap::python

@@ -51,3 +51,19 @@ def test_pck_and_accel_error_match_numpy():
 def test_bad_shapes_raise_config_error():
     with pytest.raises(smplcap.ConfigError, match="same shape"):
         smplcap.eval.mpjpe(np.zeros((2, 3, 3)), np.zeros((2, 4, 3)))
+
+
+def test_interior_angle_and_foot_skating_are_eval_measures():
+    # Closed forms: a right angle, and an ankle sliding 3-4-5 mm per frame while the reference rests.
+    a, b, c = torch.tensor([1.0, 0, 0]), torch.zeros(3), torch.tensor([0, 2.0, 0])
+    assert abs(smplcap.eval.interior_angle_deg(a, b, c).item() - 90.0) < 1e-9
+    t = torch.arange(4, dtype=torch.float64)
+    ref = torch.zeros(4, 14, 3, dtype=torch.float64)
+    ours = torch.zeros(4, 14, 3, dtype=torch.float64)
+    ours[:, 0, 0], ours[:, 0, 2] = 0.003 * t, 0.004 * t  # right ankle (LSP 0)
+    mm, steps = smplcap.eval.foot_skating(ours, ref)
+    assert steps == 2 * 3 and abs(mm - 5.0 / 2) < 1e-9  # both ankles rest; the left one does not move
+    mm, steps = smplcap.eval.foot_skating(ours, ref, torch.tensor([0, 1, 2, 9]), ankles=[0])
+    assert steps == 2 and abs(mm - 5.0) < 1e-9
+    e = smplcap.eval.accel_error(ours, ref, frame_index=torch.tensor([0, 1, 2, 9]))
+    assert e.shape == (2,) and torch.isfinite(e[0]) and torch.isnan(e[1])

@@ -118,6 +118,76 @@ TEST(Eval, AccelErrorOfAQuadraticIsTwiceItsCoefficient) {
   EXPECT_NEAR(ev::finite_mean(m), 1.0, 1e-9);
 }
 
+TEST(Eval, AccelErrorOverAGapInFrameIndexIsNaN) {
+  const int64_t T = 8;
+  auto t = torch::arange(T, torch::kFloat64).view({T, 1, 1});
+  auto gt = torch::zeros({T, 1, 3}, torch::kFloat64);
+  auto pred = gt + torch::tensor({0.0, 0.5, 0.0}, torch::kFloat64) * t * t;  // |2c| = 1
+  // Frames 0..3 then 10..13: entries 2 (frames 2, 3, 10) and 3 (3, 10, 11) straddle the gap.
+  auto fidx = torch::tensor({0, 1, 2, 3, 10, 11, 12, 13}, torch::kLong);
+  auto e = ev::accel_error(pred, gt, {}, fidx);
+  for (int64_t k = 0; k < T - 2; ++k) {
+    if (k == 2 || k == 3)
+      EXPECT_TRUE(std::isnan(e[k].item<double>())) << k;
+    else
+      EXPECT_NEAR(e[k].item<double>(), 1.0, 1e-9) << k;
+  }
+  EXPECT_THROW(ev::accel_error(pred, gt, {}, fidx.narrow(0, 0, 5)), smplcap::ConfigError);
+}
+
+TEST(Eval, InteriorAngleIsTheClosedFormAngle) {
+  // A right angle, a straight path, 60° in 3D and a zero-length segment.
+  auto a = torch::tensor({{1.0, 0.0, 0.0}, {-2.0, 0.0, 0.0}, {1.0, 0.0, 0.0}, {0.0, 0.0, 0.0}}, torch::kFloat64);
+  auto b = torch::zeros({4, 3}, torch::kFloat64);
+  auto c = torch::tensor({{0.0, 3.0, 0.0}, {5.0, 0.0, 0.0}, {0.5, 0.0, std::sqrt(0.75)}, {1.0, 1.0, 1.0}},
+                         torch::kFloat64);
+  auto deg = ev::interior_angle_deg(a + 7, b + 7, c + 7);  // translation does not matter
+  EXPECT_NEAR(deg[0].item<double>(), 90.0, 1e-9);
+  EXPECT_NEAR(deg[1].item<double>(), 180.0, 1e-6);
+  EXPECT_NEAR(deg[2].item<double>(), 60.0, 1e-9);
+  EXPECT_TRUE(std::isnan(deg[3].item<double>()));
+  // 2D points: the angle at (0, 0) between (1, 0) and (1, 1) is 45°.
+  EXPECT_NEAR(ev::interior_angle_deg(torch::tensor({1.0, 0.0}), torch::zeros({2}), torch::tensor({1.0, 1.0})).item<double>(),
+              45.0, 1e-5);
+  EXPECT_THROW(ev::interior_angle_deg(torch::zeros({2, 4}), torch::zeros({2, 4}), torch::zeros({2, 4})),
+               smplcap::ConfigError);
+}
+
+TEST(Eval, FootSkatingCountsOnlyStepsWhereTheReferenceFootRests) {
+  // Two joints used as ankles (0 and 1), five frames. Reference ankle 0 rests on the floor in
+  // frames 0..2, then lifts (10 cm); ankle 1 is always up (20 cm above its lowest point but one frame).
+  const int64_t T = 5;
+  auto ref = torch::zeros({T, 2, 3}, torch::kFloat64);
+  for (int64_t t = 3; t < T; ++t) ref[t][0][1] = 0.10;
+  for (int64_t t = 0; t < T; ++t) ref[t][1][1] = t == 0 ? 0.0 : 0.20;
+  // Ours: ankle 0 slides 3 mm in x and 4 mm in z per frame (5 mm/frame), ankle 1 slides too.
+  auto ours = torch::zeros({T, 2, 3}, torch::kFloat64);
+  for (int64_t t = 0; t < T; ++t) {
+    ours[t][0][0] = 0.003 * double(t);
+    ours[t][0][2] = 0.004 * double(t);
+    ours[t][0][1] = 0.05 * double(t);  // vertical motion does not count
+    ours[t][1][0] = 0.010 * double(t);
+  }
+  const auto opt = ev::FootSkatingOptions().ankles({0, 1});
+  // Steps in contact: ankle 0, steps 0→1 and 1→2 (2→3 lifts by 10 cm: not still); ankle 1: none.
+  auto s = ev::foot_skating(ours, ref, {}, opt);
+  EXPECT_EQ(s.steps, 2);
+  EXPECT_NEAR(s.mm_per_frame, 5.0, 1e-9);
+  // A gap in frame_index between rows 1 and 2 removes that step.
+  s = ev::foot_skating(ours, ref, torch::tensor({0, 1, 5, 6, 7}, torch::kLong), opt);
+  EXPECT_EQ(s.steps, 1);
+  // A height threshold of 25 cm: the still steps count at 10 and 20 cm too, ankle 0's 0→1, 1→2,
+  // 3→4 (5 mm/frame) and ankle 1's 1→2, 2→3, 3→4 (10 mm/frame).
+  s = ev::foot_skating(ours, ref, {}, ev::FootSkatingOptions(opt).contact_height_m(0.25));
+  EXPECT_EQ(s.steps, 6);
+  EXPECT_NEAR(s.mm_per_frame, (5.0 * 3 + 10.0 * 3) / 6.0, 1e-9);
+  // Nobody rests: NaN and no steps.
+  s = ev::foot_skating(ours, ref, {}, ev::FootSkatingOptions(opt).contact_still_m(0.0));
+  EXPECT_EQ(s.steps, 0);
+  EXPECT_TRUE(std::isnan(s.mm_per_frame));
+  EXPECT_THROW(ev::foot_skating(ours, ref.narrow(0, 0, 4)), smplcap::ConfigError);
+}
+
 TEST(Eval, BadShapesAreConfigErrors) {
   EXPECT_THROW(ev::mpjpe(torch::zeros({2, 3, 3}), torch::zeros({2, 4, 3})), smplcap::ConfigError);
   EXPECT_THROW(ev::mpjpe(torch::zeros({2, 3, 2}), torch::zeros({2, 3, 2})), smplcap::ConfigError);

@@ -4,6 +4,7 @@
 #include <ATen/ATen.h>
 #include <ATen/core/grad_mode.h>
 
+#include <cmath>
 #include <limits>
 
 #include "smplcap/core/error.h"
@@ -117,7 +118,18 @@ at::Tensor pck(const at::Tensor& pred, const at::Tensor& gt, const at::Tensor& v
   return unbatch(masked_mean(correct, vis), unb);
 }
 
-at::Tensor accel_error(const at::Tensor& pred, const at::Tensor& gt, const at::Tensor& valid) {
+namespace {
+/// [T] frame numbers (undefined = 0..T-1) as int64 on the CPU, checked.
+at::Tensor frame_numbers(const at::Tensor& frame_index, int64_t T, const char* who) {
+  if (!frame_index.defined()) return at::arange(T, at::kLong);
+  SMPLCAP_CHECK(frame_index.dim() == 1 && frame_index.size(0) == T, ConfigError, who, ": frame_index must be [T] = [",
+                T, "], got ", frame_index.sizes());
+  return frame_index.to(at::kCPU, at::kLong);
+}
+}  // namespace
+
+at::Tensor accel_error(const at::Tensor& pred, const at::Tensor& gt, const at::Tensor& valid,
+                       const at::Tensor& frame_index) {
   at::NoGradGuard no_grad;
   SMPLCAP_CHECK(pred.defined() && gt.defined() && pred.sizes() == gt.sizes() && pred.dim() == 3 && pred.size(-1) == 3,
                 ConfigError, "accel_error: expected pred and gt [T, J, 3] of one shape, got ",
@@ -138,7 +150,55 @@ at::Tensor accel_error(const at::Tensor& pred, const at::Tensor& gt, const at::T
     auto ok = v.slice(0, 0, T - 2).logical_and(v.slice(0, 1, T - 1)).logical_and(v.slice(0, 2, T));
     err = at::where(ok, err, at::full_like(err, std::numeric_limits<double>::quiet_NaN()));
   }
+  if (frame_index.defined()) {
+    const at::Tensor step = frame_numbers(frame_index, T, "accel_error").diff();  // [T - 1]
+    const at::Tensor consecutive = (step.slice(0, 0, T - 2) == 1).logical_and(step.slice(0, 1, T - 1) == 1);
+    err = at::where(consecutive.to(err.device()), err, at::full_like(err, std::numeric_limits<double>::quiet_NaN()));
+  }
   return err;
+}
+
+at::Tensor interior_angle_deg(const at::Tensor& a, const at::Tensor& b, const at::Tensor& c) {
+  SMPLCAP_CHECK(a.defined() && b.defined() && c.defined() && a.dim() >= 1 && a.sizes() == b.sizes() &&
+                    a.sizes() == c.sizes() && (a.size(-1) == 2 || a.size(-1) == 3),
+                ConfigError, "interior_angle_deg: a, b, c are [..., 2 | 3] points of one shape, got ",
+                a.defined() ? smplcap::str(a.sizes()) : std::string("undefined"), ", ",
+                b.defined() ? smplcap::str(b.sizes()) : std::string("undefined"), ", ",
+                c.defined() ? smplcap::str(c.sizes()) : std::string("undefined"));
+  const at::Tensor u = a.to(at::kDouble) - b.to(at::kDouble), v = c.to(at::kDouble) - b.to(at::kDouble);
+  const at::Tensor den = u.norm(2, -1) * v.norm(2, -1);
+  const at::Tensor cosine = ((u * v).sum(-1) / den).clamp(-1, 1);
+  const at::Tensor deg = cosine.acos() * (180.0 / M_PI);
+  return at::where(den > 0, deg, at::full_like(deg, std::numeric_limits<double>::quiet_NaN()));
+}
+
+FootSkating foot_skating(const at::Tensor& pred, const at::Tensor& reference, const at::Tensor& frame_index,
+                         const FootSkatingOptions& o) {
+  SMPLCAP_CHECK(pred.defined() && reference.defined() && pred.dim() == 3 && pred.sizes() == reference.sizes() &&
+                    pred.size(2) == 3,
+                ConfigError, "foot_skating: pred and reference are [T, J, 3] of one shape, got ",
+                pred.defined() ? smplcap::str(pred.sizes()) : std::string("undefined"), " and ",
+                reference.defined() ? smplcap::str(reference.sizes()) : std::string("undefined"));
+  const int64_t T = pred.size(0);
+  FootSkating out;
+  if (T < 2) return out;
+  const at::Tensor p = pred.to(at::kCPU, at::kDouble), r = reference.to(at::kCPU, at::kDouble);
+  const at::Tensor one_apart = frame_numbers(frame_index, T, "foot_skating").diff() == 1;  // [T - 1]
+  double sum = 0;
+  for (int64_t ankle : o.ankles()) {
+    SMPLCAP_CHECK(ankle >= 0 && ankle < p.size(1), ConfigError, "foot_skating: ankle ", ankle, " is not one of the ",
+                  p.size(1), " joints");
+    const at::Tensor ra = r.select(1, ankle), pa = p.select(1, ankle);  // [T, 3]
+    const double low = ra.select(1, 1).min().item<double>();
+    const at::Tensor low_enough = (ra.slice(0, 1, T).select(1, 1) - low) <= o.contact_height_m();
+    const at::Tensor still = (ra.slice(0, 1, T) - ra.slice(0, 0, T - 1)).norm(2, -1) < o.contact_still_m();
+    const at::Tensor contact = one_apart.logical_and(low_enough).logical_and(still);
+    const at::Tensor dxz = (pa.slice(0, 1, T) - pa.slice(0, 0, T - 1)).index_select(1, at::tensor({0, 2}, at::kLong));
+    sum += dxz.norm(2, -1).masked_select(contact).sum().item<double>();
+    out.steps += contact.sum().item<int64_t>();
+  }
+  if (out.steps > 0) out.mm_per_frame = 1000.0 * sum / static_cast<double>(out.steps);
+  return out;
 }
 
 double finite_mean(const at::Tensor& values) {

@@ -25,10 +25,10 @@ namespace smplcap::mocap {
 namespace {
 int lsp_index(const std::string& joint) {
   const auto& names = body::keypoint_names();
-  for (int k = 0; k < 14; ++k)
+  for (int k = 0; k < body::kNumLsp; ++k)
     if (names[static_cast<size_t>(k)] == joint) return k;
   std::string all;
-  for (int k = 0; k < 14; ++k) all += (k ? ", " : "") + names[static_cast<size_t>(k)];
+  for (int k = 0; k < body::kNumLsp; ++k) all += (k ? ", " : "") + names[static_cast<size_t>(k)];
   throw ConfigError(smplcap::str("compare: unknown joint \"", joint, "\" (expected one of ", all, ")"));
 }
 
@@ -86,10 +86,8 @@ at::Tensor knee_angle_deg(const at::Tensor& lsp, bool right) {
   namespace kp = body::keypoint;
   const int hip = right ? kp::kRightHip : kp::kLeftHip, knee = right ? kp::kRightKnee : kp::kLeftKnee,
             ankle = right ? kp::kRightAnkle : kp::kLeftAnkle;
-  at::Tensor a = lsp.select(1, hip).to(torch::kDouble) - lsp.select(1, knee).to(torch::kDouble);
-  at::Tensor b = lsp.select(1, ankle).to(torch::kDouble) - lsp.select(1, knee).to(torch::kDouble);
-  at::Tensor c = ((a * b).sum(-1) / (a.norm(2, -1) * b.norm(2, -1)).clamp_min(1e-12)).clamp(-1, 1);
-  return 180.0 - c.acos() * (180.0 / M_PI);
+  // The flexion: 0 for a straight leg.
+  return 180.0 - eval::interior_angle_deg(lsp.select(1, hip), lsp.select(1, knee), lsp.select(1, ankle));
 }
 
 std::pair<double, double> estimate_time_offset(const at::Tensor& t_ours, const at::Tensor& ours, const at::Tensor& t_ref,
@@ -125,9 +123,11 @@ std::pair<double, double> estimate_time_offset(const at::Tensor& t_ours, const a
   return {(static_cast<double>(best - L) + frac) * dt, corr[static_cast<size_t>(best)]};
 }
 
-Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult& result, const io::Bvh& reference,
-                                const CompareOptions& o) {
-  const std::string ref_what = reference.source.empty() ? std::string("reference BVH") : reference.source;
+namespace {
+// The steps of compare_to_reference, in order.
+
+/// Step 1: the options name known measures, joint and alignment.
+void check_compare_options(const CompareOptions& o) {
   SMPLCAP_CHECK(!o.measures().empty(), ConfigError, "compare: no measures requested");
   lsp_index(o.joint());
   SMPLCAP_CHECK(o.align() == "heading" || o.align() == "none", ConfigError, "compare: unknown align \"", o.align(),
@@ -135,22 +135,31 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
   for (const auto& m : o.measures())
     SMPLCAP_CHECK(m == "height" || m == "knee_angle", ConfigError, "compare: unknown measure \"", m,
                   "\" (expected height or knee_angle)");
-  const std::string sync = o.sync_measure().empty() ? o.measures()[0] : o.sync_measure();
-  Comparison c;
-  c.result_source = result.source;
-  c.reference_source = reference.source;
-  // Ours: world frame, SMPL kinematic joints as LSP-14.
-  mocap::RootMotionOptions root = o.root();
-  mocap::WorldMotion w = mocap::world_motion(model, result, root);
+}
+
+/// One side of the comparison: LSP-14 positions [F, 14, 3] (metres, world frame, y up) at times [F] s.
+struct Side {
+  at::Tensor lsp;
+  at::Tensor time;
+};
+
+/// Step 2: ours, the world motion's SMPL kinematic joints as LSP-14, at frame_index / frame_rate.
+Side our_side(const body::SMPL& model, const io::CaptureResult& result, const CompareOptions& o, at::Tensor* fidx) {
+  mocap::WorldMotion w = mocap::world_motion(model, result, o.root());
   const int64_t N = w.joints.size(0);
-  at::Tensor ours = body::lsp14_from_smpl(w.joints, w.keypoints).to(torch::kDouble);
-  const at::Tensor fidx = result.frame_index.defined() && result.frame_index.numel() == N
-                             ? result.frame_index.to(torch::kLong).contiguous()
-                             : torch::arange(N, torch::kLong);
-  SMPLCAP_CHECK(N < 2 || (fidx.diff() > 0).all().item<bool>(), FormatError, result.source,
+  Side s;
+  s.lsp = body::lsp14_from_smpl(w.joints, w.keypoints).to(torch::kDouble);
+  *fidx = result.frame_index.defined() && result.frame_index.numel() == N ? result.frame_index.to(torch::kLong).contiguous()
+                                                                          : torch::arange(N, torch::kLong);
+  SMPLCAP_CHECK(N < 2 || (fidx->diff() > 0).all().item<bool>(), FormatError, result.source,
                 ": 'frame_index' must increase for a comparison by time");
-  at::Tensor t_ours = fidx.to(torch::kDouble) / result.frame_rate();
-  // Reference: LSP keypoints by name, metres.
+  s.time = fidx->to(torch::kDouble) / result.frame_rate();
+  return s;
+}
+
+/// Step 3: the reference's LSP keypoints by name, in metres (the unit given, or guessed from the
+/// body's size: above 3 file units tall means centimetres).
+Side reference_side(const io::Bvh& reference, const std::string& ref_what, const CompareOptions& o, Comparison& c) {
   body::BvhKeypointMap map = body::resolve_bvh_keypoints(reference, ref_what);
   double unit = o.reference_unit();
   at::Tensor ref_raw = body::bvh_keypoints(reference, map, 1.0);  // [F, 19, 4] file units
@@ -161,17 +170,19 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
   }
   c.reference_unit = unit;
   c.has_lsp14 = true;
-  for (int k = 0; k < 14; ++k) c.has_lsp14 = c.has_lsp14 && map.has(k);
-  at::Tensor ref = ref_raw.narrow(1, 0, 14).narrow(2, 0, 3) * unit;  // [F, 14, 3] m
-  const int64_t F = ref.size(0);
-  at::Tensor t_ref = torch::arange(F, torch::kDouble) * reference.frame_time;
-  c.floor_ours_m = lowest_ankle(ours);
-  c.floor_reference_m = lowest_ankle(ref);
-  // Time offset.
-  at::Tensor sync_ours = measure(sync, ours, o.joint(), c.floor_ours_m);
-  at::Tensor sync_ref = measure(sync, ref, o.joint(), c.floor_reference_m);
+  for (int k = 0; k < body::kNumLsp; ++k) c.has_lsp14 = c.has_lsp14 && map.has(k);
+  Side s;
+  s.lsp = ref_raw.narrow(1, 0, body::kNumLsp).narrow(2, 0, 3) * unit;  // [F, 14, 3] m
+  s.time = torch::arange(s.lsp.size(0), torch::kDouble) * reference.frame_time;
+  return s;
+}
+
+/// Step 4: the time offset τ (given, or where the sync measure correlates best).
+void find_time_offset(const Side& ours, const Side& ref, const CompareOptions& o, Comparison& c) {
+  const std::string sync = o.sync_measure().empty() ? o.measures()[0] : o.sync_measure();
   if (std::isnan(o.time_offset_s())) {
-    auto [tau, corr] = estimate_time_offset(t_ours, sync_ours, t_ref, sync_ref, o.max_offset_s());
+    auto [tau, corr] = estimate_time_offset(ours.time, measure(sync, ours.lsp, o.joint(), c.floor_ours_m), ref.time,
+                                            measure(sync, ref.lsp, o.joint(), c.floor_reference_m), o.max_offset_s());
     c.time_offset_s = tau;
     c.correlation = corr;
   } else {
@@ -179,93 +190,102 @@ Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult
     c.correlation = std::numeric_limits<double>::quiet_NaN();
     c.offset_estimated = false;
   }
-  // Resample the reference at our times + τ.
+}
+
+/// Step 6: one measure over the shared frames, ours against the reference.
+MeasureComparison compare_measure(const std::string& name, const at::Tensor& ours, const at::Tensor& ref,
+                                  const at::Tensor& time, const CompareOptions& o, const Comparison& c) {
+  MeasureComparison m;
+  m.name = name;
+  m.unit = name == "height" ? "cm" : "deg";
+  m.joint = name == "height" ? o.joint() : "right_knee";
+  m.time = time;
+  m.ours = measure(name, ours, o.joint(), c.floor_ours_m);
+  m.reference = measure(name, ref, o.joint(), c.floor_reference_m);
+  m.abs_diff = (m.ours - m.reference).abs();
+  m.max = m.abs_diff.max().item<double>();
+  m.mean = m.abs_diff.mean().item<double>();
+  m.variance = m.abs_diff.var(/*unbiased=*/false).item<double>();
+  return m;
+}
+
+/// The mid-hip of LSP-14 positions [M, 14, 3] → [M, 1, 3].
+at::Tensor mid_hip(const at::Tensor& x) { return x.index_select(1, torch::tensor(eval::kLspMidHip)).mean(1, true); }
+
+/// Step 7: ours turned about the vertical and shifted onto the reference. The turn from the
+/// root-centred joints (body orientations, not the root trajectory, whose depth a monocular capture
+/// knows least), then the mean horizontal offset of the roots. Returns all our frames, aligned.
+at::Tensor align_heading(const at::Tensor& ours, const at::Tensor& o_sel, const at::Tensor& r_sel, Comparison& c) {
+  geometry::HeadingTransform h =
+      geometry::heading_align(o_sel - mid_hip(o_sel), r_sel - mid_hip(r_sel), {}, /*vertical_translation=*/false);
+  at::Tensor shift_xz = (mid_hip(r_sel) - torch::matmul(mid_hip(o_sel), h.rotation.t())).mean(at::IntArrayRef{0, 1});
+  shift_xz[1] = 0;
+  c.heading_deg = h.angle * 180.0 / M_PI;
+  c.shift_x_m = shift_xz[0].item<double>();
+  c.shift_z_m = shift_xz[2].item<double>();
+  return torch::matmul(ours, h.rotation.t()) + shift_xz;
+}
+
+/// Step 8: eval's joint errors over the shared frames and the acceleration error over frames one
+/// frame_index apart (VIBE's, both root-relative).
+void joint_errors(const at::Tensor& ours_all, const at::Tensor& ref_all, const at::Tensor& valid, const at::Tensor& fidx,
+                  Comparison& c) {
+  const at::Tensor& o_sel = c.ours_lsp14;
+  const at::Tensor& r_sel = c.reference_lsp14;
+  c.mpjpe_mm = eval::mpjpe(o_sel, r_sel, eval::MetricOptions().root_joints(eval::kLspMidHip)).mean().item<double>() * 1000.0;
+  c.pa_mpjpe_mm = eval::pa_mpjpe(o_sel, r_sel).mean().item<double>() * 1000.0;
+  c.world_mpjpe_mm = eval::mpjpe(o_sel, r_sel).mean().item<double>() * 1000.0;
+  if (ours_all.size(0) >= 3) {
+    at::Tensor err = eval::accel_error(ours_all - mid_hip(ours_all), ref_all - mid_hip(ref_all), valid, fidx);
+    c.accel_frames = torch::isfinite(err).sum().item<int64_t>();
+    c.accel_error_mm = eval::finite_mean(err) * 1000.0;
+  }
+}
+}  // namespace
+
+Comparison compare_to_reference(const body::SMPL& model, const io::CaptureResult& result, const io::Bvh& reference,
+                                const CompareOptions& o) {
+  const std::string ref_what = reference.source.empty() ? std::string("reference BVH") : reference.source;
+  check_compare_options(o);
+  Comparison c;
+  c.result_source = result.source;
+  c.reference_source = reference.source;
+  at::Tensor fidx;
+  const Side ours = our_side(model, result, o, &fidx);
+  const Side ref = reference_side(reference, ref_what, o, c);
+  const int64_t N = ours.lsp.size(0), F = ref.lsp.size(0);
+  c.floor_ours_m = lowest_ankle(ours.lsp);
+  c.floor_reference_m = lowest_ankle(ref.lsp);
+  find_time_offset(ours, ref, o, c);
+  // Step 5: the reference resampled at our times + τ; the frames both have.
   at::Tensor valid;
-  at::Tensor ref_at = interp(t_ref, ref.reshape({F, 42}), t_ours + c.time_offset_s, &valid).view({N, 14, 3});
+  at::Tensor ref_at = interp(ref.time, ref.lsp.reshape({F, 3 * body::kNumLsp}), ours.time + c.time_offset_s, &valid)
+                          .view({N, body::kNumLsp, 3});
   at::Tensor idx = valid.nonzero().squeeze(1);
   c.frames = idx.size(0);
   SMPLCAP_CHECK(c.frames >= 2, ConfigError, "compare: ", result.source, " and ", ref_what,
                 " share fewer than 2 frames at time offset ", c.time_offset_s, " s");
-  at::Tensor o_sel = ours.index_select(0, idx), r_sel = ref_at.index_select(0, idx);
-  at::Tensor t_sel = t_ours.index_select(0, idx);
-  for (const auto& name : o.measures()) {
-    MeasureComparison m;
-    m.name = name;
-    m.unit = name == "height" ? "cm" : "deg";
-    m.joint = name == "height" ? o.joint() : "right_knee";
-    m.time = t_sel;
-    m.ours = measure(name, o_sel, o.joint(), c.floor_ours_m);
-    m.reference = measure(name, r_sel, o.joint(), c.floor_reference_m);
-    m.abs_diff = (m.ours - m.reference).abs();
-    m.max = m.abs_diff.max().item<double>();
-    m.mean = m.abs_diff.mean().item<double>();
-    m.variance = m.abs_diff.var(/*unbiased=*/false).item<double>();
-    c.measures.push_back(m);
-  }
-  // Floor-aligned reference; ours turned and shifted onto it about the vertical (step 5).
-  const double shift = c.floor_ours_m - c.floor_reference_m;
+  at::Tensor o_sel = ours.lsp.index_select(0, idx), r_sel = ref_at.index_select(0, idx);
+  for (const auto& name : o.measures())
+    c.measures.push_back(compare_measure(name, o_sel, r_sel, ours.time.index_select(0, idx), o, c));
+  // Step 7: the floor-aligned reference; ours turned and shifted onto it about the vertical.
   at::Tensor ref_all = ref_at.clone();
-  ref_all.select(2, 1).add_(shift);
-  at::Tensor r_aligned = ref_all.index_select(0, idx);
-  at::Tensor ours_all = ours;
+  ref_all.select(2, 1).add_(c.floor_ours_m - c.floor_reference_m);
+  r_sel = ref_all.index_select(0, idx);
+  at::Tensor ours_all = ours.lsp;
   c.align = o.align();
   if (o.align() == "heading") {
-    // The turn from the root-centred joints (body orientations, not the root trajectory, whose
-    // depth a monocular capture knows least), then the mean horizontal offset of the roots.
-    const at::Tensor mid = torch::tensor(eval::kLspMidHip);
-    auto root = [&](const at::Tensor& x) { return x.index_select(1, mid).mean(1, true); };  // [M, 1, 3]
-    geometry::HeadingTransform h =
-        geometry::heading_align(o_sel - root(o_sel), r_aligned - root(r_aligned), {}, /*vertical_translation=*/false);
-    at::Tensor shift_xz = (root(r_aligned) - torch::matmul(root(o_sel), h.rotation.t())).mean(at::IntArrayRef{0, 1});
-    shift_xz[1] = 0;
-    c.heading_deg = h.angle * 180.0 / M_PI;
-    c.shift_x_m = shift_xz[0].item<double>();
-    c.shift_z_m = shift_xz[2].item<double>();
-    ours_all = torch::matmul(ours, h.rotation.t()) + shift_xz;
+    ours_all = align_heading(ours.lsp, o_sel, r_sel, c);
     o_sel = ours_all.index_select(0, idx);
   }
   c.ours_lsp14 = o_sel;
-  c.reference_lsp14 = r_aligned;
+  c.reference_lsp14 = r_sel;
   c.frame_index = fidx.index_select(0, idx);
-  if (c.has_lsp14) {
-    c.mpjpe_mm = eval::mpjpe(o_sel, r_aligned, eval::MetricOptions().root_joints(eval::kLspMidHip)).mean().item<double>() * 1000.0;
-    c.pa_mpjpe_mm = eval::pa_mpjpe(o_sel, r_aligned).mean().item<double>() * 1000.0;
-    c.world_mpjpe_mm = eval::mpjpe(o_sel, r_aligned).mean().item<double>() * 1000.0;
-    // VIBE's acceleration error: both root-relative (mid-hip), second differences over frames one
-    // frame_index apart whose three frames are all on the overlap.
-    if (N >= 3) {
-      auto centred = [](const at::Tensor& x) { return x - x.index_select(1, torch::tensor(eval::kLspMidHip)).mean(1, true); };
-      at::Tensor err = eval::accel_error(centred(ours_all), centred(ref_all), valid);  // [N - 2], entry k: frame k + 1
-      at::Tensor step = fidx.diff();                                                 // [N - 1]
-      at::Tensor consecutive = (step.narrow(0, 0, N - 2) == 1).logical_and(step.narrow(0, 1, N - 2) == 1);
-      err = torch::where(consecutive, err, torch::full_like(err, std::numeric_limits<double>::quiet_NaN()));
-      c.accel_frames = torch::isfinite(err).sum().item<int64_t>();
-      c.accel_error_mm = eval::finite_mean(err) * 1000.0;
-    }
-  }
-  // Foot skating (ankles LSP 0 and 5) where the reference's foot rests.
-  if (c.frames >= 2) {
-    at::Tensor O = o_sel.contiguous(), R = r_aligned.contiguous();
-    auto oa = O.accessor<double, 3>();
-    auto ra = R.accessor<double, 3>();
-    auto fa = c.frame_index.accessor<int64_t, 1>();
-    double sum = 0;
-    int64_t steps = 0;
-    for (int ankle : {0, 5}) {
-      const double low = R.select(1, ankle).select(1, 1).min().item<double>();
-      for (int64_t k = 1; k < c.frames; ++k) {
-        if (fa[k] - fa[k - 1] != 1 || ra[k][ankle][1] - low > 0.03) continue;
-        double dr = 0;
-        for (int x = 0; x < 3; ++x) dr += (ra[k][ankle][x] - ra[k - 1][ankle][x]) * (ra[k][ankle][x] - ra[k - 1][ankle][x]);
-        if (std::sqrt(dr) >= 0.005) continue;
-        const double dx = oa[k][ankle][0] - oa[k - 1][ankle][0], dz = oa[k][ankle][2] - oa[k - 1][ankle][2];
-        sum += std::sqrt(dx * dx + dz * dz);
-        ++steps;
-      }
-    }
-    c.contact_steps = steps;
-    if (steps > 0) c.foot_skating_mm = 1000.0 * sum / static_cast<double>(steps);
-  }
+  if (c.has_lsp14) joint_errors(ours_all, ref_all, valid, fidx, c);
+  // Step 9: foot skating, where the reference's foot rests (eval's contact thresholds).
+  const eval::FootSkating skating = eval::foot_skating(o_sel, r_sel, c.frame_index);
+  c.contact_steps = skating.steps;
+  c.foot_skating_mm = skating.mm_per_frame;
   return c;
 }
 

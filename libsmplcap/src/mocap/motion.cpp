@@ -10,11 +10,15 @@
 #include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
+#include "smplcap/eval/metrics.h"
 #include "smplcap/geometry/rotation.h"
 
 namespace smplcap::mocap {
 
 namespace {
+// A leg is straight when its knee's interior angle (hip, knee, ankle) is above this (the standing test).
+constexpr double kStraightLegDeg = 165.0;
+
 // Rotation of the model (camera-aligned, y down) frame into the world frame (y up): 180° about x.
 at::Tensor flip() { return torch::diag(torch::tensor({1.0, -1.0, -1.0}, torch::kDouble)); }
 
@@ -97,9 +101,7 @@ WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& resul
     pin.betas = betas.expand({n, betas.size(1)}).to(model.dtype());
     at::Tensor J = model.forward_joints(pin).joints.to(torch::kDouble);  // [n, 24, 3], y up
     auto straight = [&](int hip, int knee, int ankle) {
-      at::Tensor a = J.select(1, hip) - J.select(1, knee), b = J.select(1, ankle) - J.select(1, knee);
-      at::Tensor c = (a * b).sum(-1) / (a.norm(2, -1) * b.norm(2, -1)).clamp_min(1e-12);
-      return c < std::cos((180.0 - 15.0) * M_PI / 180.0);  // interior angle above 165°
+      return eval::interior_angle_deg(J.select(1, hip), J.select(1, knee), J.select(1, ankle)) > kStraightLegDeg;
     };
     namespace sj = body::smpl_joint;
     auto plumb = [](const at::Tensor& j) {  // [.., 24, 3] → unit ankles-to-neck [.., 3]

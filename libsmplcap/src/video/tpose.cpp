@@ -10,6 +10,7 @@
 
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/core/error.h"
+#include "smplcap/eval/metrics.h"
 
 namespace smplcap::video {
 
@@ -21,15 +22,8 @@ struct P {
   bool ok = false;
 };
 
-/// The angle at b of the path a-b-c, degrees.
-double angle_at(const P& a, const P& b, const P& c) {
-  const double ux = a.x - b.x, uy = a.y - b.y, vx = c.x - b.x, vy = c.y - b.y;
-  const double nu = std::hypot(ux, uy), nv = std::hypot(vx, vy);
-  if (nu <= 0 || nv <= 0) return 0;
-  return std::acos(std::clamp((ux * vx + uy * vy) / (nu * nv), -1.0, 1.0)) * 180.0 / M_PI;
-}
-
-bool frame_is_tpose(const P* k, const TPoseOptions& o) {
+/// `k`: one frame's keypoints; `knee_deg`: its right and left knees' interior angles (eval's).
+bool frame_is_tpose(const P* k, const double* knee_deg, const TPoseOptions& o) {
   for (int j : {kRightAnkle, kRightKnee, kRightHip, kLeftHip, kLeftKnee, kLeftAnkle, kRightWrist, kRightElbow,
                 kRightShoulder, kLeftShoulder, kLeftElbow, kLeftWrist, kNeck})
     if (!k[j].ok) return false;
@@ -43,9 +37,8 @@ bool frame_is_tpose(const P* k, const TPoseOptions& o) {
     const double ds = std::abs(k[s].x - hip_x), de = std::abs(k[e].x - hip_x), dw = std::abs(k[w].x - hip_x);
     if (!(dw > de && de > ds)) return false;
   }
-  for (auto [h, kn, a] : {std::array<int, 3>{kRightHip, kRightKnee, kRightAnkle},
-                          std::array<int, 3>{kLeftHip, kLeftKnee, kLeftAnkle}}) {
-    if (angle_at(k[h], k[kn], k[a]) < o.min_knee_angle()) return false;
+  for (auto [h, leg, a] : {std::array<int, 3>{kRightHip, 0, kRightAnkle}, std::array<int, 3>{kLeftHip, 1, kLeftAnkle}}) {
+    if (!(knee_deg[leg] >= o.min_knee_angle())) return false;  // NaN (a zero-length thigh or shin) fails too
     const double dx = k[a].x - k[h].x, dy = k[a].y - k[h].y;
     if (dy <= 0 || std::atan2(std::abs(dx), dy) * 180.0 / M_PI > o.leg_tilt_deg()) return false;
   }
@@ -62,6 +55,15 @@ TPoseFrames find_tpose(const at::Tensor& keypoints, double fps, const TPoseOptio
   const at::Tensor kp = keypoints.to(torch::kCPU, torch::kDouble).contiguous();
   const int64_t N = kp.size(0);
   const auto a = kp.accessor<double, 3>();
+  // The knees' interior angles of every frame, [N, 2] (right, left), in image coordinates.
+  using namespace body::keypoint;
+  const auto xy = [&](int j) { return kp.select(1, j).narrow(1, 0, 2); };
+  const at::Tensor knees =
+      torch::stack({eval::interior_angle_deg(xy(kRightHip), xy(kRightKnee), xy(kRightAnkle)),
+                    eval::interior_angle_deg(xy(kLeftHip), xy(kLeftKnee), xy(kLeftAnkle))},
+                   1)
+          .contiguous();
+  const auto knee = knees.accessor<double, 2>();
   TPoseFrames out;
   out.is_tpose = torch::zeros({N}, torch::kBool);
   auto flags = out.is_tpose.accessor<bool, 1>();
@@ -70,7 +72,8 @@ TPoseFrames find_tpose(const at::Tensor& keypoints, double fps, const TPoseOptio
     for (int j = 0; j < body::kNumKeypoints; ++j)
       k[j] = {a[t][j][0], a[t][j][1],
               a[t][j][2] >= o.min_confidence() && std::isfinite(a[t][j][0]) && std::isfinite(a[t][j][1])};
-    flags[t] = frame_is_tpose(k, o);
+    const double knee_deg[2] = {knee[t][0], knee[t][1]};
+    flags[t] = frame_is_tpose(k, knee_deg, o);
   }
   const int64_t need = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(o.min_duration() * fps)));
   for (int64_t t = 0; t < N;) {

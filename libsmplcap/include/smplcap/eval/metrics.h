@@ -19,6 +19,7 @@
 #include <torch/arg.h>
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "smplcap/body/joint_sets.h"
@@ -66,8 +67,40 @@ at::Tensor lsp_head_size(const at::Tensor& gt);
 /// Acceleration error (as in HMMR/VIBE): the mean over joints of ‖a_pred − a_gt‖ with the second
 /// difference a_t = x_{t−1} − 2·x_t + x_{t+1}. pred, gt: [T, J, 3], T ≥ 3 → [T − 2] (entry k is
 /// frame k + 1). `valid` [T] (undefined = all): an entry counts only where its three frames are valid,
-/// others are NaN.
-at::Tensor accel_error(const at::Tensor& pred, const at::Tensor& gt, const at::Tensor& valid = {});
+/// others are NaN. `frame_index` [T] (undefined = rows are consecutive frames): an entry counts only
+/// where its three frames are one frame apart (a gap is no acceleration), others are NaN.
+at::Tensor accel_error(const at::Tensor& pred, const at::Tensor& gt, const at::Tensor& valid = {},
+                       const at::Tensor& frame_index = {});
+
+/// The interior angle at `b` of the path a–b–c in degrees, [0, 180] (180 = straight): a, b, c
+/// [..., D] points (D = 2 or 3, one shape) → [...] float64. NaN where a segment has zero length.
+/// The one joint-angle measure: compare's knee angle, the standing test of the world motion and the
+/// T-pose finder's straight legs use it.
+at::Tensor interior_angle_deg(const at::Tensor& a, const at::Tensor& b, const at::Tensor& c);
+
+/// The thresholds of foot contact (y up, metres): a reference ankle rests in a step between two
+/// consecutive frames when it is at most `contact_height_m` above its lowest point over the clip
+/// and moves less than `contact_still_m` in that step.
+struct FootSkatingOptions {
+  TORCH_ARG(double, contact_height_m) = 0.03;
+  TORCH_ARG(double, contact_still_m) = 0.005;
+  /// The ankles, as joint indices of pred and reference (default: the LSP / keypoint ankles).
+  TORCH_ARG(std::vector<int64_t>, ankles) =
+      std::vector<int64_t>({body::keypoint::kRightAnkle, body::keypoint::kLeftAnkle});
+};
+
+/// Foot skating and the steps it averages.
+struct FootSkating {
+  double mm_per_frame = std::numeric_limits<double>::quiet_NaN();  ///< NaN when no step is in contact
+  int64_t steps = 0;  ///< ankle steps in contact (over all ankles)
+};
+
+/// Foot skating: the mean horizontal (x, z) distance pred's ankle moves in a step (mm/frame) over the
+/// steps where the reference's ankle rests (FootSkatingOptions). pred, reference: [T, J, 3] metres,
+/// y up, in one frame (aligned); `frame_index` [T] (undefined = consecutive): a step joins rows one
+/// frame apart. ConfigError on other shapes.
+FootSkating foot_skating(const at::Tensor& pred, const at::Tensor& reference, const at::Tensor& frame_index = {},
+                         const FootSkatingOptions& options = {});
 
 /// Mean of the finite entries of `values` as a double (NaN when none): the summary the trainer logs.
 double finite_mean(const at::Tensor& values);

@@ -103,8 +103,9 @@ struct Comparison {
   double accel_error_mm = std::numeric_limits<double>::quiet_NaN();  ///< mm/frame²
   int64_t accel_frames = 0;  ///< frames the acceleration error averages
   /// Foot skating: the mean horizontal speed of our ankle (mm/frame, after the alignment) over the
-  /// steps (two frames one frame_index apart) where the reference's same ankle is in contact: within
-  /// 3 cm of its lowest height over the overlap and moving under 5 mm/frame. Both ankles count.
+  /// steps (two frames one frame_index apart) where the reference's same ankle is in contact
+  /// (eval::foot_skating with eval::FootSkatingOptions' thresholds: near its lowest height over the
+  /// overlap and barely moving). Both ankles count.
   double foot_skating_mm = std::numeric_limits<double>::quiet_NaN();
   int64_t contact_steps = 0;  ///< the ankle steps it averages
   at::Tensor ours_lsp14;       ///< [M, 14, 3] world (m), on the overlap, aligned to the reference
