@@ -16,6 +16,7 @@
 #include "smplcap/mocap/outputs.h"
 #include "smplcap/render/overlay.h"
 #include "smplcap/render/plot.h"
+#include "smplcap/view/page.h"
 
 namespace smplcap::cli {
 
@@ -29,6 +30,9 @@ struct AnimExportArgs {
   std::string result, out, model, format, rest_pose = "smpl", naming = "smpl", unit, order = "ZXY", up = "body", blender;
   double fps = 0, focal = 0;
   int precision = 6;
+};
+struct ViewArgs {
+  std::string dir, out, model, npm_dir, video, up = "body";
 };
 struct FuseArgs {
   std::vector<std::string> inputs;
@@ -103,6 +107,23 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
               .order(a->order).precision(a->precision).root(mocap::RootMotionOptions().focal(a->focal).up(a->up))
               .blender(a->blender));
       std::cout << s.path << ": " << s.format << ", " << s.num_frames << " frames at " << s.fps << " fps" << std::endl;
+    });
+  }
+  {
+    auto a = std::make_shared<ViewArgs>();
+    auto* cmd = app.add_subcommand("view", "Write one self-contained HTML page to look at a capture: the mesh in 3D over the "
+                                           "floor with the root's path, the overlay video, a time slider, the plots");
+    cmd->add_option("DIR", a->dir, "capture folder (result.h5, overlay.mp4, *.png) or a result .h5")->required();
+    cmd->add_option("--out", a->out, "the page (default: DIR/view.html)");
+    cmd->add_option("--model", a->model, "body model file (default: the one the result names, else synthetic)");
+    cmd->add_option("--video", a->video, "video shown beside the mesh (default: the folder's overlay.mp4/.avi)");
+    cmd->add_option("--npm-dir", a->npm_dir, "folder holding node_modules/three (default: $SMPLCAP_NPM_DIR, else ~/.cache/smplcap/npm)");
+    cmd->add_option("--up", a->up, "the vertical: body or camera")->capture_default_str();
+    cmd->callback([a]() {
+      const std::string p = view::write_folder_page(
+          a->dir, a->out, a->model,
+          view::PageOptions().npm_dir(a->npm_dir).video(a->video).root(mocap::RootMotionOptions().up(a->up)));
+      std::cout << p << std::endl;
     });
   }
   {

@@ -71,3 +71,18 @@ def export(result, path, *, format="", rest_pose="smpl", naming="smpl", unit="",
     body = getattr(body, "_native", body)  # a smplcap.SMPL module: its native model
     return _C.export_result(_arg(result), str(_os.fspath(path)), str(format), str(rest_pose), str(naming), str(unit),
                             float(fps), _arg(body), str(order), int(precision), float(focal), str(up), str(blender))
+
+
+def view(result, out=None, *, body=None, video=None, plots=None, npm_dir="", title="", up="body"):
+    """Writes one self-contained HTML page to look at a capture (docs/outputs.md "The viewer page"):
+    the mesh animated in 3D over the floor with the root's path, the overlay video, a time slider
+    moving both, the plots as images; three.js inlined from the npm copy (``npm_dir``, default
+    $SMPLCAP_NPM_DIR or ~/.cache/smplcap/npm). ``result``: a capture folder (result.h5, overlay.mp4,
+    *.png: the video and every PNG are shown unless ``video`` / ``plots`` are given; ``out``
+    defaults to DIR/view.html), a result .h5, or a smplcap.io.CaptureResult (``out`` required).
+    Returns the page's path."""
+    body = getattr(body, "_native", body)
+    if isinstance(result, (str, _os.PathLike)):
+        result = str(_os.fspath(result))
+    return _C.write_view_page(result, "" if out is None else str(_os.fspath(out)), _arg(body), str(video or ""),
+                              [str(_os.fspath(p)) for p in (plots or [])], str(npm_dir), str(title), str(up))

@@ -14,6 +14,7 @@
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
 #include "smplcap/mocap/outputs.h"
+#include "smplcap/view/page.h"
 
 namespace smplcap::python {
 
@@ -277,6 +278,29 @@ void bind_export(py::module_& m) {
   m.def("bone_names", &body::bone_names, py::arg("naming"), "Bone names of the 24 SMPL joints: 'smpl' or 'mixamo'.");
   m.def("smpl_tpose_rotations", [](py::object rest_joints) { return body::smpl_tpose_rotations(to_tensor(rest_joints, "rest_joints")); },
         py::arg("rest_joints"), "Local rotations [24,3,3] of the T-pose (arms level) of shaped rest joints [24,3].");
+  m.def(
+      "write_view_page",
+      [](const py::object& result, const std::string& out, py::object body, const std::string& video,
+         std::vector<std::string> plots, const std::string& npm_dir, const std::string& title, const std::string& up) {
+        view::PageOptions o = view::PageOptions().video(video).plots(plots).npm_dir(npm_dir).title(title)
+                                  .root(mocap::RootMotionOptions().up(up));
+        if (py::isinstance<py::str>(result)) {
+          const std::string model = body.is_none() ? std::string() : body.cast<std::string>();
+          py::gil_scoped_release release;
+          return view::write_folder_page(result.cast<std::string>(), out, model, o);
+        }
+        io::CaptureResult r = as_capture_result(result);
+        body::SMPL model = body.is_none() ? mocap::load_result_model(r)
+                           : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
+                                                           : body.cast<body::SMPL>();
+        SMPLCAP_CHECK(!out.empty(), ConfigError, "view: out= is needed for a result given in memory");
+        py::gil_scoped_release release;
+        return view::write_page(model, r, out, o);
+      },
+      py::arg("result"), py::arg("out") = "", py::arg("body") = py::none(), py::arg("video") = "",
+      py::arg("plots") = std::vector<std::string>{}, py::arg("npm_dir") = "", py::arg("title") = "", py::arg("up") = "body",
+      "Writes the viewer page (view/page.h) of a capture folder or result file (str; out defaults to DIR/view.html)\n"
+      "or of a CaptureResult (out required); returns the page's path.");
   m.def("find_blender", &mocap::find_blender, py::arg("hint") = "", "The Blender executable FBX export would run ('' = none).");
 }
 
