@@ -1,18 +1,23 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""Writer kill (issue 18): every writer of final outputs the CLI exposes writes under a temporary name
-in the target's folder and renames it into place (libsmplcap/src/core/fs.cpp write_atomically:
-"<final>.tmp.<pid>.<n>"; the overlay video: ".tmp_<final>", mocap/outputs.cpp). Each writer runs as a
-subprocess over an old valid file at its final path and is SIGKILLed at several points: early (a
-fraction of an uninterrupted run's time), as soon as a temporary file appears, when that file has
-half its final size, and just after the final name changed. Under the final name there must then be
-the old file, byte for byte, or a complete new file equal to an uninterrupted run's. The temporary
-files a killed writer leaves are counted and printed (nothing can remove them after SIGKILL); they
-never carry a final name."""
+"""Writer kill (issues 18, 33): every writer of final outputs the CLI exposes writes under a temporary
+name in the target's folder and renames it into place (libsmplcap/src/core/fs.cpp write_atomically:
+"<final>.tmp.<pid>.<n>"; the overlay video: ".tmp_<final>", io/video_writer.cpp). Each writer runs as
+a subprocess over an old valid file at its final path (held by a hard link too) and is SIGKILLed at
+three points: early (a quarter of an uninterrupted run's time, the process frozen with SIGSTOP first
+so that it cannot finish in between), once its temporary file is complete but not yet renamed, and
+just after the rename. The last two are exact: SMPLCAP_TEST_STOP_AT names the watched output and
+the writer stops itself there (core/fs.h test_stop_point); the test requires that it stopped, that
+the temporary name existed, and that the kill was a real SIGKILL (the exit status). Then: the old
+file's bytes (through the hard link) never changed; under the final name there is the old file
+(before the rename: always), or a new file equal to an uninterrupted run's (bytes, or for HDF5 /
+torch archives / PNG / video the decoded content); nothing partial. The temporary files a killed
+writer leaves are counted and printed (nothing can remove them after SIGKILL); they never carry a
+final name. A writer that is killed mid-write (half the bytes) is tested in C++
+(tests/core/atomic_kill_test.cpp). tests/mutants/ runs this test against an in-place writer."""
 import os
 import pathlib
 import shutil
 import signal
-import struct
 import subprocess
 import time
 
@@ -22,7 +27,7 @@ import torch
 import smplcap
 from cli_util import cli  # noqa: E402
 
-PLANS = ("early", "temp appears", "temp half written", "final renamed")
+PLANS = ("early", "before rename", "after rename")
 
 
 def _is_temp(name, final):
@@ -42,24 +47,6 @@ def _inode(path):
         return os.stat(path).st_ino
     except FileNotFoundError:
         return None
-
-
-def _mp4_complete(path):
-    """The top-level boxes of an MP4 cover the file exactly and include the index (moov), which the
-    muxer writes last; an AVI (MJPG fallback) has its RIFF size and the idx1 index."""
-    b = pathlib.Path(path).read_bytes()
-    if b[:4] == b"RIFF":
-        return struct.unpack("<I", b[4:8])[0] + 8 == len(b) and b"idx1" in b
-    off, kinds = 0, set()
-    while off + 8 <= len(b):
-        size, kind = struct.unpack(">I4s", b[off:off + 8])
-        if size == 1:
-            size = struct.unpack(">Q", b[off + 8:off + 16])[0]
-        if size < 8:
-            return False
-        kinds.add(kind)
-        off += size
-    return off == len(b) and b"moov" in kinds and b"ftyp" in kinds
 
 
 def _same_arrays(a, b):
@@ -115,11 +102,9 @@ WRITERS = [
 
 
 def _parse_motion_output(name, path):
-    if name.endswith(".mp4"):
-        return _mp4_complete(path)
-    if name.endswith(".png"):
-        return tuple(smplcap.io.read_image(str(path)).shape)
-    return pathlib.Path(path).read_bytes()
+    if name.endswith(".png"):  # the pixels (PNG's zlib stream may differ between encoders' runs)
+        return smplcap.io.read_image(str(path))
+    return pathlib.Path(path).read_bytes()  # BVH, MP4: byte for byte (one thread, same frames)
 
 
 def _digest(w, name, path):
@@ -127,7 +112,11 @@ def _digest(w, name, path):
 
 
 def _equal(a, b):
-    return _same_arrays(a, b) if isinstance(a, dict) else a == b
+    if isinstance(a, dict):
+        return _same_arrays(a, b)
+    if isinstance(a, torch.Tensor):
+        return a.shape == b.shape and torch.equal(a, b)
+    return a == b
 
 
 @pytest.fixture(scope="module")
@@ -157,42 +146,49 @@ def _argv(w, g, out):
     return [cli(), "-q", "--threads", "1", *map(str, w.args(g, out))]
 
 
-def _kill_at(argv, out, w, plan, duration, ref_sizes):
-    """Runs argv and SIGKILLs it at `plan`; returns (exit status, whether a temporary file was seen)."""
-    watch_path = out / w.watch
-    old_inode = _inode(watch_path)
-    p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    t0 = time.monotonic()
-    saw_temp = False
+def _wait_stopped(p, w, point):
+    """Waits for the writer to stop itself at `point` (SMPLCAP_TEST_STOP_AT); fails when it exits."""
+    pid, st = os.waitpid(p.pid, os.WUNTRACED)
+    if not os.WIFSTOPPED(st):
+        p.returncode = os.waitstatus_to_exitcode(st)
+        raise AssertionError(f"{w.name}: exited with status {p.returncode} without stopping {point} of "
+                             f"{w.watch} (no write_atomically / temporary name for it?)")
+
+
+def _kill_at(argv, out, w, plan, duration, old, ref_bytes):
+    """Runs argv and SIGKILLs it at `plan`; returns (exit status, the temporary names seen)."""
+    env = dict(os.environ)
+    env.pop("SMPLCAP_TEST_STOP_AT", None)
+    if plan != "early":
+        env["SMPLCAP_TEST_STOP_AT"] = w.watch
+    watch = out / w.watch
+    old_inode = _inode(watch)
+    p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    seen = []
     try:
-        while p.poll() is None:
-            t = time.monotonic() - t0
-            assert t < 120, f"{w.name}: still running after 120 s"
-            temps = _temps(out, w.finals)
-            saw_temp = saw_temp or bool(temps)
-            fire = False
-            if plan == "early":
-                fire = t >= 0.25 * duration
-            elif plan == "temp appears":
-                fire = any(_is_temp(n, w.watch) for n in temps)
-            elif plan == "temp half written":
-                for n in temps:
-                    if _is_temp(n, w.watch):
-                        try:
-                            fire = fire or os.path.getsize(out / n) >= ref_sizes[w.watch] / 2
-                        except FileNotFoundError:  # renamed meanwhile
-                            pass
-            elif plan == "final renamed":
-                fire = _inode(watch_path) != old_inode
-            if fire:
-                p.send_signal(signal.SIGKILL)
-                break
-            time.sleep(0.0005)
+        if plan == "early":
+            time.sleep(0.25 * duration)
+            os.kill(p.pid, signal.SIGSTOP)  # frozen: it cannot finish between this check and the kill
+            pid, st = os.waitpid(p.pid, os.WUNTRACED)
+            assert os.WIFSTOPPED(st), f"{w.name}: finished within a quarter of its uninterrupted time"
+        else:
+            _wait_stopped(p, w, "before rename")
+            seen = [n for n in _temps(out, w.finals) if _is_temp(n, w.watch)]
+            assert seen, f"{w.name}: stopped before the rename but no temporary file of {w.watch} exists"
+            assert _inode(watch) == old_inode and watch.read_bytes() == old[w.watch], (
+                f"{w.name}: {w.watch} changed before its rename")
+            if plan == "after rename":
+                os.kill(p.pid, signal.SIGCONT)
+                _wait_stopped(p, w, "after rename")
+                assert _inode(watch) != old_inode, f"{w.name}: {w.watch} keeps the old inode after the rename"
+        os.kill(p.pid, signal.SIGKILL)
+        _, st = os.waitpid(p.pid, 0)
+        p.returncode = os.waitstatus_to_exitcode(st)
     finally:
-        if p.poll() is None:
+        if p.returncode is None:
             p.kill()
-        p.wait()
-    return p.returncode, saw_temp
+            p.wait()
+    return p.returncode, seen
 
 
 @pytest.mark.parametrize("w", WRITERS, ids=[w.name for w in WRITERS])
@@ -205,7 +201,6 @@ def test_killed_writer_leaves_old_or_complete_file(inputs, tmp_path, w):
     duration = time.monotonic() - t0
     assert r.returncode == 0, r.stderr
     ref_bytes = {f: (ref / f).read_bytes() for f in w.finals}
-    ref_sizes = {f: os.path.getsize(ref / f) for f in w.finals}
     assert not _temps(ref, w.finals), "an uninterrupted run left temporary files"
     # The old files.
     old_dir = tmp_path / "old"
@@ -219,23 +214,30 @@ def test_killed_writer_leaves_old_or_complete_file(inputs, tmp_path, w):
     for plan in PLANS:
         out = tmp_path / plan.replace(" ", "_")
         shutil.copytree(old_dir, out)
-        status, saw_temp = _kill_at(_argv(w, inputs, out), out, w, plan, duration, ref_sizes)
-        assert status in (0, -signal.SIGKILL), f"{w.name} [{plan}]: exit status {status}"
+        links = tmp_path / (plan.replace(" ", "_") + "_links")
+        links.mkdir()
+        for f in w.finals:  # the old files' inodes, whatever happens to their names
+            os.link(out / f, links / f)
+        status, seen = _kill_at(_argv(w, inputs, out), out, w, plan, duration, old, ref_bytes)
+        assert status == -signal.SIGKILL, f"{w.name} [{plan}]: exit status {status}, not a SIGKILL"
         outcome = []
         for f in w.finals:
+            assert (links / f).read_bytes() == old[f], f"{w.name} [{plan}]: the old {f} was written in place"
             data = (out / f).read_bytes()
             if data == old[f]:
+                assert not (plan == "after rename" and f == w.watch), f"{w.name}: {f} is old after its rename"
                 outcome.append(f"{f}=old")
                 continue
+            assert not (plan == "before rename" and f == w.watch), f"{w.name}: {f} changed before its rename"
             # New: byte for byte an uninterrupted run's output, else (HDF5 times, the pid in a torch
-            # archive's names) read back equal to it.
-            assert data == ref_bytes[f] or _equal(_digest(w, f, out / f), _digest(w, f, ref / f)), (f"{w.name} [{plan}, {'killed' if status else 'finished'}]: {f} is neither the "
-                                         f"old file nor a complete new one ({len(data)} bytes, the new has "
-                                         f"{ref_sizes[f]})")
+            # archive's names, PNG's encoder) read back equal to it.
+            assert data == ref_bytes[f] or _equal(_digest(w, f, out / f), _digest(w, f, ref / f)), (
+                f"{w.name} [{plan}]: {f} is neither the old file nor a complete new one ({len(data)} bytes, "
+                f"the new has {len(ref_bytes[f])})")
             outcome.append(f"{f}=new")
         left = _temps(out, w.finals)
         for n in left:  # a leftover is always under a temporary name, never a final one
             assert n not in w.finals
-        report.append(f"{plan}: {'killed' if status else 'finished'}{' (temp seen)' if saw_temp else ''}, "
-                      f"{' '.join(outcome)}, {len(left)} temp file(s) left{': ' + ', '.join(left) if left else ''}")
+        report.append(f"{plan}: killed{' (temp seen: ' + ', '.join(seen) + ')' if seen else ''}, "
+                      f"{' '.join(outcome)}, {len(left)} temp file(s) left")
     print(f"\n{w.name} (uninterrupted {duration:.2f} s):\n  " + "\n  ".join(report))

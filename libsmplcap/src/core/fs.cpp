@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -38,12 +39,21 @@ void write_atomically(const std::string& path, const std::function<void(const st
     fs::remove(tmp, ec);
     throw;
   }
+  test_stop_point(path, "before rename");
   fs::rename(tmp, target, ec);
   if (ec) {
     std::error_code ec2;
     fs::remove(tmp, ec2);
     throw IoError(str(path, ": cannot move the finished file into place: ", ec.message()));
   }
+  test_stop_point(path, "after rename");
+}
+
+void test_stop_point(const std::string& path, const char* point) {
+  const char* name = std::getenv("SMPLCAP_TEST_STOP_AT");
+  if (!name || !*name || fs::path(path).filename().string() != name) return;
+  (void)point;
+  ::raise(SIGSTOP);
 }
 
 void write_file_atomically(const std::string& path, const std::string& bytes) {

@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 
 namespace fs = std::filesystem;
@@ -97,12 +98,14 @@ std::string VideoWriter::close() {
   impl_->writer.release();
   impl_->closed = true;
   std::error_code ec;
+  test_stop_point(impl_->final_path, "before rename");
   fs::rename(impl_->tmp_path, impl_->final_path, ec);
   if (ec) {
     std::error_code ignore;
     fs::remove(impl_->tmp_path, ignore);
   }
   SMPLCAP_CHECK(!ec, IoError, impl_->final_path, ": cannot write the video (", ec.message(), ")");
+  test_stop_point(impl_->final_path, "after rename");
   return impl_->final_path;
 }
 

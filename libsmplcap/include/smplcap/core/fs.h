@@ -14,6 +14,13 @@ namespace smplcap {
 /// temporary file is removed and the exception re-thrown. Creates missing parent folders.
 void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write);
 
+/// Writer-kill tests (python/tests/test_atomic_writes.py): when the environment variable
+/// SMPLCAP_TEST_STOP_AT names `path`'s file name, the process stops itself (SIGSTOP) at `point`
+/// (write_atomically and the video writer call it with "before rename", once the temporary file is
+/// complete, and "after rename"), so a test can SIGKILL it at exactly that point. Does nothing
+/// otherwise.
+void test_stop_point(const std::string& path, const char* point);
+
 /// Writes `bytes` to `path` atomically.
 void write_file_atomically(const std::string& path, const std::string& bytes);
 
