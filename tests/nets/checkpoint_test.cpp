@@ -51,6 +51,37 @@ TEST(Checkpoint, RoundTripWithOptimisers) {
   torch::optim::Adam od2(disc2->parameters(), torch::optim::AdamOptions(1e-5));
   load_checkpoint(path, *hmr2, disc2.get(), &og2, &od2);
   for (const auto& [k, v] : module_state_dict(*disc)) EXPECT_TRUE(v.equal(module_state_dict(*disc2).at(k))) << k;
+  // The optimisers' state, parameter by parameter and tensor by tensor (Adam: step, exp_avg,
+  // exp_avg_sq), and their hyper-parameters: a load that drops or rebuilds the state fails here.
+  int compared = 0;
+  auto same_adam = [&](torch::optim::Adam& a, torch::optim::Adam& b, const std::vector<at::Tensor>& pa,
+                       const std::vector<at::Tensor>& pb, const char* what) {
+    ASSERT_EQ(pa.size(), pb.size()) << what;
+    ASSERT_GT(a.state().size(), pa.size() / 2) << what << ": most parameters had a step";
+    ASSERT_EQ(b.state().size(), a.state().size()) << what << ": the loaded optimiser's state";
+    double mass = 0;
+    for (size_t i = 0; i < pa.size(); ++i) {
+      const auto ka = c10::guts::to_string(pa[i].unsafeGetTensorImpl());
+      const auto kb = c10::guts::to_string(pb[i].unsafeGetTensorImpl());
+      if (!a.state().count(ka)) continue;
+      ASSERT_EQ(b.state().count(kb), 1u) << what << " parameter " << i << ": no state after loading";
+      const auto& sa = static_cast<const torch::optim::AdamParamState&>(*a.state().at(ka));
+      const auto& sb = static_cast<const torch::optim::AdamParamState&>(*b.state().at(kb));
+      EXPECT_EQ(sa.step(), sb.step()) << what << " parameter " << i;
+      EXPECT_TRUE(torch::equal(sa.exp_avg(), sb.exp_avg())) << what << " parameter " << i << " exp_avg";
+      EXPECT_TRUE(torch::equal(sa.exp_avg_sq(), sb.exp_avg_sq())) << what << " parameter " << i << " exp_avg_sq";
+      mass += sa.exp_avg().abs().sum().item<double>();
+      ++compared;
+    }
+    EXPECT_GT(mass, 0) << what << ": a zero state proves nothing";
+    ASSERT_EQ(a.param_groups().size(), b.param_groups().size()) << what;
+    const auto& oa = static_cast<const torch::optim::AdamOptions&>(a.param_groups()[0].options());
+    const auto& ob = static_cast<const torch::optim::AdamOptions&>(b.param_groups()[0].options());
+    EXPECT_EQ(oa.lr(), ob.lr()) << what;
+  };
+  same_adam(opt_g, og2, hmr->parameters(), hmr2->parameters(), "generator");
+  same_adam(opt_d, od2, disc->parameters(), disc2->parameters(), "discriminator");
+  EXPECT_GT(compared, 50);
 }
 
 TEST(Checkpoint, ClearErrors) {

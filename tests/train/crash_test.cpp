@@ -109,34 +109,28 @@ TEST(Crash, KilledMidSgdEpochAndResumedEqualsUninterrupted) {
   const std::string cfg_a = write_config(base + "/a.yaml", run_a), cfg_b = write_config(base + "/b.yaml", run_b);
   ASSERT_EQ(std::system((cli + " -q train --config '" + cfg_a + "' > '" + base + "/a.txt' 2>&1").c_str()), 0);
 
-  // Run b: SIGKILL as soon as step 6 is logged (the second step of the first SGD epoch, steps 5-8).
+  // Run b: SIGKILLed by the trainer itself after step 6's update (the second step of the first SGD
+  // epoch, steps 5-8; data workers running), before step 6's log line and checkpoint: the kill point
+  // is chosen by the test (SMPLCAP_TEST_KILL_AFTER_STEP), not by timing.
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     const std::string out = base + "/b.txt";
     freopen(out.c_str(), "w", stdout);
     freopen(out.c_str(), "a", stderr);
+    setenv("SMPLCAP_TEST_KILL_AFTER_STEP", "6", 1);
     execl(cli.c_str(), cli.c_str(), "-q", "train", "--config", cfg_b.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  int64_t seen = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
-  while (std::chrono::steady_clock::now() < deadline) {
-    const auto s = steps_of(run_b);
-    seen = s.empty() ? 0 : s.back()["step"].get<int64_t>();
-    if (seen >= 6) break;
-    int status = 0;
-    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "run b ended before it could be killed";
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  kill(pid, SIGKILL);
   int status = 0;
   waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "status " << status;
-  ASSERT_GE(seen, 6);
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "status " << status << " (not killed)";
   const auto before = steps_of(run_b);
-  ASSERT_LT(before.back()["step"].get<int64_t>(), 12) << "the run finished before the kill";
+  ASSERT_FALSE(before.empty());
+  EXPECT_EQ(before.back()["step"].get<int64_t>(), 5) << "the kill did not land after step 6's update";
   EXPECT_EQ(before.back()["phase"].get<std::string>(), "sgd");
+  EXPECT_TRUE(fs::exists(run_b + "/checkpoints/step_5.pt"));
+  EXPECT_FALSE(fs::exists(run_b + "/checkpoints/step_6.pt"));
 
   ASSERT_EQ(std::system((cli + " -q train --resume '" + run_b + "' >> '" + base + "/b.txt' 2>&1").c_str()), 0);
 

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <cmath>
 #include <limits>
@@ -729,6 +730,12 @@ void Trainer::save_checkpoint(const std::string& extra_name) {
     state["rng_device_type"] = s.device.str();
   }
   state["config"] = config_to_yaml(s.config);
+  // What the network learnt from (nets::TrainingRecord): capture warns with it on a real video.
+  bool synthetic_only = !s.config.train_sets.empty();
+  for (const auto& e : s.config.train_sets) synthetic_only = synthetic_only && body::is_synthetic_data(e.path);
+  state["trained_on"] = {{"body_model", s.config.body_model},
+                         {"body_model_hash", s.smpl ? s.smpl->hash() : std::string()},
+                         {"synthetic_renders_only", synthetic_only}};
   nets::CheckpointMeta meta;
   meta.epoch = s.step / s.spe;
   meta.step = s.step;
@@ -760,6 +767,8 @@ TrainSummary Trainer::fit() {
     }
   }
   const auto t_run = std::chrono::steady_clock::now();
+  int64_t kill_after_step = 0;
+  if (const char* k = std::getenv("SMPLCAP_TEST_KILL_AFTER_STEP")) kill_after_step = std::strtoll(k, nullptr, 10);
   int64_t images = 0, last_logged_step = s.step;
   double window_s = 0;
   const auto validate_and_keep_best = [&]() {
@@ -792,6 +801,10 @@ TrainSummary Trainer::fit() {
     Metrics m = train_step(batch);
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++s.step;
+    // Crash tests (tests/train/crash_test.cpp): SMPLCAP_TEST_KILL_AFTER_STEP=N makes the process
+    // SIGKILL itself after step N's update, before its log line and checkpoint: a kill at a point the
+    // test chooses, not one that depends on timing.
+    if (kill_after_step > 0 && s.step == kill_after_step) ::raise(SIGKILL);
     images += c.batch_size;
     window_s += dt;
     m["images_per_s"] = static_cast<double>(c.batch_size) / std::max(dt, 1e-9);
