@@ -43,11 +43,11 @@ inline std::string shared_data(const std::string& rel) {
   return (std::filesystem::path(env_or("SMPLCAP_EXTERNAL_DATA", SMPLCAP_EXTERNAL_DATA)) / rel).string();
 }
 
-/// Why a sample file is not shipped in tests/samples (empty for files that are).
+/// Why a sample file is not shipped in tests/samples (empty for files that are): exactly these two
+/// paths (tests/samples/SOURCES.md, "Not shipped"), no prefix or substring of them.
 inline std::string why_not_shipped(const std::string& rel) {
-  if (rel.rfind("lsp_ext", 0) == 0)
-    return "LSP-extended is research-only and its source repository has no licence";
-  if (rel.rfind("openpose_body25_seq", 0) == 0) return "its source repository has no licence";
+  if (rel == "lsp_ext/joints.mat") return "LSP-extended is research-only and its source repository has no licence";
+  if (rel == "openpose_body25_seq") return "its source repository has no licence";
   return "";
 }
 

@@ -23,6 +23,13 @@ _NOT_SHIPPED = {
     "lsp_ext": "LSP-extended is research-only and its source repository has no licence",
     "openpose_body25_seq": "its source repository has no licence",
 }
+# The exact paths that may be missing (tests/samples/SOURCES.md, "Not shipped").
+_NOT_SHIPPED_FILES = ("lsp_ext/joints.mat", "openpose_body25_seq")
+
+
+def _not_shipped_reason(rel):
+    return (f"sample file {rel} not found: {_NOT_SHIPPED[rel.split('/')[0]]}, so it is not shipped in "
+            f"tests/samples; set SMPLCAP_EXTERNAL_DATA to a folder holding it")
 
 
 def sample_file(rel):
@@ -32,10 +39,8 @@ def sample_file(rel):
         p = base / rel
         if p.exists():
             return str(p)
-    why = _NOT_SHIPPED.get(rel.split("/")[0])
-    if why:
-        pytest.skip(f"sample file {rel} not found: {why}, so it is not shipped in tests/samples; "
-                    f"set SMPLCAP_EXTERNAL_DATA to a folder holding it")
+    if rel in _NOT_SHIPPED_FILES:
+        pytest.skip(_not_shipped_reason(rel))
     pytest.skip(f"sample file {rel} missing from {SAMPLES}")
 
 
@@ -47,20 +52,23 @@ def shared_data():
 
 # Under SMPLCAP_NO_SKIP=1 (.ci/run sets it) a skip is a failure, so a test CI is expected to run
 # cannot vanish: a missing package, a CLI that was not built, a fixture that did not install. The
-# skip that stays allowed says why in its reason: a sample file whose licence keeps it out of the
-# project.
-_ALLOWED_SKIPS = ("so it is not shipped in tests/samples",)
+# skips that stay allowed are exactly these reasons (the whole text, not a part of it): a sample
+# file whose licence keeps it out of the project. No test of the suite uses them now (the tests of
+# those formats write their own files in the real format); they stay for a test that needs the
+# real file itself.
+_ALLOWED_SKIPS = frozenset(_not_shipped_reason(rel) for rel in _NOT_SHIPPED_FILES)
 
 
 def _skip_reason(rep):
     lr = rep.longrepr
-    return str(lr[2]) if isinstance(lr, tuple) and len(lr) == 3 else str(lr)
+    reason = str(lr[2]) if isinstance(lr, tuple) and len(lr) == 3 else str(lr)
+    return reason[len("Skipped: "):] if reason.startswith("Skipped: ") else reason
 
 
 def _fail_forbidden_skip(rep):
     if rep.skipped and os.environ.get("SMPLCAP_NO_SKIP") == "1" and not hasattr(rep, "wasxfail"):
         reason = _skip_reason(rep)
-        if not any(a in reason for a in _ALLOWED_SKIPS):
+        if reason not in _ALLOWED_SKIPS:
             rep.outcome = "failed"
             rep.longrepr = f"skipped under SMPLCAP_NO_SKIP=1 (CI expects this test to run): {reason}"
 

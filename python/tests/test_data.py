@@ -17,11 +17,30 @@ def shared(rel):
     return sample_file(rel)
 
 
-def test_lsp_ext_matches_scipy():
+@pytest.fixture(scope="module")
+def lsp_ext_mat(tmp_path_factory):
+    """An LSP-extended label file in lspet's format, written by scipy (not smplcap): MATLAB 5.0,
+    compressed, 'joints' double 14 x 3 x N (x, y, 1 = visible), invisible joints at junk (negative)
+    coordinates as in the real file. The real, research-only file is checked too where
+    SMPLCAP_EXTERNAL_DATA holds it (test_lsp_ext_real_file_when_present)."""
     sio = pytest.importorskip("scipy.io")
-    ref = sio.loadmat(shared("lsp_ext/joints.mat"))["joints"]  # 14 x 3 x 10000, 1 = visible
-    ds = D.LSP(shared("lsp_ext/joints.mat"))
-    assert len(ds) == 10000
+    rng = np.random.default_rng(3)
+    n = 500
+    joints = np.empty((14, 3, n))
+    joints[:, :2] = rng.uniform(0, 300, (14, 2, n))
+    joints[:, 2] = rng.random((14, n)) > 0.15
+    joints[:, 0][joints[:, 2] == 0] *= -1
+    path = tmp_path_factory.mktemp("lsp_ext") / "joints.mat"
+    sio.savemat(str(path), {"joints": joints}, do_compression=True, format="5")
+    return str(path)
+
+
+def _check_lsp_ext(path, n):
+    sio = pytest.importorskip("scipy.io")
+    ref = sio.loadmat(path)["joints"]  # 14 x 3 x N, 1 = visible
+    assert ref.shape == (14, 3, n)
+    ds = D.LSP(path)
+    assert len(ds) == n
     kp = ds.annotations.keypoints2d.numpy()
     np.testing.assert_allclose(kp[:, :14, :2], ref[:, :2, :].transpose(2, 0, 1), atol=1e-3)
     np.testing.assert_array_equal(kp[:, :14, 2], ref[:, 2, :].T)
@@ -30,14 +49,31 @@ def test_lsp_ext_matches_scipy():
     assert a["keypoints2d"].shape == (19, 3)
     assert a["image_path"].endswith("images/im00008.jpg")
     assert not a["has_3d"] and "pose" not in a
+    return ds
 
 
-def test_lsp_polarity_roundtrip(tmp_path):
-    ds = D.LSP(shared("lsp_ext/joints.mat"))
+def test_lsp_ext_matches_scipy(lsp_ext_mat):
+    _check_lsp_ext(lsp_ext_mat, 500)
+
+
+def test_lsp_ext_real_file_when_present():
+    # The real lspet joints.mat (MATLAB-written, 10000 people) is not shipped (its licence); CI
+    # checks the scipy-written file above. Run where SMPLCAP_EXTERNAL_DATA holds it, else no-op.
+    from conftest import EXTERNAL_DATA, SAMPLES
+    for base in (SAMPLES, EXTERNAL_DATA):
+        p = base / "lsp_ext" / "joints.mat"
+        if p.exists():
+            ds = _check_lsp_ext(str(p), 10000)
+            assert ds.annotations.keypoints2d.numpy()[:, :14, 2].sum() == 123213
+            return
+
+
+def test_lsp_polarity_roundtrip(tmp_path, lsp_ext_mat):
+    ds = D.LSP(lsp_ext_mat)
     sio = pytest.importorskip("scipy.io")
     D._C.write_lsp(ds.annotations, str(tmp_path / "joints.mat"), extended=False)
     ref = sio.loadmat(str(tmp_path / "joints.mat"))["joints"]  # 3 x 14 x N, 0 = visible
-    assert ref.shape == (3, 14, 10000)
+    assert ref.shape == (3, 14, 500)
     np.testing.assert_array_equal(ref[2].T, 1 - ds.annotations.keypoints2d.numpy()[:, :14, 2])
     back = D.LSP(str(tmp_path))
     np.testing.assert_allclose(back.annotations.keypoints2d.numpy(), ds.annotations.keypoints2d.numpy(), atol=1e-4)

@@ -54,8 +54,25 @@ def test_options_and_errors(small):
         smplcap.refine_video(hmr, body, keypoints=kp)
 
 
-def test_read_openpose_shared_sequence(shared_data):
-    folder = pathlib.Path(shared_data("openpose_body25_seq"))  # skips with the reason when absent
+def _openpose_body25_folder(d):
+    """Four frames as OpenPose 1.3 writes them (--write_json, BODY_25), in the layout of the
+    openpose_body25_seq sample (not shipped: no licence): "version", per person "person_id" [-1],
+    75 pose values and the face / hand / 3D arrays; joint 15 undetected (0, 0, 0)."""
+    rng = np.random.default_rng(5)
+    d.mkdir()
+    for t in range(4):
+        pose = np.column_stack([rng.uniform(200, 300, 25), rng.uniform(200, 430, 25), rng.uniform(0.05, 0.9, 25)])
+        pose[15] = 0
+        person = {"person_id": [-1], "pose_keypoints_2d": [round(v, 6) for v in pose.ravel().tolist()]}
+        for k in ("face_keypoints_2d", "hand_left_keypoints_2d", "hand_right_keypoints_2d", "pose_keypoints_3d",
+                  "face_keypoints_3d", "hand_left_keypoints_3d", "hand_right_keypoints_3d"):
+            person[k] = []
+        (d / f"1_{t:012d}_keypoints.json").write_text(json.dumps({"version": 1.3, "people": [person]},
+                                                                 separators=(",", ":")))
+    return d
+
+
+def _check_openpose_body25(folder):
     kp = smplcap.io.read_openpose(str(folder))
     assert kp.shape == (4, 1, 19, 3)
     frames = smplcap.io.read_openpose(str(folder), padded=False)
@@ -66,6 +83,16 @@ def test_read_openpose_shared_sequence(shared_data):
     np.testing.assert_allclose(kp[0, 0, 0].numpy(), raw[11], rtol=1e-6)
     track, chosen = smplcap.video.track_person(kp)
     assert track.shape == (4, 19, 3) and chosen == [0, 0, 0, 0]
+
+
+def test_read_openpose_body25_sequence(tmp_path):
+    _check_openpose_body25(_openpose_body25_folder(tmp_path / "openpose"))
+    # The real sequence too where SMPLCAP_EXTERNAL_DATA holds it (CI has the folder above only).
+    from conftest import EXTERNAL_DATA, SAMPLES
+    for base in (SAMPLES, EXTERNAL_DATA):
+        if (base / "openpose_body25_seq").is_dir():
+            _check_openpose_body25(base / "openpose_body25_seq")
+            break
 
 
 def test_capture_cli_end_to_end(tmp_path, synthetic_model_path):

@@ -83,56 +83,84 @@ TEST(Joints, MapsAndFlip) {
                                                                                        : b25.index[static_cast<size_t>(k)]);
 }
 
-TEST(Readers, LspExtendedRealFile) {
-  SMPLCAP_REQUIRE_SAMPLE("lsp_ext/joints.mat");
-  auto ann = read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat"));
-  ASSERT_EQ(ann.size(), 10000);
-  EXPECT_EQ(ann.dataset, "lsp_ext");
-  at::Tensor vis = ann.keypoints2d.narrow(1, 0, 14).select(-1, 2);
-  // 1 = visible in LSP-ext: 123213 ones, 16787 zeros (FORMATS.md §1).
-  EXPECT_EQ(vis.sum().item<double>(), 123213);
+namespace {
+// tests/samples/lsp_ext_format/joints.mat: written by scipy (make_joints.py there), not by smplcap,
+// in lspet's format (MATLAB 5.0 compressed, 'joints' 14 x 3 x 40, 1 = visible); the values follow
+// make_joints.py's formula, recomputed here.
+constexpr int64_t kLspFormatCount = 40;
+bool lsp_format_visible(int j, int i) { return (3 * j + i) % 7 != 0; }
+double lsp_format_x(int j, int i) { return (lsp_format_visible(j, i) ? 1 : -1) * (20 + 8.5 * j + 0.75 * i); }
+double lsp_format_y(int j, int i) { return 150 - 6.25 * j + 0.5 * i; }
+const char* const kLspFormatFile = "lsp_ext_format/joints.mat";
+}  // namespace
+
+TEST(Readers, LspExtendedFile) {
+  SMPLCAP_REQUIRE_SAMPLE(kLspFormatFile);
+  const auto path = smplcap::testing::shared_data(kLspFormatFile);
+  auto ann = read_lsp(path);
+  ASSERT_EQ(ann.size(), kLspFormatCount);
+  EXPECT_EQ(ann.dataset, "lsp_ext");  // 14 x 3 x N: the extended set's layout
+  int64_t visible = 0;
+  for (int i = 0; i < kLspFormatCount; ++i)
+    for (int j = 0; j < 14; ++j) {
+      ASSERT_NEAR(ann.keypoints2d[i][j][0].item<double>(), lsp_format_x(j, i), 1e-4) << i << " " << j;
+      ASSERT_NEAR(ann.keypoints2d[i][j][1].item<double>(), lsp_format_y(j, i), 1e-4) << i << " " << j;
+      ASSERT_EQ(ann.keypoints2d[i][j][2].item<double>(), lsp_format_visible(j, i) ? 1.0 : 0.0) << i << " " << j;
+      visible += lsp_format_visible(j, i);
+    }
+  EXPECT_EQ(ann.keypoints2d.narrow(1, 0, 14).select(-1, 2).sum().item<double>(), double(visible));
   EXPECT_EQ(ann.keypoints2d.narrow(1, 14, 5).abs().sum().item<double>(), 0);
-  // First sample, joint 1 (R knee): (26.03094352, 86.41022512, 1).
-  EXPECT_NEAR(ann.keypoints2d[0][1][0].item<float>(), 26.03094352, 1e-4);
-  EXPECT_NEAR(ann.keypoints2d[0][1][1].item<float>(), 86.41022512, 1e-4);
-  EXPECT_NEAR(ann.keypoints2d[0][0][1].item<float>(), -26.10911452, 1e-4);
-  EXPECT_EQ(ann.keypoints2d[0][0][2].item<float>(), 0);
   EXPECT_EQ(ann.image_paths[0], "images/im00001.jpg");
-  EXPECT_EQ(ann.image_paths[9999], "images/im10000.jpg");
+  EXPECT_EQ(ann.image_paths[39], "images/im00040.jpg");
   EXPECT_GT(ann.scale[0].item<float>(), 0);
   // Giving the folder finds joints.mat in it.
-  EXPECT_EQ(read_lsp(smplcap::testing::shared_data("lsp_ext")).size(), 10000);
+  EXPECT_EQ(read_lsp(std::filesystem::path(path).parent_path().string()).size(), kLspFormatCount);
+
+  // The real lspet file (research-only, not shipped) when SMPLCAP_EXTERNAL_DATA holds it.
+  const auto real = smplcap::testing::shared_data("lsp_ext/joints.mat");
+  if (!std::filesystem::exists(real)) return;
+  auto r = read_lsp(real);
+  ASSERT_EQ(r.size(), 10000);
+  EXPECT_EQ(r.dataset, "lsp_ext");
+  // 1 = visible in LSP-ext: 123213 ones, 16787 zeros (FORMATS.md §1).
+  EXPECT_EQ(r.keypoints2d.narrow(1, 0, 14).select(-1, 2).sum().item<double>(), 123213);
+  // First sample, joint 1 (R knee): (26.03094352, 86.41022512, 1).
+  EXPECT_NEAR(r.keypoints2d[0][1][0].item<float>(), 26.03094352, 1e-4);
+  EXPECT_NEAR(r.keypoints2d[0][1][1].item<float>(), 86.41022512, 1e-4);
+  EXPECT_NEAR(r.keypoints2d[0][0][1].item<float>(), -26.10911452, 1e-4);
+  EXPECT_EQ(r.keypoints2d[0][0][2].item<float>(), 0);
+  EXPECT_EQ(r.image_paths[9999], "images/im10000.jpg");
 }
 
 TEST(Readers, LspRoundTripBothPolarities) {
-  SMPLCAP_REQUIRE_SAMPLE("lsp_ext/joints.mat");
-  auto src = read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat")).select(torch::arange(50));
+  SMPLCAP_REQUIRE_SAMPLE(kLspFormatFile);
+  auto src = read_lsp(smplcap::testing::shared_data(kLspFormatFile)).select(torch::arange(30));
   std::string dir = smplcap::testing::temp_dir("lsp_rt");
   for (bool ext : {false, true}) {
     std::string p = dir + (ext ? "/ext/joints.mat" : "/lsp/joints.mat");
     write_lsp(src, p, ext);
     auto back = read_lsp(p);
     EXPECT_EQ(back.dataset, ext ? "lsp_ext" : "lsp");
-    ASSERT_EQ(back.size(), 50);
+    ASSERT_EQ(back.size(), 30);
     EXPECT_TRUE(torch::allclose(back.keypoints2d, src.keypoints2d, 0, 1e-4));
   }
 }
 
 TEST(Readers, MissingImagesNameFileAndSample) {
-  SMPLCAP_REQUIRE_SAMPLE("lsp_ext/joints.mat");
+  SMPLCAP_REQUIRE_SAMPLE(kLspFormatFile);
   ReaderOptions opt;
   opt.check_images(true);
   try {
-    read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat"), opt);
+    read_lsp(smplcap::testing::shared_data(kLspFormatFile), opt);
     FAIL();
   } catch (const IoError& e) {
     EXPECT_NE(std::string(e.what()).find("im00001.jpg"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("sample 0"), std::string::npos) << e.what();
   }
   opt.skip_bad(true);
-  auto ann = read_lsp(smplcap::testing::shared_data("lsp_ext/joints.mat"), opt);
+  auto ann = read_lsp(smplcap::testing::shared_data(kLspFormatFile), opt);
   EXPECT_EQ(ann.size(), 0);
-  EXPECT_EQ(ann.skipped, 10000);
+  EXPECT_EQ(ann.skipped, kLspFormatCount);
 }
 
 TEST(Readers, CorruptFilesNameTheFile) {

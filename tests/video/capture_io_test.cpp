@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -92,16 +93,65 @@ TEST(OpenPose, FoldersEmptyPeopleV1KeyAndErrors) {
   EXPECT_THROW(io::read_openpose(dir + "/missing"), IoError);
 }
 
-TEST(OpenPose, SharedBody25Sequence) {
-  SMPLCAP_REQUIRE_SAMPLE("openpose_body25_seq");
-  const auto dir = smplcap::testing::shared_data("openpose_body25_seq");
+namespace {
+/// A frame as OpenPose 1.3 writes it (--write_json, BODY_25): "version", and per person
+/// "person_id" [-1], the 75 pose values and the face / hand / 3D arrays (empty here), in
+/// openpose_body25_seq's layout. Joint b at (200 + 10 b + 3 t, 100 + 12 b + t), confidence
+/// 0.3 + 0.02 b; joint 15 (right eye) undetected (0, 0, 0), as in the real file's first frame.
+std::string openpose_body25_frame(int t) {
+  std::string pose;
+  for (int b = 0; b < 25; ++b) {
+    if (b) pose += ",";
+    if (b == 15) {
+      pose += "0,0,0";
+      continue;
+    }
+    pose += std::to_string(200 + 10 * b + 3 * t) + "," + std::to_string(100 + 12 * b + t) + "," +
+            std::to_string(0.3 + 0.02 * b);
+  }
+  return "{\"version\":1.3,\"people\":[{\"person_id\":[-1],\"pose_keypoints_2d\":[" + pose +
+         "],\"face_keypoints_2d\":[],\"hand_left_keypoints_2d\":[],\"hand_right_keypoints_2d\":[],"
+         "\"pose_keypoints_3d\":[],\"face_keypoints_3d\":[],\"hand_left_keypoints_3d\":[],"
+         "\"hand_right_keypoints_3d\":[]}]}";
+}
+}  // namespace
+
+TEST(OpenPose, Body25SequenceInOpenPoseFormat) {
+  const auto dir = smplcap::testing::temp_dir("openpose_body25_format");
+  for (int t = 0; t < 4; ++t) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "/1_%012d_keypoints.json", t);
+    write(dir + name, openpose_body25_frame(t));
+  }
   auto seq = io::read_openpose(dir);
   EXPECT_EQ(seq.layout, "body25");
   ASSERT_EQ(seq.people.size(), 4u);
-  std::vector<at::Tensor> people;
-  for (const auto& p : seq.people) people.push_back(body::map_joints(p, body::joint_map(seq.layout)));
-  auto kp = video::track_person(people).keypoints;
+  for (int t = 0; t < 4; ++t) {
+    ASSERT_EQ(seq.people[size_t(t)].sizes(), (at::IntArrayRef{1, 25, 3})) << t;  // OpenPose's own order
+    EXPECT_EQ(seq.frame_index[size_t(t)], t);
+    for (int b = 0; b < 25; ++b) {
+      const auto j = seq.people[size_t(t)][0][b];
+      EXPECT_NEAR(j[0].item<double>(), b == 15 ? 0 : 200 + 10 * b + 3 * t, 1e-3) << t << " " << b;
+      EXPECT_NEAR(j[1].item<double>(), b == 15 ? 0 : 100 + 12 * b + t, 1e-3) << t << " " << b;
+      EXPECT_NEAR(j[2].item<double>(), b == 15 ? 0 : 0.3 + 0.02 * b, 1e-5) << t << " " << b;
+    }
+  }
+  const auto to19 = [](const io::OpenPoseSequence& q) {  // OpenPose's order → the 19 keypoints (body's table)
+    std::vector<at::Tensor> out;
+    for (const auto& p : q.people) out.push_back(body::map_joints(p, body::joint_map(q.layout)));
+    return out;
+  };
+  auto kp = video::track_person(to19(seq)).keypoints;
+  ASSERT_EQ(kp.size(0), 4);
   EXPECT_GT((kp.select(2, 2) > 0).sum().item<int64_t>(), 4 * 10);
+
+  // The real sequence (not shipped: no licence) when SMPLCAP_EXTERNAL_DATA holds it.
+  const auto real = smplcap::testing::shared_data("openpose_body25_seq");
+  if (!fs::exists(real)) return;
+  auto rs = io::read_openpose(real);
+  EXPECT_EQ(rs.layout, "body25");
+  ASSERT_EQ(rs.people.size(), 4u);
+  EXPECT_GT((video::track_person(to19(rs)).keypoints.select(2, 2) > 0).sum().item<int64_t>(), 4 * 10);
 }
 
 TEST(Tracking, LargestFirstThenOverlapAndReacquire) {
