@@ -81,22 +81,30 @@ done
 echo "fetch_models.sh: models verified in $MODELS"
 
 if [ "$WITH_TFJS" = 1 ]; then
+  # The whole dependency tree is pinned: tools/tfjs/package.json names the four packages at
+  # $TFJS_VERSION and tools/tfjs/package-lock.json every transitive package's version and
+  # integrity hash; `npm ci` installs exactly that tree (and fails if the lock and package.json
+  # disagree). A tree installed from the same lock is kept.
+  LOCK_DIR="$(cd "$(dirname "$0")" && pwd)/tfjs"
   ok=1
   for p in tfjs-core tfjs-converter tfjs-backend-cpu tfjs-backend-wasm; do
     f="$TFJS/node_modules/@tensorflow/$p/package.json"
     grep -q "\"version\": \"$TFJS_VERSION\"" "$f" 2>/dev/null || ok=0
   done
+  cmp -s "$LOCK_DIR/package-lock.json" "$TFJS/package-lock.json" || ok=0
   if [ "$ok" = 0 ]; then
     need npm npm
-    echo "fetch_models.sh: installing @tensorflow/tfjs-{core,converter,backend-cpu,backend-wasm}@$TFJS_VERSION into $TFJS"
+    echo "fetch_models.sh: installing the pinned TF.js $TFJS_VERSION tree (tools/tfjs/package-lock.json) into $TFJS"
     mkdir -p "$TFJS"
-    # A package.json of our own so npm keeps the tree here (not in a parent project).
-    cat >"$TFJS/package.json" <<EOF
-{ "name": "smplcap-tfjs-reference", "private": true, "version": "0.0.0",
-  "dependencies": { "@tensorflow/tfjs-core": "$TFJS_VERSION", "@tensorflow/tfjs-converter": "$TFJS_VERSION",
-                    "@tensorflow/tfjs-backend-cpu": "$TFJS_VERSION", "@tensorflow/tfjs-backend-wasm": "$TFJS_VERSION" } }
-EOF
-    (cd "$TFJS" && npm install --silent --no-audit --no-fund --save-exact >/dev/null)
+    cp "$LOCK_DIR/package.json" "$LOCK_DIR/package-lock.json" "$TFJS/"
+    (cd "$TFJS" && npm ci --silent --no-audit --no-fund >/dev/null)
+    for p in tfjs-core tfjs-converter tfjs-backend-cpu tfjs-backend-wasm; do
+      grep -q "\"version\": \"$TFJS_VERSION\"" "$TFJS/node_modules/@tensorflow/$p/package.json" || {
+        echo "fetch_models.sh: tools/tfjs/package-lock.json does not pin @tensorflow/$p@$TFJS_VERSION;" \
+             "regenerate it (npm install --package-lock-only in tools/tfjs)" >&2
+        exit 1
+      }
+    done
   fi
   echo "fetch_models.sh: TF.js $TFJS_VERSION reference packages in $TFJS"
 fi
