@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "smplcap/body/synthetic.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/mocap/compare.h"
@@ -100,7 +101,8 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--blender", a->blender, "FBX: the Blender executable (default: $SMPLCAP_BLENDER, else blender on PATH)");
     cmd->callback([a]() {
       io::CaptureResult r = io::read_capture_result(a->result);
-      body::SMPL model = mocap::load_result_model(r, a->model);
+      body::SMPL model = a->model.empty() ? mocap::load_result_model(r)  // the result's own, or a clear error
+                                           : body::load_body_model(a->model, 10, c10::kDouble);  // checked by export_result
       const mocap::ExportSummary s = mocap::export_result(
           model, r, a->out,
           mocap::ExportOptions().format(a->format).rest_pose(a->rest_pose).naming(a->naming).unit(a->unit).fps(a->fps)

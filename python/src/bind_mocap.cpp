@@ -8,6 +8,7 @@
 #include "bind.h"
 #include "smplcap/core/error.h"
 #include "smplcap/body/joint_sets.h"
+#include "smplcap/body/synthetic.h"
 #include "smplcap/mocap/compare.h"
 #include "smplcap/mocap/export.h"
 #include "smplcap/io/bvh.h"
@@ -246,7 +247,7 @@ void bind_export(py::module_& m) {
          int precision, double focal, const std::string& up, const std::string& blender) {
         io::CaptureResult r = as_capture_result(result);
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
-                           : py::isinstance<py::str>(body) ? mocap::load_result_model(r, body.cast<std::string>())
+                           : py::isinstance<py::str>(body) ? body::load_body_model(body.cast<std::string>(), 10, torch::kDouble)
                                                            : body.cast<body::SMPL>();
         mocap::ExportSummary s;
         {

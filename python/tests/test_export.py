@@ -188,6 +188,24 @@ def test_export_refuses_bad_arguments_and_leaves_nothing(capture, tmp_path):
         assert not out.exists()
     with pytest.raises(smplcap.ConfigError, match="format"):
         smplcap.export(r, tmp_path / "x.txt")
+    # A model whose joint count is not SMPL's (the synthetic model cut to 22 joints).
+    import h5py
+    m22 = tmp_path / "m22.h5"
+    with h5py.File(capture["body"].source, "r") as src, h5py.File(m22, "w") as dst:
+        for k in src:
+            v = src[k][()]
+            if k in ("J", "J_regressor"):
+                v = v[:22]
+            elif k == "kintree_table":
+                v = v[:, :22]
+            elif k == "weights":
+                v = v[:, :22] / np.clip(v[:, :22].sum(1, keepdims=True), 1e-9, None)
+            elif k == "posedirs":
+                v = v[..., :21 * 9]
+            dst[k] = v
+    with pytest.raises(smplcap.ConfigError, match="22 joints; export needs SMPL's 24"):
+        smplcap.export(r, tmp_path / "m.glb", body=str(m22))
+    m22.unlink()
     blocker = tmp_path / "file"
     blocker.write_text("x")
     with pytest.raises(smplcap.IoError, match="not a folder"):
