@@ -31,14 +31,15 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", global.quiet, "only warnings and errors");
   app.add_flag("--no-caching-allocator", global.no_caching_allocator,
                "use libtorch's plain CPU allocator instead of smplcap's caching one (also: "
-               "SMPLCAP_CACHING_ALLOCATOR=0)");
+               "SMPLCAP_CACHING_ALLOCATOR=0; core/allocator.h)");
   app.parse_complete_callback([&]() {
     smplcap::set_num_threads(global.threads);
-    // Reusing large buffers avoids re-faulting them on every batch (core/allocator.h).
-    const char* env = std::getenv("SMPLCAP_CACHING_ALLOCATOR");
-    const bool env_off = env && (std::strcmp(env, "0") == 0 || std::strcmp(env, "off") == 0);
-    // Decided here either way, so the library's default (on at the first model) does not override it.
-    smplcap::set_caching_allocator(!global.no_caching_allocator && !env_off);
+    // The process's CPU allocator is decided here, at the start, by the library's one place
+    // (core/allocator.h: the caching allocator unless SMPLCAP_CACHING_ALLOCATOR=0); the flag opts out.
+    if (global.no_caching_allocator)
+      smplcap::set_caching_allocator(false);
+    else
+      smplcap::enable_caching_allocator_by_default();
     if (global.quiet) smplcap::set_log_level(smplcap::LogLevel::Warning);
   });
   smplcap::cli::register_body_commands(app, global);

@@ -24,7 +24,7 @@ if not _os.environ.get("_SMPLCAP_STUBGEN"):  # (python/make_stubs.py reads the u
 from ._smplcap import (  # noqa: E402
     Error, IoError, FormatError, ConfigError, LogLevel,
     version, set_num_threads, num_threads, default_num_threads, set_log_level, set_log_sink,
-    set_caching_allocator, caching_allocator_enabled, caching_allocator_stats, empty_cache,
+    set_caching_allocator, caching_allocator_enabled, caching_allocator_stats, empty_cache, allocator_decision,
     SMPLOutput, convert_model, make_synthetic_model, smpl_joint_names, keypoint_names, smpl_parents,
     bvh_local_transforms, bvh_global_transforms, bvh_global_positions, bvh_end_site_positions,
     geometry, camera, lbs, io,
@@ -57,6 +57,7 @@ __all__ = [
     "Error", "IoError", "FormatError", "ConfigError", "LogLevel",
     "version", "set_num_threads", "num_threads", "default_num_threads", "set_log_level", "set_log_sink",
     "set_caching_allocator", "caching_allocator_enabled", "caching_allocator_stats", "empty_cache",
+    "allocator_decision",
     "SMPL", "SMPLOutput", "convert_model", "make_synthetic_model", "smpl_joint_names", "keypoint_names",
     "smpl_parents", "geometry", "camera", "lbs", "io", "losses", "render", "eval", "keypoints", "data", "mocap", "bvh", "fuse", "compare", "write_motion_outputs", "export", "view", "video", "refine_video", "VideoRefiner", "train", "evaluate", "resolve_config", "demo",
     "Hmr", "Discriminator", "Prediction", "CropResult", "CheckpointInfo",

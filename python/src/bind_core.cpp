@@ -52,6 +52,11 @@ void bind_core(py::module_& m) {
       "torch CPU tensor in the process, PyTorch's own included.");
   m.def("caching_allocator_enabled", &smplcap::caching_allocator_enabled,
         "Whether smplcap's caching allocator is libtorch's current CPU allocator.");
+  m.def("allocator_decision", &smplcap::allocator_decision,
+        "What decided the process's CPU allocator, in words. The first smplcap body model, generator or\n"
+        "MoveNet model installs the caching allocator unless set_caching_allocator(False) was called first\n"
+        "(the opt-out), SMPLCAP_CACHING_ALLOCATOR=0 is set, or the process installed its own CPU allocator\n"
+        "before (never replaced). 'pending: ...' before then.");
   m.def(
       "caching_allocator_stats",
       []() {

@@ -198,6 +198,29 @@ def test_caching_allocator_serves_repeated_batches(synthetic_model_path, arrays)
     assert smplcap.caching_allocator_stats()["cached_bytes"] == 0
 
 
+def test_the_first_model_decides_the_allocator_unless_the_user_opted_out(synthetic_model_path):
+    """In a fresh interpreter: the first body model installs the caching allocator (the default),
+    and smplcap.set_caching_allocator(False) called before it keeps libtorch's (core/allocator.h)."""
+    import os
+    import subprocess
+    import sys
+    code = ("import sys, smplcap\n"
+            "opt_out = sys.argv[2] == 'out'\n"
+            "assert smplcap.allocator_decision().startswith('pending'), smplcap.allocator_decision()\n"
+            "if opt_out: smplcap.set_caching_allocator(False)\n"
+            "body = smplcap.SMPL(sys.argv[1])\n"
+            "print(smplcap.caching_allocator_enabled(), smplcap.allocator_decision())\n")
+    env = {k: v for k, v in os.environ.items() if k != "SMPLCAP_CACHING_ALLOCATOR"}
+    out = {}
+    for mode in ("default", "out"):
+        p = subprocess.run([sys.executable, "-c", code, str(synthetic_model_path), mode], env=env,
+                           capture_output=True, text=True, timeout=120)
+        assert p.returncode == 0, p.stderr
+        out[mode] = p.stdout.strip()
+    assert out["default"].startswith("True caching: the default"), out
+    assert out["out"] == "False libtorch's: set_caching_allocator(false)", out
+
+
 def test_kinematic_chain_and_bvh_forward_kinematics():
     # geometry.chain_transforms against a numpy composition along the tree, and the BVH forward
     # kinematics (body/bvh_kinematics.h) of a real file against the same chain built by hand.

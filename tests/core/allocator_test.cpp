@@ -6,6 +6,12 @@
 
 #include <c10/core/CPUAllocator.h>
 
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+
+#include "smplcap/body/smpl.h"
+#include "smplcap/body/synthetic.h"
 #include "smplcap/core/allocator.h"
 
 using namespace smplcap;
@@ -88,4 +94,82 @@ TEST(CachingAllocator, RespectsTheCacheLimit) {
   { auto t = torch::empty({6 << 20}, torch::kByte); }
   EXPECT_EQ(caching_allocator_stats().cached_bytes, 6u << 20);
   set_caching_allocator(false);
+}
+
+// The default decision (enable_caching_allocator_by_default, at the first model): each case runs in
+// a fresh child process (a threadsafe death test re-runs the binary), since the decision is made
+// once per process and the cases above have made it already.
+namespace {
+/// A user's own CPU allocator: libtorch's default, counting what it serves.
+struct CountingAllocator final : c10::Allocator {
+  mutable std::atomic<int64_t> served{0};
+  c10::DataPtr allocate(std::size_t n) const override {
+    ++served;
+    return c10::GetDefaultCPUAllocator()->allocate(n);
+  }
+  c10::DeleterFnPtr raw_deleter() const override { return c10::GetDefaultCPUAllocator()->raw_deleter(); }
+};
+
+/// The first smplcap call: a body model (the synthetic one), whose constructor makes the default
+/// decision (with `model` false, the decision itself, which is what the constructors call: cheaper),
+/// then a large tensor; exits 0 when `check` holds, else 1, with the decision on stderr.
+template <class Check>
+void first_call_then(bool model, Check check) {
+  if (model)
+    body::SMPL m(body::make_synthetic_model());
+  else
+    enable_caching_allocator_by_default();
+  at::Tensor big = torch::ones({1 << 22});  // 16 MiB: a block the caching allocator would take
+  const bool ok = check();
+  std::fprintf(stderr, "decision: %s\n", allocator_decision().c_str());
+  std::exit(ok ? 0 : 1);
+}
+}  // namespace
+
+TEST(CachingAllocatorDefault, IsOnAfterTheFirstCall) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        unsetenv("SMPLCAP_CACHING_ALLOCATOR");
+        if (caching_allocator_enabled() || allocator_decision().rfind("pending", 0) != 0) std::exit(2);
+        first_call_then(false, [] {
+          return caching_allocator_enabled() && allocator_decision().rfind("caching: the default", 0) == 0;
+        });
+      },
+      ::testing::ExitedWithCode(0), "decision: caching");
+}
+
+TEST(CachingAllocatorDefault, NeverReplacesTheProcesssOwnAllocator) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        unsetenv("SMPLCAP_CACHING_ALLOCATOR");
+        static CountingAllocator mine;
+        c10::SetCPUAllocator(&mine);  // the user's choice, made before any smplcap call
+        first_call_then(true, [] {
+          return c10::GetCPUAllocator() == &mine && !caching_allocator_enabled() && mine.served > 0;
+        });
+      },
+      ::testing::ExitedWithCode(0), "decision: the process's own");
+}
+
+TEST(CachingAllocatorDefault, TheOptOutFunctionAndTheEnvironmentKeepLibtorchs) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        unsetenv("SMPLCAP_CACHING_ALLOCATOR");
+        set_caching_allocator(false);  // the opt-out, before the first model
+        first_call_then(false, [] {
+          return c10::GetCPUAllocator() == c10::GetDefaultCPUAllocator() && !caching_allocator_enabled();
+        });
+      },
+      ::testing::ExitedWithCode(0), "decision: libtorch's: set_caching_allocator\\(false\\)");
+  EXPECT_EXIT(
+      {
+        setenv("SMPLCAP_CACHING_ALLOCATOR", "0", 1);
+        first_call_then(false, [] {
+          return c10::GetCPUAllocator() == c10::GetDefaultCPUAllocator() && !caching_allocator_enabled();
+        });
+      },
+      ::testing::ExitedWithCode(0), "decision: libtorch's: SMPLCAP_CACHING_ALLOCATOR is off");
 }

@@ -132,10 +132,19 @@ constexpr uint8_t kPriority = 1;
 
 namespace {
 std::atomic<bool> g_allocator_decided{false};  // set_caching_allocator() or the default has run
+std::atomic<const char*> g_decision{"pending: no smplcap model or network built yet"};
+
+bool env_says_off() {
+  const char* env = std::getenv("SMPLCAP_CACHING_ALLOCATOR");
+  if (!env) return false;
+  const std::string v(env);
+  return v == "0" || v == "off" || v == "false" || v == "OFF" || v == "FALSE";
+}
 }  // namespace
 
 void set_caching_allocator(bool enable, const CachingAllocatorOptions& options) {
   g_allocator_decided.store(true);
+  g_decision.store(enable ? "caching: set_caching_allocator(true)" : "libtorch's: set_caching_allocator(false)");
   auto& a = CachingCpuAllocator::instance();
   a.configure(options, enable);
   if (enable) {
@@ -148,12 +157,22 @@ void set_caching_allocator(bool enable, const CachingAllocatorOptions& options) 
 
 void enable_caching_allocator_by_default() {
   if (g_allocator_decided.load(std::memory_order_relaxed) || g_allocator_decided.exchange(true)) return;
-  if (const char* env = std::getenv("SMPLCAP_CACHING_ALLOCATOR")) {
-    const std::string v(env);
-    if (v == "0" || v == "off" || v == "false" || v == "OFF" || v == "FALSE") return;
+  if (env_says_off()) {
+    g_decision.store("libtorch's: SMPLCAP_CACHING_ALLOCATOR is off");
+    return;
+  }
+  // The process chose its own CPU allocator before its first smplcap call (c10::SetCPUAllocator, at
+  // any priority): it stays.
+  if (c10::GetCPUAllocator() != c10::GetDefaultCPUAllocator() &&
+      c10::GetCPUAllocator() != &CachingCpuAllocator::instance()) {
+    g_decision.store("the process's own: another CPU allocator was installed before the first smplcap call");
+    return;
   }
   set_caching_allocator(true);
+  g_decision.store("caching: the default, at the first smplcap model or network");
 }
+
+std::string allocator_decision() { return g_decision.load(); }
 
 bool caching_allocator_enabled() { return c10::GetCPUAllocator() == &CachingCpuAllocator::instance(); }
 

@@ -13,11 +13,18 @@
 ///
 /// It replaces libtorch's process-wide CPU allocator (c10::SetCPUAllocator), so it also serves
 /// tensors made by other code in the process (PyTorch in the same Python interpreter included).
-/// It is the default: building the first body model (body::SMPL) or generator (nets::Hmr) turns it
-/// on unless the process decided already (set_caching_allocator() called before) or
-/// SMPLCAP_CACHING_ALLOCATOR=0 is set, so C++ programs, Python (`import smplcap`) and the CLI get
-/// the fast path without asking (measurements against glibc, jemalloc and tcmalloc:
-/// docs/benchmarks.md). The `smplcap` command line also takes `--no-caching-allocator`.
+///
+/// **Where the process's allocator is decided (the one place):** enable_caching_allocator_by_default(),
+/// run once, at the process's first smplcap call that allocates large tensors: the constructors of
+/// body::SMPL, nets::Hmr and keypoints::MoveNet call it, and the `smplcap` command line calls it at
+/// start. It installs the caching allocator (the measured fast path, docs/benchmarks.md) unless
+///   - the process decided already: set_caching_allocator(true / false) called before (C++; Python
+///     `smplcap.set_caching_allocator(False)` is the opt-out function; the CLI's
+///     `--no-caching-allocator` calls it),
+///   - the environment says `SMPLCAP_CACHING_ALLOCATOR=0` (or off / false),
+///   - or the process installed its own CPU allocator first (c10::SetCPUAllocator before the first
+///     smplcap call): a user's allocator is never replaced.
+/// allocator_decision() says which of these happened.
 ///
 /// Example:
 /// \code
@@ -32,6 +39,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 namespace smplcap {
 
@@ -61,6 +69,11 @@ void set_caching_allocator(bool enable, const CachingAllocatorOptions& options =
 void enable_caching_allocator_by_default();
 /// Whether the caching allocator is libtorch's current CPU allocator.
 bool caching_allocator_enabled();
+/// What decided the process's CPU allocator, in words: "pending: ..." before the first smplcap model,
+/// then "caching: the default, ...", "caching: set_caching_allocator(true)", "libtorch's:
+/// set_caching_allocator(false)", "libtorch's: SMPLCAP_CACHING_ALLOCATOR is off" or "the process's
+/// own: ...".
+std::string allocator_decision();
 /// Counters since the allocator was first enabled.
 CachingAllocatorStats caching_allocator_stats();
 /// Frees every cached (unused) block.
