@@ -5,6 +5,7 @@
 #include "bind.h"
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/data/loader.h"
+#include "smplcap/data/motions.h"
 #include "smplcap/data/preprocess.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/data/synthetic.h"
@@ -243,6 +244,60 @@ towards camera 0, m) and turned (subject_yaw_deg) as in the paper's position and
         }, py::arg("path"), py::arg("format") = "auto", py::arg("check_images") = false, py::arg("skip_bad") = false,
         py::arg("image_root") = "", "Any supported annotation file, format by extension/keys.");
   m.def("read_mocap", &read_mocap, py::arg("path"), "Mocap SMPL parameters (HDF5 / npz with poses, betas).");
+  // Training-pose sets from motion capture (data/motions.h): a dict of the file's keys, widened.
+  m.def(
+      "read_pose_set",
+      [](const std::string& path) {
+        const PoseSet s = read_pose_set(path);
+        py::dict d;
+        d["poses"] = s.poses, d["betas"] = s.betas, d["clip"] = s.clip, d["frame"] = s.frame;
+        d["clips"] = s.clips, d["kind"] = s.kind, d["kinds"] = s.kinds, d["joint_index"] = s.joint_index;
+        d["joints"] = s.joints, d["residual_mm"] = s.residual_mm;
+        return d;
+      },
+      py::arg("path"),
+      "A training-pose set (.npz, data/motions.h): dict poses [N,72], betas [N,10], clip [N] (into clips), frame [N],\n"
+      "clips, kind [N] (into kinds), kinds, joint_index [M] (SMPL joints), joints [N,M,3] (m, the fitted targets\n"
+      "without the translation), residual_mm [N].");
+  m.def(
+      "write_pose_set",
+      [](const py::dict& d, const std::string& path) {
+        PoseSet s;
+        auto t = [&](const char* k) {
+          SMPLCAP_CHECK(d.contains(k), smplcap::ConfigError, "write_pose_set: the dict has no '", k, "'");
+          return to_tensor(d[k], k);
+        };
+        auto v = [&](const char* k) {
+          SMPLCAP_CHECK(d.contains(k), smplcap::ConfigError, "write_pose_set: the dict has no '", k, "'");
+          return d[k].cast<std::vector<std::string>>();
+        };
+        s.poses = t("poses"), s.betas = t("betas"), s.clip = t("clip").to(torch::kLong), s.frame = t("frame").to(torch::kLong);
+        s.clips = v("clips"), s.kind = t("kind").to(torch::kLong), s.kinds = v("kinds");
+        s.joint_index = t("joint_index").to(torch::kLong), s.joints = t("joints"), s.residual_mm = t("residual_mm");
+        write_pose_set(s, path);
+      },
+      py::arg("set"), py::arg("path"), "Writes a dict as read_pose_set returns it (float16 poses, betas, joints).");
+  m.def(
+      "fit_poses_to_joints",
+      [](const py::object& model, const py::object& targets, const std::vector<int64_t>& smpl_joints, int64_t iterations,
+         double lr, double pose_prior, double betas_prior, bool fit_betas, bool progress) {
+        const body::SMPL& smpl = unwrap_native(model).cast<const body::SMPL&>();
+        PoseFitOptions o;
+        o.iterations(iterations).lr(lr).pose_prior(pose_prior).betas_prior(betas_prior).fit_betas(fit_betas).progress(progress);
+        PoseFit f;
+        {
+          py::gil_scoped_release release;
+          f = fit_poses_to_joints(smpl, to_tensor(targets, "targets"), smpl_joints, o);
+        }
+        py::dict d;
+        d["poses"] = f.poses, d["betas"] = f.betas, d["transl"] = f.transl, d["joints"] = f.joints;
+        d["residual_mm"] = f.residual_mm;
+        return d;
+      },
+      py::arg("model"), py::arg("targets"), py::arg("smpl_joints"), py::arg("iterations") = 400, py::arg("lr") = 0.03,
+      py::arg("pose_prior") = 1e-5, py::arg("betas_prior") = 1e-3, py::arg("fit_betas") = true, py::arg("progress") = false,
+      "SMPL fitted to joint positions targets [N,M,3] (m), target m being SMPL joint smpl_joints[m] (data/motions.h):\n"
+      "dict poses [N,72], betas [10] (one for the clip), transl [N,3], joints [N,M,3] (fitted), residual_mm [N].");
   m.def("write_lsp", &write_lsp, py::arg("ann"), py::arg("path"), py::arg("extended") = false);
   m.def("write_mpii_h5", &write_mpii_h5, py::arg("ann"), py::arg("path"));
   m.def("write_coco", &write_coco, py::arg("ann"), py::arg("path"), py::arg("image_sizes_wh") = std::vector<int>{});
