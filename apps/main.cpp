@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // `smplcap`: command-line entry point. Errors from the library are printed as one line and give
 // exit status 1 (2 for bad command-line usage); no stack trace, no half-written files.
+#include <unistd.h>
+
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
@@ -22,7 +24,30 @@ void register_keypoints_commands(CLI::App& app, GlobalOptions& global);  // cmd_
 void register_demo_commands(CLI::App& app, GlobalOptions& global);  // cmd_demo.cpp
 }
 
+namespace {
+/// OpenMP's idle threads spin (libgomp's default: 300000 turns before sleeping) unless
+/// OMP_WAIT_POLICY says otherwise, and on a machine busy with other work the spinning threads take
+/// the cores the working ones need: with one other CPU-bound process on 2 cores, `smplcap detect`
+/// of 40 frames ran 75-170 s with the default against 11 s passive and 5.5 s on one thread
+/// (docs/install.md "Threads"). libgomp reads the variable once, when it is loaded, before main
+/// and before anything the executable could run (a .preinit_array setenv is undone by libc's own
+/// start-up), so when it is unset the CLI sets "passive" and starts itself again (execv of
+/// /proc/self/exe; a failed exec goes on as it is). Not with one thread (OMP_NUM_THREADS=1 or
+/// --threads 1): nothing spins then, and the second start (~0.1-0.5 s) is saved.
+void passive_wait_policy_by_default(int argc, char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
+  if (const char* n = std::getenv("OMP_NUM_THREADS"); n != nullptr && std::strcmp(n, "1") == 0) return;
+  for (int i = 1; i < argc; ++i)
+    if (std::strcmp(argv[i], "--threads=1") == 0 || (std::strcmp(argv[i], "--threads") == 0 && i + 1 < argc &&
+                                                      std::strcmp(argv[i + 1], "1") == 0))
+      return;
+  ::setenv("OMP_WAIT_POLICY", "passive", 1);
+  ::execv("/proc/self/exe", argv);
+}
+}  // namespace
+
 int main(int argc, char** argv) {
+  passive_wait_policy_by_default(argc, argv);
   CLI::App app{"smplcap: markerless motion capture from RGB video (SMPL pose and shape)"};
   app.set_version_flag("--version", smplcap::version());
   app.require_subcommand(1);

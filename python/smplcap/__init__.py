@@ -9,11 +9,19 @@
 Import has one documented side effect (docs/python.md): when torch still runs on its single-thread
 default (Debian's libtorch starts with 1) and OMP_NUM_THREADS is unset, the intra-op thread count
 is raised to all cores. Set OMP_NUM_THREADS or call torch.set_num_threads() before the import to
-keep your own.
+keep your own. Imported before torch with OMP_WAIT_POLICY unset, it sets OMP_WAIT_POLICY=passive
+(idle OpenMP threads sleep instead of spinning; docs/install.md).
 """
 import os as _os
+import sys as _sys
 
-import torch as _torch  # (registers torch's tensor type casters before the extension loads)
+# OpenMP's idle threads spin by default, and on a machine busy with other work they take the cores
+# the working threads need (docs/install.md "Threads"). libgomp reads OMP_WAIT_POLICY once, when
+# torch loads it, so "passive" is set here when nobody chose one and torch is not imported yet.
+if "OMP_WAIT_POLICY" not in _os.environ and "torch" not in _sys.modules:
+    _os.environ["OMP_WAIT_POLICY"] = "passive"
+
+import torch as _torch  # noqa: E402  (registers torch's tensor type casters before the extension loads)
 
 from . import _smplcap
 from . import _pathlike as _pathlike
