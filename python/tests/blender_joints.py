@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # Independent import check (python/tests/test_export.py), run as
 #   blender -b --factory-startup --python blender_joints.py -- JOBS.json OUT.json
-# JOBS.json: [{"file": "a.bvh" | "a.glb", "frames": F, "fps": 30}, ...]. Each file is imported into an
-# empty scene with Blender's bundled importer (BVH: import_anim.bvh; glb: import_scene.gltf), and
+# JOBS.json: [{"file": "a.bvh" | "a.glb" | "a.fbx", "frames": F, "fps": 30[, "start": 1]}, ...]. Each file is imported
+# into an empty scene with Blender's bundled importer (import_anim.bvh, import_scene.gltf, .fbx), and
 # the world position of every bone's head (the joint) is evaluated in each of its F frames. Writes
 # {"version": ..., "results": [{"file", "names", "positions" [F][J][3] (Blender's z-up world)}]}.
 import builtins
@@ -42,11 +42,14 @@ for job in jobs:
     if f.endswith(".bvh"):
         bpy.ops.import_anim.bvh(filepath=f, frame_start=1, use_fps_scale=False, update_scene_fps=False,
                                 update_scene_duration=False, rotate_mode="NATIVE")
+    elif f.endswith(".fbx"):
+        bpy.ops.import_scene.fbx(filepath=f)
     else:
         bpy.ops.import_scene.gltf(filepath=f)
     arm = [o for o in scene.objects if o.type == "ARMATURE"][0]
     action = arm.animation_data.action if arm.animation_data else None
-    start = int(round(action.frame_range[0])) if action else 1
+    # The frame of the file's first frame: the job's "start", else the action's first key.
+    start = job.get("start", int(round(action.frame_range[0])) if action else 1)
     names = [b.name for b in arm.pose.bones]
     positions = []
     for k in range(job["frames"]):

@@ -247,6 +247,8 @@ def test_blender_imports_our_bvh_and_glb_with_the_same_joints(capture):
     fbx = d / "bl.fbx"
     smplcap.export(capture["result"], fbx)  # Blender's own FBX exporter on the glb
     assert fbx.stat().st_size > 10000 and fbx.read_bytes()[:18] == b"Kaydara FBX Binary"
+    jobs.append({"file": str(fbx), "frames": T, "fps": FPS})  # Blender's own FBX, imported back
+    expect.append((1.0, smplcap.smpl_joint_names()))
     (d / "jobs.json").write_text(json.dumps(jobs))
     out = d / "blender.json"
     r = subprocess.run([blender, "-b", "--factory-startup", "--python-exit-code", "1", "--python",

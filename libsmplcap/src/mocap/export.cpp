@@ -335,6 +335,12 @@ scene = bpy.context.scene
 scene.render.fps = max(1, round(fps))
 scene.render.fps_base = scene.render.fps / fps
 bpy.ops.import_scene.gltf(filepath=src)
+# Bake exactly the animation's frames (the glTF importer keys time 0 at frame 0; the scene's default
+# range 1..250 would drop the first frame and add still ones).
+ranges = [a.frame_range for a in bpy.data.actions]
+if ranges:
+    scene.frame_start = int(round(min(r[0] for r in ranges)))
+    scene.frame_end = int(round(max(r[1] for r in ranges)))
 bpy.ops.export_scene.fbx(filepath=dst, add_leaf_bones=False, bake_anim=True, bake_anim_use_all_actions=False,
                          bake_anim_use_nla_strips=False, bake_anim_simplify_factor=0.0)
 print('smplcap: FBX written')
