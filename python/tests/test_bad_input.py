@@ -662,8 +662,9 @@ def cli_fails(args, *parts, cwd=None):
     assert r.returncode == 1, f"smplcap {args}: exit status {r.returncode} (1 expected; < 0 is a signal)\n{err}"
     for bad in ("internal error", "Traceback", "terminate called", "Exception raised from", "Segmentation"):
         assert bad not in err, f"smplcap {args}: {bad!r} on stderr\n{err}"
-    assert "smplcap: error: " in err, err
-    last = [line for line in err.splitlines() if line.startswith("smplcap: error: ")][-1]
+    errors = [line for line in err.splitlines() if line.startswith("smplcap: error: ")]
+    assert len(errors) == 1, f"smplcap {args}: {len(errors)} 'smplcap: error:' lines, expected exactly one\n{err}"
+    last = errors[0]
     for part in parts:
         assert part in last, f"smplcap {args}: {part!r} not in {last!r}"
     return last
@@ -794,13 +795,68 @@ def _frames_with(g, d, name, data):
     return p
 
 
+# The commands whose last positional argument is an output file.
+_POSITIONAL_OUTPUT = ("convert-model", "export-bvh")
+
+
+def named_outputs(args, g):
+    """The outputs a command line names: the value of --out, the output file of convert-model /
+    export-bvh, and a run folder given with --set run.dir=."""
+    args = [str(a) for a in args]
+    out = [args[i + 1] for i, a in enumerate(args[:-1]) if a == "--out"]
+    if args[0] in _POSITIONAL_OUTPUT:
+        out.append([a for a in args[1:] if not a.startswith("-")][1])
+    out += [a.split("=", 1)[1] for a in args if a.startswith("run.dir=")]
+    return out
+
+
+_SENTINEL = b"an earlier output: a failed command must leave it as it is\n"
+_AGAIN_DONE = set()  # the commands run over existing outputs
+
+
 @pytest.mark.parametrize("row,kind,args,parts", CLI_CASES, ids=_ids([(c[0], c[1], None, "cli") for c in CLI_CASES]))
 def test_cli_errors(good, tmp_path, row, kind, args, parts):
     cwd = tmp_path / "cwd"
     cwd.mkdir()
-    cli_fails(args(good, tmp_path), *parts(good, tmp_path), cwd=cwd)
+    a = args(good, tmp_path)
+    outputs = named_outputs(a, good)
+    # data-info, compare and evaluate write nothing here; train without --set run.dir writes the run
+    # folder its config names (a missing / empty config: none; the default would be in cwd).
+    assert outputs or a[0] in ("data-info", "compare", "evaluate", "train"), f"{row} {kind}: no output found in {a}"
+    pre = [o for o in outputs if os.path.exists(o)]
+    assert not pre, f"{row} {kind}: outputs exist before the command ran: {pre}"
+    cli_fails(a, *parts(good, tmp_path), cwd=cwd)
     assert not any(cwd.iterdir()), f"{row} {kind}: the failed command wrote into its working folder"
     assert not (tmp_path / "run").exists()
+    for o in outputs:
+        assert not os.path.exists(o), f"{row} {kind}: the failed command left its output {o}"
+    # Again over existing outputs (a file's bytes, a folder holding one file): left byte-identical.
+    # Once per command (the first of its cases that runs), to keep the matrix cheap.
+    if not outputs or a[0] in _AGAIN_DONE:
+        return
+    _AGAIN_DONE.add(a[0])
+    d2 = tmp_path / "again"
+    d2.mkdir()
+    a = args(good, d2)
+    for o in named_outputs(a, good):
+        p = pathlib.Path(o)
+        if p.suffix:
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_bytes(_SENTINEL)
+        else:
+            p.mkdir(parents=True, exist_ok=True)
+            (p / "earlier.txt").write_bytes(_SENTINEL)
+    cli_fails(a, cwd=cwd)
+    for o in named_outputs(a, good):
+        p = pathlib.Path(o)
+        if p.suffix:
+            assert p.read_bytes() == _SENTINEL, f"{row} {kind}: the failed command changed the existing {o}"
+        else:
+            assert sorted(os.listdir(p)) == ["earlier.txt"] and (p / "earlier.txt").read_bytes() == _SENTINEL, (
+                f"{row} {kind}: the failed command wrote into the existing folder {o}: {sorted(os.listdir(p))}")
+    for o in named_outputs(a, good):
+        p = pathlib.Path(o)
+        shutil.rmtree(p) if p.is_dir() else p.unlink()
 
 
 # --------------------------------------------------------------------------------------------------

@@ -33,14 +33,15 @@ at::Tensor body_demo_pose() {
 
 BodyDemoReport run_body_demo(const BodyDemoOptions& o) {
   BodyDemoReport r;
-  fs::create_directories(o.out());
   const fs::path out(o.out());
   r.model = o.model();
   if (r.model.empty()) {
+    fs::create_directories(o.out());
     r.model = body::write_synthetic_model((out / "synthetic_smpl.h5").string()).front();
     r.files.push_back(r.model);
   }
   const body::SMPL smpl(r.model, 10, torch::kDouble);
+  fs::create_directories(o.out());  // after the model loaded: a bad --model leaves no output folder
   const at::Tensor betas = torch::zeros({1, 10}, torch::kDouble);
   body::SMPLInput posed_in;
   posed_in.betas = betas;
