@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "smplcap/body/smpl.h"
+#include "smplcap/body/synthetic.h"
 #include "smplcap/core/error.h"
 #include "smplcap/render/overlay.h"
 #include "smplcap/core/fs.h"
@@ -95,7 +96,7 @@ void register_nets_commands(CLI::App& app, GlobalOptions& global) {
       else if (a->box.size() == 4) hint = nets::PersonHint::from_box(a->box[0], a->box[1], a->box[2], a->box[3]);
       else hint = nets::PersonHint::from_box(0, 0, double(image.size(1)), double(image.size(0)));
       auto hmr = nets::HmrImpl::load(a->checkpoint);
-      body::SMPL smpl(a->model);
+      body::SMPL smpl = body::load_body_model(a->model);  // a file or "synthetic"
       auto p = hmr->predict({image}, {hint}, nets::PredictOptions().smpl(&smpl).vertices(a->vertices));
       const auto base = (fs::path(a->out) / fs::path(a->image).stem()).string();
       nets::write_prediction(p, 0, base, a->image);

@@ -12,10 +12,9 @@
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/io/capture_result.h"
-#include "smplcap/mocap/outputs.h"
+#include "smplcap/mocap/capture_folder.h"
 #include "smplcap/nets/hmr.h"
 #include "smplcap/video/capture.h"
-#include "smplcap/video/plots.h"
 
 namespace fs = std::filesystem;
 
@@ -77,18 +76,10 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .progress(!global.quiet);
     o.model_path(a->model).fix_left_right(!a->keep_left_right);
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
-    fs::create_directories(a->out);
-    const auto h5 = (fs::path(a->out) / "result.h5").string();
-    io::write_capture_result(h5, result);
-    const auto png = (fs::path(a->out) / "loss_curves.png").string();
-    video::write_loss_plot(png, result.loss);
-    log_info("wrote ", h5, " (", result.num_frames(), " frames, 2D keypoints from ", result.keypoints_source, ") and ", png);
-    // The motion outputs from the result in memory (not read back from result.h5).
-    mocap::MotionOutputOptions mo;
-    mo.model(a->model).write_overlay(!a->no_overlay);
-    auto written = mocap::write_motion_outputs(result, a->video, a->out, mo);
-    log_info("wrote ", written.bvh, written.overlay.empty() ? std::string() : " and " + written.overlay, " and ",
-             written.plots.size(), " plots");
+    // The capture folder: result.h5, the loss plot and the motion outputs (mocap/capture_folder.h).
+    mocap::CaptureFolderOptions folder;
+    folder.outputs().model(a->model).write_overlay(!a->no_overlay);
+    mocap::write_capture_folder(result, a->video, a->out, folder);
   });
 }
 

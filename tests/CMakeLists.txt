@@ -147,3 +147,25 @@ if(SMPLCAP_BUILD_PYTHON)
   set_tests_properties(reproduce_quick PROPERTIES COST 700 DEPENDS demo_quick)
   set_tests_properties(docs_demo PROPERTIES COST 600 DEPENDS demo_quick)
 endif()
+
+# The suite tests itself (tests/mutants/run_mutants.py, issue 33): deliberately broken programs
+# (a CLI writing in place, one leaving partial outputs, a refiner that only smooths, a checkpoint
+# loader dropping the optimisers' state, write_atomically without its temporary file), each run
+# against the test it exists for, which must fail; the entry fails if a mutant survives. The two
+# C++ mutants are LD_PRELOADed into test_nets / test_core (they interpose on libsmplcap.so).
+if(SMPLCAP_BUILD_PYTHON AND TARGET smplcap_cli AND TARGET test_nets AND TARGET test_core AND SMPLCAP_SHARED)
+  foreach(_m drop_optimiser_state in_place_write_atomically)
+    add_library(smplcap_mutant_${_m} MODULE ${CMAKE_CURRENT_SOURCE_DIR}/mutants/${_m}.cpp)
+    target_link_libraries(smplcap_mutant_${_m} PRIVATE smplcap::smplcap ${CMAKE_DL_LIBS})
+    target_compile_options(smplcap_mutant_${_m} PRIVATE -O0)
+    set_target_properties(smplcap_mutant_${_m} PROPERTIES UNITY_BUILD OFF)
+  endforeach()
+  add_test(NAME mutants
+    COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1
+            /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mutants/run_mutants.py
+            --cli $<TARGET_FILE:smplcap_cli> --pythonpath ${PROJECT_BINARY_DIR}/python
+            --test-nets $<TARGET_FILE:test_nets> --test-core $<TARGET_FILE:test_core>
+            --drop-optimiser-state $<TARGET_FILE:smplcap_mutant_drop_optimiser_state>
+            --in-place-write-atomically $<TARGET_FILE:smplcap_mutant_in_place_write_atomically>)
+  set_tests_properties(mutants PROPERTIES LABELS python TIMEOUT 600)
+endif()

@@ -53,7 +53,7 @@ from . import keypoints  # noqa: E402  (MoveNet 2D keypoints)
 from . import data  # noqa: E402  (dataset readers, preprocessing, mixed loader)
 from ._smplcap import mocap  # noqa: E402  (motion outputs: BVH export, fusion, comparison, overlays)
 from . import bvh  # noqa: E402
-from ._mocap import fuse, compare, write_motion_outputs, export, view  # noqa: E402
+from ._mocap import fuse, compare, write_motion_outputs, write_capture_folder, export, view  # noqa: E402
 from . import video  # noqa: E402  (video refinement, OpenPose input, capture results)
 from .video import refine_video, VideoRefiner  # noqa: E402
 from .training import train, evaluate, resolve_config  # noqa: E402  (the C++ trainer)
@@ -67,7 +67,7 @@ __all__ = [
     "set_caching_allocator", "caching_allocator_enabled", "caching_allocator_stats", "empty_cache",
     "allocator_decision",
     "SMPL", "SMPLOutput", "convert_model", "make_synthetic_model", "smpl_joint_names", "keypoint_names",
-    "smpl_parents", "geometry", "camera", "lbs", "io", "losses", "render", "eval", "keypoints", "data", "mocap", "bvh", "fuse", "compare", "write_motion_outputs", "export", "view", "video", "refine_video", "VideoRefiner", "train", "evaluate", "resolve_config", "demo",
+    "smpl_parents", "geometry", "camera", "lbs", "io", "losses", "render", "eval", "keypoints", "data", "mocap", "bvh", "fuse", "compare", "write_motion_outputs", "write_capture_folder", "export", "view", "video", "refine_video", "VideoRefiner", "train", "evaluate", "resolve_config", "demo",
     "Hmr", "Discriminator", "Prediction", "CropResult", "CheckpointInfo",
     "save_checkpoint", "load_checkpoint",
     "theta_cam", "theta_pose", "theta_global_orient", "theta_body_pose", "theta_betas", "make_theta",

@@ -54,6 +54,15 @@ def write_motion_outputs(result, video_or_frames="", out_dir=".", *, model="", o
                                    bool(overlay), int(max_frames))
 
 
+def write_capture_folder(result, video_or_frames="", out_dir=".", *, model="", order="ZXY", unit="cm", overlay=True,
+                         max_frames=0, loss_plot=True):
+    """Writes the capture folder ``smplcap capture`` writes (mocap/capture_folder.h): result.h5,
+    loss_curves.png (when the result has loss curves) and the motion outputs (write_motion_outputs)
+    into ``out_dir``; returns the paths (``result``, ``loss_plot``, ``bvh``, ``overlay``, ``plots``)."""
+    return _C.write_capture_folder(_arg(result), video_or_frames or "", out_dir, model or "", order, unit,
+                                   bool(overlay), int(max_frames), bool(loss_plot))
+
+
 def export(result, path, *, format="", rest_pose="smpl", naming="smpl", unit="", fps=0.0, body=None, order="ZXY",
            precision=6, focal=0.0, up="body", blender=""):
     """Writes a capture result's motion (a path to RESULT.h5, a smplcap.io.CaptureResult or a dict;

@@ -242,6 +242,13 @@ class Hmr(_NativeModule):
         the mean as the starting point."""
         return self._native.decode(z, init, all_iterations)
 
+    @property
+    def trained_on(self) -> dict:
+        """What the checkpoint it was loaded from says it was trained on: known, checkpoint,
+        body_model, body_model_hash (SMPL.hash), synthetic_renders_only (every training image set
+        was make-synthetic-data's renders). capture warns on a real video with such a network."""
+        return self._native.trained_on
+
     def predict(self, images, boxes=None, keypoints=None, smpl: Optional["SMPL"] = None,
                 vertices: bool = False) -> Prediction:
         """Single-image inference (SPEC section 5), cropping at the network's input_size.
@@ -450,6 +457,12 @@ class SMPL(nn.Module):
     @property
     def source(self) -> str:
         return self._source
+
+    @property
+    def hash(self) -> str:
+        """SHA-256 of the model's arrays (C++ body::SMPL::hash(); the layout is in its docstring):
+        capture results store it as ``model_hash`` and their consumers refuse another model's."""
+        return self._native_object().hash
 
     @property
     def has_keypoint_regressor_from_file(self) -> bool:

@@ -70,10 +70,12 @@ void bind_body(py::module_& m) {
 Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are zeros.
 )doc")
       .def(py::init([](const std::string& path, int64_t num_betas, py::object dtype, py::object device) {
-             return body::SMPL(path, num_betas, parse_dtype(dtype), parse_device(device));
+             return body::load_body_model(path, num_betas, parse_dtype(dtype), parse_device(device));
            }),
            py::arg("model_path"), py::arg("num_betas") = 10, py::arg("dtype") = "float32",
-           py::arg("device") = "cpu", "Loads a model file; num_betas <= 0 keeps all shape directions.")
+           py::arg("device") = "cpu",
+           "Loads a model file, or the built-in model for 'synthetic' (the one resolution of model names the CLI\n"
+           "uses too); num_betas <= 0 keeps all shape directions.")
       .def_static(
           "_from_arrays",
           [](const at::Tensor& v_template, const at::Tensor& shapedirs, const at::Tensor& posedirs,
@@ -164,6 +166,11 @@ Inputs may be torch tensors (autograd flows) or numpy arrays; omitted inputs are
       })
       .def_property_readonly("device", [](const body::SMPL& b) { return b.device().str(); })
       .def_property_readonly("source", [](const body::SMPL& b) { return fs_str(b.source()); })
+      .def_property_readonly(
+          "hash", [](const body::SMPL& b) { return b.hash(); },
+          "SHA-256 (64 hex digits) of the model's arrays (body::SMPL::hash(): v_template, shapedirs[:, :, :10],\n"
+          "posedirs, J_regressor, lbs_weights as float32, faces and parents as int64, keypoint_regressor as\n"
+          "float32); capture results store it as model_hash and their consumers compare it.")
       .def("__repr__", [](const body::SMPL& b) {
         return display_str(smplcap::str("SMPL(source='", b.source(), "', vertices=", b.num_vertices(), ", joints=",
                                         b.num_joints(), ", betas=", b.num_betas(), ")"));

@@ -13,6 +13,7 @@
 #include "smplcap/io/array_dict.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/io/capture_result.h"
+#include "smplcap/io/frames.h"
 #include "smplcap/io/image.h"
 #include "smplcap/io/video_writer.h"
 #include "smplcap/io/npy.h"
@@ -143,7 +144,7 @@ constexpr ResultTensor kResultTensors[] = {
 };
 constexpr const char* kResultScalars[] = {"fps",        "image_width", "image_height",    "height",
                                           "tpose_frame", "projection",  "smplcap_version", "model", "source",
-                                          "keypoints_source"};
+                                          "keypoints_source", "model_hash", "report"};
 
 py::object tensor_or_none(const at::Tensor& t) { return t.defined() ? py::cast(t) : py::none(); }
 
@@ -151,6 +152,43 @@ py::dict loss_dict(const io::CaptureResult& r) {
   py::dict loss;
   for (const auto& [k, v] : r.loss) loss[py::str(k)] = tensor_or_none(v);
   return loss;
+}
+
+py::dict report_to_dict(const io::CaptureReport& q) {
+  py::dict d;
+  d["frames_declared"] = q.frames_declared;
+  d["frames_missing"] = q.frames_missing;
+  d["first_missing_frame"] = q.first_missing_frame;
+  d["confidence_median"] = q.confidence_median;
+  d["confidence_max"] = q.confidence_max;
+  d["weak_frames"] = q.weak_frames;
+  d["root_speed_max"] = q.root_speed_max;
+  d["fast_root_steps"] = q.fast_root_steps;
+  d["warnings"] = q.warnings;
+  return d;
+}
+
+io::CaptureReport report_from_dict(const py::dict& d) {
+  io::CaptureReport q;
+  const std::set<std::string> known{"frames_declared", "frames_missing", "first_missing_frame", "confidence_median",
+                                    "confidence_max", "weak_frames", "root_speed_max", "fast_root_steps", "warnings"};
+  for (const auto& item : d) {
+    const auto k = py::str(item.first).cast<std::string>();
+    SMPLCAP_CHECK(known.count(k), ConfigError, "CaptureResult.report: unknown field '", k,
+                  "' (fields: frames_declared, frames_missing, first_missing_frame, confidence_median, confidence_max, "
+                  "weak_frames, root_speed_max, fast_root_steps, warnings)");
+  }
+  auto get = [&](const char* k) -> py::object { return d.contains(k) ? py::object(d[k]) : py::object(py::none()); };
+  if (!get("frames_declared").is_none()) q.frames_declared = get("frames_declared").cast<int64_t>();
+  if (!get("frames_missing").is_none()) q.frames_missing = get("frames_missing").cast<int64_t>();
+  if (!get("first_missing_frame").is_none()) q.first_missing_frame = get("first_missing_frame").cast<int64_t>();
+  if (!get("confidence_median").is_none()) q.confidence_median = get("confidence_median").cast<double>();
+  if (!get("confidence_max").is_none()) q.confidence_max = get("confidence_max").cast<double>();
+  if (!get("weak_frames").is_none()) q.weak_frames = get("weak_frames").cast<int64_t>();
+  if (!get("root_speed_max").is_none()) q.root_speed_max = get("root_speed_max").cast<double>();
+  if (!get("fast_root_steps").is_none()) q.fast_root_steps = get("fast_root_steps").cast<int64_t>();
+  if (!get("warnings").is_none()) q.warnings = get("warnings").cast<std::vector<std::string>>();
+  return q;
 }
 
 py::dict result_to_dict(const io::CaptureResult& r) {
@@ -164,6 +202,8 @@ py::dict result_to_dict(const io::CaptureResult& r) {
   d["tpose_frame"] = r.tpose_frame;
   d["projection"] = r.projection;
   d["model"] = fs_str(r.model);
+  d["model_hash"] = r.model_hash;
+  d["report"] = report_to_dict(r.report);
   d["keypoints_source"] = r.keypoints_source;
   d["smplcap_version"] = r.smplcap_version;
   d["source"] = fs_str(r.source);
@@ -180,7 +220,7 @@ io::CaptureResult result_from_dict(const py::dict& d) {
     SMPLCAP_CHECK(known.count(k), ConfigError, "CaptureResult: unknown field '", k,
                   "' in the dict (fields: theta, poses, betas, cameras and their _init, joints, keypoints, "
                   "keypoints_2d, detections, crop_to_image, frame_index, loss, fps, image_width, image_height, "
-                  "height, tpose_frame, projection, model, keypoints_source, smplcap_version, source)");
+                  "height, tpose_frame, projection, model, model_hash, report, keypoints_source, smplcap_version, source)");
   }
   for (const auto& f : kResultTensors)
     if (d.contains(f.name)) r.*(f.member) = to_tensor(d[f.name], f.name);
@@ -195,6 +235,8 @@ io::CaptureResult result_from_dict(const py::dict& d) {
   if (!get("tpose_frame").is_none()) r.tpose_frame = get("tpose_frame").cast<int64_t>();
   if (!get("projection").is_none()) r.projection = get("projection").cast<std::string>();
   if (!get("model").is_none()) r.model = path_arg(get("model"), "model");
+  if (!get("model_hash").is_none()) r.model_hash = get("model_hash").cast<std::string>();
+  if (!get("report").is_none()) r.report = report_from_dict(get("report").cast<py::dict>());
   if (!get("keypoints_source").is_none()) r.keypoints_source = get("keypoints_source").cast<std::string>();
   if (!get("smplcap_version").is_none()) r.smplcap_version = get("smplcap_version").cast<std::string>();
   if (!get("source").is_none()) r.source = path_arg(get("source"), "source");
@@ -311,6 +353,77 @@ not closed leaves nothing under the final name. Use as a context manager to clos
       .def("__enter__", [](io::VideoWriter& w) -> io::VideoWriter& { return w; }, py::return_value_policy::reference)
       .def("__exit__", [](io::VideoWriter& w, py::object type, py::object, py::object) {
         if (type.is_none() && w.frames() > 0) w.close();  // on an exception: no file under the final name
+      });
+  // io::FrameReader, held so that close() (and the context manager) can release the file.
+  struct PyFrameReader {
+    std::unique_ptr<io::FrameReader> r;
+    std::string path;
+    io::FrameReader& get() {
+      SMPLCAP_CHECK(r, ConfigError, "FrameReader ", path, ": closed");
+      return *r;
+    }
+  };
+  py::class_<PyFrameReader>(io, "FrameReader", R"doc(Reads a video file or a folder of images (io/frames.h, the reader capture and the CLI use).
+
+Frames are uint8 [H, W, 3] RGB tensors (the library's one image layout), as read_image gives them. A
+folder's images (.png, .jpg, .jpeg, .bmp) are its frames in name order. fps: the file's (0 for a folder or
+when unknown); count: the frames the file declares (exact for a folder); position: the next frame's index.
+
+    with smplcap.io.FrameReader("walk.mp4") as video:
+        print(video.fps, video.count, video.width, video.height)
+        for frame in video:            # [H, W, 3] uint8
+            ...
+        video.seek(10); tenth = video.read()   # None past the end
+)doc")
+      .def(py::init([](py::object path) {
+             PyFrameReader p;
+             p.path = path_arg(path, "path");
+             p.r = std::make_unique<io::FrameReader>(p.path);
+             return p;
+           }),
+           py::arg("path"), "Opens a video file or an image folder (IoError when it cannot be opened or has no frames).")
+      .def(
+          "read",
+          [](PyFrameReader& p) -> py::object {
+            at::Tensor f;
+            bool ok = false;
+            {
+              py::gil_scoped_release nogil;
+              ok = p.get().next(f);
+            }
+            return ok ? py::cast(f) : py::object(py::none());
+          },
+          "The next frame, uint8 [H, W, 3] RGB, or None at the end (or where a damaged file stops decoding).")
+      .def("seek", [](PyFrameReader& p, int64_t i) { return p.get().seek(i); }, py::arg("index"),
+           "Makes read() return frame `index` next; False for a negative index or past a folder's last image.")
+      .def_property_readonly("position", [](PyFrameReader& p) { return p.get().position(); })
+      .def_property_readonly("fps", [](PyFrameReader& p) { return p.get().fps(); },
+                             "Frames per second (the file's); 0 for an image folder or when unknown.")
+      .def_property_readonly("count", [](PyFrameReader& p) { return p.get().count(); },
+                             "Frames the file declares (exact for a folder; 0 when unknown). A damaged file may decode fewer.")
+      .def_property_readonly("width", [](PyFrameReader& p) { return p.get().width(); })
+      .def_property_readonly("height", [](PyFrameReader& p) { return p.get().height(); })
+      .def_property_readonly("path", [](const PyFrameReader& p) { return fs_str(p.path); })
+      .def_property_readonly("closed", [](const PyFrameReader& p) { return !p.r; })
+      .def("close", [](PyFrameReader& p) { p.r.reset(); }, "Releases the file (further calls raise ConfigError).")
+      .def("__iter__", [](py::object self) { return self; })
+      .def("__next__",
+           [](PyFrameReader& p) {
+             at::Tensor f;
+             bool ok = false;
+             {
+               py::gil_scoped_release nogil;
+               ok = p.get().next(f);
+             }
+             if (!ok) throw py::stop_iteration();
+             return f;
+           })
+      .def("__enter__", [](py::object self) { return self; })
+      .def("__exit__", [](PyFrameReader& p, py::object, py::object, py::object) { p.r.reset(); })
+      .def("__repr__", [](const PyFrameReader& p) {
+        return display_str(p.r ? smplcap::str("FrameReader('", p.path, "', ", p.r->width(), "x", p.r->height(), ", ",
+                                              p.r->count(), " frames at ", p.r->fps(), " fps)")
+                               : smplcap::str("FrameReader('", p.path, "', closed)"));
       });
   io.def("read_array_dict", &io::read_array_dict, py::arg("path"),
          "Reads the numeric arrays of a model file (.pkl, .npz, .h5/.hdf5) as a dict of CPU tensors.\n"
@@ -465,7 +578,8 @@ tensors are torch tensors or None; N frames):
   detections [N,19,3] (image pixels); crop_to_image [N,2,3] float64; frame_index [N] int64;
   loss: dict of [windows, iterations] per term; fps (0 = unknown, frame_rate() applies 30),
   image_width, image_height, height (m, NaN unknown), tpose_frame (-1 none), projection ('paper'|'hmr'),
-  model, smplcap_version, source (the file it was read from).
+  model, model_hash (SHA-256 of its arrays), report (a dict: frames missing, plausibility; docs/video.md),
+  smplcap_version, source (the file it was read from).
 CaptureResult(d) builds one from a dict of these fields; to_dict() returns that dict.)doc");
   cr.def(py::init<>())
       .def(py::init([](const py::dict& d) { return result_from_dict(d); }), py::arg("fields"),
@@ -495,7 +609,17 @@ CaptureResult(d) builds one from a dict of these fields; to_dict() returns that 
       .def_readwrite("projection", &io::CaptureResult::projection)
       .def_property(
           "model", [](const io::CaptureResult& r) { return fs_str(r.model); },
-          [](io::CaptureResult& r, const py::object& v) { r.model = path_arg(v, "model"); }, "The body model file's path.")
+          [](io::CaptureResult& r, const py::object& v) { r.model = path_arg(v, "model"); },
+          "The body model file's path ('<synthetic>' for the built-in model).")
+      .def_readwrite("model_hash", &io::CaptureResult::model_hash,
+                     "SHA-256 of the capture's body model (SMPL.hash); '' = not recorded. bvh.write, "
+                     "write_motion_outputs, fuse and compare refuse a model with another hash.")
+      .def_property(
+          "report", [](const io::CaptureResult& r) { return report_to_dict(r.report); },
+          [](io::CaptureResult& r, const py::dict& d) { r.report = report_from_dict(d); },
+          "The capture's report (a copy; assign a dict to change it): frames_declared, frames_missing, "
+          "first_missing_frame (-1 none), confidence_median, confidence_max, weak_frames, root_speed_max (m/s), "
+          "fast_root_steps, warnings (list of sentences). -1 / NaN: not measured. docs/video.md.")
       .def_readwrite("keypoints_source", &io::CaptureResult::keypoints_source,
                      "The 2D source of detections, one of 'movenet-lightning', 'movenet-thunder', 'given', or 'openpose' "
                      "and the folder after a colon; empty when unknown.")

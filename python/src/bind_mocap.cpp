@@ -9,6 +9,7 @@
 #include "smplcap/core/error.h"
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/synthetic.h"
+#include "smplcap/mocap/capture_folder.h"
 #include "smplcap/mocap/compare.h"
 #include "smplcap/mocap/export.h"
 #include "smplcap/io/bvh.h"
@@ -21,6 +22,20 @@ namespace smplcap::python {
 
 namespace {
 at::Tensor opt_tensor(const py::object& o, const char* name) { return o.is_none() ? at::Tensor() : to_tensor(o, name); }
+
+/// The motion-output options of write_motion_outputs and write_capture_folder.
+mocap::MotionOutputOptions motion_output_options(const std::string& model, const std::string& order,
+                                                 const std::string& unit, bool overlay, int64_t max_frames) {
+  mocap::MotionOutputOptions o;
+  o.model(model).write_overlay(overlay).bvh(mocap::BvhExportOptions().order(order).unit(unit));
+  o.overlay(mocap::OverlayOptions().max_frames(max_frames));
+  return o;
+}
+void motion_outputs_to_dict(const mocap::MotionOutputs& w, py::dict& d) {
+  d["bvh"] = w.bvh;
+  d["overlay"] = w.overlay;
+  d["plots"] = w.plots;
+}
 
 /// Synthetic captures and the world motion (mocap/motion.h).
 void bind_motion(py::module_& m) {
@@ -221,20 +236,35 @@ void bind_outputs(py::module_& m) {
       "write_motion_outputs",
       [](const py::object& result, const std::string& video, const std::string& out_dir, const std::string& model,
          const std::string& order, const std::string& unit, bool overlay, int64_t max_frames) {
-        mocap::MotionOutputOptions o;
-        o.model(model).write_overlay(overlay).bvh(mocap::BvhExportOptions().order(order).unit(unit));
-        o.overlay(mocap::OverlayOptions().max_frames(max_frames));
-        auto w = mocap::write_motion_outputs(as_capture_result(result), video, out_dir, o);
         py::dict d;
-        d["bvh"] = w.bvh;
-        d["overlay"] = w.overlay;
-        d["plots"] = w.plots;
+        motion_outputs_to_dict(mocap::write_motion_outputs(as_capture_result(result), video, out_dir,
+                                                           motion_output_options(model, order, unit, overlay, max_frames)),
+                               d);
         return d;
       },
       py::arg("result"), py::arg("video_or_frames") = "", py::arg("out_dir") = ".", py::arg("model") = "",
       py::arg("order") = "ZXY", py::arg("unit") = "cm", py::arg("overlay") = true, py::arg("max_frames") = 0,
       "Writes motion.bvh, overlay.mp4 and plots for a capture result (CaptureResult, path or dict) into out_dir;\n"
       "returns the paths.");
+  m.def(
+      "write_capture_folder",
+      [](const py::object& result, const std::string& video, const std::string& out_dir, const std::string& model,
+         const std::string& order, const std::string& unit, bool overlay, int64_t max_frames, bool loss_plot) {
+        mocap::CaptureFolderOptions o;
+        o.outputs(motion_output_options(model, order, unit, overlay, max_frames)).write_loss_plot(loss_plot);
+        const auto w = mocap::write_capture_folder(as_capture_result(result), video, out_dir, o);
+        py::dict d;
+        d["result"] = w.result;
+        d["loss_plot"] = w.loss_plot;
+        motion_outputs_to_dict(w.outputs, d);
+        return d;
+      },
+      py::arg("result"), py::arg("video_or_frames") = "", py::arg("out_dir") = ".", py::arg("model") = "",
+      py::arg("order") = "ZXY", py::arg("unit") = "cm", py::arg("overlay") = true, py::arg("max_frames") = 0,
+      py::arg("loss_plot") = true,
+      "Writes the capture folder (mocap/capture_folder.h), what `smplcap capture` writes: result.h5, loss_curves.png\n"
+      "(when the result has loss curves) and the motion outputs (motion.bvh, overlay.mp4, plots) into out_dir;\n"
+      "returns the paths (result, loss_plot, bvh, overlay, plots).");
 }
 
 

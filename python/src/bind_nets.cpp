@@ -196,6 +196,19 @@ decode(z) → Θ [B, 85] in HMR's order [s, tx, ty | global_orient | body_pose |
           py::arg("input_size") = 224, py::arg("iterations") = 3, py::arg("fused_inference") = true)
       .def_static("load", [](const std::string& path) { return HmrImpl::load(path); }, py::arg("checkpoint"),
                   "Creates an Hmr from a checkpoint file.")
+      .def_property_readonly(
+          "trained_on",
+          [](const HmrImpl& h) {
+            py::dict d;
+            d["known"] = h.trained_on.known;
+            d["checkpoint"] = fs_str(h.trained_on.checkpoint);
+            d["body_model"] = fs_str(h.trained_on.body_model);
+            d["body_model_hash"] = h.trained_on.body_model_hash;
+            d["synthetic_renders_only"] = h.trained_on.synthetic_renders_only;
+            return d;
+          },
+          "What the checkpoint says it was trained on (nets::TrainingRecord): known, checkpoint, body_model,\n"
+          "body_model_hash (SMPL.hash), synthetic_renders_only. known=False for a network built in memory.")
       .def("encode", [](HmrImpl& h, const at::Tensor& x) { return h.encode(x); }, py::arg("x"),
            "x [B, 3, H, W] (ImageNet-normalised RGB) → Z [B, F]. In eval mode under torch.no_grad(), runs the "
            "batch-norm-folded channels-last encoder.")

@@ -187,6 +187,7 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
           const auto k = item.first.cast<std::string>();
           if (k == "fix_left_right") o.fix_left_right(item.second.cast<bool>());
           else if (k == "fps") o.fps(item.second.cast<double>());
+          else if (k == "strict") o.strict(item.second.cast<bool>());
           else if (k == "person") o.track().person(item.second.is_none() ? std::vector<double>{} : item.second.cast<std::vector<double>>());
           else refine_kw[item.first] = item.second;
         }
@@ -220,9 +221,12 @@ left and right swapped are swapped first (detectors confuse them). fps=: the inp
 of the video's (an image folder has none). hmr: an smplcap.Hmr (e.g. smplcap.Hmr.load("generator.pt")); body: an
 smplcap.SMPL. One person is followed through the frames, cropped (the network's input size), encoded
 once, and the latent codes refined (Eq. 11-17). max_frames: at most this many frames (0 = all);
-model_path: stored in the result's `model`. person=(x, y, w, h): a box around the person to follow in the
-first frame (pixels, top-left corner and size); default: the largest person (docs/video.md "Which person").
-Keyword options are VideoRefiner's (iterations=100,
+model_path: stored in the result's `model` (default: body.source, the model's file or '<synthetic>'); the
+result's model_hash is always body.hash, and bvh.write, write_motion_outputs, fuse and compare refuse another
+model's. person=(x, y, w, h): a box around the person to follow in the first frame (pixels, top-left
+corner and size); default: the largest person (docs/video.md "Which person"). strict=True: a video whose declared frames cannot all be decoded is an IoError (default: the decoded
+frames are captured and result.report says how many are missing). result.report: the plausibility report
+(detector confidence, weak frames, root speeds, warnings; docs/video.md). Keyword options are VideoRefiner's (iterations=100,
 height=None (m), tpose_frame=None, window=1000, overlap=100, projection='paper', progress=True, ...).
 Returns a CaptureResult: theta/poses/betas/cameras (refined) and their *_init (single-frame),
 joints, keypoints, keypoints_2d in image pixels, detections, crop_to_image, frame_index, loss, fps

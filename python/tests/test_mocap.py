@@ -294,6 +294,27 @@ def test_write_motion_outputs(tmp_path, body):
     assert smplcap.bvh.read(w["bvh"]).num_frames == 6
 
 
+def test_write_capture_folder_is_what_capture_writes(tmp_path, body):
+    # The capture folder (mocap/capture_folder.h): result.h5 (read back the same), loss_curves.png when
+    # the result has loss curves, the motion outputs beside them; none for a result without curves.
+    poses, transl = motion(6)
+    r = smplcap.mocap.synthetic_result(body, poses, torch.zeros(1, 10, dtype=torch.float64), transl, width=160,
+                                       height=120, focal=250)
+    r.loss = {"loss_2d": torch.linspace(2.0, 1.0, 10).view(1, 10), "loss_smooth": torch.full((1, 10), 0.5)}
+    w = smplcap.mocap.write_capture_folder(r, "", tmp_path / "cap", overlay=False)
+    names = sorted(p.name for p in (tmp_path / "cap").iterdir())
+    assert names == ["knee_angle.png", "loss_curves.png", "motion.bvh", "result.h5", "trajectories.png",
+                     "wrist_height.png"], names
+    assert w["result"] == str(tmp_path / "cap" / "result.h5") and w["loss_plot"].endswith("loss_curves.png")
+    back = smplcap.io.read_capture_result(w["result"])
+    assert back.num_frames == 6 and torch.allclose(back.poses, r.poses, atol=1e-6) and sorted(back.loss) == sorted(r.loss)
+    assert smplcap.bvh.read(w["bvh"]).num_frames == 6
+    r.loss = {}
+    w = smplcap.write_capture_folder(r, "", tmp_path / "fused", overlay=False)
+    assert w["loss_plot"] == "" and not (tmp_path / "fused" / "loss_curves.png").exists()
+    assert (tmp_path / "fused" / "result.h5").exists()
+
+
 def test_plots_are_rgb_pictures():
     # render/plot.h through smplcap.render: RGB [H, W, 3] uint8; the first curve's colour is the
     # palette's RGB (20, 90, 200) (OpenCV's BGR (200, 90, 20) stays inside).

@@ -9,6 +9,7 @@
 #include "smplcap/body/lbs.h"
 #include "smplcap/core/allocator.h"
 #include "smplcap/core/error.h"
+#include "smplcap/core/sha256.h"
 #include "smplcap/geometry/rotation.h"
 
 namespace smplcap::body {
@@ -281,5 +282,26 @@ at::Tensor SMPL::faces() const { return impl_->faces; }
 at::Tensor SMPL::keypoint_regressor() const { return impl_->kp_regressor; }
 bool SMPL::has_keypoint_regressor_from_file() const { return impl_->kp_from_file; }
 const std::string& SMPL::source() const { return impl_->source; }
+
+const std::string& SMPL::hash() const {
+  const Impl& m = *impl_;
+  std::call_once(m.hash_cache->once, [&m]() {
+    Sha256 h;
+    auto add = [&h](const at::Tensor& t, c10::ScalarType type) {
+      const at::Tensor c = t.detach().to(torch::kCPU, type).contiguous();
+      h.update(c.data_ptr(), size_t(c.numel()) * c.element_size());
+    };
+    add(m.v_template, torch::kFloat);
+    add(m.shapedirs.narrow(2, 0, std::min<int64_t>(m.S, kHashedBetas)), torch::kFloat);
+    add(m.posedirs, torch::kFloat);
+    add(m.J_regressor, torch::kFloat);
+    add(m.lbs_weights, torch::kFloat);
+    add(m.faces, torch::kLong);
+    add(torch::tensor(m.parents, torch::kLong), torch::kLong);
+    add(m.kp_regressor, torch::kFloat);
+    m.hash_cache->hex = h.hex();
+  });
+  return m.hash_cache->hex;
+}
 
 }  // namespace smplcap::body

@@ -4,6 +4,10 @@
 
 #include <torch/types.h>
 
+#include <memory>
+#include <mutex>
+#include <string>
+
 #include "body/kernels.h"
 #include "smplcap/body/smpl.h"
 
@@ -16,6 +20,13 @@ struct SMPL::Impl {
   std::vector<int64_t> parents;
   std::string source;
   bool kp_from_file = false;
+  /// SMPL::hash(), computed on first use; shared by the copies to() makes (the hash is of float32
+  /// values, the same in every dtype).
+  struct HashCache {
+    std::once_flag once;
+    std::string hex;
+  };
+  std::shared_ptr<HashCache> hash_cache = std::make_shared<HashCache>();
 
   // Model buffers, smplx layout.
   at::Tensor v_template;   // [N, 3]

@@ -753,6 +753,18 @@ std::vector<std::string> write_synthetic_model(const std::string& out, const Syn
   return paths;
 }
 
+bool is_synthetic_data(const std::string& path) {
+  std::error_code ec;
+  std::filesystem::path p = std::filesystem::absolute(path, ec);
+  if (ec) return false;
+  if (!std::filesystem::is_directory(p, ec)) p = p.parent_path();
+  for (int up = 0; up < 4 && !p.empty(); ++up, p = p.parent_path()) {
+    if (std::filesystem::exists(p / kSyntheticDataMarker, ec)) return true;
+    if (p == p.root_path()) break;
+  }
+  return false;
+}
+
 bool is_synthetic_model_name(const std::string& name) { return name == "synthetic" || name == "<synthetic>"; }
 
 SMPL load_body_model(const std::string& path_or_synthetic, int64_t num_betas, c10::ScalarType dtype, c10::Device device) {

@@ -265,6 +265,13 @@ at::Tensor crop_image(const at::Tensor& image, const CropTransform& t, const Cro
                 image.scalar_type());
   SMPLCAP_CHECK(t.crop_size == S, ConfigError, "crop transform is for ", t.crop_size, " px, the options ask for ", S);
   at::Tensor img = image.to(at::kCPU, at::kFloat).contiguous();
+  // Units: float images are RGB in [0, 1]. Above kMaxFloatPixel they are almost surely 0..255 values.
+  constexpr double kMaxFloatPixel = 1.5;
+  if (img.numel() > 0) {
+    const double hi = img.max().item<double>();
+    SMPLCAP_CHECK(!(hi > kMaxFloatPixel), ConfigError, "crop_image: float images are RGB in [0, 1], this one reaches ", hi,
+                  ": values in 0..255? Divide by 255, or pass the uint8 [H, W, 3] image as read_image gives it");
+  }
   const float* p = img.data_ptr<float>();
   const int64_t H = img.size(1), W = img.size(2);
   sample_crop([&](int c, int64_t y, int64_t x) -> double { return p[(c * H + y) * W + x]; }, H, W, t, o, 1.f,

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "smplcap/body/joint_sets.h"
+#include "smplcap/body/synthetic.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
@@ -364,7 +365,24 @@ at::Tensor smooth_motion(int64_t T, std::mt19937_64& rng) {
 
 }  // namespace
 
+namespace {
+/// body::kSyntheticDataMarker in `out_dir`: training and capture tell synthetic renders by it.
+void mark_synthetic(const std::string& out_dir, const body::SMPL& model, const std::string& fmt) {
+  const nlohmann::json j = {{"generator", "smplcap make-synthetic-data"}, {"format", fmt},
+                            {"body_model", model.source()}, {"body_model_hash", model.hash()}};
+  write_file_atomically((fs::path(out_dir) / body::kSyntheticDataMarker).string(), j.dump(1) + "\n");
+}
+std::string make_synthetic_images(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o);
+}  // namespace
+
 std::string make_synthetic_data(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
+  const std::string path = make_synthetic_images(model, out_dir, o);
+  mark_synthetic(out_dir, model, o.format());
+  return path;
+}
+
+namespace {
+std::string make_synthetic_images(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
   const std::string& fmt = o.format();
   if (fmt == "video") return make_synthetic_video(model, out_dir, o);
   if (fmt == "ipi") return make_synthetic_ipi(model, out_dir, o);
@@ -460,6 +478,7 @@ std::string make_synthetic_data(const body::SMPL& model, const std::string& out_
   log_info("make-synthetic-data: wrote ", n, " ", fmt, " samples to ", out_dir);
   return path;
 }
+}  // namespace
 
 namespace {
 /// openpose_cam<c>/ beside each camera's frames: `kp2d` [C, T, 19, 3] (px, visibility) as BODY_25

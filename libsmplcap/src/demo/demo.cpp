@@ -27,7 +27,7 @@
 #include "smplcap/keypoints/movenet.h"
 #include "smplcap/mocap/compare.h"
 #include "smplcap/mocap/fuse.h"
-#include "smplcap/mocap/outputs.h"
+#include "smplcap/mocap/capture_folder.h"
 #include "smplcap/nets/hmr.h"
 #include "smplcap/render/plot.h"
 #include "smplcap/train/config.h"
@@ -355,13 +355,9 @@ ClipRun run_clip(const std::string& clip_dir, const std::string& out_dir, const 
                                            capture_options(run, c, o), {}, "movenet-" + o.detector);
     r.fps = kFps;  // an image folder does not know its rate; the clip is rendered at 30 fps
     if (o.write_outputs) {
-      const fs::path cam_out = out / ("cam" + std::to_string(c));
-      fs::create_directories(cam_out);
-      io::write_capture_result((cam_out / "result.h5").string(), r);
-      mocap::MotionOutputOptions mo;
-      mo.model(o.model_path).write_overlay(o.overlay);
-      mo.root().focal(run.focal);
-      mocap::write_motion_outputs(r, clip_frames(clip_dir, c), cam_out.string(), mo);
+      mocap::CaptureFolderOptions folder;
+      folder.outputs().model(o.model_path).write_overlay(o.overlay).root().focal(run.focal);
+      mocap::write_capture_folder(r, clip_frames(clip_dir, c), (out / ("cam" + std::to_string(c))).string(), folder);
     }
     run.single.push_back(mocap::compare_to_reference(model, single_frame(r), run.reference, cmp));
     run.refined.push_back(mocap::compare_to_reference(model, r, run.reference, cmp));
@@ -372,13 +368,9 @@ ClipRun run_clip(const std::string& clip_dir, const std::string& out_dir, const 
   run.fused = mocap::fuse_results(model, run.results, mocap::FuseOptions().weights({0.5, 0.5}).extrinsics(run.extrinsics)).result;
   run.fused.fps = kFps;
   if (o.write_outputs) {
-    const fs::path fused_out = out / "fused";
-    fs::create_directories(fused_out);
-    io::write_capture_result((fused_out / "result.h5").string(), run.fused);
-    mocap::MotionOutputOptions fo;
-    fo.model(o.model_path).write_overlay(false);
-    fo.root().focal(run.focal);
-    mocap::write_motion_outputs(run.fused, "", fused_out.string(), fo);
+    mocap::CaptureFolderOptions folder;
+    folder.outputs().model(o.model_path).write_overlay(false).root().focal(run.focal);
+    mocap::write_capture_folder(run.fused, "", (out / "fused").string(), folder);
   }
   run.fused_cmp = mocap::compare_to_reference(model, run.fused, run.reference, cmp);
   return run;

@@ -4,6 +4,7 @@
 
 #include <torch/types.h>
 
+#include <algorithm>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -253,6 +254,19 @@ void write_capture_result(const std::string& path, const CaptureResult& in) {
     h.write_attribute("/", "tpose_frame", r.tpose_frame);
     h.write_attribute("/", "projection", r.projection);
     h.write_attribute("/", "model", r.model);
+    h.write_attribute("/", "model_hash", r.model_hash);
+    const CaptureReport& q = r.report;
+    h.write_attribute("/", "report_frames_declared", q.frames_declared);
+    h.write_attribute("/", "report_frames_missing", q.frames_missing);
+    h.write_attribute("/", "report_first_missing_frame", q.first_missing_frame);
+    h.write_attribute("/", "report_confidence_median", q.confidence_median);
+    h.write_attribute("/", "report_confidence_max", q.confidence_max);
+    h.write_attribute("/", "report_weak_frames", q.weak_frames);
+    h.write_attribute("/", "report_root_speed_max", q.root_speed_max);
+    h.write_attribute("/", "report_fast_root_steps", q.fast_root_steps);
+    std::string warnings;
+    for (const auto& w : q.warnings) warnings += (warnings.empty() ? "" : "\n") + w;
+    h.write_attribute("/", "report_warnings", warnings);
     h.write_attribute("/", "keypoints_source", r.keypoints_source);
     h.write_attribute("/", "smplcap_version", r.smplcap_version.empty() ? std::string(version()) : r.smplcap_version);
   });
@@ -286,6 +300,25 @@ CaptureResult read_capture_result(const std::string& path) {
   read_meta(h, "projection", r.projection);
   if (r.projection.empty()) r.projection = "paper";
   read_meta(h, "model", r.model);
+  read_meta(h, "model_hash", r.model_hash);
+  {
+    CaptureReport& q = r.report;
+    read_meta(h, "report_frames_declared", q.frames_declared);
+    read_meta(h, "report_frames_missing", q.frames_missing);
+    read_meta(h, "report_first_missing_frame", q.first_missing_frame);
+    read_meta(h, "report_confidence_median", q.confidence_median);
+    read_meta(h, "report_confidence_max", q.confidence_max);
+    read_meta(h, "report_weak_frames", q.weak_frames);
+    read_meta(h, "report_root_speed_max", q.root_speed_max);
+    read_meta(h, "report_fast_root_steps", q.fast_root_steps);
+    std::string warnings;
+    read_meta(h, "report_warnings", warnings);
+    for (size_t a = 0; !warnings.empty() && a <= warnings.size();) {
+      const size_t b = std::min(warnings.find('\n', a), warnings.size());
+      q.warnings.push_back(warnings.substr(a, b - a));
+      a = b + 1;
+    }
+  }
   read_meta(h, "keypoints_source", r.keypoints_source);
   read_meta(h, "smplcap_version", r.smplcap_version);
   r.derive_parameters();

@@ -118,6 +118,22 @@ LossTerms HmrLoss::operator()(const at::Tensor& theta, const LossTargets& t, con
     auto gt = t.keypoints2d.narrow(2, 0, 2);
     at::Tensor vis = t.keypoints2d.size(2) >= 3 ? t.keypoints2d.select(2, 2)
                                                  : (t.visibility.defined() ? t.visibility : torch::ones({B, J}));
+    // Units, as the refiner checks them: the targets are normalised crop coordinates (the crop spans
+    // [-1, 1]); a visible one beyond kMaxCropCoordinate crop half-widths is almost surely in pixels.
+    {
+      constexpr double kMaxCropCoordinate = 8;
+      const at::Tensor far = (gt.abs() > kMaxCropCoordinate).any(-1) & (vis.to(gt.device()) > 0);  // [B, J]
+      if (far.any().item<bool>()) {
+        const at::Tensor at = far.nonzero()[0];
+        const int64_t b = at[0].item<int64_t>(), j = at[1].item<int64_t>();
+        throw ConfigError(smplcap::str("HmrLoss: targets.keypoints2d of sample ", b, ", keypoint ", j, " is at (",
+                                       gt[b][j][0].item<double>(), ", ", gt[b][j][1].item<double>(),
+                                       "): the targets are normalised crop coordinates (the crop spans [-1, 1]), "
+                                       "not image pixels. Map pixel keypoints into the crop first "
+                                       "(camera::image_to_crop_points(pixels, crop_to_image); Python "
+                                       "smplcap.camera.image_to_crop_points)"));
+      }
+    }
     auto kp = body.keypoints.to(theta.scalar_type());
     SMPLCAP_CHECK(kp.size(1) >= J, ConfigError, "targets.keypoints2d has ", J, " points, the model gives ", kp.size(1));
     auto proj = camera::weak_perspective_project(kp.narrow(1, 0, J), camera::theta_cam(theta), options_.projection());

@@ -10,6 +10,7 @@
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
 #include "smplcap/geometry/rotation.h"
+#include "smplcap/mocap/motion.h"
 
 namespace smplcap::mocap {
 
@@ -20,6 +21,8 @@ FuseResult fuse_results(const body::SMPL& model, const std::vector<io::CaptureRe
   for (int64_t k = 0; k < K; ++k) {
     results.push_back(inputs[static_cast<size_t>(k)].to(torch::kDouble));
     results.back().validate(results.back().source.empty() ? smplcap::str("fuse: result ", k) : results.back().source);
+    check_result_model(model, results.back(),
+                       results.back().source.empty() ? smplcap::str("fuse: result ", k) : results.back().source);
   }
   std::vector<double> wv = o.weights().empty() ? std::vector<double>(static_cast<size_t>(K), 1.0) : o.weights();
   SMPLCAP_CHECK(static_cast<int64_t>(wv.size()) == K, ConfigError, "fuse: ", wv.size(), " weights for ", K, " results");

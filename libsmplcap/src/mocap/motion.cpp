@@ -4,6 +4,7 @@
 #include <torch/types.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "smplcap/body/joint_sets.h"
 #include "smplcap/body/synthetic.h"
@@ -27,11 +28,27 @@ at::Tensor rodrigues(const at::Tensor& aa) { return geometry::batch_rodrigues(aa
 
 body::SMPL load_result_model(const io::CaptureResult& r, const std::string& path) {
   std::string p = path.empty() ? r.model : path;
+  const std::string what = r.source.empty() ? std::string("capture result") : r.source;
   if (p.empty()) {
-    log_warning("no body model given or named by the result: using the synthetic model");
+    log_warning(what, ": no body model given or named by the result: using the synthetic model");
     p = "synthetic";
   }
-  return body::load_body_model(p, 10, torch::kDouble);
+  if (path.empty() && !body::is_synthetic_model_name(p) && !std::filesystem::exists(p))
+    throw IoError(smplcap::str(what, ": the result's body model ", p, " (SHA-256 ",
+                               r.model_hash.empty() ? std::string("not recorded") : r.model_hash,
+                               ") is not there; pass the model file (CLI --model, Python body=)"));
+  body::SMPL model = body::load_body_model(p, 10, torch::kDouble);
+  check_result_model(model, r, what);
+  return model;
+}
+
+void check_result_model(const body::SMPL& model, const io::CaptureResult& r, const std::string& what) {
+  if (r.model_hash.empty() || r.model_hash == model.hash()) return;
+  auto name = [](const std::string& m) { return m.empty() ? std::string("(a model built in memory)") : m; };
+  throw ConfigError(smplcap::str(what, ": the result was captured with the body model ", name(r.model), " (SHA-256 ",
+                                 r.model_hash, ") but is being used with ", name(model.source()), " (SHA-256 ",
+                                 model.hash(), "); its betas and poses only describe a body on its own model. Pass "
+                                 "the capture's model (CLI --model, Python body=)"));
 }
 
 double unit_scale(const std::string& unit) {
@@ -44,6 +61,7 @@ double unit_scale(const std::string& unit) {
 WorldMotion world_motion(const body::SMPL& model, const io::CaptureResult& result, const RootMotionOptions& o) {
   const io::CaptureResult r = result.to(torch::kDouble);
   r.validate(r.source.empty() ? "capture result" : r.source);
+  check_result_model(model, r, r.source.empty() ? "capture result" : r.source);
   const int64_t n = r.num_frames();
   WorldMotion w;
   w.fps = r.frame_rate();

@@ -205,6 +205,20 @@ CheckpointInfo load_checkpoint(const std::string& path, HmrImpl& hmr, Discrimina
   return o.info;
 }
 
+TrainingRecord training_record(const CheckpointInfo& info) {
+  TrainingRecord r;
+  const auto j = nlohmann::json::parse(info.meta.extra_json, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object() || !j.contains("trained_on") || !j["trained_on"].is_object()) return r;
+  const auto& t = j["trained_on"];
+  r.known = true;
+  if (t.contains("body_model") && t["body_model"].is_string()) r.body_model = t["body_model"].get<std::string>();
+  if (t.contains("body_model_hash") && t["body_model_hash"].is_string())
+    r.body_model_hash = t["body_model_hash"].get<std::string>();
+  if (t.contains("synthetic_renders_only") && t["synthetic_renders_only"].is_boolean())
+    r.synthetic_renders_only = t["synthetic_renders_only"].get<bool>();
+  return r;
+}
+
 std::shared_ptr<HmrImpl> HmrImpl::load(const std::string& checkpoint_path) {
   auto info = read_checkpoint_info(checkpoint_path);
   auto opts = info.hmr;
@@ -213,6 +227,8 @@ std::shared_ptr<HmrImpl> HmrImpl::load(const std::string& checkpoint_path) {
   auto hmr = std::make_shared<HmrImpl>(opts);
   load_checkpoint(checkpoint_path, *hmr);
   hmr->options.mean_params(info.hmr.mean_params());
+  hmr->trained_on = training_record(info);
+  hmr->trained_on.checkpoint = checkpoint_path;
   return hmr;
 }
 

@@ -113,6 +113,23 @@ at::Tensor HmrImpl::forward(const at::Tensor& images) { return decode(encode(ima
 // --- inference -----------------------------------------------------------------------------------
 
 
+namespace {
+/// Units of a person box: image pixels, (x0, y0) top-left, (x1, y1) bottom-right, on the W × H image.
+void check_person_box(const camera::Box& b, int64_t W, int64_t H) {
+  const std::string text = smplcap::str("person box (x0, y0, x1, y1) = (", b.x0, ", ", b.y0, ", ", b.x1, ", ", b.y1, ")");
+  SMPLCAP_CHECK(std::isfinite(b.x0) && std::isfinite(b.y0) && std::isfinite(b.x1) && std::isfinite(b.y1), ConfigError,
+                "predict(): the ", text, " is not finite");
+  SMPLCAP_CHECK(b.x1 > b.x0 && b.y1 > b.y0, ConfigError, "predict(): the ", text,
+                " is inverted or empty: it is (left, top, right, bottom) in image pixels, with x1 > x0 and y1 > y0");
+  const bool fractions = b.x0 >= 0 && b.y0 >= 0 && b.x1 <= 1.0 && b.y1 <= 1.0;
+  SMPLCAP_CHECK(!(fractions && W > 16 && H > 16), ConfigError, "predict(): the ", text,
+                " looks like fractions of the image: boxes are image pixels (multiply by the image size, ", W, " x ", H,
+                ")");
+  SMPLCAP_CHECK(b.x1 > 0 && b.y1 > 0 && b.x0 < double(W) && b.y0 < double(H), ConfigError, "predict(): the ", text,
+                " lies outside the ", W, " x ", H, " image (boxes are image pixels)");
+}
+}  // namespace
+
 Crop HmrImpl::crop_image(const at::Tensor& image_in, const PersonHint& hint, const CropOptions& crop_in) const {
   const CropOptions crop = crop_options(crop_in);
   // uint8 RGB [H, W, 3] (the training path's pixels; io::read_image and io::FrameReader give it);
@@ -131,6 +148,8 @@ Crop HmrImpl::crop_image(const at::Tensor& image_in, const PersonHint& hint, con
     auto b = hint.box.to(torch::kCPU, torch::kDouble).reshape({-1});
     SMPLCAP_CHECK(b.numel() == 4, ConfigError, "a person box is [x0, y0, x1, y1], got ", hint.box.sizes());
     box = {b[0].item<double>(), b[1].item<double>(), b[2].item<double>(), b[3].item<double>()};
+    check_person_box(box, image.scalar_type() == torch::kUInt8 ? image.size(1) : image.size(2),
+                     image.scalar_type() == torch::kUInt8 ? image.size(0) : image.size(1));
   } else {
     SMPLCAP_CHECK(hint.keypoints.defined() && hint.keypoints.dim() == 2 && hint.keypoints.size(1) >= 2,
                   ConfigError, "predict() needs a box [4] or keypoints [J, 2|3] per image");

@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "smplcap/body/joint_sets.h"
+#include "smplcap/body/synthetic.h"
 #include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
@@ -70,6 +71,101 @@ RefineOptions with_tpose(RefineOptions r, const at::Tensor& det, double fps, con
 
 }  // namespace
 
+void assess_plausibility(io::CaptureResult& r, const PlausibilityOptions& o) {
+  io::CaptureReport& q = r.report;
+  const int64_t n = r.num_frames();
+  if (n == 0) return;
+  if (r.detections.defined() && r.detections.size(0) == n) {
+    // The 14 body keypoints (LSP-14); the 5 face ones say little about whether a body was seen.
+    const at::Tensor c = r.detections.narrow(1, 0, 14).select(2, 2).to(torch::kDouble).clamp_min(0);
+    const at::Tensor per_frame = c.mean(1);  // [n]
+    q.confidence_median = per_frame.median().item<double>();
+    q.confidence_max = per_frame.max().item<double>();
+    q.weak_frames = ((c >= o.confident_score()).sum(1) < o.min_confident_keypoints()).sum().item<int64_t>();
+    if (double(q.weak_frames) > o.max_weak_fraction() * double(n))
+      q.warnings.push_back(smplcap::str(q.weak_frames, " of ", n, " frames have fewer than ", o.min_confident_keypoints(),
+                                        " of the 14 body keypoints at confidence >= ", o.confident_score(),
+                                        ": the detector hardly saw a person there (is anyone in the video?)."));
+    if (q.confidence_median < o.min_median_confidence())
+      q.warnings.push_back(smplcap::str("the detector's confidence over the clip is low (median of the per-frame mean ",
+                                        q.confidence_median, ", largest ", q.confidence_max, ", below ",
+                                        o.min_median_confidence(), "): the keypoints may not be a person's."));
+  }
+  if (r.cameras.defined() && r.cameras.size(0) == n && n >= 2) {
+    // Root position through a pinhole (mocap::world_motion's camera_translation): Z = f / (a·s).
+    const at::Tensor s = r.cameras.select(1, 0).to(torch::kDouble);
+    at::Tensor t = r.cameras.narrow(1, 1, 2).to(torch::kDouble);
+    if (r.projection == "hmr") t = t * s.unsqueeze(1);
+    const double W = double(r.image_width), H = double(r.image_height);
+    double f = o.focal() > 0 ? o.focal() : std::max(W, H);
+    if (f <= 0) f = 1000;
+    at::Tensor A = r.crop_to_image.defined() ? r.crop_to_image.to(torch::kDouble)
+                                             : torch::tensor({1.0, 0.0, 0.0, 0.0, 1.0, 0.0}, torch::kDouble).view({1, 2, 3}).expand({n, 2, 3});
+    const at::Tensor A2 = A.narrow(2, 0, 2);
+    const at::Tensor a = torch::linalg_det(A2).abs().sqrt();
+    const at::Tensor p0 = torch::matmul(A2, t.unsqueeze(2)).squeeze(2) + A.select(2, 2);
+    const at::Tensor Z = f / (a * s).clamp_min(1e-12);
+    const auto centre = camera::image_centre(r.image_width, r.image_height);  // the principal point
+    const at::Tensor c0 = torch::tensor({centre[0], centre[1]}, torch::kDouble);
+    const at::Tensor T = torch::cat({(p0 - c0) * (Z / f).unsqueeze(1), Z.unsqueeze(1)}, 1);
+    at::Tensor dt = torch::ones({n - 1}, torch::kDouble);
+    if (r.frame_index.defined() && r.frame_index.numel() == n)
+      dt = (r.frame_index.narrow(0, 1, n - 1) - r.frame_index.narrow(0, 0, n - 1)).to(torch::kDouble).clamp_min(1);
+    const at::Tensor speed = (T.narrow(0, 1, n - 1) - T.narrow(0, 0, n - 1)).norm(2, 1) * r.frame_rate() / dt;
+    q.root_speed_max = speed.max().item<double>();
+    q.fast_root_steps = (speed > o.max_root_speed()).sum().item<int64_t>();
+    if (q.fast_root_steps > 0) {
+      const int64_t first = speed.gt(o.max_root_speed()).nonzero()[0][0].item<int64_t>();
+      q.warnings.push_back(smplcap::str("the root moves faster than any person in ", q.fast_root_steps, " of ", n - 1,
+                                        " frame steps (up to ", q.root_speed_max, " m/s, the first at frames ", first,
+                                        "-", first + 1, "; a sprinter peaks near ", o.max_root_speed(),
+                                        " m/s): the depth or position jumps, the motion is not to be trusted there."));
+    }
+  }
+}
+
+namespace {
+/// Units of the 2D keypoints capture takes: image pixels of the W × H frames, as the refiner checks
+/// its crop coordinates. Normalised ones (every detected joint within ±kMaxNormalised) and ones
+/// mostly far outside the frames (another resolution) are refused.
+void check_keypoint_units(const at::Tensor& det, int64_t W, int64_t H, const std::string& video) {
+  if (W <= 16 || H <= 16) return;
+  const at::Tensor seen = det.select(2, 2) > 0;  // [N, 19]
+  const int64_t n = seen.sum().item<int64_t>();
+  if (n == 0) return;
+  const at::Tensor xy = det.narrow(2, 0, 2);
+  constexpr double kMaxNormalised = 1.5;
+  const double largest = xy.abs().amax(-1).masked_select(seen).max().item<double>();
+  SMPLCAP_CHECK(largest > kMaxNormalised, ConfigError, video, ": every detected 2D keypoint lies within ±",
+                kMaxNormalised, " (largest |x|, |y| = ", largest,
+                "): capture takes image pixels (x px, y px, confidence), not normalised coordinates. Multiply "
+                "fractions by the frame size (", W, " x ", H, "); map crop coordinates with "
+                "camera::crop_to_image_points (Python smplcap.camera.crop_to_image_points)");
+  const at::Tensor x = xy.select(2, 0), y = xy.select(2, 1);
+  const at::Tensor far = ((x < -double(W)) | (x > 2.0 * double(W)) | (y < -double(H)) | (y > 2.0 * double(H))) & seen;
+  const int64_t n_far = far.sum().item<int64_t>();
+  SMPLCAP_CHECK(2 * n_far <= n, ConfigError, video, ": ", n_far, " of the ", n,
+                " detected 2D keypoints lie more than a frame's size outside the ", W, " x ", H,
+                " frames: are they image pixels of another resolution?");
+}
+
+/// The checkpoint's own record (nets::TrainingRecord) against this capture: warned once, plainly.
+void training_warnings(io::CaptureResult& c, const nets::HmrImpl& hmr, const body::SMPL& body, const std::string& video) {
+  const nets::TrainingRecord& t = hmr.trained_on;
+  if (!t.known) return;
+  const std::string ckpt = t.checkpoint.empty() ? std::string("the checkpoint") : t.checkpoint;
+  if (t.synthetic_renders_only && !body::is_synthetic_data(video))
+    c.report.warnings.push_back(smplcap::str(ckpt, " was trained on synthetic renders only (make-synthetic-data): on a "
+                                             "real video its poses and shapes are not to be trusted; train on real "
+                                             "images first (docs/training.md)."));
+  if (!t.body_model_hash.empty() && t.body_model_hash != body.hash())
+    c.report.warnings.push_back(smplcap::str(ckpt, " was trained with the body model ", t.body_model, " (SHA-256 ",
+                                             t.body_model_hash, "), this capture uses ",
+                                             body.source().empty() ? std::string("another") : body.source(), " (SHA-256 ",
+                                             body.hash(), "): its shapes are of the other body."));
+}
+}  // namespace
+
 at::Tensor left_right_swapped(const at::Tensor& detections, const at::Tensor& predicted, double margin) {
   SMPLCAP_CHECK(detections.dim() == 3 && detections.size(1) == 19 && detections.size(2) == 3 && predicted.dim() == 3 &&
                     predicted.size(0) == detections.size(0) && predicted.size(1) == 19 && predicted.size(2) == 2,
@@ -102,6 +198,7 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   if (o.max_frames() > 0) N = std::min(N, o.max_frames());
   auto det = detections.narrow(0, 0, N).to(torch::kCPU, torch::kFloat);
   SMPLCAP_CHECK(torch::isfinite(det).all().item<bool>(), ConfigError, video, ": the 2D keypoints hold NaN or Inf");
+  check_keypoint_units(det, frames.width(), frames.height(), video);
   auto boxes = camera::keypoint_boxes(det, o.track().min_confidence());
   SMPLCAP_CHECK(!torch::isnan(boxes).any().item<bool>(), ConfigError, video,
                 ": no frame has a person with at least 2 keypoints",
@@ -120,6 +217,7 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   const auto dev = hmr->encoder->conv1->weight.device();
   std::vector<at::Tensor> zs, batch;
   int64_t width = frames.width(), height = frames.height();
+  int64_t decoded = N;  // frames read; fewer than N when the video ends (is damaged) early
   {
     torch::NoGradGuard ng;
     std::unique_ptr<Progress> progress;
@@ -132,7 +230,10 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
       batch.clear();
     };
     for (int64_t t = 0; t < N; ++t) {
-      SMPLCAP_CHECK(frames.next(img), IoError, video, ": ended after ", t, " frames, expected ", N);
+      if (!frames.next(img)) {
+        decoded = t;
+        break;
+      }
       width = img.size(1), height = img.size(0);
       batch.push_back(camera::crop_image(img, *transforms[static_cast<size_t>(t)], crop));  // RGB, as the network takes
       if (int64_t(batch.size()) == bs) flush();
@@ -141,6 +242,33 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
     if (progress) progress->finish();
   }
   if (was_training) hmr->train();
+  // Frames declared but not decoded: a damaged or cut video (read_frames_report's rule). A video
+  // that goes on after the keypoints' last frame is not damaged: one more frame is tried.
+  io::CaptureReport report;
+  report.frames_declared = frames.count();
+  {
+    const int64_t declared = frames.count();
+    const bool limited = o.max_frames() > 0 && decoded >= o.max_frames();
+    at::Tensor probe;
+    if (decoded < N || (declared > decoded && !limited && !frames.next(probe))) {
+      report.frames_missing = std::max(declared, N) - decoded;
+      report.first_missing_frame = decoded;
+      const std::string msg =
+          smplcap::str(video, ": the video declares ", std::max(declared, N), " frames but only ", decoded,
+                       " could be decoded (", report.frames_missing, " missing from frame ", decoded,
+                       "): the file is damaged or cut short");
+      SMPLCAP_CHECK(!o.strict(), IoError, msg, " (strict: refused; without --strict / strict=True the capture "
+                    "goes on with the decoded frames and reports the missing ones)");
+      SMPLCAP_CHECK(decoded > 0, IoError, msg);
+      log_warning(msg, "; the result has the ", decoded, " decoded frames (--strict / strict=True refuses)");
+      report.warnings.push_back(smplcap::str(msg, "; the result has only the ", decoded, " decoded frames."));
+    }
+  }
+  if (decoded < N) {
+    N = decoded;
+    det = det.narrow(0, 0, N);
+    A = A.narrow(0, 0, N);
+  }
   auto z = torch::cat(zs, 0);
 
   // Detections in the normalised crop frame; undetected joints get confidence 0.
@@ -174,8 +302,14 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   c.fps = fps;
   c.image_width = width;
   c.image_height = height;
-  c.model = o.model_path();
+  c.model = o.model_path().empty() ? body.source() : o.model_path();
+  c.model_hash = body.hash();
   c.keypoints_source = source.empty() ? "given" : source;
+  c.report = std::move(report);
+  assess_plausibility(c, o.plausibility());
+  training_warnings(c, *hmr, body, video);
+  for (size_t i = c.report.frames_missing > 0 ? 1 : 0; i < c.report.warnings.size(); ++i)
+    log_warning(video, ": ", c.report.warnings[i]);
   return c;
 }
 

@@ -103,6 +103,15 @@ class SMPL {
   /// fallback mapping (see joint_sets.h).
   bool has_keypoint_regressor_from_file() const;
   const std::string& source() const;
+  /// The model's identity by content: SHA-256 (64 hex digits) of its arrays one after the other,
+  /// each C-contiguous little-endian: v_template, shapedirs[:, :, :kHashedBetas] (a capture
+  /// result's betas have 10), posedirs, J_regressor, lbs_weights as float32; faces and parents as
+  /// int64; keypoint_regressor as float32. The same for every dtype and device the model is held
+  /// in, and for the same arrays read from .pkl, .npz or .h5. Computed once per model (~0.1 s for
+  /// SMPL). Capture results store it (io::CaptureResult::model_hash); their consumers compare it.
+  const std::string& hash() const;
+  /// Shape directions hashed by hash().
+  static constexpr int64_t kHashedBetas = 10;
 
   struct Impl;
 

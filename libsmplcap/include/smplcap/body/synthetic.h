@@ -61,6 +61,14 @@ bool is_synthetic_model_name(const std::string& name);
 SMPL load_body_model(const std::string& path_or_synthetic, int64_t num_betas = 10, c10::ScalarType dtype = c10::kFloat,
                      c10::Device device = c10::kCPU);
 
+/// The file `make-synthetic-data` (data::make_synthetic_data) writes into every folder it fills:
+/// JSON naming the generator. Training records "synthetic renders only" when every image set lies
+/// in such a folder, and capture skips its warning about such a checkpoint on a marked video.
+inline constexpr const char* kSyntheticDataMarker = "smplcap_synthetic.json";
+/// True when `path` (a file or folder) is synthetic data: the marker is in `path` itself (a folder)
+/// or in one of its three enclosing folders.
+bool is_synthetic_data(const std::string& path);
+
 /// The designed rest joint centres [24, 3] (float64) for these options; equal to
 /// `J_regressor · v_template` of make_synthetic_model(opts) up to rounding.
 at::Tensor synthetic_rest_joints(const SyntheticModelOptions& opts = {});

@@ -32,11 +32,30 @@
 #include <limits>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace smplcap::io {
 
 /// Frame rate used where a result's `fps` is unknown (0): the common video rate.
 inline constexpr double kDefaultFps = 30.0;
+
+/// What a capture found about its own input and output (docs/video.md, "Plausibility report"):
+/// video::capture fills it, the result file keeps it (root attributes report_*), the CLI prints
+/// `warnings`. Counts of -1 and NaN mean "not measured" (a result made elsewhere).
+struct CaptureReport {
+  int64_t frames_declared = 0;       ///< frames the video file declares (0 = unknown, e.g. an image folder)
+  int64_t frames_missing = 0;        ///< of those, frames not decoded (a damaged or cut video)
+  int64_t first_missing_frame = -1;  ///< the first frame not decoded; -1 = none
+  /// Detector confidence over the clip: per frame the mean of the 14 body keypoints' confidences
+  /// (0 for undetected ones); the median and the largest over the frames.
+  double confidence_median = std::numeric_limits<double>::quiet_NaN();
+  double confidence_max = std::numeric_limits<double>::quiet_NaN();
+  int64_t weak_frames = -1;          ///< frames with too few confident body keypoints (video::PlausibilityOptions)
+  double root_speed_max = std::numeric_limits<double>::quiet_NaN();  ///< m/s, the fastest frame-to-frame root motion
+  int64_t fast_root_steps = -1;      ///< frame-to-frame steps faster than any person moves
+  /// One plain sentence per problem found (empty: none); the CLI prints them.
+  std::vector<std::string> warnings;
+};
 
 /// One capture. Per-frame tensors share N; any may be undefined when not available (reading
 /// accepts files without the optional ones; writing skips undefined ones). Dtypes: the reader
@@ -60,9 +79,14 @@ struct CaptureResult {
   int64_t tpose_frame = -1;        ///< frame of the T-pose the height term used; -1 = none
   std::string projection = "paper";  ///< "paper" (Eq. 3: x̂ = s·Π(X) + t) or "hmr" (x̂ = s·(Π(X) + t)); camera::projection_name
   std::string model;               ///< body model path ("" or "<synthetic>" for the synthetic model)
+  /// body::SMPL::hash() of the model the capture used ("" = not recorded: an older file). Consumers
+  /// (BVH export, motion outputs, fusion, comparison) refuse a model with another hash
+  /// (mocap::check_result_model).
+  std::string model_hash;
   /// Where `detections` came from: "openpose:<folder>", "movenet-lightning", "movenet-thunder",
   /// "given" (passed in memory), "" = not recorded.
   std::string keypoints_source;
+  CaptureReport report;            ///< what the capture found about its input (frames missing, plausibility)
   std::string smplcap_version;     ///< the writer's version; write_capture_result fills it when empty
   /// The file this result was read from ("" for one made in memory), for messages. Not stored:
   /// it would only name the file itself.

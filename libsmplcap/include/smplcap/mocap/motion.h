@@ -50,8 +50,17 @@
 namespace smplcap::mocap {
 
 /// Loads the body model a result names: `path` if not empty, else r.model, else (or for
-/// "<synthetic>") the synthetic model.
+/// "<synthetic>") the synthetic model; then check_result_model() (a `path` of another model than
+/// the result's is refused).
 body::SMPL load_result_model(const io::CaptureResult& r, const std::string& path = "");
+
+/// Refuses `model` for the result `r` when r.model_hash (the capture's body::SMPL::hash()) is
+/// recorded and differs from model.hash(): the result's betas and poses mean a body only on its
+/// own model (a model scaled to 60 % gives a skeleton 60 % as tall). ConfigError naming `what`,
+/// both models and both hashes. A result without a hash (older files) is not checked. Every
+/// consumer of a result and a model calls it (world_motion, so BVH export, the motion outputs and
+/// the comparison; fuse_results for each input).
+void check_result_model(const body::SMPL& model, const io::CaptureResult& r, const std::string& what);
 
 struct RootMotionOptions {
   /// Focal length in pixels of the camera the weak-perspective scale is read through; 0 = max(W, H).

@@ -56,6 +56,10 @@ CheckpointInfo read_checkpoint_info(const std::string& path);
 CheckpointInfo load_checkpoint(const std::string& path, HmrImpl& hmr, DiscriminatorImpl* disc = nullptr,
                                torch::optim::Optimizer* opt_g = nullptr, torch::optim::Optimizer* opt_d = nullptr);
 
+/// The training record in `info.meta.extra_json` ("trained_on": {"body_model", "body_model_hash",
+/// "synthetic_renders_only"}, as train::Trainer writes it); known = false when absent.
+TrainingRecord training_record(const CheckpointInfo& info);
+
 /// HmrOptions / DiscriminatorOptions as JSON text and back (unknown keys are a FormatError).
 std::string hmr_options_to_json(const HmrOptions& o);
 HmrOptions hmr_options_from_json(const std::string& json);

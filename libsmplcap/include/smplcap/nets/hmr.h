@@ -111,6 +111,17 @@ struct Prediction {
   at::Tensor crop_to_image;   ///< [B, 2, 3] float64 normalised crop → image pixels: x = M[:, :2]·n + M[:, 2]
 };
 
+/// What a checkpoint says it was trained on: the trainer records it in every checkpoint
+/// (meta "trained_on", nets/checkpoint.h's training_record); HmrImpl::load() fills
+/// HmrImpl::trained_on. Capture warns with it (video/capture.h).
+struct TrainingRecord {
+  bool known = false;                   ///< false: the checkpoint records nothing (older, or not a trainer's)
+  std::string checkpoint;               ///< the file it was read from
+  std::string body_model;               ///< the training's body model (file, or "synthetic")
+  std::string body_model_hash;          ///< its body::SMPL::hash()
+  bool synthetic_renders_only = false;  ///< every training image set was make-synthetic-data's renders
+};
+
 class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
  public:
   explicit HmrImpl(const HmrOptions& options = {});
@@ -151,6 +162,7 @@ class HmrImpl : public torch::nn::Cloneable<HmrImpl> {
   static std::shared_ptr<HmrImpl> load(const std::string& checkpoint_path);
 
   HmrOptions options;
+  TrainingRecord trained_on;  ///< from the checkpoint load() read (not known for a network built in memory)
   ResNet encoder{nullptr};
   Regressor regressor{nullptr};
 

@@ -27,6 +27,29 @@
 
 namespace smplcap::video {
 
+/// The plausibility report's thresholds (io::CaptureReport; docs/video.md, "Plausibility report").
+struct PlausibilityOptions {
+  /// A body keypoint counts as confident at this detector confidence or more.
+  TORCH_ARG(double, confident_score) = 0.5;
+  /// A frame with fewer confident keypoints of the 14 body ones (LSP-14) is weak: too little of a
+  /// person was seen to fit one.
+  TORCH_ARG(int64_t, min_confident_keypoints) = 8;
+  /// Warn when more than this fraction of the frames is weak.
+  TORCH_ARG(double, max_weak_fraction) = 0.5;
+  /// Warn when the clip's median per-frame confidence (mean of the 14) is below this.
+  TORCH_ARG(double, min_median_confidence) = 0.4;
+  /// m/s: faster root motion from one frame to the next is no person's (a sprinter peaks near 12).
+  TORCH_ARG(double, max_root_speed) = 12.0;
+  /// Focal length (px) the root depth is read through, as mocap::RootMotionOptions; 0 = max(W, H).
+  TORCH_ARG(double, focal) = 0.0;
+};
+
+/// Fills r.report's detector confidence, weak frames and root speeds from r.detections,
+/// r.cameras, r.crop_to_image and the frame rate, and adds a warning sentence per threshold
+/// crossed (frames missing are the capture's to report). The root position is the weak-perspective
+/// camera read through a pinhole of focal `o.focal()` (mocap::world_motion's camera_translation).
+void assess_plausibility(io::CaptureResult& r, const PlausibilityOptions& o = {});
+
 struct CaptureOptions {
   TORCH_ARG(RefineOptions, refine) = {};
   TORCH_ARG(TrackOptions, track) = {};
@@ -39,7 +62,8 @@ struct CaptureOptions {
   /// result's fps is 0 = unknown, and the outputs then use io::kDefaultFps). Used for the T-pose
   /// search's durations and stored in the result.
   TORCH_ARG(double, fps) = 0.0;
-  /// Body model path, stored in the result's metadata.
+  /// Body model name stored in the result's `model` ("" = the body's own source(): its file, or
+  /// "<synthetic>"). The result's model_hash is always body.hash().
   TORCH_ARG(std::string, model_path) = "";
   /// The built-in 2D detector used when no OpenPose folder is given: MoveNet "lightning" or
   /// "thunder" (keypoints/movenet.h; its files come from `./dev.sh deps`).
@@ -57,6 +81,10 @@ struct CaptureOptions {
   /// With refine().height() set and refine().tpose_frame() < 0: find the T-pose in the 2D
   /// keypoints (video/tpose.h) and use its middle frame; ConfigError when none lasts long enough.
   TORCH_ARG(TPoseOptions, tpose) = {};
+  /// Frames the video declares but that cannot be decoded (a damaged or cut file) are reported
+  /// (log, result.report, CLI); with strict they are an IoError instead.
+  TORCH_ARG(bool, strict) = false;
+  TORCH_ARG(PlausibilityOptions, plausibility) = {};
 };
 
 /// The one conversion of a refinement into the capture result: parameters, 3D outputs and loss

@@ -1,0 +1,48 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/// \file
+/// The capture folder (SPEC.md §7, docs/outputs.md): what one capture leaves on disk, written by one
+/// function for the CLI (`smplcap capture`), the demo (each camera's folder and the fused one) and
+/// Python (`smplcap.mocap.write_capture_folder`):
+///
+///   <dir>/result.h5        the capture result (io::write_capture_result)
+///   <dir>/loss_curves.png  the refinement's loss terms per iteration (video::write_loss_plot; only
+///                          when the result has loss curves, e.g. not a fused result)
+///   <dir>/motion.bvh, overlay.mp4, trajectories.png, wrist_height.png, knee_angle.png
+///                          the motion outputs (mocap::write_motion_outputs, from the result in memory)
+///
+/// Example:
+/// \code
+///   auto result = smplcap::video::capture("walk.mp4", "", hmr, body, opts);
+///   auto written = smplcap::mocap::write_capture_folder(result, "walk.mp4", "walk_capture/");
+/// \endcode
+#pragma once
+
+#include <torch/arg.h>
+
+#include <string>
+
+#include "smplcap/io/capture_result.h"
+#include "smplcap/mocap/outputs.h"
+
+namespace smplcap::mocap {
+
+struct CaptureFolderOptions {
+  /// The motion outputs (BVH, overlay video, plots) and the body model they use.
+  TORCH_ARG(MotionOutputOptions, outputs) = {};
+  /// Write loss_curves.png when the result has loss curves.
+  TORCH_ARG(bool, write_loss_plot) = true;
+};
+
+/// Paths written by write_capture_folder.
+struct CaptureFolder {
+  std::string result;     ///< <dir>/result.h5
+  std::string loss_plot;  ///< <dir>/loss_curves.png, "" when not written
+  MotionOutputs outputs;  ///< motion.bvh, the overlay, the plots
+};
+
+/// Writes the capture folder of `result` into `dir` (created; each file atomically, as its writer
+/// does). `video_or_frames`: the video file or image folder the overlay draws on ("" = grey frames).
+CaptureFolder write_capture_folder(const io::CaptureResult& result, const std::string& video_or_frames,
+                                   const std::string& dir, const CaptureFolderOptions& options = {});
+
+}  // namespace smplcap::mocap
