@@ -4,10 +4,12 @@
 
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <limits>
 
 #include "commands.h"
 #include "smplcap/body/smpl.h"
+#include "smplcap/body/synthetic.h"
 #include "smplcap/camera/projection.h"
 #include "smplcap/core/error.h"
 #include "smplcap/core/log.h"
@@ -20,11 +22,27 @@ namespace fs = std::filesystem;
 
 namespace smplcap::cli {
 
+namespace {
+/// The result's report (io::CaptureReport) on stdout: one summary line, then each warning.
+void print_capture_report(std::ostream& os, const io::CaptureResult& r) {
+  const io::CaptureReport& q = r.report;
+  os << "report: " << r.num_frames() << " frames";
+  if (q.frames_declared > 0) os << " of " << q.frames_declared << " declared";
+  if (q.frames_missing > 0) os << ", " << q.frames_missing << " missing from frame " << q.first_missing_frame;
+  os << "; detector confidence median " << q.confidence_median << " (max " << q.confidence_max << "), "
+     << q.weak_frames << " weak frames; root speed up to " << q.root_speed_max << " m/s ("
+     << q.fast_root_steps << " steps too fast); body model " << r.model << " (SHA-256 " << r.model_hash.substr(0, 16)
+     << "...)\n";
+  for (const auto& w : q.warnings) os << "warning: " << w << "\n";
+  os << std::flush;
+}
+}  // namespace
+
 void register_video_commands(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand("capture", "Video (+ OpenPose keypoints, or the built-in MoveNet detector) → refined per-frame SMPL motion (result.h5, motion.bvh, overlay.mp4, plots)");
   struct Args {
     std::string video, keypoints, checkpoint, model, out;
-    bool no_overlay = false, keep_left_right = false;
+    bool no_overlay = false, keep_left_right = false, strict = false;
     std::string projection = "paper";
   };
   auto a = std::make_shared<Args>();
@@ -45,7 +63,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--models", opts->models_dir(), "folder of the detector's movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
   cmd->add_option("--checkpoint", a->checkpoint, "generator checkpoint")->required();
-  cmd->add_option("--model", a->model, "SMPL model file (.pkl, .npz, .h5)")->required();
+  cmd->add_option("--model", a->model, "SMPL model file (.pkl, .npz, .h5) or \"synthetic\" (the built-in model)")->required();
   cmd->add_option("--out", a->out, "output folder")->required();
   cmd->add_option("--height", r.height(), "subject height in metres (enables the height term, Eq. 16)");
   cmd->add_option("--tpose-frame", r.tpose_frame(), "frame where the subject holds a T-pose (default with --height: found in the 2D keypoints)");
@@ -61,25 +79,29 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--keep-left-right", a->keep_left_right,
                 "use the 2D keypoints as given (default: frames that fit the single-frame prediction better with left "
                 "and right swapped are swapped)");
+  cmd->add_flag("--strict", a->strict,
+                "refuse a video whose declared frames cannot all be decoded (default: capture the decoded ones and "
+                "report the missing)");
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, opts, person, &global]() {
     const auto projection = camera::projection_from_name(a->projection, "--projection");
     SMPLCAP_CHECK(opts->detector() == "lightning" || opts->detector() == "thunder", ConfigError,
                   "--detector must be lightning or thunder, got ", opts->detector());
     auto hmr = nets::HmrImpl::load(a->checkpoint);
-    body::SMPL body(a->model);
+    body::SMPL body = body::load_body_model(a->model);  // a file or "synthetic", as train and make-synthetic-data
     video::CaptureOptions o = *opts;
     o.track().person(*person);
     o.refine()
         .overlap(std::min(o.refine().overlap(), o.refine().window() - 1))
         .projection(projection)
         .progress(!global.quiet);
-    o.model_path(a->model).fix_left_right(!a->keep_left_right);
+    o.model_path(a->model).fix_left_right(!a->keep_left_right).strict(a->strict);
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
     // The capture folder: result.h5, the loss plot and the motion outputs (mocap/capture_folder.h).
     mocap::CaptureFolderOptions folder;
     folder.outputs().model(a->model).write_overlay(!a->no_overlay);
     mocap::write_capture_folder(result, a->video, a->out, folder);
+    print_capture_report(std::cout, result);
   });
 }
 
