@@ -47,6 +47,7 @@ from ._modules import (  # noqa: E402  (torch.nn.Module faces, so they nest, mov
     Hmr, Discriminator, SMPL, Prediction, CropResult, CheckpointInfo,
     save_checkpoint, load_checkpoint,
 )
+from . import body, nets  # noqa: E402  (C++ smplcap::body and smplcap::nets; the names above are their short form)
 from ._smplcap import render  # noqa: E402  (rasteriser, overlays, image files)
 from ._smplcap import eval  # noqa: E402  (MPJPE, PA-MPJPE, PCK, acceleration error)
 from . import keypoints  # noqa: E402  (MoveNet 2D keypoints)
@@ -67,7 +68,7 @@ __all__ = [
     "set_caching_allocator", "caching_allocator_enabled", "caching_allocator_stats", "empty_cache",
     "allocator_decision",
     "SMPL", "SMPLOutput", "convert_model", "make_synthetic_model", "smpl_joint_names", "keypoint_names",
-    "smpl_parents", "geometry", "camera", "lbs", "io", "losses", "render", "eval", "keypoints", "data", "mocap", "bvh", "fuse", "compare", "write_motion_outputs", "write_capture_folder", "export", "view", "video", "refine_video", "VideoRefiner", "train", "evaluate", "resolve_config", "demo",
+    "smpl_parents", "body", "nets", "geometry", "camera", "lbs", "io", "losses", "render", "eval", "keypoints", "data", "mocap", "bvh", "fuse", "compare", "write_motion_outputs", "write_capture_folder", "export", "view", "video", "refine_video", "VideoRefiner", "train", "evaluate", "resolve_config", "demo",
     "Hmr", "Discriminator", "Prediction", "CropResult", "CheckpointInfo",
     "save_checkpoint", "load_checkpoint",
     "theta_cam", "theta_pose", "theta_global_orient", "theta_body_pose", "theta_betas", "make_theta",

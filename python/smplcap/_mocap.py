@@ -19,8 +19,8 @@ def fuse(results, weights=None, out=None, *, reference=0, frame_offsets=None, ex
     t + offset of result k. The fused result keeps the reference's single-frame ``*_init`` fit,
     detections, loss curves and metadata. Writes ``out`` (.h5) when given. Returns the fused
     CaptureResult."""
-    f, _, _ = _C.fuse([_arg(r) for r in results], list(weights or []), int(reference), list(frame_offsets or []),
-                      extrinsics, _arg(body))
+    f = _C.fuse([_arg(r) for r in results], list(weights or []), int(reference), list(frame_offsets or []),
+                extrinsics, _arg(body))
     if out is not None:
         _io.write_capture_result(str(out), f)
     return f

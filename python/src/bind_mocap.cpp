@@ -129,25 +129,45 @@ void bind_bvh(py::module_& m) {
 
 /// Fusion of several views and comparison with ground truth (mocap/fuse.h, mocap/compare.h).
 void bind_fuse_compare(py::module_& m) {
+  py::class_<mocap::FuseResult>(m, "FuseResult", "What mocap::fuse_results returns (mocap/fuse.h).")
+      .def_readonly("result", &mocap::FuseResult::result, "the fused CaptureResult")
+      .def_readonly("relative_rotations", &mocap::FuseResult::relative_rotations, "[K, 3, 3] camera k -> reference")
+      .def_readonly("weights", &mocap::FuseResult::weights, "the normalised weights")
+      .def_readonly("first_frame", &mocap::FuseResult::first_frame, "first reference frame of the fused result")
+      .def_readonly("num_frames", &mocap::FuseResult::num_frames, "frames of the fused result")
+      .def("__repr__", [](const mocap::FuseResult& f) {
+        return smplcap::str("FuseResult(", f.num_frames, " frames from reference frame ", f.first_frame, ", ",
+                            f.weights.size(), " cameras)");
+      });
+  auto fuse_results = [](const std::vector<py::object>& results, std::vector<double> weights, int64_t reference,
+                         std::vector<int64_t> offsets, py::object extrinsics, py::object body) {
+    std::vector<io::CaptureResult> rs;
+    for (const auto& o : results) rs.push_back(as_capture_result(o));
+    SMPLCAP_CHECK(!rs.empty(), ConfigError, "fuse: no results");
+    body::SMPL model = body.is_none() ? mocap::load_result_model(rs[0])
+                       : py::isinstance<py::str>(body) ? mocap::load_result_model(rs[0], body.cast<std::string>())
+                                                       : body.cast<body::SMPL>();
+    return mocap::fuse_results(
+        model, rs,
+        mocap::FuseOptions().weights(weights).reference(reference).frame_offsets(offsets).extrinsics(opt_tensor(extrinsics, "extrinsics")));
+  };
+  m.def("fuse_results", fuse_results, py::arg("results"), py::arg("weights") = std::vector<double>{},
+        py::arg("reference") = 0, py::arg("frame_offsets") = std::vector<int64_t>{}, py::arg("extrinsics") = py::none(),
+        py::arg("body") = py::none(),
+        "Fuses capture results (CaptureResult objects, paths or dicts) as C++ mocap::fuse_results: returns a\n"
+        "FuseResult (result, relative_rotations [K,3,3], weights, first_frame, num_frames). The fused result keeps\n"
+        "the reference's *_init, detections, loss and metadata.");
   m.def(
       "fuse",
-      [](const std::vector<py::object>& results, std::vector<double> weights, int64_t reference, std::vector<int64_t> offsets,
-         py::object extrinsics, py::object body) {
-        std::vector<io::CaptureResult> rs;
-        for (const auto& o : results) rs.push_back(as_capture_result(o));
-        SMPLCAP_CHECK(!rs.empty(), ConfigError, "fuse: no results");
-        body::SMPL model = body.is_none() ? mocap::load_result_model(rs[0])
-                           : py::isinstance<py::str>(body) ? mocap::load_result_model(rs[0], body.cast<std::string>())
-                                                           : body.cast<body::SMPL>();
-        mocap::FuseResult f = mocap::fuse_results(
-            model, rs,
-            mocap::FuseOptions().weights(weights).reference(reference).frame_offsets(offsets).extrinsics(opt_tensor(extrinsics, "extrinsics")));
-        return py::make_tuple(std::move(f.result), f.relative_rotations, f.first_frame);
+      [fuse_results](const std::vector<py::object>& results, std::vector<double> weights, int64_t reference,
+                     std::vector<int64_t> offsets, py::object extrinsics, py::object body) {
+        return fuse_results(results, std::move(weights), reference, std::move(offsets), std::move(extrinsics),
+                            std::move(body))
+            .result;
       },
       py::arg("results"), py::arg("weights") = std::vector<double>{}, py::arg("reference") = 0,
       py::arg("frame_offsets") = std::vector<int64_t>{}, py::arg("extrinsics") = py::none(), py::arg("body") = py::none(),
-      "Fuses capture results (CaptureResult objects, paths or dicts); returns (CaptureResult, relative_rotations\n"
-      "[K,3,3], first_frame). The fused result keeps the reference's *_init, detections, loss and metadata.");
+      "The short form of fuse_results: the fused CaptureResult (what smplcap.fuse returns).");
   m.def(
       "compare",
       [](const py::object& result, const std::string& reference, py::object body, const std::string& joint,
@@ -344,6 +364,9 @@ void bind_mocap(py::module_& parent) {
   bind_fuse_compare(m);
   bind_outputs(m);
   bind_export(m);
+  // The C++ names, for the functions whose Python name is a short form (docs/python.md "One name each").
+  m.attr("compare_to_reference") = m.attr("compare");
+  m.attr("synthetic_capture_result") = m.attr("synthetic_result");
 }
 
 }  // namespace smplcap::python

@@ -176,6 +176,24 @@ def test_fuse_lowers_the_error(tmp_path, body):
     print(f"fusion MPJPE (mm): A {ea:.2f}, B {eb:.2f}, fused {ef:.2f} (CLI {ec:.2f})")
     assert ef < 0.85 * min(ea, eb)
     assert abs(ef - ec) < 0.1
+    # One fuse: the raw binding's short form gives what smplcap.fuse gives, the C++ name the whole FuseResult.
+    paths = [str(tmp_path / "cam0.h5"), str(tmp_path / "cam1.h5")]
+    raw = smplcap.mocap.fuse(paths, [0.5, 0.5])
+    full = smplcap.mocap.fuse_results(paths, [0.5, 0.5])
+    assert isinstance(raw, smplcap.io.CaptureResult) and isinstance(full, smplcap.mocap.FuseResult)
+    assert torch.equal(raw.joints, fused.joints) and torch.equal(full.result.joints, fused.joints)
+    assert full.weights == [0.5, 0.5] and full.num_frames == T and full.relative_rotations.shape == (2, 3, 3)
+
+
+def test_python_submodules_mirror_cpp_namespaces():
+    # smplcap.body / smplcap.nets are C++ smplcap::body / smplcap::nets; the top level keeps the short form.
+    assert smplcap.body.SMPL is smplcap.SMPL and smplcap.nets.Hmr is smplcap.Hmr
+    assert smplcap.nets.load_checkpoint is smplcap.load_checkpoint and smplcap.body.smpl_parents is smplcap.smpl_parents
+    assert smplcap.body.joint_map("coco18")[0] == 10  # the right ankle is OpenPose COCO-18's joint 10
+    # C++ names beside the short ones.
+    native = lambda f: getattr(f, "__wrapped__", f)  # noqa: E731  (path arguments: one wrapper per name)
+    assert native(smplcap.mocap.compare_to_reference) is native(smplcap.mocap.compare)
+    assert native(smplcap.mocap.synthetic_capture_result) is native(smplcap.mocap.synthetic_result)
 
 
 def test_compare_cli_recovers_the_shift(tmp_path, body):
