@@ -214,6 +214,8 @@ def test_capture_takes_the_synthetic_name(clip, ckpt, tmp_path):
     img = tmp_path / "img.png"
     smplcap.io.write_image(str(img), torch.full((96, 96, 3), 128, dtype=torch.uint8))
     run("predict", "--checkpoint", ckpt, "--model", "synthetic", "--image", img, "--out", tmp_path / "p")
+    run("body-demo", "--model", "synthetic", "--out", tmp_path / "b")
+    assert json.loads((tmp_path / "b" / "posed_joints.json").read_text())["model"] == "synthetic"
 
 
 # --- 2. a damaged video is reported --------------------------------------------------------------

@@ -40,7 +40,7 @@ BodyDemoReport run_body_demo(const BodyDemoOptions& o) {
     r.model = body::write_synthetic_model((out / "synthetic_smpl.h5").string()).front();
     r.files.push_back(r.model);
   }
-  const body::SMPL smpl(r.model, 10, torch::kDouble);
+  const body::SMPL smpl = body::load_body_model(r.model, 10, torch::kDouble);  // a file or "synthetic"
   fs::create_directories(o.out());  // after the model loaded: a bad --model leaves no output folder
   const at::Tensor betas = torch::zeros({1, 10}, torch::kDouble);
   body::SMPLInput posed_in;
