@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Motion-capture output subcommands: export-bvh, fuse, compare, motion-outputs (docs/outputs.md).
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "commands.h"
 #include "smplcap/body/synthetic.h"
+#include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/mocap/compare.h"
@@ -46,6 +49,7 @@ struct CompareArgs {
   std::string result, reference, model, out, joint = "right_wrist";
   std::vector<std::string> measures;
   double max_offset = 5, ref_unit = 0, focal = 0;
+  std::optional<double> offset;  // a known time offset (s); none: searched
   std::string align = "heading", up = "body";
 };
 struct OutputsArgs {
@@ -155,6 +159,10 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--joint", a->joint, "joint whose height is measured")->capture_default_str();
     cmd->add_option("--measure", a->measures, "height and/or knee_angle (default both)");
     cmd->add_option("--max-offset", a->max_offset, "largest time offset searched (s)")->capture_default_str();
+    cmd->add_option("--offset", a->offset,
+                    "a known time offset in seconds (ours at t is the reference at t + S), used instead of the "
+                    "search; e.g. 0 for clips that start together")
+        ->type_name("S");
     cmd->add_option("--ref-unit", a->ref_unit, "metres per reference unit (0 = guess cm/m)")->capture_default_str();
     cmd->add_option("--focal", a->focal, "focal length (px) for our root depth; 0 = max(W, H)")->capture_default_str();
     cmd->add_option("--model", a->model, "body model file");
@@ -174,6 +182,10 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
       o.joint(a->joint).max_offset_s(a->max_offset).reference_unit(a->ref_unit).align(a->align);
       o.root(mocap::RootMotionOptions().focal(a->focal).up(a->up));
       if (!a->measures.empty()) o.measures(a->measures);
+      if (a->offset) {
+        SMPLCAP_CHECK(std::isfinite(*a->offset), ConfigError, "--offset must be a finite number of seconds, got ", *a->offset);
+        o.time_offset_s(*a->offset);
+      }
       mocap::Comparison c = mocap::compare_to_reference(model, r, ref, o);
       std::cout << c.to_text();
       if (!a->out.empty()) {

@@ -397,6 +397,11 @@ class SMPL(nn.Module):
         other.train(self.training)
         return other
 
+    def __getstate__(self):
+        raise TypeError(f"smplcap.SMPL cannot be pickled (the model lives in C++); pickle its file path instead and "
+                        f"build it again with smplcap.SMPL(path) where it is needed (this one: {self._source!r}), "
+                        "or copy.deepcopy(body) within a process")
+
     def _buffer_key(self):
         return tuple((id(t), t._version, t.data_ptr(), t.dtype, t.device)
                      for t in (self._buffers[n] for n in self._BUFFERS))

@@ -71,7 +71,7 @@ def write(path, result=None, *, body=None, betas=None, poses=None, transl=None, 
     path = _os.fspath(path)
     if isinstance(result, (str, _os.PathLike)) and _os.fspath(result).lower().endswith(".bvh"):
         raise TypeError(f"smplcap.bvh.write: result is the capture result to export (result.h5 or a "
-                        f"MotionResult), got the BVH path {_os.fspath(result)!r}; the file to write comes first: "
+                        f"smplcap.io.CaptureResult), got the BVH path {_os.fspath(result)!r}; the file to write comes first: "
                         f"bvh.write('motion.bvh', result)")
     if result is not None:
         if poses is not None or betas is not None or transl is not None:

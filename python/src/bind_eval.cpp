@@ -60,6 +60,11 @@ void bind_eval(py::module_& m) {
       "pred, gt: [T, J, 3] -> [T-2] (entry k is frame k+1); valid [T] masks frames (NaN where invalid);\n"
       "frame_index [T]: entries whose three frames are not one frame apart are NaN too.");
   e.def(
+      "finite_mean", [](py::object values) { return eval::finite_mean(to_tensor(values, "values")); },
+      py::arg("values"),
+      "Mean of the finite entries of values (any shape) as a float; NaN when none is finite (the summary\n"
+      "the trainer logs, e.g. of per-sample MPJPE where a sample without ground truth gave NaN).");
+  e.def(
       "interior_angle_deg",
       [](py::object a, py::object b, py::object c) {
         return eval::interior_angle_deg(to_tensor(a, "a"), to_tensor(b, "b"), to_tensor(c, "c"));

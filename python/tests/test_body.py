@@ -242,3 +242,15 @@ def test_kinematic_chain_and_bvh_forward_kinematics():
         want[:, j] = local[:, j] if p < 0 else want[:, p] @ local[:, j]
     np.testing.assert_allclose(glob, want, atol=1e-9)
     np.testing.assert_allclose(smplcap.bvh_global_positions(d), glob[:, :, :3, 3], atol=0)
+
+
+def test_pickling_smpl_says_what_to_do(synthetic_model_path):
+    import copy
+    import pickle
+    body = smplcap.SMPL(synthetic_model_path)
+    with pytest.raises(TypeError, match=r"smplcap.SMPL cannot be pickled.*smplcap.SMPL\(path\)"):
+        pickle.dumps(body)
+    inside = torch.nn.Sequential(body)  # inside a user's module: the same message
+    with pytest.raises(TypeError, match="smplcap.SMPL cannot be pickled"):
+        pickle.dumps(inside)
+    assert torch.equal(copy.deepcopy(body).v_template, body.v_template)

@@ -1,5 +1,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """smplcap.eval against numpy computations written here."""
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -67,3 +69,11 @@ def test_interior_angle_and_foot_skating_are_eval_measures():
     assert steps == 2 and abs(mm - 5.0) < 1e-9
     e = smplcap.eval.accel_error(ours, ref, frame_index=torch.tensor([0, 1, 2, 9]))
     assert e.shape == (2,) and torch.isfinite(e[0]) and torch.isnan(e[1])
+
+
+def test_finite_mean_as_documented():
+    # docs/evaluation.md: the mean of the finite entries; NaN when none is.
+    v = torch.tensor([[1.0, float("nan")], [float("inf"), 5.0]])
+    assert smplcap.eval.finite_mean(v) == 3.0
+    assert math.isnan(smplcap.eval.finite_mean(torch.tensor([float("nan"), float("-inf")])))
+    assert smplcap.eval.finite_mean(np.arange(4.0)) == 1.5

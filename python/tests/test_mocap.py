@@ -229,6 +229,28 @@ def test_compare_cli_recovers_the_shift(tmp_path, body):
     assert json.loads((py_out / "comparison.json").read_text()) == j
 
 
+def test_compare_known_offset_from_cli_and_python(tmp_path, body):
+    """--offset S (Python time_offset=S) is used instead of the search (issue 32: a clip whose true
+    offset is 0 got 0.45 s from the search)."""
+    T = 90
+    poses, transl = motion(T)
+    betas = torch.zeros(1, 10, dtype=torch.float64)
+    write_result_h5(tmp_path / "result.h5", smplcap.mocap.synthetic_result(body, poses, betas, transl))
+    rp, rt = motion(300, fps=60.0, shift=0.5)  # the truth: 0.5 s
+    ref = smplcap.bvh.write(tmp_path / "ref.bvh", body=body, betas=betas, poses=rp, transl=rt, fps=60, unit="m")
+    for offset in (0.5, 0.2):
+        out = tmp_path / f"cmp{offset}"
+        run("compare", tmp_path / "result.h5", ref, "--up", "camera", "--offset", offset, "--out", out)
+        j = json.loads((out / "comparison.json").read_text())
+        d = smplcap.compare(tmp_path / "result.h5", ref, up="camera", time_offset=offset)
+        assert j["time_offset_s"] == d["time_offset_s"] == offset
+        knee = {m["name"]: m for m in j["measures"]}["knee_angle"]["max"]
+        assert (knee < 0.1) if offset == 0.5 else (knee > 1.0), (offset, knee)  # the wrong offset is used as given
+    r = subprocess.run([cli(), "compare", str(tmp_path / "result.h5"), str(ref), "--offset", "nan"],
+                       capture_output=True, text=True)
+    assert r.returncode == 1 and "--offset must be a finite number" in r.stderr, r.stderr
+
+
 def test_compare_aligns_the_world_and_corrects_a_tilted_camera(tmp_path, body):
     """A camera 45 degrees round the subject and pitched 8 degrees down; straight legs. Expected:
     the heading found (45 degrees), the 3D errors those of a perfect fit, the wrist height unbiased
@@ -349,3 +371,12 @@ def test_plots_are_rgb_pictures():
     st = np.asarray(smplcap.render.plot_stacked(x, [x + 1, np.zeros(40)], ["a", "b"], log_y=True, width=400, height=300))
     assert st.shape == (300, 400, 3)
     assert (st[:150] == (20, 90, 200)).all(2).sum() > 30 and (st[150:] == (20, 90, 200)).all(2).sum() == 0
+
+
+def test_bvh_write_swapped_arguments_name_the_result_type(tmp_path):
+    # The message names the type the API has (smplcap.io.CaptureResult), not one it does not.
+    with pytest.raises(TypeError, match=r"smplcap\.io\.CaptureResult\), got the BVH path") as e:
+        smplcap.bvh.write(tmp_path / "result.h5", tmp_path / "motion.bvh")
+    assert hasattr(smplcap.io, "CaptureResult") and "MotionResult" not in str(e.value)
+    with pytest.raises(TypeError, match="did you swap the arguments"):
+        smplcap.bvh.write(smplcap.io.CaptureResult(), "motion.bvh")

@@ -18,6 +18,11 @@ def test_tour_notebook_executes(tmp_path, monkeypatch):
     here = str(pathlib.Path(smplcap.__file__).resolve().parents[1])
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([here] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
     monkeypatch.setenv("PYDEVD_DISABLE_FILE_VALIDATION", "1")
+    # The tour's scratch folder goes under TMPDIR and must be gone afterwards (issue 32: each run
+    # left a new folder with a 40 MB model behind).
+    tmpdir = tmp_path / "tmp"
+    tmpdir.mkdir()
+    monkeypatch.setenv("TMPDIR", str(tmpdir))
     nb = nbformat.read(NOTEBOOK, as_version=4)
     client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
     client.execute()
@@ -26,3 +31,4 @@ def test_tour_notebook_executes(tmp_path, monkeypatch):
     assert len(images) == 2  # the posed body and the prediction drawn over it
     text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
     assert "Prediction(theta=(1, 85)" in text
+    assert list(tmpdir.rglob("*.h5")) == [] and list(tmpdir.rglob("*.png")) == [], list(tmpdir.rglob("*"))

@@ -4,8 +4,10 @@
 #include <opencv2/imgproc.hpp>
 #include <torch/types.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "smplcap/core/error.h"
 
@@ -82,13 +84,26 @@ void panel(cv::Mat& img, cv::Rect r, Curves c, const std::string& title, const s
     cv::line(img, {p, top}, {p, bottom}, grid, 1);
     cv::putText(img, fmt(v), {p - 10, bottom + 16}, font, 0.4, black, 1, cv::LINE_AA);
   }
+  // (y position in the panel's units, label); log_y: the panel's units are log10 of the values.
+  std::vector<std::pair<double, std::string>> yticks;
   for (double v = std::ceil(y0 / ysz) * ysz; v <= y1 + 1e-9; v += ysz) {
-    const int p = static_cast<int>(std::lround(py(v)));
-    cv::line(img, {left, p}, {right, p}, grid, 1);
     char b[32];
     // Whole decades in full ("1000"), half decades to two digits ("3.2").
     if (log_y) std::snprintf(b, sizeof(b), "%.*g", std::abs(v - std::round(v)) < 1e-9 ? 6 : 2, std::pow(10.0, v));
-    cv::putText(img, log_y ? std::string(b) : fmt(v), {r.x + 5, p + 4}, font, 0.4, black, 1, cv::LINE_AA);
+    yticks.emplace_back(v, log_y ? std::string(b) : fmt(v));
+  }
+  if (log_y && yticks.size() < 2) {
+    // Under about a decade no whole or half decade may fall inside: ticks at round values instead
+    // (placed at their log10), so the panel always has labels.
+    yticks.clear();
+    const double lo = std::pow(10.0, y0), hi = std::pow(10.0, y1), st = nice_step(hi - lo, 4);
+    for (double v = std::ceil(lo / st) * st; v <= hi * (1 + 1e-12); v += st)
+      if (v > 0) yticks.emplace_back(std::log10(v), fmt(v));
+  }
+  for (const auto& [v, label] : yticks) {
+    const int p = static_cast<int>(std::lround(py(v)));
+    cv::line(img, {left, p}, {right, p}, grid, 1);
+    cv::putText(img, label, {r.x + 5, p + 4}, font, 0.4, black, 1, cv::LINE_AA);
   }
   for (double m : marks)
     if (std::isfinite(m) && m >= x0 && m <= x1) {
@@ -96,6 +111,11 @@ void panel(cv::Mat& img, cv::Rect r, Curves c, const std::string& title, const s
       cv::line(img, {p, top}, {p, bottom}, cv::Scalar(200, 200, 230), 1);
     }
   cv::rectangle(img, {left, top}, {right, bottom}, black, 1);
+  // The legend ends inside the frame, however long its labels: its left edge is set by the widest.
+  int label_w = 0;
+  for (const auto& l : c.labels)
+    if (!l.empty()) label_w = std::max(label_w, cv::getTextSize(l, font, 0.45, 1, nullptr).width);
+  const int legend_x = std::max(left + 5, right - 8 - label_w - 32);
   for (size_t k = 0; k < c.ys.size(); ++k) {
     const std::vector<double>& x = c.x(k);
     std::vector<cv::Point> pts;
@@ -116,8 +136,8 @@ void panel(cv::Mat& img, cv::Rect r, Curves c, const std::string& title, const s
     flush();
     if (k < c.labels.size() && !c.labels[k].empty()) {
       const int ly = top + 16 + 18 * static_cast<int>(k);
-      cv::line(img, {right - 150, ly - 4}, {right - 125, ly - 4}, colors[k % colors.size()], 2, cv::LINE_AA);
-      cv::putText(img, c.labels[k], {right - 118, ly}, font, 0.45, black, 1, cv::LINE_AA);
+      cv::line(img, {legend_x, ly - 4}, {legend_x + 25, ly - 4}, colors[k % colors.size()], 2, cv::LINE_AA);
+      cv::putText(img, c.labels[k], {legend_x + 32, ly}, font, 0.45, black, 1, cv::LINE_AA);
     }
   }
   cv::putText(img, title, {left, r.y + 20}, font, 0.55, black, 1, cv::LINE_AA);

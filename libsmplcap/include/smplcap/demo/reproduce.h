@@ -45,7 +45,7 @@ namespace smplcap::demo {
 struct ReproduceOptions {
   /// Output folder (created).
   TORCH_ARG(std::string, out) = "reproduce_out";
-  /// A reduced run for tests and CI: 60 frames per clip (the scripts cut short) and the demo's 60-step generator. Its
+  /// A reduced run for tests and CI: 60 frames per clip (each whole script compressed into them) and the demo's 60-step generator. Its
   /// numbers check that the experiments run, they are not results.
   TORCH_ARG(bool, quick) = false;
   /// Frames per camera and task (0 = 264; quick: 60). At least 60.
