@@ -136,3 +136,18 @@ def test_track_person_takes_the_given_box():
     assert smplcap.video.track_person(people, person=(195, 45, 40, 70)).chosen == [0, 0, 0]
     # A box around nobody: nobody is followed (never someone else).
     assert smplcap.video.track_person(people, person=(400, 400, 20, 20)).chosen == [-1, -1, -1]
+
+
+def test_capture_follows_the_chosen_person(tmp_path):
+    # capture(person=...) with the built-in detector: the result's detections are that person's.
+    require_movenet("lightning")
+    frames, near, far = _two_person_clip(tmp_path, frames=2)
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for t in range(frames.shape[0]):
+        smplcap.io.write_image(str(folder / f"f{t:03d}.png"), frames[t])
+    torch.manual_seed(0)
+    hmr, body = smplcap.Hmr(depth=18, input_size=64).eval(), smplcap.SMPL(tmp_path / "m.h5")
+    for person, want, other in ((None, near, far), (_box(far[0]), far, near)):
+        r = smplcap.video.capture(str(folder), None, hmr, body, person=person, iterations=1, progress=False)
+        assert (3 * _distance(r.detections, want) < _distance(r.detections, other)).all(), person
