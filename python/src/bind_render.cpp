@@ -4,6 +4,7 @@
 
 #include "bind.h"
 #include "smplcap/core/error.h"
+#include "smplcap/render/body_colors.h"
 #include "smplcap/render/overlay.h"
 #include "smplcap/render/plot.h"
 #include "smplcap/render/rasterizer.h"
@@ -45,6 +46,19 @@ void bind_render(py::module_& parent) {
           return render::part_colors(to_tensor(weights, "weights"), to_tensor(faces, "faces"));
         },
         py::arg("weights"), py::arg("faces"), "Per-face colours [F, 3] from skinning weights [V, J].");
+  m.def(
+      "face_cue_colors",
+      [](py::object colors, py::object rest_vertices, py::object faces, py::object weights, int64_t head_joint) {
+        return render::face_cue_colors(to_tensor(colors, "colors"), to_tensor(rest_vertices, "rest_vertices"),
+                                       to_tensor(faces, "faces"), to_tensor(weights, "weights"), head_joint);
+      },
+      py::arg("colors"), py::arg("rest_vertices"), py::arg("faces"), py::arg("weights"), py::arg("head_joint") = 15,
+      "colors [F, 3] with a face cue on the head (hair behind and on top, eyes, brows and mouth in front) so its front\n"
+      "and back differ (render/body_colors.h).");
+  m.def(
+      "body_colors",
+      [](const py::object& model) { return render::body_colors(unwrap_native(model).cast<const body::SMPL&>()); },
+      py::arg("model"), "part_colors of an SMPL model with its face cue: the colours of every synthetic render.");
   m.def(
       "draw_keypoints",
       [](py::object image, py::object keypoints, int thickness, double min_visibility) {

@@ -21,6 +21,7 @@
 #include "smplcap/io/bvh.h"
 #include "smplcap/io/npy.h"
 #include "smplcap/io/openpose.h"
+#include "smplcap/render/body_colors.h"
 #include "smplcap/render/rasterizer.h"
 
 namespace fs = std::filesystem;
@@ -414,7 +415,7 @@ std::string make_synthetic_images(const body::SMPL& model, const std::string& ou
   }
   const int W = o.width(), H = o.height();
   render::PinholeCamera cam{o.focal(), o.focal(), 0.5 * (W - 1), 0.5 * (H - 1)};
-  at::Tensor colors = render::part_colors(model.lbs_weights(), model.faces());
+  at::Tensor colors = render::body_colors(model);
   at::Tensor faces = model.faces();
   Annotations ann = Annotations::zeros(n);
   ann.dataset = fmt;
@@ -542,7 +543,7 @@ std::string make_synthetic_video(const body::SMPL& model, const std::string& out
   at::Tensor R = torch::stack({torch::eye(3, torch::kDouble), R1}), tt = torch::stack({torch::zeros({3}, torch::kDouble), t1});
   render::PinholeCamera cam{o.focal(), o.focal(), 0.5 * (W - 1), 0.5 * (H - 1)};
   at::Tensor K = torch::tensor({o.focal(), 0.0, cam.cx, 0.0, o.focal(), cam.cy, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
-  at::Tensor colors = render::part_colors(model.lbs_weights(), model.faces());
+  at::Tensor colors = render::body_colors(model);
   cv::Mat bg0 = make_background(W, H, rng), bg1 = make_background(W, H, rng);
   at::Tensor joints3d = torch::zeros({2, T, 19, 3}), kp2d = torch::zeros({2, T, 19, 3}), transl = torch::zeros({T, 3});
   // Root placement from the first frame, then a slow walk sideways.
@@ -617,7 +618,7 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
   render::PinholeCamera cam{o.focal(), o.focal(), 0.5 * (W - 1), 0.5 * (H - 1)};
   at::Tensor K =
       torch::tensor({o.focal(), 0.0, cam.cx, 0.0, o.focal(), cam.cy, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
-  at::Tensor colors = render::part_colors(model.lbs_weights(), model.faces());
+  at::Tensor colors = render::body_colors(model);
   const int64_t J = static_cast<int64_t>(sizeof(kIpiJoints) / sizeof(kIpiJoints[0]));
   std::vector<int64_t> smpl_of(static_cast<size_t>(J)), bvh_of(24, -1);
   for (int64_t j = 0; j < J; ++j) {

@@ -44,8 +44,9 @@ namespace {
 constexpr int64_t kFullFrames = 264, kQuickFrames = 90, kQuickSteps = 60;
 // Part of the cached generator's name: what it was trained with. Bump it when the training data or
 // the crop framing changes, so a cache from before is retrained, never used with crops it did not
-// see. 2: the box diagonal is 150/224 of the input size (85.7 px at 128; was 150 px, issue 27).
-constexpr int kGeneratorVersion = 2;
+// see. 2: the box diagonal is 150/224 of the input size (85.7 px at 128; was 150 px, issue 27);
+// 3: the renders' face cue (render/body_colors.h).
+constexpr int kGeneratorVersion = 3;
 using detail::kFps;
 
 DemoRow to_row(const std::string& name, const mocap::Comparison& c) {

@@ -12,7 +12,7 @@
 ///    truth).
 /// 3. Single-frame prediction by a small generator (ResNet-18 at 128 px) trained on the project's
 ///    synthetic renders by configs/synthetic_small.yaml (embedded here); trained on the first run
-///    and cached (cache_dir()/generator_v2.pt: the version names the training data and crop
+///    and cached (cache_dir()/generator_v3.pt: the version names the training data and crop
 ///    framing, so a change to them retrains), or given with `checkpoint`. It only knows synthetic
 ///    renders: docs/training.md trains the paper's ResNet-50 on real data with a real SMPL file.
 /// 4. Video refinement per camera (Eq. 11–17) with the subject's height, after the detections'
