@@ -34,6 +34,7 @@ struct AnimExportArgs {
   std::string result, out, model, format, rest_pose = "smpl", naming = "smpl", unit, order = "ZXY", up = "body", blender;
   double fps = 0, focal = 0;
   int precision = 6;
+  bool no_pose_correctives = false;
 };
 struct ViewArgs {
   std::string dir, out, model, npm_dir, video, up = "body";
@@ -103,6 +104,8 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
         ->capture_default_str();
     cmd->add_option("--up", a->up, "the vertical: body or camera")->capture_default_str();
     cmd->add_option("--blender", a->blender, "FBX: the Blender executable (default: $SMPLCAP_BLENDER, else blender on PATH)");
+    cmd->add_flag("--no-pose-correctives", a->no_pose_correctives,
+                  "glb/FBX: leave out SMPL's pose-corrective blend shapes (207 morph targets; ~17 MB for SMPL's mesh)");
     cmd->callback([a]() {
       io::CaptureResult r = io::read_capture_result(a->result);
       body::SMPL model = a->model.empty() ? mocap::load_result_model(r)  // the result's own, or a clear error
@@ -111,7 +114,7 @@ void register_mocap_commands(CLI::App& app, GlobalOptions& global) {
           model, r, a->out,
           mocap::ExportOptions().format(a->format).rest_pose(a->rest_pose).naming(a->naming).unit(a->unit).fps(a->fps)
               .order(a->order).precision(a->precision).root(mocap::RootMotionOptions().focal(a->focal).up(a->up))
-              .blender(a->blender));
+              .blender(a->blender).pose_correctives(!a->no_pose_correctives));
       std::cout << s.path << ": " << s.format << ", " << s.num_frames << " frames at " << s.fps << " fps" << std::endl;
     });
   }

@@ -64,7 +64,7 @@ def write_capture_folder(result, video_or_frames="", out_dir=".", *, model="", o
 
 
 def export(result, path, *, format="", rest_pose="smpl", naming="smpl", unit="", fps=0.0, body=None, order="ZXY",
-           precision=6, focal=0.0, up="body", blender=""):
+           precision=6, focal=0.0, up="body", blender="", pose_correctives=True):
     """Writes a capture result's motion (a path to RESULT.h5, a smplcap.io.CaptureResult or a dict;
     one camera or fused) for animation tools, atomically (docs/outputs.md "Export"), with the
     options of ``smplcap export``:
@@ -75,11 +75,14 @@ def export(result, path, *, format="", rest_pose="smpl", naming="smpl", unit="",
     - ``naming``: "smpl" or "mixamo" bone names (``smplcap.mocap.bone_names``).
     - ``unit``: "cm" or "m" ("" = cm for BVH, m for glb/fbx). ``fps``: resampled (slerp); 0 = the clip's.
     - ``body``: the model (path or smplcap.SMPL; default the result's). ``blender``: its executable.
+    - ``pose_correctives``: glb/FBX carry SMPL's pose-corrective blend shapes as 207 morph targets
+      (exact SMPL vertices; ~17 MB for SMPL's mesh); False: linear blend skinning only (~0.5 MB).
 
     Returns dict(path, format, num_frames, fps)."""
     body = getattr(body, "_native", body)  # a smplcap.SMPL module: its native model
     return _C.export_result(_arg(result), str(_os.fspath(path)), str(format), str(rest_pose), str(naming), str(unit),
-                            float(fps), _arg(body), str(order), int(precision), float(focal), str(up), str(blender))
+                            float(fps), _arg(body), str(order), int(precision), float(focal), str(up), str(blender),
+                            bool(pose_correctives))
 
 
 def view(result, out=None, *, body=None, video=None, plots=None, npm_dir="", title="", up="body"):

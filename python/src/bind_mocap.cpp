@@ -294,7 +294,7 @@ void bind_export(py::module_& m) {
       "export_result",
       [](const py::object& result, const std::string& path, const std::string& format, const std::string& rest_pose,
          const std::string& naming, const std::string& unit, double fps, py::object body, const std::string& order,
-         int precision, double focal, const std::string& up, const std::string& blender) {
+         int precision, double focal, const std::string& up, const std::string& blender, bool pose_correctives) {
         io::CaptureResult r = as_capture_result(result);
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? body::load_body_model(body.cast<std::string>(), 10, torch::kDouble)
@@ -305,7 +305,7 @@ void bind_export(py::module_& m) {
           s = mocap::export_result(model, r, path,
                                    mocap::ExportOptions().format(format).rest_pose(rest_pose).naming(naming).unit(unit).fps(fps)
                                        .order(order).precision(precision).root(mocap::RootMotionOptions().focal(focal).up(up))
-                                       .blender(blender));
+                                       .blender(blender).pose_correctives(pose_correctives));
         }
         py::dict d;
         d["path"] = s.path;
@@ -317,6 +317,7 @@ void bind_export(py::module_& m) {
       py::arg("result"), py::arg("path"), py::arg("format") = "", py::arg("rest_pose") = "smpl", py::arg("naming") = "smpl",
       py::arg("unit") = "", py::arg("fps") = 0.0, py::arg("body") = py::none(), py::arg("order") = "ZXY",
       py::arg("precision") = 6, py::arg("focal") = 0.0, py::arg("up") = "body", py::arg("blender") = "",
+      py::arg("pose_correctives") = true,
       "Writes a capture result's motion as glb, retargeting BVH or FBX (through Blender), atomically;\n"
       "returns dict(path, format, num_frames, fps).");
   m.def("resample_motion",

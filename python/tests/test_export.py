@@ -90,13 +90,8 @@ def node_or_skip():
                     "packages into SMPLCAP_NPM_DIR): the glb checks did not run")
 
 
-def test_glb_passes_the_validator_and_threejs_skins_it_like_smpl(capture):
-    node_or_skip()
-    out = capture["dir"] / "motion.glb"
-    s = smplcap.export(capture["result"], out)
-    assert s["format"] == "glb" and s["num_frames"] == T and s["fps"] == FPS
-    frames = [0, 13, 24, 47]
-    r = subprocess.run(["node", str(HERE / "gltf_check.mjs"), str(NPM), str(out), str(FPS)] + [str(f) for f in frames],
+def threejs_read(path, frames):
+    r = subprocess.run(["node", str(HERE / "gltf_check.mjs"), str(NPM), str(path), str(FPS)] + [str(f) for f in frames],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     got = json.loads(r.stdout)
@@ -104,13 +99,36 @@ def test_glb_passes_the_validator_and_threejs_skins_it_like_smpl(capture):
     assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"]
     assert got["names"] == smplcap.smpl_joint_names()
     assert abs(got["duration"] - (T - 1) / FPS) < 1e-5
+    return got
+
+
+def test_glb_passes_the_validator_and_threejs_skins_it_like_smpl(capture):
+    node_or_skip()
+    frames = [0, 13, 24, 47]
     w = capture["world"]
-    joints, verts = lbs_reference(capture["body"], w["betas"], w["poses"], w["transl"])
-    assert np.abs(joints - w["joints"]).max() < 1e-9  # the reference skeleton is SMPL's
+    body = capture["body"]
+    # With the pose correctives (the default): three.js's vertices are SMPL's forward.
+    out = capture["dir"] / "motion.glb"
+    s = smplcap.export(capture["result"], out)
+    assert s["format"] == "glb" and s["num_frames"] == T and s["fps"] == FPS
+    got = threejs_read(out, frames)
+    smpl = body(betas=torch.tensor(w["betas"]).expand(T, -1), pose=torch.tensor(w["poses"]), transl=torch.tensor(w["transl"]))
+    full = smpl.vertices.detach().numpy()
     err_j = max(np.abs(np.array(f["joints"]) - w["joints"][f["frame"]]).max() for f in got["frames"])
-    err_v = max(np.abs(np.array(f["vertices"]).reshape(-1, 3) - verts[f["frame"]]).max() for f in got["frames"])
-    print(f"three.js: max joint error {err_j * 1e3:.4f} mm, max skinned-vertex error {err_v * 1e3:.4f} mm")
-    assert err_j < 1e-3 and err_v < 1e-3
+    err_v = max(np.abs(np.array(f["vertices"]).reshape(-1, 3) - full[f["frame"]]).max() for f in got["frames"])
+    # Without them: linear blend skinning, against a NumPy skinning of the model's own arrays.
+    lbs = capture["dir"] / "motion_lbs.glb"
+    smplcap.export(capture["result"], lbs, pose_correctives=False)
+    got2 = threejs_read(lbs, frames)
+    joints, verts = lbs_reference(body, w["betas"], w["poses"], w["transl"])
+    assert np.abs(joints - w["joints"]).max() < 1e-9  # the reference skeleton is SMPL's
+    err_l = max(np.abs(np.array(f["vertices"]).reshape(-1, 3) - verts[f["frame"]]).max() for f in got2["frames"])
+    corr = np.abs(verts - full).max()  # what the correctives move on this clip
+    print(f"three.js: max joint error {err_j * 1e3:.4f} mm, skinned vertices vs SMPL forward {err_v * 1e3:.4f} mm "
+          f"({out.stat().st_size / 1e6:.1f} MB); without correctives vs NumPy LBS {err_l * 1e3:.4f} mm "
+          f"({lbs.stat().st_size / 1e6:.2f} MB; the correctives move vertices up to {corr * 1e3:.1f} mm)")
+    assert err_j < 1e-3 and err_v < 1e-3 and err_l < 1e-3
+    assert corr > 2e-3  # the clip bends joints enough for the correctives to matter
 
 
 def test_tpose_bvh_rest_is_the_posed_smpl_tpose_and_moves_like_the_smpl_rest_bvh(capture):

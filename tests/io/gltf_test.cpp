@@ -125,7 +125,7 @@ TEST(Gltf, InconsistentScenesAreRefused) {
   refused(s, "times must increase");
   s = two_bones();
   s.channels[0].path = "scale";
-  refused(s, "rotation or translation");
+  refused(s, "rotation, translation or weights");
   s = two_bones();
   s.channels[1].values.pop_back();
   refused(s, "should have 6 values");

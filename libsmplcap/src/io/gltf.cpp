@@ -79,6 +79,11 @@ void GltfScene::validate(const std::string& what) const {
     for (uint16_t j : mesh.joints)
       SMPLCAP_CHECK(j < skin_joints.size(), ConfigError, what, ": mesh joint ", j, " is not a skin joint (", skin_joints.size(), ")");
     for (float x : mesh.positions) SMPLCAP_CHECK(std::isfinite(x), ConfigError, what, ": mesh positions are not finite");
+    for (size_t t = 0; t < mesh.morph_targets.size(); ++t) {
+      SMPLCAP_CHECK(mesh.morph_targets[t].size() == nv * 3, ConfigError, what, ": morph target ", t, " should be N·3 floats (N = ",
+                    nv, "), got ", mesh.morph_targets[t].size());
+      for (float x : mesh.morph_targets[t]) SMPLCAP_CHECK(std::isfinite(x), ConfigError, what, ": morph target ", t, " is not finite");
+    }
     SMPLCAP_CHECK(!skin_joints.empty(), ConfigError, what, ": a skinned mesh needs skin joints");
   }
   for (int j : skin_joints) SMPLCAP_CHECK(j >= 0 && j < n, ConfigError, what, ": skin joint node ", j, " out of range");
@@ -89,9 +94,13 @@ void GltfScene::validate(const std::string& what) const {
     SMPLCAP_CHECK(times[k] > times[k - 1], ConfigError, what, ": animation times must increase (key ", k, ")");
   SMPLCAP_CHECK(times.empty() || times[0] >= 0, ConfigError, what, ": animation times must not be negative");
   for (const auto& c : channels) {
-    SMPLCAP_CHECK(c.node >= 0 && c.node < n, ConfigError, what, ": animation channel node ", c.node, " out of range");
-    const size_t w = c.path == "rotation" ? 4 : c.path == "translation" ? 3 : 0;
-    SMPLCAP_CHECK(w != 0, ConfigError, what, ": animation channel path should be rotation or translation, got \"", c.path, "\"");
+    SMPLCAP_CHECK(c.path == "weights" || (c.node >= 0 && c.node < n), ConfigError, what, ": animation channel node ", c.node,
+                  " out of range");
+    const size_t w = c.path == "rotation" ? 4 : c.path == "translation" ? 3 : c.path == "weights" ? mesh.morph_targets.size() : 0;
+    SMPLCAP_CHECK(c.path == "rotation" || c.path == "translation" || c.path == "weights", ConfigError, what,
+                  ": animation channel path should be rotation, translation or weights, got \"", c.path, "\"");
+    SMPLCAP_CHECK(c.path != "weights" || (w > 0 && !mesh.positions.empty()), ConfigError, what,
+                  ": a weights channel needs a mesh with morph targets");
     SMPLCAP_CHECK(c.values.size() == w * times.size(), ConfigError, what, ": channel ", c.path, " of node ", c.node,
                   " should have ", w * times.size(), " values, got ", c.values.size());
     for (float x : c.values) SMPLCAP_CHECK(std::isfinite(x), ConfigError, what, ": animation values are not finite");
@@ -124,10 +133,19 @@ std::string format_glb(const GltfScene& s) {
     attr["JOINTS_0"] = b.add(m.joints.data(), m.joints.size() * 2, kUShort, "VEC4", m.joints.size() / 4, kArrayBuffer);
     attr["WEIGHTS_0"] = b.floats(m.weights, "VEC4", 4, kArrayBuffer, false);
     const int idx = b.add(m.indices.data(), m.indices.size() * 4, kUInt, "SCALAR", m.indices.size(), kElementArrayBuffer);
+    nlohmann::json targets = nlohmann::json::array();
+    for (const auto& t : m.morph_targets) targets.push_back({{"POSITION", b.floats(t, "VEC3", 3, kArrayBuffer, true)}});
     doc["materials"] = {{{"name", "body"},
                          {"pbrMetallicRoughness", {{"baseColorFactor", m.color}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.8}}},
                          {"doubleSided", true}}};
-    doc["meshes"] = {{{"name", m.name}, {"primitives", {{{"attributes", attr}, {"indices", idx}, {"material", 0}, {"mode", 4}}}}}};
+    nlohmann::json prim = {{"attributes", attr}, {"indices", idx}, {"material", 0}, {"mode", 4}};
+    nlohmann::json mesh = {{"name", m.name}};
+    if (!targets.empty()) {
+      prim["targets"] = targets;
+      mesh["weights"] = std::vector<float>(m.morph_targets.size(), 0.0f);
+    }
+    mesh["primitives"] = nlohmann::json::array({prim});
+    doc["meshes"] = nlohmann::json::array({mesh});
     const int ibm = b.floats(s.inverse_bind_matrices, "MAT4", 16, 0, false);
     nlohmann::json skin = {{"joints", s.skin_joints}, {"inverseBindMatrices", ibm}};
     if (!roots.empty()) skin["skeleton"] = roots[0];
@@ -141,11 +159,14 @@ std::string format_glb(const GltfScene& s) {
   if (!s.times.empty() && !s.channels.empty()) {
     const int in = b.floats(s.times, "SCALAR", 1, 0, true);
     nlohmann::json samplers = nlohmann::json::array(), channels = nlohmann::json::array();
+    const int mesh_node = static_cast<int>(s.nodes.size());
     for (const auto& c : s.channels) {
-      const bool rot = c.path == "rotation";
-      const int out = b.floats(c.values, rot ? "VEC4" : "VEC3", rot ? 4 : 3, 0, false);
+      const bool rot = c.path == "rotation", weights = c.path == "weights";
+      const int out = weights ? b.floats(c.values, "SCALAR", 1, 0, false)
+                              : b.floats(c.values, rot ? "VEC4" : "VEC3", rot ? 4 : 3, 0, false);
       samplers.push_back({{"input", in}, {"output", out}, {"interpolation", "LINEAR"}});
-      channels.push_back({{"sampler", samplers.size() - 1}, {"target", {{"node", c.node}, {"path", c.path}}}});
+      channels.push_back(
+          {{"sampler", samplers.size() - 1}, {"target", {{"node", weights ? mesh_node : c.node}, {"path", c.path}}}});
     }
     doc["animations"] = {{{"name", s.animation_name}, {"samplers", samplers}, {"channels", channels}}};
   }

@@ -281,6 +281,21 @@ io::GltfScene motion_to_gltf(const body::SMPL& model, const at::Tensor& betas_in
   const double* tp = tr.data_ptr<double>();
   for (int64_t i = 0; i < T * 3; ++i) root.values.push_back(static_cast<float>(tp[i]));
   s.channels.push_back(root);
+  if (o.pose_correctives()) {
+    // Morph target k = posedirs row k (N·3); its weight at frame t = SMPL's pose feature k.
+    at::Tensor P = model.posedirs().to(torch::kCPU, torch::kFloat).contiguous();
+    SMPLCAP_CHECK(P.dim() == 2 && P.size(0) == 23 * 9 && P.size(1) == N * 3, ConfigError,
+                  "glb export: the body model's posedirs should be [207, N·3], got ", P.sizes());
+    const float* pp = P.data_ptr<float>();
+    for (int64_t k = 0; k < P.size(0); ++k) s.mesh.morph_targets.emplace_back(pp + k * N * 3, pp + (k + 1) * N * 3);
+    io::GltfChannel wc{-1, "weights", {}};
+    wc.values.reserve(static_cast<size_t>(T * 207));
+    for (int64_t k = 0; k < T; ++k)
+      for (int64_t j = 1; j < 24; ++j)
+        for (int e = 0; e < 9; ++e)
+          wc.values.push_back(static_cast<float>(Rp[9 * (k * 24 + j) + e] - (e % 4 == 0 ? 1.0 : 0.0)));
+    s.channels.push_back(wc);
+  }
   s.validate("glb export");
   return s;
 }

@@ -260,7 +260,9 @@ std::string write_page(const body::SMPL& model, const io::CaptureResult& r, cons
        << "\", \"three/addons/controls/OrbitControls.js\": \"" << js_module_url(orbit) << "\"}}";
 
   mocap::WorldMotion w = mocap::world_motion(model, r, o.root());
-  const io::GltfScene s = mocap::motion_to_gltf(model, w.betas, w.poses, w.transl, w.fps);
+  // The page skins on the GPU without the pose correctives (a few mm; 17 MB of morph targets).
+  const io::GltfScene s =
+      mocap::motion_to_gltf(model, w.betas, w.poses, w.transl, w.fps, mocap::ExportOptions().pose_correctives(false));
   std::ostringstream data;
   data.precision(9);
   data << "{\"frames\": " << r.num_frames() << ", \"fps\": " << w.fps << ", \"names\": [";

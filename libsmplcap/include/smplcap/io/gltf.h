@@ -8,8 +8,8 @@
 /// Layout written (glTF 2.0 §5): one buffer (the GLB's BIN chunk), one bufferView per accessor
 /// (offsets 4-byte aligned), accessors with min/max where the spec requires them (POSITION and
 /// animation inputs), JOINTS_0 as UNSIGNED_SHORT VEC4, WEIGHTS_0 FLOAT VEC4, indices UNSIGNED_INT,
-/// inverse bind matrices FLOAT MAT4 (column-major), one PBR material of a base colour, animation
-/// samplers LINEAR (slerp for rotations). Node 0.. are the skeleton (parents before children), then
+/// inverse bind matrices FLOAT MAT4 (column-major), morph targets FLOAT VEC3 (with min/max), one
+/// PBR material of a base colour, animation samplers LINEAR (slerp for rotations). Node 0.. are the skeleton (parents before children), then
 /// the mesh node (a scene root without a transform, as the spec asks of skinned meshes). Units are
 /// the caller's (glTF means metres, y up).
 ///
@@ -49,13 +49,17 @@ struct GltfMesh {
   std::vector<uint16_t> joints;   ///< [N·4] indices into GltfScene::skin_joints
   std::vector<float> weights;     ///< [N·4] each row sums to 1
   std::array<float, 4> color{{0.55f, 0.75f, 0.95f, 1.0f}};  ///< base colour, linear RGBA
+  /// Morph targets: per target N·3 position displacements (added before skinning, glTF §3.7.2.2),
+  /// animated by a "weights" channel.
+  std::vector<std::vector<float>> morph_targets;
 };
 
 /// An animated property of a node over GltfScene::times.
 struct GltfChannel {
-  int node = 0;
-  std::string path;           ///< "rotation" (4 floats per key, x y z w) or "translation" (3)
-  std::vector<float> values;  ///< [K·4] or [K·3], K = times.size()
+  int node = 0;               ///< a skeleton node; ignored for "weights" (the mesh node)
+  /// "rotation" (4 floats per key, x y z w), "translation" (3) or "weights" (one per morph target)
+  std::string path;
+  std::vector<float> values;  ///< [K·4], [K·3] or [K·M], K = times.size(), M morph targets
 };
 
 struct GltfScene {

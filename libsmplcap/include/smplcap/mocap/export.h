@@ -10,11 +10,14 @@
 ///
 /// glb: the body mesh of the model (the shaped rest mesh of the motion's β), its skin — 24 joint
 /// nodes at the shaped rest joints, inverse bind matrices, SMPL's lbs_weights reduced to the 4
-/// largest per vertex and renormalised (glTF's JOINTS_0/WEIGHTS_0; SMPL has at most 4 non-zero
-/// weights on nearly every vertex, the synthetic model at most 3) — and one animation: each joint's
-/// local rotation (quaternion) and the root's translation, at the clip's rate. Linear blend
-/// skinning only: SMPL's pose-corrective blend shapes are not in the file (up to a few mm on bent
-/// joints). Rest pose SMPL's (a T-pose bind pose would change the skinning); metres only.
+/// largest per vertex and renormalised (glTF's JOINTS_0/WEIGHTS_0; exact for the synthetic model,
+/// which has at most 3 non-zero weights per vertex; for an SMPL file the smallest weights of a vertex
+/// with more than 4 are dropped) — and one animation: each joint's
+/// local rotation (quaternion) and the root's translation, at the clip's rate. SMPL's
+/// pose-corrective blend shapes (posedirs) are 207 morph targets whose weights are SMPL's pose
+/// feature (R_j − I for joints 1..23, row-major) at every frame, so the skinned vertices are SMPL's
+/// at every key (ExportOptions::pose_correctives false leaves them out). Rest pose SMPL's (a T-pose
+/// bind pose would change the skinning); metres only.
 ///
 /// BVH for retargeting: rest pose "smpl" (SMPL's rest joints, as smpl_motion_to_bvh) or "tpose"
 /// (body::smpl_tpose_rotations(): arms level) with the motion re-expressed so that every world
@@ -68,6 +71,10 @@ struct ExportOptions {
   /// BVH: decimals of the numbers.
   TORCH_ARG(int, precision) = 6;
   TORCH_ARG(RootMotionOptions, root) = {};
+  /// glb/FBX: SMPL's pose-corrective blend shapes as 207 morph targets animated per frame (exact
+  /// SMPL vertices at every frame; about 17 MB for SMPL's 6890 vertices). false: linear blend
+  /// skinning only (up to about 1 cm off at bent joints), a file of about 0.5 MB.
+  TORCH_ARG(bool, pose_correctives) = true;
   /// FBX: the Blender executable ("" = $SMPLCAP_BLENDER, else `blender` on PATH).
   TORCH_ARG(std::string, blender) = "";
 };
@@ -90,7 +97,7 @@ std::pair<at::Tensor, at::Tensor> resample_motion(const at::Tensor& poses, const
 io::Bvh motion_to_retarget_bvh(const body::SMPL& model, const at::Tensor& betas, const at::Tensor& poses,
                                const at::Tensor& transl, double fps, const ExportOptions& options = {});
 
-/// The glTF scene of a motion (file comment) at `fps`. Options used: naming.
+/// The glTF scene of a motion (file comment) at `fps`. Options used: naming, pose_correctives.
 io::GltfScene motion_to_gltf(const body::SMPL& model, const at::Tensor& betas, const at::Tensor& poses,
                              const at::Tensor& transl, double fps, const ExportOptions& options = {});
 
