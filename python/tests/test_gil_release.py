@@ -178,3 +178,10 @@ def test_train_bindings(sets, tmp_path):
     assert again["steps"] == 1
     m = smplcap.evaluate(tmp_path / "run" / "checkpoints" / "latest.pt", cfg)  # train.evaluate_text
     assert m["val/mpjpe"] > 0
+
+
+def test_pose_fit_binding(body, python_beside_the_calls):
+    idx = [1, 2, 4, 5, 7, 8, 12, 15, 16, 17, 18, 19, 20, 21]
+    targets = body.forward_joints(pose=torch.zeros(3, 72)).joints[:, idx]
+    fit = smplcap.data.fit_poses_to_joints(body, targets, idx, iterations=20, progress=True)  # data/motions.h
+    assert fit["poses"].shape == (3, 72) and fit["residual_mm"].shape == (3,)
