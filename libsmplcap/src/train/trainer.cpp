@@ -28,7 +28,6 @@
 #include "smplcap/data/loader.h"
 #include "smplcap/data/readers.h"
 #include "smplcap/eval/metrics.h"
-#include "smplcap/geometry/procrustes.h"
 #include "smplcap/losses/losses.h"
 #include "smplcap/nets/checkpoint.h"
 #include "smplcap/nets/discriminator.h"

@@ -11,7 +11,6 @@
 #include "smplcap/core/error.h"
 #include "smplcap/core/fs.h"
 #include "smplcap/core/progress.h"
-#include "smplcap/geometry/rotation.h"
 #include "smplcap/losses/losses.h"
 #include "smplcap/nets/theta.h"
 

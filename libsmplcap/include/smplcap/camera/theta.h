@@ -7,7 +7,7 @@
 ///         0  1   2    3..5                            6..74                      75..84
 ///
 /// The views below are slices (no copy) of a [B, 85] tensor; autograd flows through them.
-/// (Moved here from nets/theta.h, which forwards to these names.)
+/// (nets/theta.h adds Θ's mean values, the regressor's starting point.)
 #pragma once
 
 #include <ATen/core/Tensor.h>
