@@ -95,6 +95,10 @@ def test_detect_follows_the_largest_person_or_the_given_box(tmp_path):
         net.detect(frames, person=(1, 2, 3))
     with pytest.raises(smplcap.ConfigError, match="width and height"):
         net.detect(frames, person=(10, 10, -5, 20))
+    with pytest.raises(smplcap.ConfigError, match="looks like fractions of the frame"):
+        net.detect(frames, person=(0.6, 0.2, 0.2, 0.5))
+    with pytest.raises(smplcap.ConfigError, match="lies outside the 320 x 240 frame"):
+        net.detect(frames, person=(400, 10, 50, 100))
 
 
 def test_cli_detect_person_box(tmp_path):

@@ -294,6 +294,16 @@ FrameDetection MoveNetImpl::detect_frame_impl(const at::Tensor& rgb, const Frame
     d.target_seen = previous.target_seen;
   } else {
     d.target = person_box(options_.person());
+    if (d.target) {
+      const auto& b = *d.target;
+      SMPLCAP_CHECK(!(b.x1 <= 1.5 && b.y1 <= 1.5 && d.width > 16 && d.height > 16), ConfigError,
+                    "person: the box (x, y, w, h) = (", b.x0, ", ", b.y0, ", ", b.x1 - b.x0, ", ", b.y1 - b.y0,
+                    ") looks like fractions of the frame: it is image pixels (multiply by the frame size, ", d.width,
+                    " x ", d.height, ")");
+      SMPLCAP_CHECK(b.x1 > 0 && b.y1 > 0 && b.x0 < double(d.width) && b.y0 < double(d.height), ConfigError,
+                    "person: the box (x, y, w, h) = (", b.x0, ", ", b.y0, ", ", b.x1 - b.x0, ", ", b.y1 - b.y0,
+                    ") lies outside the ", d.width, " x ", d.height, " frame (it is image pixels: top-left corner and size)");
+    }
   }
   if (!options_.search() || !same_region(d.crop, box)) {
     // Following the person of the previous frame (or the tutorial's letterbox without a search).
