@@ -10,6 +10,7 @@ import pytest
 import torch
 
 from conftest import sample_file
+import smplcap
 import smplcap.data as D
 
 
@@ -158,6 +159,26 @@ def test_samples_and_mixed_loader(tmp_path):
     assert b["images"].shape == (4, 3, 224, 224) and b["mocap_pose"].shape == (12, 72)
     again = D.Mixed([ds, ds], [1, 1], [mocap], batch_size=4, num_workers=0, seed=3)
     assert torch.equal(again[0]["images"], b["images"])
+
+
+def test_mixed_loader_warns_once_per_bad_image(tmp_path):
+    # skip_bad: a broken image is skipped every time it is drawn, and warned about once (issue 32:
+    # the same warning was printed again and again within one call).
+    path = shared("coco/test_coco.json")
+    ds = D.COCO(path, image_root=str(tmp_path), min_keypoints=1)
+    _write_images(ds.annotations, str(tmp_path))
+    paths = sorted(set(ds.annotations.image_paths))
+    (tmp_path / paths[0]).write_bytes(b"not an image")
+    messages = []
+    smplcap.set_log_sink(lambda level, m: messages.append(m))
+    try:
+        mixed = D.Mixed([ds], batch_size=8, num_workers=0, seed=1, skip_bad=True, crop_size=64, augment=False)
+        for b in range(6):
+            assert mixed[b]["images"].shape == (8, 3, 64, 64)
+    finally:
+        smplcap.set_log_sink(None)
+    bad = [m for m in messages if paths[0] in m]
+    assert len(bad) == 1 and "skipped" in bad[0], messages
 
 
 def _struct_array(rows, fields):

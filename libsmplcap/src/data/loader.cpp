@@ -8,6 +8,8 @@
 #include <exception>
 #include <map>
 #include <mutex>
+#include <set>
+#include <string>
 #include <thread>
 
 #include "preprocess_impl.h"
@@ -22,6 +24,10 @@ struct MixedLoader::Impl {
   std::vector<double> weights;
   at::Tensor mocap_pose, mocap_betas;
   LoaderOptions options;
+
+  // Images that failed to load (skip_bad): each is warned about once, not every time it is drawn.
+  mutable std::mutex warned_mu;
+  mutable std::set<std::string> warned;
 
   // Prefetch state.
   std::mutex mu;
@@ -109,7 +115,12 @@ struct MixedLoader::Impl {
           rgb = detail::imread_rgb(ann.image_path, str(ds.source, ": sample ", i));
         } catch (const IoError& e) {
           if (!o.skip_bad() || attempt >= 100) throw;
-          log_warning(e.what(), " (skipped)");
+          bool first = false;
+          {
+            std::lock_guard<std::mutex> lock(warned_mu);
+            first = warned.insert(ann.image_path).second;
+          }
+          if (first) log_warning(e.what(), " (skipped whenever it is drawn; warned once)");
           continue;
         }
         const CropTransform t = crop_transform(ann, o.sample().crop(), aug);
