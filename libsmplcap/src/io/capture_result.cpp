@@ -5,6 +5,7 @@
 #include <torch/types.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -42,8 +43,15 @@ const std::vector<Field>& fields() {
       {"detections", &CaptureResult::detections, {19, 3}},
       {"crop_to_image", &CaptureResult::crop_to_image, {2, 3}},
       {"frame_index", &CaptureResult::frame_index, {}},
+      {"detection_flags", &CaptureResult::detection_flags, {}},
+      {"contacts", &CaptureResult::contacts, {2}},
   };
   return f;
+}
+
+// The integer per-frame fields: stored, read and converted as int64, never as floats.
+bool is_integer_field(const std::string& name) {
+  return name == "frame_index" || name == "detection_flags" || name == "contacts";
 }
 
 // The two parameter sets: theta and its split (cameras | poses | betas).
@@ -190,7 +198,7 @@ CaptureResult CaptureResult::to(at::ScalarType dtype) const {
     at::Tensor& t = r.*(f.member);
     if (!t.defined()) continue;
     const std::string name = f.name;
-    if (name == "frame_index") t = t.to(torch::kCPU, torch::kLong);
+    if (is_integer_field(name)) t = t.to(torch::kCPU, torch::kLong);
     else if (name == "crop_to_image") t = t.to(torch::kCPU, torch::kDouble);
     else t = t.to(torch::kCPU, dtype);
   }
@@ -242,6 +250,8 @@ void write_capture_result(const std::string& path, const CaptureResult& in) {
       const std::string name = f.name;
       if (name == "frame_index")
         h.write(f.name, t.defined() ? t.detach().to(torch::kCPU, torch::kLong).contiguous() : torch::arange(n, torch::kLong));
+      else if (t.defined() && is_integer_field(name))
+        h.write(f.name, t.detach().to(torch::kCPU, torch::kLong).contiguous());
       else if (t.defined())
         h.write(f.name, t.detach().to(torch::kCPU, name == "crop_to_image" ? torch::kDouble : torch::kFloat).contiguous());
     }
@@ -264,9 +274,21 @@ void write_capture_result(const std::string& path, const CaptureResult& in) {
     h.write_attribute("/", "report_weak_frames", q.weak_frames);
     h.write_attribute("/", "report_root_speed_max", q.root_speed_max);
     h.write_attribute("/", "report_fast_root_steps", q.fast_root_steps);
+    h.write_attribute("/", "report_detections_flagged", q.detections_flagged);
+    h.write_attribute("/", "report_jitter", q.jitter);
+    h.write_attribute("/", "report_foot_sliding_mm", q.foot_sliding_mm);
+    h.write_attribute("/", "report_below_floor_fraction", q.below_floor_fraction);
+    h.write_attribute("/", "report_floor_tilt_deg", q.floor_tilt_deg);
+    h.write_attribute("/", "report_contact_frames", q.contact_frames);
     std::string warnings;
     for (const auto& w : q.warnings) warnings += (warnings.empty() ? "" : "\n") + w;
     h.write_attribute("/", "report_warnings", warnings);
+    if (!q.stage_seconds.empty() || q.total_seconds > 0) {
+      std::string stages;
+      for (const auto& [name, sec] : q.stage_seconds) stages += smplcap::str(stages.empty() ? "" : "\n", name, "=", sec);
+      h.write_attribute("/", "report_stage_seconds", stages);
+      h.write_attribute("/", "report_total_seconds", q.total_seconds);
+    }
     h.write_attribute("/", "keypoints_source", r.keypoints_source);
     h.write_attribute("/", "smplcap_version", r.smplcap_version.empty() ? std::string(version()) : r.smplcap_version);
   });
@@ -279,7 +301,7 @@ CaptureResult read_capture_result(const std::string& path) {
   for (const auto& f : fields()) {
     if (!h.has(f.name)) continue;
     const std::string name = f.name;
-    auto t = h.read(f.name).to(name == "frame_index" ? torch::kLong : torch::kDouble);
+    auto t = h.read(f.name).to(is_integer_field(name) ? torch::kLong : torch::kDouble);
     // betas may hold one row for the whole sequence (derive_parameters expands it).
     const bool one_row = (name == "betas" || name == "betas_init") && t.dim() == 2 && t.size(0) == 1;
     SMPLCAP_CHECK(shape_ok(t, f.tail) || one_row, FormatError, path, ": dataset '", f.name, "' must be ",
@@ -311,6 +333,12 @@ CaptureResult read_capture_result(const std::string& path) {
     read_meta(h, "report_weak_frames", q.weak_frames);
     read_meta(h, "report_root_speed_max", q.root_speed_max);
     read_meta(h, "report_fast_root_steps", q.fast_root_steps);
+    read_meta(h, "report_detections_flagged", q.detections_flagged);
+    read_meta(h, "report_jitter", q.jitter);
+    read_meta(h, "report_foot_sliding_mm", q.foot_sliding_mm);
+    read_meta(h, "report_below_floor_fraction", q.below_floor_fraction);
+    read_meta(h, "report_floor_tilt_deg", q.floor_tilt_deg);
+    read_meta(h, "report_contact_frames", q.contact_frames);
     std::string warnings;
     read_meta(h, "report_warnings", warnings);
     for (size_t a = 0; !warnings.empty() && a <= warnings.size();) {
@@ -318,6 +346,18 @@ CaptureResult read_capture_result(const std::string& path) {
       q.warnings.push_back(warnings.substr(a, b - a));
       a = b + 1;
     }
+    std::string stages;
+    read_meta(h, "report_stage_seconds", stages);
+    for (size_t a = 0; !stages.empty() && a <= stages.size();) {
+      const size_t b = std::min(stages.find('\n', a), stages.size());
+      const std::string line = stages.substr(a, b - a);
+      const size_t eq = line.rfind('=');
+      SMPLCAP_CHECK(eq != std::string::npos, FormatError, path, ": attribute report_stage_seconds: line '", line,
+                    "' is not name=seconds");
+      q.stage_seconds.emplace_back(line.substr(0, eq), std::strtod(line.c_str() + eq + 1, nullptr));
+      a = b + 1;
+    }
+    read_meta(h, "report_total_seconds", q.total_seconds);
   }
   read_meta(h, "keypoints_source", r.keypoints_source);
   read_meta(h, "smplcap_version", r.smplcap_version);

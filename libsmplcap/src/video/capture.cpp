@@ -4,6 +4,7 @@
 
 #include <torch/torch.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -125,6 +126,9 @@ void assess_plausibility(io::CaptureResult& r, const PlausibilityOptions& o) {
 }
 
 namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
 /// Units of the 2D keypoints capture takes: image pixels of the W × H frames, as the refiner checks
 /// its crop coordinates. Normalised ones (every detected joint within ±kMaxNormalised) and ones
 /// mostly far outside the frames (another resolution) are refused.
@@ -186,6 +190,8 @@ at::Tensor left_right_swapped(const at::Tensor& detections, const at::Tensor& pr
 io::CaptureResult capture_from_keypoints(const std::string& video, const at::Tensor& detections, nets::Hmr hmr,
                                          const body::SMPL& body, const CaptureOptions& o, const at::Tensor& frame_index,
                                          const std::string& source) {
+  const auto started = Clock::now();
+  double decode_s = 0, crop_s = 0, encode_s = 0, refine_s = 0;
   SMPLCAP_CHECK(detections.defined() && detections.dim() == 3 && detections.size(1) == 19 && detections.size(2) == 3,
                 ConfigError, video, ": the 2D keypoints must be [N, 19, 3] (x px, y px, confidence)",
                 detections.defined() ? smplcap::str(", got ", detections.sizes()) : std::string(", got none"));
@@ -199,6 +205,10 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   auto det = detections.narrow(0, 0, N).to(torch::kCPU, torch::kFloat);
   SMPLCAP_CHECK(torch::isfinite(det).all().item<bool>(), ConfigError, video, ": the 2D keypoints hold NaN or Inf");
   check_keypoint_units(det, frames.width(), frames.height(), video);
+  // Detections that hold: each frame against its neighbours, the flagged ones repaired before cropping.
+  const DetectionCheck checked = check_detections(det, o.check());
+  at::Tensor flags = checked.flags;
+  if (checked.flagged > 0 && checked.repaired) det = checked.keypoints;
   auto boxes = camera::keypoint_boxes(det, o.track().min_confidence());
   SMPLCAP_CHECK(!torch::isnan(boxes).any().item<bool>(), ConfigError, video,
                 ": no frame has a person with at least 2 keypoints",
@@ -225,17 +235,23 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
     at::Tensor img;
     auto flush = [&]() {
       if (batch.empty()) return;
+      const auto t0 = Clock::now();
       zs.push_back(hmr->encode(torch::stack(batch).to(dev, torch::kFloat)).to(torch::kCPU));
+      encode_s += seconds_since(t0);
       if (progress) progress->advance(int64_t(batch.size()));
       batch.clear();
     };
     for (int64_t t = 0; t < N; ++t) {
+      auto t0 = Clock::now();
       if (!frames.next(img)) {
         decoded = t;
         break;
       }
+      decode_s += seconds_since(t0);
+      t0 = Clock::now();
       width = img.size(1), height = img.size(0);
       batch.push_back(camera::crop_image(img, *transforms[static_cast<size_t>(t)], crop));  // RGB, as the network takes
+      crop_s += seconds_since(t0);
       if (int64_t(batch.size()) == bs) flush();
     }
     flush();
@@ -268,6 +284,7 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
     N = decoded;
     det = det.narrow(0, 0, N);
     A = A.narrow(0, 0, N);
+    flags = flags.narrow(0, 0, N);
   }
   auto z = torch::cat(zs, 0);
 
@@ -278,6 +295,7 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
     return std::make_pair(torch::where(conf.unsqueeze(-1) > 0, x, torch::zeros_like(x)), conf);
   };
   auto [x, conf] = to_crop(det);
+  const auto refine_started = Clock::now();
   if (o.fix_left_right()) {
     // The single-frame prediction arbitrates the detector's left/right (a decoding, no optimisation).
     auto probe = refine_options;
@@ -296,6 +314,7 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   }
   VideoRefiner refiner(hmr, body, refine_options);
   auto r = refiner.refine(z, x, conf);
+  refine_s = seconds_since(refine_started);
   auto fi = frame_index.defined() ? frame_index.to(torch::kCPU, torch::kLong).narrow(0, 0, N)
                                   : torch::arange(N, torch::kLong);
   auto c = to_capture_result(r, A, det, fi, refine_options);
@@ -305,24 +324,48 @@ io::CaptureResult capture_from_keypoints(const std::string& video, const at::Ten
   c.model = o.model_path().empty() ? body.source() : o.model_path();
   c.model_hash = body.hash();
   c.keypoints_source = source.empty() ? "given" : source;
+  c.detection_flags = flags;
+  report.detections_flagged = (flags != 0).sum().item<int64_t>();
+  if (report.detections_flagged > 0) {
+    const at::Tensor rows = flags.nonzero().flatten();
+    std::string list;
+    for (int64_t i = 0; i < std::min<int64_t>(rows.numel(), 10); ++i)
+      list += (i ? ", " : "") + std::to_string(fi[rows[i].item<int64_t>()].item<int64_t>());
+    if (rows.numel() > 10) list += ", ...";
+    report.warnings.push_back(smplcap::str(
+        report.detections_flagged, " of ", N, " frames have a detection that does not hold against its neighbours ",
+        "(partial, off-size, jumping or missing; frames ", list, "): ",
+        checked.repaired ? "interpolated from the good frames at a lower confidence (result detection_flags)."
+                         : "no frame held, so they were used as given."));
+  }
   c.report = std::move(report);
   assess_plausibility(c, o.plausibility());
   training_warnings(c, *hmr, body, video);
   for (size_t i = c.report.frames_missing > 0 ? 1 : 0; i < c.report.warnings.size(); ++i)
     log_warning(video, ": ", c.report.warnings[i]);
+  c.report.stage_seconds = {{"decode", decode_s}, {"crop", crop_s}, {"encode", encode_s}, {"refine", refine_s}};
+  c.report.total_seconds = seconds_since(started);
   return c;
 }
 
 io::CaptureResult capture(const std::string& video, const std::string& openpose_dir, nets::Hmr hmr,
                           const body::SMPL& body, const CaptureOptions& o) {
   if (openpose_dir.empty()) {
+    const auto started = Clock::now();
     keypoints::MoveNet net(keypoints::MoveNetOptions().variant(o.detector()).models_dir(o.models_dir()));
     auto det = keypoints::detect_video(net, video,
                                        keypoints::DetectVideoOptions()
                                            .detect(keypoints::DetectOptions().min_score(o.min_score()).person(o.track().person()))
                                            .max_frames(o.max_frames())
                                            .progress(o.refine().progress()));
-    return capture_from_keypoints(video, det.keypoints, hmr, body, o, {}, "movenet-" + o.detector());
+    const double detect_wall = seconds_since(started);
+    auto c = capture_from_keypoints(video, det.keypoints, hmr, body, o, {}, "movenet-" + o.detector());
+    // The detector's pass reads the video once more: its decoding joins the stage's, then "detect".
+    auto& st = c.report.stage_seconds;
+    st.front().second += det.decode_seconds;
+    st.insert(st.begin() + 1, {"detect", det.detect_seconds});
+    c.report.total_seconds += detect_wall;
+    return c;
   }
   auto seq = io::read_openpose(openpose_dir);
   io::FrameReader frames(video);

@@ -75,4 +75,80 @@ TrackResult track_person(const std::vector<at::Tensor>& people, const TrackOptio
   return r;
 }
 
+namespace {
+double median_of(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(m), v.end());
+  return v[m];
+}
+}  // namespace
+
+DetectionCheck check_detections(const at::Tensor& keypoints, const DetectionCheckOptions& o) {
+  SMPLCAP_CHECK(keypoints.defined() && keypoints.dim() == 3 && keypoints.size(1) == 19 && keypoints.size(2) == 3,
+                ConfigError, "check_detections: keypoints must be [N, 19, 3] (x px, y px, confidence), got ",
+                keypoints.defined() ? smplcap::str(keypoints.sizes()) : std::string("an undefined tensor"));
+  const int64_t N = keypoints.size(0);
+  DetectionCheck r;
+  r.keypoints = keypoints.to(torch::kCPU, torch::kFloat).contiguous().clone();
+  r.flags = torch::zeros({N}, torch::kLong);
+  if (!o.enabled() || N == 0) return r;
+  const float* k = r.keypoints.data_ptr<float>();
+  std::vector<int64_t> flag(size_t(N), 0);
+  std::vector<double> diag(size_t(N), 0), cx(size_t(N), 0), cy(size_t(N), 0);
+  for (int64_t t = 0; t < N; ++t) {
+    const float* f = k + t * 19 * 3;
+    int64_t confident = 0;
+    for (int64_t j = 0; j < 14; ++j) confident += f[j * 3 + 2] >= o.confident_score() ? 1 : 0;
+    const auto box = camera::keypoint_box(f, 19, 3, 0.05);
+    if (!box) {
+      flag[size_t(t)] |= kDetectionMissing;
+      continue;
+    }
+    if (confident < o.min_confident_keypoints()) flag[size_t(t)] |= kDetectionPartial;
+    diag[size_t(t)] = diagonal(*box);
+    cx[size_t(t)] = 0.5 * (box->x0 + box->x1);
+    cy[size_t(t)] = 0.5 * (box->y0 + box->y1);
+  }
+  // Size and jump against the neighbours that are neither partial nor missing (the first pass).
+  const std::vector<int64_t> first = flag;
+  for (int64_t t = 0; t < N; ++t) {
+    if (first[size_t(t)] & kDetectionMissing) continue;
+    std::vector<double> d, x, y;
+    for (int64_t u = std::max<int64_t>(0, t - o.window()); u <= std::min(N - 1, t + o.window()); ++u)
+      if (u != t && first[size_t(u)] == 0) d.push_back(diag[size_t(u)]), x.push_back(cx[size_t(u)]), y.push_back(cy[size_t(u)]);
+    if (d.size() < 2) continue;  // too few good neighbours to judge by
+    const double md = median_of(d), mx = median_of(x), my = median_of(y);
+    const double ratio = diag[size_t(t)] / md;
+    if (ratio > o.max_size_ratio() || ratio * o.max_size_ratio() < 1.0) flag[size_t(t)] |= kDetectionSize;
+    if (std::hypot(cx[size_t(t)] - mx, cy[size_t(t)] - my) > o.max_jump() * md) flag[size_t(t)] |= kDetectionJump;
+  }
+  std::vector<int64_t> good;
+  for (int64_t t = 0; t < N; ++t)
+    if (flag[size_t(t)] == 0) good.push_back(t);
+    else ++r.flagged;
+  std::copy(flag.begin(), flag.end(), r.flags.data_ptr<int64_t>());
+  if (r.flagged == 0) return r;
+  if (good.empty()) {
+    r.repaired = false;
+    return r;
+  }
+  // Repair: linear in rows between the nearest good frames, held at the ends, lower confidence.
+  const at::Tensor in = r.keypoints.clone();
+  size_t next = 0;  // the first good frame after t
+  for (int64_t t = 0; t < N; ++t) {
+    while (next < good.size() && good[next] < t) ++next;
+    if (flag[size_t(t)] == 0) continue;
+    const int64_t a = next > 0 ? good[next - 1] : good[next];
+    const int64_t b = next < good.size() ? good[next] : good[next - 1];
+    const double w = b == a ? 0.0 : double(t - a) / double(b - a);
+    const at::Tensor ka = in[a], kb = in[b];
+    at::Tensor xy = ka.narrow(1, 0, 2) * (1.0 - w) + kb.narrow(1, 0, 2) * w;
+    at::Tensor c = torch::minimum(ka.select(1, 2), kb.select(1, 2)) * o.repaired_weight();
+    r.keypoints[t].narrow(1, 0, 2).copy_(xy);
+    r.keypoints[t].select(1, 2).copy_(c);
+  }
+  return r;
+}
+
 }  // namespace smplcap::video

@@ -32,6 +32,7 @@
 #include <limits>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace smplcap::io {
@@ -53,8 +54,28 @@ struct CaptureReport {
   int64_t weak_frames = -1;          ///< frames with too few confident body keypoints (video::PlausibilityOptions)
   double root_speed_max = std::numeric_limits<double>::quiet_NaN();  ///< m/s, the fastest frame-to-frame root motion
   int64_t fast_root_steps = -1;      ///< frame-to-frame steps faster than any person moves
+  /// Frames whose detection did not hold against its neighbours (video::check_detections; their
+  /// rows of CaptureResult::detection_flags are non-zero), repaired from the good frames.
+  int64_t detections_flagged = -1;
+  /// Quality without ground truth (eval/quality.h; mocap::assess_world fills them from the world
+  /// motion over the fitted floor): the mean norm of the world joints' third difference (m/s³);
+  /// the mean horizontal motion of a foot in contact (mm/frame); the fraction of frames with a foot
+  /// below the floor by more than eval::QualityOptions::below_floor_m; the floor plane's tilt
+  /// against the camera's level (degrees, NaN = no floor found); frames with a foot in contact.
+  double jitter = std::numeric_limits<double>::quiet_NaN();
+  double foot_sliding_mm = std::numeric_limits<double>::quiet_NaN();
+  double below_floor_fraction = std::numeric_limits<double>::quiet_NaN();
+  double floor_tilt_deg = std::numeric_limits<double>::quiet_NaN();
+  int64_t contact_frames = -1;
   /// One plain sentence per problem found (empty: none); the CLI prints them.
   std::vector<std::string> warnings;
+  /// Wall seconds per pipeline stage, in the order run (video::capture: "decode", "detect", "crop",
+  /// "encode", "refine"; mocap::write_capture_folder: "world motion", "outputs"; the CLI: "load"
+  /// first); empty = not measured. Kept in the file as root attribute report_stage_seconds, one
+  /// "name=seconds" line each (docs/benchmarks.md, "The pipeline end to end").
+  std::vector<std::pair<std::string, double>> stage_seconds;
+  /// Wall seconds of the whole (0 = not measured); total − Σ stage_seconds is the time outside the stages.
+  double total_seconds = 0.0;
 };
 
 /// One capture. Per-frame tensors share N; any may be undefined when not available (reading
@@ -71,6 +92,13 @@ struct CaptureResult {
   at::Tensor detections;                       ///< [N, 19, 3] input keypoints (x px, y px, confidence)
   at::Tensor crop_to_image;                    ///< [N, 2, 3] float64: x_img = A[:, :2]·x_norm + A[:, 2]
   at::Tensor frame_index;                      ///< [N] int64 video frame numbers
+  /// [N] int64 bit flags of the detection check (video::check_detections; 0 = the frame's detection
+  /// held against its neighbours, else video::DetectionFlag bits: partial, size, jump, missing).
+  /// A flagged frame's `detections` are interpolated from the good neighbours at a lower confidence.
+  at::Tensor detection_flags;
+  /// [N, 2] int64 foot contact (1 = in contact) of the left and right foot (SMPL ankles), found in
+  /// the world motion over the fitted floor (mocap::find_contacts); undefined = not found (no floor).
+  at::Tensor contacts;
   /// Loss terms by name ("2d", "3d_init", "smooth", "height", "total"): [windows, iterations].
   std::map<std::string, at::Tensor> loss;
   double fps = 0.0;  ///< frames per second; 0 = unknown (frame_rate() applies kDefaultFps)

@@ -85,6 +85,10 @@ struct CaptureOptions {
   /// (log, result.report, CLI); with strict they are an IoError instead.
   TORCH_ARG(bool, strict) = false;
   TORCH_ARG(PlausibilityOptions, plausibility) = {};
+  /// Each frame's detection against its neighbours (video/track.h, check_detections): flagged frames
+  /// (partial, off-size, jumping, missing) are interpolated from the good ones at a lower confidence
+  /// before the crops are cut; the result's detection_flags say which.
+  TORCH_ARG(DetectionCheckOptions, check) = {};
 };
 
 /// The one conversion of a refinement into the capture result: parameters, 3D outputs and loss
