@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "smplcap/core/error.h"
 #include "io/image_cv.h"
@@ -48,6 +49,28 @@ TEST(Image, RgbRoundTripAndOpenCvSeesBgr) {
   // A non-contiguous view is written as its values.
   io::write_image(dir + "/t.png", img.transpose(0, 1));
   EXPECT_TRUE(torch::equal(io::read_image(dir + "/t.png"), img.transpose(0, 1).contiguous()));
+}
+
+TEST(Image, JpegQualityIsOpenCvsQualityParameter) {
+  // Independent expectation: OpenCV's own encoder at the same quality gives the same bytes.
+  const std::string dir = smplcap::testing::temp_dir("image_jpeg_quality");
+  auto img = torch::randint(0, 256, {32, 48, 3}, torch::kUInt8);
+  cv::Mat bgr;
+  cv::cvtColor(cv::Mat(32, 48, CV_8UC3, img.data_ptr<uint8_t>()), bgr, cv::COLOR_RGB2BGR);
+  auto file = [](const std::string& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  for (int q : {20, 90}) {
+    const std::string p = dir + "/q" + std::to_string(q) + ".jpg";
+    io::write_image(p, img, q);
+    std::vector<uchar> want;
+    ASSERT_TRUE(cv::imencode(".jpg", bgr, want, {cv::IMWRITE_JPEG_QUALITY, q}));
+    EXPECT_EQ(file(p), std::string(want.begin(), want.end())) << q;
+  }
+  EXPECT_LT(file(dir + "/q20.jpg").size(), file(dir + "/q90.jpg").size());
+  EXPECT_THROW(io::write_image(dir + "/bad.jpg", img, 101), ConfigError);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad.jpg"));
 }
 
 TEST(Image, ErrorsNameTheFileAndLeaveNothingHalfWritten) {

@@ -55,7 +55,7 @@ cv::Mat read_image_mat(const std::string& path, bool rgb, const std::string& wha
   return out;
 }
 
-void write_image_mat(const std::string& path, const cv::Mat& m) {
+void write_image_mat(const std::string& path, const cv::Mat& m, int jpeg_quality) {
   const std::string ext = file_extension(path);
   static const char* known[] = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"};
   bool ok = false;
@@ -64,8 +64,12 @@ void write_image_mat(const std::string& path, const cv::Mat& m) {
                 "'; expected .png, .jpg, .jpeg, .bmp, .tif, .tiff or .webp");
   SMPLCAP_CHECK(m.depth() == CV_8U && (m.channels() == 1 || m.channels() == 3), ConfigError, path,
                 ": expected an 8-bit grey or 3-channel image");
+  SMPLCAP_CHECK(jpeg_quality >= 0 && jpeg_quality <= 100, ConfigError, path, ": JPEG quality must be 0..100, got ",
+                jpeg_quality);
   std::vector<uchar> buf;
-  SMPLCAP_CHECK(cv::imencode(ext, m, buf), IoError, path, ": cannot encode the image");
+  const bool jpeg = ext == ".jpg" || ext == ".jpeg";
+  SMPLCAP_CHECK(cv::imencode(ext, m, buf, jpeg ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, jpeg_quality} : std::vector<int>{}),
+                IoError, path, ": cannot encode the image");
   write_file_atomically(path, std::string(buf.begin(), buf.end()));
 }
 
@@ -79,7 +83,7 @@ at::Tensor read_image(const std::string& path) {
   return t;
 }
 
-void write_image(const std::string& path, const at::Tensor& image) {
+void write_image(const std::string& path, const at::Tensor& image, int jpeg_quality) {
   SMPLCAP_CHECK(image.defined() && image.scalar_type() == torch::kUInt8 &&
                     ((image.dim() == 3 && image.size(2) == 3) || image.dim() == 2),
                 ConfigError, path, ": write_image expects uint8 [H, W, 3] RGB or [H, W] grey, got ",
@@ -88,12 +92,12 @@ void write_image(const std::string& path, const at::Tensor& image) {
   at::Tensor c = image.detach().to(torch::kCPU).contiguous();
   const int h = static_cast<int>(c.size(0)), w = static_cast<int>(c.size(1));
   if (c.dim() == 2) {
-    detail::write_image_mat(path, cv::Mat(h, w, CV_8UC1, c.data_ptr<uint8_t>()));
+    detail::write_image_mat(path, cv::Mat(h, w, CV_8UC1, c.data_ptr<uint8_t>()), jpeg_quality);
     return;
   }
   cv::Mat bgr;
   cv::cvtColor(cv::Mat(h, w, CV_8UC3, c.data_ptr<uint8_t>()), bgr, cv::COLOR_RGB2BGR);
-  detail::write_image_mat(path, bgr);
+  detail::write_image_mat(path, bgr, jpeg_quality);
 }
 
 }  // namespace smplcap::io

@@ -17,7 +17,7 @@ cv::Mat read_image_mat(const std::string& path, bool rgb, const std::string& wha
 /// cut. True for complete JPEGs (trailers after the EOI allowed) and for every other format.
 bool jpeg_is_complete(const std::string& bytes);
 /// Writes an 8-bit 1- or 3-channel matrix (3 channels in BGR, OpenCV's order) to `path`, format
-/// by extension, atomically.
-void write_image_mat(const std::string& path, const cv::Mat& bgr_or_grey);
+/// by extension (`jpeg_quality` 0..100 for .jpg/.jpeg), atomically.
+void write_image_mat(const std::string& path, const cv::Mat& bgr_or_grey, int jpeg_quality = 95);
 
 }  // namespace smplcap::io::detail

@@ -24,9 +24,9 @@ namespace smplcap::io {
 at::Tensor read_image(const std::string& path);
 
 /// Writes uint8 [H, W, 3] RGB or [H, W] grey (any device, made contiguous) to `path`; the format
-/// follows the extension (.png, .jpg/.jpeg, .bmp, .tif/.tiff, .webp). ConfigError for another
-/// shape, dtype or extension; IoError when encoding or writing fails. Nothing is left at `path`
-/// (or a previous file is unchanged) on failure.
-void write_image(const std::string& path, const at::Tensor& image);
+/// follows the extension (.png, .jpg/.jpeg, .bmp, .tif/.tiff, .webp); `jpeg_quality` (0..100, OpenCV's
+/// default 95) applies to .jpg/.jpeg. ConfigError for another shape, dtype or extension; IoError when
+/// encoding or writing fails. Nothing is left at `path` (or a previous file is unchanged) on failure.
+void write_image(const std::string& path, const at::Tensor& image, int jpeg_quality = 95);
 
 }  // namespace smplcap::io
