@@ -2,8 +2,10 @@
 // Video subcommand: capture (SPEC.md §6): video + 2D keypoints (OpenPose's or the built-in detector's) → refined per-frame SMPL motion.
 #include <torch/torch.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <limits>
 
@@ -36,6 +38,22 @@ void print_capture_report(std::ostream& os, const io::CaptureResult& r) {
   for (const auto& w : q.warnings) os << "warning: " << w << "\n";
   os << std::flush;
 }
+
+/// The report's stage times (io::CaptureReport::stage_seconds) as a table: seconds and frames/s.
+void print_stage_times(std::ostream& os, const io::CaptureReport& q, int64_t frames) {
+  if (q.stage_seconds.empty()) return;
+  double sum = 0;
+  os << "time: stage            seconds   frames/s\n";
+  auto row = [&](const std::string& name, double sec) {
+    os << "time: " << std::left << std::setw(16) << name << std::right << std::fixed << std::setprecision(3)
+       << std::setw(9) << sec << std::setprecision(1) << std::setw(11) << (sec > 0 ? double(frames) / sec : 0.0)
+       << "\n";
+  };
+  for (const auto& [name, sec] : q.stage_seconds) row(name, sec), sum += sec;
+  row("outside stages", q.total_seconds - sum);
+  row("total", q.total_seconds);
+  os << std::defaultfloat << std::setprecision(6) << std::flush;
+}
 }  // namespace
 
 void register_video_commands(CLI::App& app, GlobalOptions& global) {
@@ -46,15 +64,15 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
     std::string projection = "paper";
   };
   auto a = std::make_shared<Args>();
+  // The capture options' defaults live once, in video::CaptureOptions and its RefineOptions: the
+  // options below bind their fields, and CLI11 shows the defaults from there.
+  auto opts = std::make_shared<video::CaptureOptions>();
+  video::RefineOptions& r = opts->refine();
   auto person = std::make_shared<std::vector<double>>();
   cmd->add_option("--person", *person, "the person to follow: a box around them in the first frame, pixels (top-left corner x, y, width, height); default: the largest person (docs/video.md \"Which person\")")
       ->delimiter(',')
       ->expected(4)
       ->type_name("X,Y,W,H");
-  // The capture options' defaults live once, in video::CaptureOptions and its RefineOptions: the
-  // options below bind their fields, and CLI11 shows the defaults from there.
-  auto opts = std::make_shared<video::CaptureOptions>();
-  video::RefineOptions& r = opts->refine();
   cmd->add_option("VIDEO", a->video, "video file or folder of frame images")->required();
   cmd->add_option("--keypoints", a->keypoints,
                   "OpenPose output folder (*_keypoints.json, BODY_25 or COCO-18); without it the built-in MoveNet "
@@ -84,6 +102,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
                 "report the missing)");
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, opts, person, &global]() {
+    const auto started = std::chrono::steady_clock::now();
     const auto projection = camera::projection_from_name(a->projection, "--projection");
     SMPLCAP_CHECK(opts->detector() == "lightning" || opts->detector() == "thunder", ConfigError,
                   "--detector must be lightning or thunder, got ", opts->detector());
@@ -96,12 +115,18 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .projection(projection)
         .progress(!global.quiet);
     o.model_path(a->model).fix_left_right(!a->keep_left_right).strict(a->strict);
+    const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
+    if (!result.report.stage_seconds.empty()) {
+      result.report.stage_seconds.insert(result.report.stage_seconds.begin(), {"load", load_s});
+      result.report.total_seconds += load_s;
+    }
     // The capture folder: result.h5, the loss plot and the motion outputs (mocap/capture_folder.h).
     mocap::CaptureFolderOptions folder;
     folder.outputs().model(a->model).write_overlay(!a->no_overlay);
-    mocap::write_capture_folder(result, a->video, a->out, folder);
+    const auto written = mocap::write_capture_folder(result, a->video, a->out, folder);
     print_capture_report(std::cout, result);
+    print_stage_times(std::cout, written.report, result.num_frames());
   });
 }
 

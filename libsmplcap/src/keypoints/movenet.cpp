@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -389,8 +390,16 @@ Detections detect_video(MoveNet net, const std::string& video, const DetectVideo
   std::vector<at::Tensor> keypoints, coco, crops;
   FrameDetection prev;
   at::Tensor frame;
-  while ((limit <= 0 || int64_t(keypoints.size()) < limit) && reader.next(frame)) {
+  using clock = std::chrono::steady_clock;
+  double decode_s = 0, detect_s = 0;
+  auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  for (;;) {
+    auto t0 = clock::now();
+    if (!((limit <= 0 || int64_t(keypoints.size()) < limit) && reader.next(frame))) break;
+    decode_s += since(t0);
+    t0 = clock::now();
     prev = net->detect_frame(frame, prev, options.detect());  // io's frames are RGB, as the detector takes
+    detect_s += since(t0);
     keypoints.push_back(prev.keypoints);
     coco.push_back(prev.coco);
     crops.push_back(torch::tensor({prev.crop.x0, prev.crop.y0, prev.crop.x1, prev.crop.y1}, torch::kDouble));
@@ -398,7 +407,7 @@ Detections detect_video(MoveNet net, const std::string& video, const DetectVideo
   }
   if (progress) progress->finish();
   SMPLCAP_CHECK(!keypoints.empty(), IoError, video, ": no frames to detect keypoints in");
-  Detections d{torch::stack(keypoints), torch::stack(coco), torch::stack(crops)};
+  Detections d{torch::stack(keypoints), torch::stack(coco), torch::stack(crops), decode_s, detect_s};
   const int64_t nobody = (d.keypoints.select(2, 2) > 0).sum(1).eq(0).sum().item<int64_t>();
   if (nobody > 0)
     log_warning(video, ": no person detected in ", nobody, " of ", d.keypoints.size(0),

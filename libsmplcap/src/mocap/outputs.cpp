@@ -3,6 +3,7 @@
 
 #include <torch/types.h>
 
+#include <chrono>
 #include <filesystem>
 #include <optional>
 
@@ -168,7 +169,9 @@ MotionOutputs write_motion_outputs(const io::CaptureResult& result, const std::s
     write_result_bvh(model, r, out.bvh, o.bvh(), o.root(), o.bvh_text());
   }
   if (o.write_plots()) {
+    const auto t0 = std::chrono::steady_clock::now();
     WorldMotion w = world_motion(model, r, o.root());
+    out.world_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     at::Tensor t = r.frame_index.to(torch::kDouble) / r.frame_rate();
     const auto& names = body::smpl_joint_names();
     auto save = [&](const std::string& name, const at::Tensor& img) {

@@ -122,6 +122,8 @@ struct Detections {
   at::Tensor keypoints;  ///< [N, 19, 3] float32 (x px, y px, confidence); rows below min_score are 0
   at::Tensor coco;       ///< [N, 17, 3] float32 (x px, y px, score) in MoveNet's order, unthresholded
   at::Tensor crops;      ///< [N, 4] float64 (x0, y0, x1, y1): each frame's crop region (see CropRegion)
+  /// detect_video's wall seconds reading frames and detecting in them (0 elsewhere).
+  double decode_seconds = 0.0, detect_seconds = 0.0;
 };
 
 /// One frame's detection (detect_frame()), also the state the next frame's crop is derived from.

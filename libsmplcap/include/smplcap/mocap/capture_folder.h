@@ -38,10 +38,13 @@ struct CaptureFolder {
   std::string result;     ///< <dir>/result.h5
   std::string loss_plot;  ///< <dir>/loss_curves.png, "" when not written
   MotionOutputs outputs;  ///< motion.bvh, the overlay, the plots
+  /// The report written into result.h5: the result's, with "world motion" and "outputs" appended to
+  /// its stage_seconds (and their time to total_seconds) when the result's stages were measured.
+  io::CaptureReport report;
 };
 
 /// Writes the capture folder of `result` into `dir` (created; each file atomically, as its writer
-/// does). `video_or_frames`: the video file or image folder the overlay draws on ("" = grey frames).
+/// does), result.h5 last: a folder holding result.h5 is complete (mocap/corpus.h skips it). `video_or_frames`: the video file or image folder the overlay draws on ("" = grey frames).
 CaptureFolder write_capture_folder(const io::CaptureResult& result, const std::string& video_or_frames,
                                    const std::string& dir, const CaptureFolderOptions& options = {});
 

@@ -68,6 +68,7 @@ struct MotionOutputOptions {
 struct MotionOutputs {
   std::string bvh, overlay;
   std::vector<std::string> plots;
+  double world_seconds = 0.0;  ///< wall seconds of the plots' world_motion (0 without plots)
 };
 
 /// Writes, for `result` (in memory: `smplcap capture` passes its own, `motion-outputs` the file it
