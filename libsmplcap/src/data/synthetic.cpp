@@ -387,6 +387,111 @@ constexpr IpiJoint kIpiJoints[] = {
 };
 // The SMPL joint of each LSP keypoint is body::kLspFromSmpl (the reader's name table applied to the
 // names above); head top (13) is the Head's End Site, the face points are missing.
+
+/// The ground truth (world, m) of an iPi sequence, [T, 19, 4] (x, y, z, present): the SMPL joints
+/// of the LSP keypoints, and the head top rigid with the head at its rest-pose offset.
+at::Tensor ipi_ground_truth(const at::Tensor& joints, const at::Tensor& Rglob, const at::Tensor& head_top_offset) {
+  namespace kp = body::keypoint;
+  const int64_t T = joints.size(0);
+  at::Tensor world = torch::zeros({T, body::kNumKeypoints, 4}, torch::kDouble);
+  for (int k = 0; k < kp::kHeadTop; ++k)
+    world.select(1, k).narrow(1, 0, 3).copy_(joints.select(1, body::kLspFromSmpl[static_cast<size_t>(k)]));
+  world.select(1, kp::kHeadTop).narrow(1, 0, 3).copy_(joints.select(1, body::smpl_joint::kHead) +
+                                                      torch::matmul(Rglob.select(1, body::smpl_joint::kHead), head_top_offset));
+  world.narrow(1, 0, body::kNumLsp).select(2, 3).fill_(1);
+  return world;
+}
+
+/// The sequence's BVH: cm, iPi names, root YXZ + position, the others ZXY; the feet, the head top
+/// and the hands as End Sites.
+io::Bvh ipi_bvh(const at::Tensor& joints, const at::Tensor& rot, const at::Tensor& rest_joints,
+                const at::Tensor& head_top_offset, const std::vector<int64_t>& parents, int64_t T) {
+  const int64_t J = static_cast<int64_t>(sizeof(kIpiJoints) / sizeof(kIpiJoints[0]));
+  std::vector<int64_t> smpl_of(static_cast<size_t>(J)), bvh_of(24, -1);
+  for (int64_t j = 0; j < J; ++j) {
+    smpl_of[static_cast<size_t>(j)] = kIpiJoints[j].smpl;
+    bvh_of[static_cast<size_t>(kIpiJoints[j].smpl)] = j;
+  }
+  io::Bvh bvh;
+  bvh.num_frames = T;
+  bvh.frame_time = 1.0 / 30.0;
+  for (int64_t j = 0; j < J; ++j) {
+    const int64_t sj = smpl_of[static_cast<size_t>(j)];
+    io::BvhJoint b;
+    b.name = kIpiJoints[j].name;
+    b.parent = sj == 0 ? -1 : static_cast<int>(bvh_of[static_cast<size_t>(parents[static_cast<size_t>(sj)])]);
+    if (sj != 0) {
+      at::Tensor off = (rest_joints[sj] - rest_joints[parents[static_cast<size_t>(sj)]]) * 100.0;
+      for (int k = 0; k < 3; ++k) b.offset[static_cast<size_t>(k)] = off[k].item<double>();
+      b.channels = {"Zrotation", "Xrotation", "Yrotation"};
+    } else {
+      b.channels = {"Xposition", "Yposition", "Zposition", "Yrotation", "Xrotation", "Zrotation"};
+    }
+    bvh.joints.push_back(b);
+  }
+  auto end_site = [&](int64_t smpl_parent, const at::Tensor& offset_m) {
+    io::BvhEndSite e;
+    e.parent = static_cast<int>(bvh_of[static_cast<size_t>(smpl_parent)]);
+    for (int k = 0; k < 3; ++k) e.offset[static_cast<size_t>(k)] = offset_m[k].item<double>() * 100.0;
+    bvh.end_sites.push_back(e);
+  };
+  namespace sm = body::smpl_joint;
+  end_site(sm::kLeftFoot, torch::zeros({3}, torch::kDouble));
+  end_site(sm::kRightFoot, torch::zeros({3}, torch::kDouble));
+  end_site(sm::kHead, head_top_offset);
+  end_site(sm::kLeftWrist, rest_joints[sm::kLeftHand] - rest_joints[sm::kLeftWrist]);
+  end_site(sm::kRightWrist, rest_joints[sm::kRightHand] - rest_joints[sm::kRightWrist]);
+  std::stable_sort(bvh.end_sites.begin(), bvh.end_sites.end(),
+                   [](const io::BvhEndSite& a, const io::BvhEndSite& b) { return a.parent < b.parent; });
+  std::vector<at::Tensor> columns;
+  for (int64_t j = 0; j < J; ++j) {
+    const int64_t sj = smpl_of[static_cast<size_t>(j)];
+    if (sj == 0) {
+      columns.push_back(joints.select(1, 0) * 100.0);
+      columns.push_back(geometry::matrix_to_euler(rot.select(1, 0), "YXZ"));
+    } else {
+      columns.push_back(geometry::matrix_to_euler(rot.select(1, sj), "ZXY"));
+    }
+  }
+  bvh.motion = torch::cat(columns, 1).contiguous();
+  return bvh;
+}
+
+/// Two cameras on a horizontal circle of radius `d` around `c0`, looking at it (image y down; the
+/// second pitched by camera_tilt_deg): their rotations and translations into R_out [C, 3, 3] and
+/// t_out [C, 3], and the subject.json "cameras" list.
+nlohmann::json ipi_cameras(const at::Tensor& c0, double d, const at::Tensor& K, int W, int H,
+                           const SyntheticDataOptions& o, at::Tensor R_out, at::Tensor t_out) {
+  nlohmann::json cams = nlohmann::json::array();
+  for (int64_t c = 0; c < R_out.size(0); ++c) {
+    const double phi = c * o.camera_separation_deg() * M_PI / 180.0;
+    at::Tensor z = torch::tensor({-std::sin(phi), 0.0, -std::cos(phi)}, torch::kDouble);
+    at::Tensor y = torch::tensor({0.0, -1.0, 0.0}, torch::kDouble);
+    at::Tensor R = torch::stack({torch::cross(y, z, 0), y, z});
+    if (c == 1 && o.camera_tilt_deg() != 0) {  // pitched down about the camera's own x axis
+      const double a = o.camera_tilt_deg() * M_PI / 180.0;
+      at::Tensor pitch = torch::tensor({1.0, 0.0, 0.0, 0.0, std::cos(a), -std::sin(a), 0.0, std::sin(a), std::cos(a)},
+                                       torch::kDouble).view({3, 3});
+      R = torch::matmul(pitch, R);
+    }
+    at::Tensor P = c0 - d * z;
+    at::Tensor t = -torch::matmul(R, P);
+    R_out[c].copy_(R);
+    t_out[c].copy_(t);
+    auto rows = [](const at::Tensor& m) {
+      nlohmann::json a = nlohmann::json::array();
+      for (int64_t i = 0; i < m.size(0); ++i) {
+        nlohmann::json r = nlohmann::json::array();
+        for (int64_t j = 0; j < m.size(1); ++j) r.push_back(m[i][j].item<double>());
+        a.push_back(r);
+      }
+      return a;
+    };
+    cams.push_back({{"name", "cam" + std::to_string(c)}, {"width", W}, {"height", H}, {"K", rows(K)}, {"R", rows(R)},
+                    {"t", {t[0].item<double>(), t[1].item<double>(), t[2].item<double>()}}});
+  }
+  return cams;
+}
 }  // namespace
 
 std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_dir, const SyntheticDataOptions& o) {
@@ -413,12 +518,6 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
   at::Tensor K =
       torch::tensor({o.focal(), 0.0, cam.cx, 0.0, o.focal(), cam.cy, 0.0, 0.0, 1.0}, torch::kDouble).view({3, 3});
   at::Tensor colors = render::body_colors(model);
-  const int64_t J = static_cast<int64_t>(sizeof(kIpiJoints) / sizeof(kIpiJoints[0]));
-  std::vector<int64_t> smpl_of(static_cast<size_t>(J)), bvh_of(24, -1);
-  for (int64_t j = 0; j < J; ++j) {
-    smpl_of[static_cast<size_t>(j)] = kIpiJoints[j].smpl;
-    bvh_of[static_cast<size_t>(kIpiJoints[j].smpl)] = j;
-  }
   const std::vector<int64_t>& parents = model.parents();
   const auto f64 = torch::kDouble;
   at::Tensor all_pose = torch::zeros({S, T, 72}, f64), all_betas = torch::zeros({S, 10}, f64),
@@ -486,91 +585,17 @@ std::string make_synthetic_ipi(const body::SMPL& model, const std::string& out_d
     body::SMPLOutput out = model.forward(in);
     at::Tensor joints = out.joints.to(torch::kDouble), rot = out.rot_mats.to(torch::kDouble);
     at::Tensor Rglob = out.transforms.to(torch::kDouble).narrow(2, 0, 3).narrow(3, 0, 3);  // [T, 24, 3, 3]
-    // Ground truth (world, m): SMPL joints; head top rigid with the head at its rest-pose offset.
-    at::Tensor head_top_offset = rest_kp[13] - rest_joints[15];
-    at::Tensor world = torch::zeros({T, 19, 4}, torch::kDouble);
-    for (int k = 0; k < 13; ++k) world.select(1, k).narrow(1, 0, 3).copy_(joints.select(1, body::kLspFromSmpl[static_cast<size_t>(k)]));
-    world.select(1, 13).narrow(1, 0, 3).copy_(joints.select(1, 15) +
-                                              torch::matmul(Rglob.select(1, 15), head_top_offset));
-    world.narrow(1, 0, 14).select(2, 3).fill_(1);
-    // BVH: cm, iPi names, root YXZ + position, the others ZXY.
-    io::Bvh bvh;
-    bvh.num_frames = T;
-    bvh.frame_time = 1.0 / 30.0;
-    for (int64_t j = 0; j < J; ++j) {
-      const int64_t sj = smpl_of[static_cast<size_t>(j)];
-      io::BvhJoint b;
-      b.name = kIpiJoints[j].name;
-      b.parent = sj == 0 ? -1 : static_cast<int>(bvh_of[static_cast<size_t>(parents[static_cast<size_t>(sj)])]);
-      if (sj != 0) {
-        at::Tensor off = (rest_joints[sj] - rest_joints[parents[static_cast<size_t>(sj)]]) * 100.0;
-        for (int k = 0; k < 3; ++k) b.offset[static_cast<size_t>(k)] = off[k].item<double>();
-        b.channels = {"Zrotation", "Xrotation", "Yrotation"};
-      } else {
-        b.channels = {"Xposition", "Yposition", "Zposition", "Yrotation", "Xrotation", "Zrotation"};
-      }
-      bvh.joints.push_back(b);
-    }
-    auto end_site = [&](int64_t smpl_parent, const at::Tensor& offset_m) {
-      io::BvhEndSite e;
-      e.parent = static_cast<int>(bvh_of[static_cast<size_t>(smpl_parent)]);
-      for (int k = 0; k < 3; ++k) e.offset[static_cast<size_t>(k)] = offset_m[k].item<double>() * 100.0;
-      bvh.end_sites.push_back(e);
-    };
-    end_site(10, torch::zeros({3}, torch::kDouble));
-    end_site(11, torch::zeros({3}, torch::kDouble));
-    end_site(15, head_top_offset);
-    end_site(20, rest_joints[22] - rest_joints[20]);
-    end_site(21, rest_joints[23] - rest_joints[21]);
-    std::stable_sort(bvh.end_sites.begin(), bvh.end_sites.end(),
-                     [](const io::BvhEndSite& a, const io::BvhEndSite& b) { return a.parent < b.parent; });
-    std::vector<at::Tensor> columns;
-    for (int64_t j = 0; j < J; ++j) {
-      const int64_t sj = smpl_of[static_cast<size_t>(j)];
-      if (sj == 0) {
-        columns.push_back(joints.select(1, 0) * 100.0);
-        columns.push_back(geometry::matrix_to_euler(rot.select(1, 0), "YXZ"));
-      } else {
-        columns.push_back(geometry::matrix_to_euler(rot.select(1, sj), "ZXY"));
-      }
-    }
-    bvh.motion = torch::cat(columns, 1).contiguous();
+    at::Tensor head_top_offset = rest_kp[body::keypoint::kHeadTop] - rest_joints[body::smpl_joint::kHead];
+    at::Tensor world = ipi_ground_truth(joints, Rglob, head_top_offset);
     io::BvhWriteOptions wo;
     wo.precision(6);
-    io::write_bvh(bvh, (dir / "motion.bvh").string(), wo);
+    io::write_bvh(ipi_bvh(joints, rot, rest_joints, head_top_offset, parents, T), (dir / "motion.bvh").string(), wo);
     // Cameras on a horizontal circle around the body centre, looking at it (image y down).
     // (The centre point: where the subject would stand without subject_offset.)
     at::Tensor centre_shift = torch::tensor({o.subject_offset_x(), 0.0, o.subject_offset_z()}, torch::kDouble);
     at::Tensor c0 = (rest_kp.narrow(0, 0, 14).amax(0) + rest_kp.narrow(0, 0, 14).amin(0)) / 2 + transl[0] - centre_shift;
-    nlohmann::json cams = nlohmann::json::array();
+    const nlohmann::json cams = ipi_cameras(c0, d, K, W, H, o, all_R[s], all_t[s]);
     at::Tensor height = model.height(betas.to(model.dtype())).to(torch::kDouble);
-    for (int c = 0; c < kCams; ++c) {
-      const double phi = c * o.camera_separation_deg() * M_PI / 180.0;
-      at::Tensor z = torch::tensor({-std::sin(phi), 0.0, -std::cos(phi)}, torch::kDouble);
-      at::Tensor y = torch::tensor({0.0, -1.0, 0.0}, torch::kDouble);
-      at::Tensor R = torch::stack({torch::cross(y, z, 0), y, z});
-      if (c == 1 && o.camera_tilt_deg() != 0) {  // pitched down about the camera's own x axis
-        const double a = o.camera_tilt_deg() * M_PI / 180.0;
-        at::Tensor pitch = torch::tensor({1.0, 0.0, 0.0, 0.0, std::cos(a), -std::sin(a), 0.0, std::sin(a), std::cos(a)},
-                                         torch::kDouble).view({3, 3});
-        R = torch::matmul(pitch, R);
-      }
-      at::Tensor P = c0 - d * z;
-      at::Tensor t = -torch::matmul(R, P);
-      all_R[s][c].copy_(R);
-      all_t[s][c].copy_(t);
-      auto rows = [](const at::Tensor& m) {
-        nlohmann::json a = nlohmann::json::array();
-        for (int64_t i = 0; i < m.size(0); ++i) {
-          nlohmann::json r = nlohmann::json::array();
-          for (int64_t j = 0; j < m.size(1); ++j) r.push_back(m[i][j].item<double>());
-          a.push_back(r);
-        }
-        return a;
-      };
-      cams.push_back({{"name", "cam" + std::to_string(c)}, {"width", W}, {"height", H}, {"K", rows(K)}, {"R", rows(R)},
-                      {"t", {t[0].item<double>(), t[1].item<double>(), t[2].item<double>()}}});
-    }
     nlohmann::json subject = {{"subject", seq}, {"height_m", height[0].item<double>()}, {"first_frame", kFirstFrame},
                               {"cameras", cams}};
     write_file_atomically((dir / "subject.json").string(), subject.dump(2) + "\n");
