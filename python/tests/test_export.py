@@ -260,12 +260,13 @@ def test_blender_imports_our_bvh_and_glb_with_the_same_joints(capture):
             expect.append((0.01, smplcap.mocap.bone_names(naming)))
     glb = d / "bl.glb"
     smplcap.export(capture["result"], glb, naming="mixamo")
-    jobs.append({"file": str(glb), "frames": T, "fps": FPS})
+    mesh_frames = [0, 12, 24, 25, 47]
+    jobs.append({"file": str(glb), "frames": T, "fps": FPS, "mesh_frames": mesh_frames})
     expect.append((1.0, smplcap.mocap.bone_names("mixamo")))
     fbx = d / "bl.fbx"
     smplcap.export(capture["result"], fbx)  # Blender's own FBX exporter on the glb
     assert fbx.stat().st_size > 10000 and fbx.read_bytes()[:18] == b"Kaydara FBX Binary"
-    jobs.append({"file": str(fbx), "frames": T, "fps": FPS})  # Blender's own FBX, imported back
+    jobs.append({"file": str(fbx), "frames": T, "fps": FPS, "mesh_frames": mesh_frames})  # Blender's own FBX, imported back
     expect.append((1.0, smplcap.smpl_joint_names()))
     (d / "jobs.json").write_text(json.dumps(jobs))
     out = d / "blender.json"
@@ -283,6 +284,23 @@ def test_blender_imports_our_bvh_and_glb_with_the_same_joints(capture):
         err = np.abs(ours_from_blender - w["joints"][:, idx]).max()
         worst[pathlib.Path(job["file"]).name] = err * 1e3
         assert err < 1e-3, (job["file"], err)
+    # The glb's mesh as Blender deforms it (shape keys + armature) is SMPL's forward, vertex for vertex
+    # up to the importer's vertex order: every SMPL vertex has a Blender vertex within 1 mm and back.
+    from scipy.spatial import cKDTree
+    body = capture["body"]
+    smpl = body(betas=torch.tensor(w["betas"]).expand(T, -1), pose=torch.tensor(w["poses"]), transl=torch.tensor(w["transl"]))
+    full = smpl.vertices.detach().numpy()
+    for res in got["results"][4:]:
+        name = pathlib.Path(res["file"]).name
+        assert len(res["meshes"]) == len(mesh_frames), name
+        for k, mv in zip(mesh_frames, res["meshes"]):
+            mv = np.array(mv)
+            mv = np.stack([mv[:, 0], mv[:, 2], -mv[:, 1]], -1)
+            assert len(mv) == full.shape[1], name
+            there = cKDTree(mv).query(full[k])[0].max()
+            back = cKDTree(full[k]).query(mv)[0].max()
+            worst[f"{name} mesh"] = max(worst.get(f"{name} mesh", 0), max(there, back) * 1e3)
+            assert there < 1e-3 and back < 1e-3, (name, k, there, back)
     print("Blender", got["version"], "max joint error (mm):", {k: round(v, 4) for k, v in worst.items()})
 
 

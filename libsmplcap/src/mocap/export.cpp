@@ -350,6 +350,12 @@ scene = bpy.context.scene
 scene.render.fps = max(1, round(fps))
 scene.render.fps_base = scene.render.fps / fps
 bpy.ops.import_scene.gltf(filepath=src)
+# The importer leaves shape-key sliders at 0..1, which clamps SMPL's pose-corrective weights (R - I,
+# in [-2, 1]) and so the values the FBX exporter bakes: open them to Blender's limits.
+for mesh in bpy.data.meshes:
+    if mesh.shape_keys:
+        for kb in mesh.shape_keys.key_blocks:
+            kb.slider_min, kb.slider_max = -10.0, 10.0
 # Bake exactly the animation's frames (the glTF importer keys time 0 at frame 0; the scene's default
 # range 1..250 would drop the first frame and add still ones).
 ranges = [a.frame_range for a in bpy.data.actions]
