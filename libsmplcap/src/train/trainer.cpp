@@ -36,6 +36,7 @@
 #include "smplcap/render/plot.h"
 #include "io/json_number.h"
 #include "train/distributed.h"
+#include "train/run_folder.h"
 
 namespace smplcap::train {
 
@@ -47,26 +48,12 @@ namespace {
 constexpr int kLspJoints = body::kNumLsp;
 using body::keypoint::kHeadTop;
 using body::keypoint::kNeck;
-
-std::string hex_encode(const at::Tensor& bytes) {
-  auto t = bytes.contiguous().to(torch::kUInt8);
-  const auto* p = t.data_ptr<uint8_t>();
-  static const char* digits = "0123456789abcdef";
-  std::string out(static_cast<size_t>(t.numel()) * 2, '0');
-  for (int64_t i = 0; i < t.numel(); ++i) {
-    out[static_cast<size_t>(2 * i)] = digits[p[i] >> 4];
-    out[static_cast<size_t>(2 * i + 1)] = digits[p[i] & 15];
-  }
-  return out;
-}
-
-at::Tensor hex_decode(const std::string& s) {
-  auto t = torch::empty({static_cast<int64_t>(s.size() / 2)}, torch::kUInt8);
-  auto* p = t.data_ptr<uint8_t>();
-  const auto v = [](char c) { return static_cast<uint8_t>(c <= '9' ? c - '0' : c - 'a' + 10); };
-  for (size_t i = 0; i + 1 < s.size(); i += 2) p[i / 2] = static_cast<uint8_t>(v(s[i]) << 4 | v(s[i + 1]));
-  return t;
-}
+// The run folder's bookkeeping (train/run_folder.h).
+using detail::hex_decode;
+using detail::hex_encode;
+using detail::prune_step_checkpoints;
+using detail::read_trainer_state;
+using detail::trim_log;
 
 std::string format_duration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
@@ -371,25 +358,6 @@ Datasets read_datasets(const TrainConfig& c) {
   return d;
 }
 
-/// The trainer state in a run's checkpoints/latest.pt metadata (phase, step, best, random state),
-/// after checking that the checkpoint holds the network the config asks for.
-json read_trainer_state(const std::string& ckpt, const TrainConfig& c) {
-  const nets::CheckpointInfo info = nets::read_checkpoint_info(ckpt);
-  SMPLCAP_CHECK(info.hmr.depth() == c.depth && info.hmr.input_size() == c.input_size &&
-                    info.hmr.iterations() == c.iterations,
-                ConfigError, ckpt, ": holds a ResNet-", info.hmr.depth(), " at ", info.hmr.input_size(),
-                " px; config.yaml asks for ResNet-", c.depth, " at ", c.input_size, " px");
-  json state;
-  try {
-    state = json::parse(info.meta.extra_json);
-  } catch (const json::exception& e) {
-    throw FormatError(str(ckpt, ": trainer state is not valid JSON: ", e.what()));
-  }
-  SMPLCAP_CHECK(state.contains("phase") && state.contains("step"), FormatError, ckpt,
-                ": not a trainer checkpoint (no phase/step in its metadata)");
-  return state;
-}
-
 /// Restores step, best and the random generators' state from read_trainer_state()'s result (of
 /// checkpoint `ckpt`, named in the FormatError of a field of another type or range).
 void restore_trainer_state(Trainer::State& s, const json& state, const std::string& ckpt) try {
@@ -429,30 +397,6 @@ void join_group(Trainer::State& s, const TrainConfig& c) {
   s.dist->broadcast(all, 0);
 }
 
-/// On resume: keeps the log lines the checkpoint covers (steps ≤ `step`), drops the lost steps
-/// and a line torn by a kill, rewrites the log atomically, and refills the curves' history.
-void trim_log(const std::string& log_path, int64_t step, std::map<std::string, render::Series>& history) {
-  std::ifstream in(log_path);
-  std::string line, kept;
-  while (std::getline(in, line)) {
-    json j;
-    try {
-      j = json::parse(line);
-    } catch (const json::exception&) {
-      continue;
-    }
-    if (!j.is_object() || !j.contains("step") || !j["step"].is_number() || j["step"].get<double>() > double(step)) continue;
-    kept += line + "\n";
-    for (const auto& [k, v] : j.items())
-      if (v.is_number() && k != "step" && k != "epoch") {
-        auto& ser = history[k];
-        ser.label = k;
-        ser.x.push_back(j["step"].get<double>());
-        ser.y.push_back(v.get<double>());
-      }
-  }
-  write_file_atomically(log_path, kept);
-}
 
 }  // namespace
 
@@ -693,21 +637,6 @@ void write_curves(const Trainer::State& s, const std::string& run_dir) {
 }
 }  // namespace
 
-namespace {
-/// Removes all but the `keep` newest checkpoints/step_<N>.pt (by N).
-void prune_step_checkpoints(const fs::path& dir, int64_t keep) {
-  std::vector<std::pair<int64_t, fs::path>> steps;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (name.size() <= 8 || name.rfind("step_", 0) != 0 || e.path().extension() != ".pt") continue;
-    const std::string digits = name.substr(5, name.size() - 8);
-    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) continue;
-    steps.emplace_back(std::stoll(digits), e.path());
-  }
-  std::sort(steps.begin(), steps.end());
-  for (size_t i = 0; i + static_cast<size_t>(keep) < steps.size(); ++i) fs::remove(steps[i].second);
-}
-}  // namespace
 
 void Trainer::save_checkpoint(const std::string& extra_name) {
   State& s = *s_;
