@@ -17,6 +17,7 @@
 #include "smplcap/core/log.h"
 #include "smplcap/io/capture_result.h"
 #include "smplcap/mocap/capture_folder.h"
+#include "smplcap/mocap/corpus.h"
 #include "smplcap/nets/hmr.h"
 #include "smplcap/video/capture.h"
 
@@ -59,7 +60,7 @@ void print_stage_times(std::ostream& os, const io::CaptureReport& q, int64_t fra
 void register_video_commands(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand("capture", "Video (+ OpenPose keypoints, or the built-in MoveNet detector) → refined per-frame SMPL motion (result.h5, motion.bvh, overlay.mp4, plots)");
   struct Args {
-    std::string video, keypoints, checkpoint, model, out;
+    std::string video, keypoints, checkpoint, model, out, manifest, shard;
     bool no_overlay = false, keep_left_right = false, strict = false;
     std::string projection = "paper";
   };
@@ -73,7 +74,18 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
       ->delimiter(',')
       ->expected(4)
       ->type_name("X,Y,W,H");
-  cmd->add_option("VIDEO", a->video, "video file or folder of frame images")->required();
+  auto* video_opt = cmd->add_option("VIDEO", a->video, "video file or folder of frame images");
+  auto* manifest_opt = cmd->add_option(
+      "--manifest", a->manifest,
+      "capture many videos: a file naming one video per line ('#' comments; relative to its folder), each into "
+      "<out>/<stem>/; complete folders (result.h5) are skipped, failures reported and skipped, a summary table "
+      "printed and written to <out>/summary_<I>of<N>.tsv (docs/video.md \"A corpus\")");
+  video_opt->excludes(manifest_opt);
+  cmd->add_option("--shard", a->shard,
+                  "with --manifest: capture only videos i with i mod N = I (default: SLURM_ARRAY_TASK_ID/"
+                  "SLURM_ARRAY_TASK_COUNT, else RANK/WORLD_SIZE, else 0/1)")
+      ->type_name("I/N")
+      ->needs(manifest_opt);
   cmd->add_option("--keypoints", a->keypoints,
                   "OpenPose output folder (*_keypoints.json, BODY_25 or COCO-18); without it the built-in MoveNet "
                   "detector finds the 2D keypoints");
@@ -103,6 +115,10 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, opts, person, &global]() {
     const auto started = std::chrono::steady_clock::now();
+    SMPLCAP_CHECK(!a->video.empty() || !a->manifest.empty(), ConfigError,
+                  "capture: give a VIDEO (a file or a folder of frames) or --manifest LIST");
+    SMPLCAP_CHECK(a->manifest.empty() || a->keypoints.empty(), ConfigError,
+                  "capture: --keypoints is for one VIDEO; with --manifest the built-in detector finds each video's keypoints");
     const auto projection = camera::projection_from_name(a->projection, "--projection");
     SMPLCAP_CHECK(opts->detector() == "lightning" || opts->detector() == "thunder", ConfigError,
                   "--detector must be lightning or thunder, got ", opts->detector());
@@ -116,6 +132,16 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .progress(!global.quiet);
     o.model_path(a->model).fix_left_right(!a->keep_left_right).strict(a->strict);
     const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (!a->manifest.empty()) {
+      mocap::CorpusOptions corpus;
+      corpus.capture(o).shard(a->shard);
+      corpus.folder().outputs().model(a->model).write_overlay(!a->no_overlay);
+      const auto summary = mocap::capture_manifest(a->manifest, a->out, nets::Hmr(hmr), body, corpus);
+      std::cout << summary.to_text() << "summary: " << summary.summary_file << "\n" << std::flush;
+      SMPLCAP_CHECK(summary.count("failed") == 0, IoError, summary.count("failed"), " of ", summary.entries.size(),
+                    " videos failed (the others were captured): see ", summary.summary_file);
+      return;
+    }
     auto result = video::capture(a->video, a->keypoints, nets::Hmr(hmr), body, o);
     if (!result.report.stage_seconds.empty()) {
       result.report.stage_seconds.insert(result.report.stage_seconds.begin(), {"load", load_s});

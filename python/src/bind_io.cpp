@@ -165,6 +165,8 @@ py::dict report_to_dict(const io::CaptureReport& q) {
   d["root_speed_max"] = q.root_speed_max;
   d["fast_root_steps"] = q.fast_root_steps;
   d["warnings"] = q.warnings;
+  d["stage_seconds"] = q.stage_seconds;  // [(name, seconds)] in the order run
+  d["total_seconds"] = q.total_seconds;
   return d;
 }
 
@@ -174,7 +176,8 @@ io::CaptureReport report_from_dict(const py::dict& d) {
                                     "confidence_max", "weak_frames", "root_speed_max", "fast_root_steps", "warnings"};
   for (const auto& item : d) {
     const auto k = py::str(item.first).cast<std::string>();
-    SMPLCAP_CHECK(known.count(k), ConfigError, "CaptureResult.report: unknown field '", k,
+    SMPLCAP_CHECK(known.count(k) || k == "stage_seconds" || k == "total_seconds", ConfigError,
+                  "CaptureResult.report: unknown field '", k,
                   "' (fields: frames_declared, frames_missing, first_missing_frame, confidence_median, confidence_max, "
                   "weak_frames, root_speed_max, fast_root_steps, warnings)");
   }
@@ -188,6 +191,9 @@ io::CaptureReport report_from_dict(const py::dict& d) {
   if (!get("root_speed_max").is_none()) q.root_speed_max = get("root_speed_max").cast<double>();
   if (!get("fast_root_steps").is_none()) q.fast_root_steps = get("fast_root_steps").cast<int64_t>();
   if (!get("warnings").is_none()) q.warnings = get("warnings").cast<std::vector<std::string>>();
+  if (!get("stage_seconds").is_none())
+    q.stage_seconds = get("stage_seconds").cast<std::vector<std::pair<std::string, double>>>();
+  if (!get("total_seconds").is_none()) q.total_seconds = get("total_seconds").cast<double>();
   return q;
 }
 

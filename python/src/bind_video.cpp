@@ -14,6 +14,7 @@
 #include "smplcap/core/error.h"
 #include "smplcap/io/capture_result.h"
 #include "smplcap/io/openpose.h"
+#include "smplcap/mocap/corpus.h"
 #include "smplcap/nets/hmr.h"
 #include "smplcap/video/capture.h"
 #include "smplcap/video/refiner.h"
@@ -264,6 +265,56 @@ export it with smplcap.bvh.write(path, result). The GIL is released while it run
       "Follows one person: [N, P, 19, 3] or a list of [P_t, 19, 3] → TrackResult (keypoints [N, 19, 3], chosen [N];\n"
       "unpacks as `keypoints, chosen = track_person(people)`). Default: the largest person first; person=(x, y, w, h):\n"
       "the one whose box overlaps that box (first frame's pixels) most.");
+
+  // mocap/corpus.h, bound here beside capture (it takes capture's keyword options); a name of
+  // smplcap.mocap as the C++ function is mocap::capture_manifest.
+  py::module_ mm = m.attr("mocap").cast<py::module_>();
+  mm.def(
+      "capture_manifest",
+      [](const std::string& manifest, const std::string& out_dir, std::shared_ptr<nets::HmrImpl> hmr,
+         const body::SMPL& body, const std::string& shard, const std::string& model, bool overlay,
+         const std::string& detector, const std::string& models_dir, int64_t max_frames, double fps,
+         const py::kwargs& kw) {
+        SMPLCAP_CHECK(hmr, ConfigError, "capture_manifest: hmr is None");
+        mocap::CorpusOptions o;
+        o.shard(shard);
+        o.capture().detector(detector).models_dir(models_dir).max_frames(max_frames).fps(fps).model_path(model);
+        py::dict refine_kw = kw;
+        apply_options(o.capture().refine(), refine_kw);
+        o.folder().outputs().model(model).write_overlay(overlay);
+        mocap::CorpusSummary s;
+        {
+          py::gil_scoped_release rel;
+          s = mocap::capture_manifest(manifest, out_dir, nets::Hmr(hmr), body, o);
+        }
+        py::list rows;
+        for (const auto& e : s.entries) {
+          py::dict r;
+          r["video"] = e.video, r["folder"] = e.folder, r["status"] = e.status, r["frames"] = e.frames;
+          r["seconds"] = e.seconds, r["error"] = e.error;
+          rows.append(r);
+        }
+        py::dict d;
+        d["shard"] = py::make_tuple(s.shard.index, s.shard.count);
+        d["shard_source"] = s.shard.source;
+        d["manifest_videos"] = s.manifest_videos;
+        d["entries"] = rows;
+        d["summary_file"] = s.summary_file;
+        d["text"] = s.to_text();
+        return d;
+      },
+      py::arg("manifest"), py::arg("out_dir"), py::arg("hmr"), py::arg("body"), py::arg("shard") = "",
+      py::arg("model") = "", py::arg("overlay") = true, py::arg("detector") = "lightning", py::arg("models_dir") = "",
+      py::arg("max_frames") = 0, py::arg("fps") = 0.0,
+      R"doc(Captures the videos of a manifest (one path per line, '#' comments, relative to its folder) into
+out_dir/<stem>/ capture folders, as `smplcap capture --manifest` (mocap/corpus.h, docs/video.md "A corpus"):
+folders holding result.h5 are skipped, a failing video is recorded and the others go on. shard='I/N' takes
+videos i with i mod N = I; '' reads SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT, else RANK/WORLD_SIZE, else 0/1.
+model: the body model's path recorded in the results and used by the outputs (default: body's). Keyword
+options are capture's refinement options (iterations=, window=, ...). Returns a dict: shard (I, N),
+shard_source, manifest_videos, entries (dicts: video, folder, status 'done'/'skipped'/'failed', frames,
+seconds, error), summary_file (out_dir/summary_<I>of<N>.tsv, also written) and text (the table). The GIL
+is released while it runs.)doc");
 }
 
 }  // namespace smplcap::python
