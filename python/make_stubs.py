@@ -37,6 +37,36 @@ TYPE_NAMES = [
 _keep = []  # rewritten docstrings must outlive the functions that point at them
 
 
+def _keyword_options(ext):
+    """The keyword options of the refinement and of capture as stub parameters, from the extension's
+    own (name, type, default) rows (python/src/bind_video.cpp: the defaults are C++'s)."""
+    def params(rows, defaults=True):
+        return ", ".join(f"{n}: {t} = {repr(d) if defaults else '...'}" for n, t, d in rows)
+    refine, capture = ext.video.refine_options(), ext.video.capture_options()
+    return {
+        # (a line's start, **kwargs) -> its keyword-only parameters
+        "def capture(": "*, " + params(capture) + ", " + params(refine),
+        "    def __init__(self, hmr: smplcap._smplcap.Hmr, body: smplcap._smplcap.SMPL,": "*, " + params(refine),
+        "    def set_options(self,": "*, " + params(refine, defaults=False),
+    }
+
+
+def _expand_kwargs(text, options):
+    """Replaces `**kwargs` in the lines `options` names with the options they stand for."""
+    out = []
+    for line in text.split("\n"):
+        for start, kw in options.items():
+            if line.startswith(start) and "**kwargs" in line:
+                line = line.replace("**kwargs", kw)
+        out.append(line)
+    text = "\n".join(out)
+    if "Optional[" in text and not re.search(r"^from typing import .*\bOptional\b", text, re.M):
+        m = re.search(r"^from typing import (.*)$", text, re.M)
+        text = (text[:m.start(1)] + ", ".join(sorted(set(m.group(1).split(", ")) | {"Optional"})) + text[m.end(1):]
+                if m else "from typing import Optional\n" + text)
+    return text
+
+
 def _rewrite(doc):
     new = doc
     for pat, rep in TYPE_NAMES:
@@ -109,8 +139,11 @@ def main():
             files = {p.name: p for p in gen.glob("*.pyi")}
         else:
             files = {"__init__.pyi": pathlib.Path(tmp) / "smplcap" / "_smplcap.pyi"}
+        options = _keyword_options(ext)
         for name, p in sorted(files.items()):
             text = p.read_text()
+            if name == "video.pyi":
+                text = _expand_kwargs(text, options)
             if "torch." in text and not re.search(r"^import torch$", text, re.M):
                 text = "import torch\n" + text
             (out / name).write_text(HEADER + text)

@@ -33,13 +33,14 @@ from ._smplcap import ConfigError as _ConfigError
 VideoRefiner = _C.VideoRefiner
 RefineResult = _C.RefineResult
 make_windows = _C.make_windows
+refine_options = _C.refine_options  # the refinement's keyword options: (name, type, C++ default) rows
 capture = _C.capture
 track_person = _C.track_person
 TrackResult = _C.TrackResult
 
 
 def refine_video(hmr, body, features=None, frames=None, keypoints=None, confidences=None, height=None,
-                 tpose_frame=None, iterations=100, crop_to_image=None, **options):
+                 tpose_frame=None, iterations=None, crop_to_image=None, **options):
     """Refines a video's per-frame SMPL parameters (weights frozen, only Z optimised).
 
     features: Z [N, F] from hmr.encode(crops), or frames: [N, 3, S, S] ImageNet-normalised crops
@@ -53,9 +54,8 @@ def refine_video(hmr, body, features=None, frames=None, keypoints=None, confiden
     passed without crop_to_image. Undetected joints: confidence 0.
     height: the subject's height in metres (with tpose_frame, the frame of the T-pose); the height
     term weighs the difference in centimetres, squared.
-    Other options as VideoRefiner's (weight_2d=10, weight_init=100, weight_smooth=25,
-    weight_height=25, lr=0.001, window=1000, overlap=100, recompute_weights=False, device, threads,
-    vertices, ...). Returns a RefineResult (its keypoints_2d are in the normalised crop frame;
+    iterations and the other options are VideoRefiner's: refine_options() lists them with their
+    types and their defaults, which live in C++ (RefineOptions; None here = that default). Returns a RefineResult (its keypoints_2d are in the normalised crop frame;
     camera.crop_to_image_points(res.keypoints_2d, crop_to_image) gives pixels).
     """
     if (features is None) == (frames is None):
@@ -73,7 +73,9 @@ def refine_video(hmr, body, features=None, frames=None, keypoints=None, confiden
             raise _ConfigError(f"refine_video: crop_to_image must be [N, 2, 3] with N = {kp.shape[0]} (the keypoints' "
                                f"frames), got {tuple(A.shape)}")
         kp = _camera.image_to_crop_points(kp.to(_torch.float64), A.to(_torch.float64)).to(_torch.float32)
-    refiner = VideoRefiner(hmr, body, height=height, tpose_frame=tpose_frame, iterations=iterations, **options)
+    if iterations is not None:
+        options["iterations"] = iterations
+    refiner = VideoRefiner(hmr, body, height=height, tpose_frame=tpose_frame, **options)
     if features is not None:
         return refiner.refine(features, kp, confidences)
     return refiner.refine_frames(frames, kp, confidences)

@@ -29,59 +29,102 @@ c10::Device device_of(const py::handle& obj) {
   return c10::Device(py::str(obj).cast<std::string>());
 }
 
+/// RefineOptions as Python keyword options, one row each: the name, its Python type (the stubs
+/// show it, python/make_stubs.py), how Python sets it and how it reads back. The one list behind
+/// VideoRefiner(**options), set_options, capture's keyword options, .options and refine_options();
+/// the defaults are RefineOptions' own (C++), never repeated here.
+struct RefineField {
+  const char* name;
+  const char* type;
+  void (*set)(video::RefineOptions&, py::handle);
+  py::object (*get)(const video::RefineOptions&);
+};
+#define SMPLCAP_REFINE_FIELD(NAME, PYTYPE, CPPTYPE)                                                     \
+  RefineField {                                                                                     \
+    #NAME, PYTYPE, [](video::RefineOptions& o, py::handle v) { o.NAME(v.cast<CPPTYPE>()); },          \
+        [](const video::RefineOptions& o) -> py::object { return py::cast(o.NAME()); }               \
+  }
+const std::vector<RefineField>& refine_fields() {
+  static const std::vector<RefineField> fields = {
+      SMPLCAP_REFINE_FIELD(weight_2d, "float", double),
+      SMPLCAP_REFINE_FIELD(weight_init, "float", double),
+      SMPLCAP_REFINE_FIELD(weight_smooth, "float", double),
+      SMPLCAP_REFINE_FIELD(weight_height, "float", double),
+      SMPLCAP_REFINE_FIELD(lr, "float", double),
+      SMPLCAP_REFINE_FIELD(momentum, "float", double),
+      SMPLCAP_REFINE_FIELD(iterations, "int", int64_t),
+      SMPLCAP_REFINE_FIELD(window, "int", int64_t),
+      SMPLCAP_REFINE_FIELD(overlap, "int", int64_t),
+      SMPLCAP_REFINE_FIELD(recompute_weights, "bool", bool),
+      {"height", "Optional[float]",  // None = unknown (NaN in C++)
+       [](video::RefineOptions& o, py::handle v) {
+         o.height(v.is_none() ? std::numeric_limits<double>::quiet_NaN() : v.cast<double>());
+       },
+       [](const video::RefineOptions& o) { return std::isfinite(o.height()) ? py::cast(o.height()) : py::none(); }},
+      {"tpose_frame", "Optional[int]",  // None = found in the keypoints (-1 in C++)
+       [](video::RefineOptions& o, py::handle v) { o.tpose_frame(v.is_none() ? -1 : v.cast<int64_t>()); },
+       [](const video::RefineOptions& o) { return o.tpose_frame() >= 0 ? py::cast(o.tpose_frame()) : py::none(); }},
+      {"projection", "str",
+       [](video::RefineOptions& o, py::handle v) {
+         o.projection(camera::projection_from_name(v.cast<std::string>(), "VideoRefiner: projection"));
+       },
+       [](const video::RefineOptions& o) -> py::object { return py::cast(camera::projection_name(o.projection())); }},
+      {"device", "str", [](video::RefineOptions& o, py::handle v) { o.device(device_of(v)); },
+       [](const video::RefineOptions& o) -> py::object { return py::cast(o.device().str()); }},
+      SMPLCAP_REFINE_FIELD(threads, "int", int64_t),
+      SMPLCAP_REFINE_FIELD(encode_batch, "int", int64_t),
+      SMPLCAP_REFINE_FIELD(vertices, "bool", bool),
+      SMPLCAP_REFINE_FIELD(shared_first_layer, "bool", bool),
+      SMPLCAP_REFINE_FIELD(progress, "bool", bool),
+  };
+  return fields;
+}
+#undef SMPLCAP_REFINE_FIELD
+
+/// capture's own keyword options (beside the refinement's), as refine_fields() does for RefineOptions.
+struct CaptureField {
+  const char* name;
+  const char* type;
+  void (*set)(video::CaptureOptions&, py::handle);
+  py::object (*get)(const video::CaptureOptions&);
+};
+const std::vector<CaptureField>& capture_fields() {
+  static const std::vector<CaptureField> fields = {
+      {"fix_left_right", "bool", [](video::CaptureOptions& o, py::handle v) { o.fix_left_right(v.cast<bool>()); },
+       [](const video::CaptureOptions& o) -> py::object { return py::cast(o.fix_left_right()); }},
+      {"fps", "float", [](video::CaptureOptions& o, py::handle v) { o.fps(v.cast<double>()); },
+       [](const video::CaptureOptions& o) -> py::object { return py::cast(o.fps()); }},
+      {"strict", "bool", [](video::CaptureOptions& o, py::handle v) { o.strict(v.cast<bool>()); },
+       [](const video::CaptureOptions& o) -> py::object { return py::cast(o.strict()); }},
+      {"person", "Optional[List[float]]",  // None = the largest person (an empty box in C++)
+       [](video::CaptureOptions& o, py::handle v) {
+         o.track().person(v.is_none() ? std::vector<double>{} : v.cast<std::vector<double>>());
+       },
+       [](const video::CaptureOptions& o) -> py::object {
+         return o.track().person().empty() ? py::none() : py::cast(o.track().person());
+       }},
+  };
+  return fields;
+}
+
 /// Applies keyword options to RefineOptions; ConfigError naming an unknown one.
 void apply_options(video::RefineOptions& o, const py::dict& kw) {
   for (const auto& item : kw) {
     const auto k = item.first.cast<std::string>();
-    const py::handle v = item.second;
-    if (k == "weight_2d") o.weight_2d(v.cast<double>());
-    else if (k == "weight_init") o.weight_init(v.cast<double>());
-    else if (k == "weight_smooth") o.weight_smooth(v.cast<double>());
-    else if (k == "weight_height") o.weight_height(v.cast<double>());
-    else if (k == "lr") o.lr(v.cast<double>());
-    else if (k == "momentum") o.momentum(v.cast<double>());
-    else if (k == "iterations") o.iterations(v.cast<int64_t>());
-    else if (k == "window") o.window(v.cast<int64_t>());
-    else if (k == "overlap") o.overlap(v.cast<int64_t>());
-    else if (k == "recompute_weights") o.recompute_weights(v.cast<bool>());
-    else if (k == "height") o.height(v.is_none() ? std::numeric_limits<double>::quiet_NaN() : v.cast<double>());
-    else if (k == "tpose_frame") o.tpose_frame(v.is_none() ? -1 : v.cast<int64_t>());
-    else if (k == "projection") o.projection(camera::projection_from_name(v.cast<std::string>(), "VideoRefiner: projection"));
-    else if (k == "device") o.device(device_of(v));
-    else if (k == "threads") o.threads(v.cast<int64_t>());
-    else if (k == "encode_batch") o.encode_batch(v.cast<int64_t>());
-    else if (k == "vertices") o.vertices(v.cast<bool>());
-    else if (k == "shared_first_layer") o.shared_first_layer(v.cast<bool>());
-    else if (k == "progress") o.progress(v.cast<bool>());
-    else
-      throw ConfigError(str("VideoRefiner: unknown option '", k,
-                            "' (weight_2d, weight_init, weight_smooth, weight_height, lr, momentum, iterations, "
-                            "window, overlap, recompute_weights, height, tpose_frame, projection, device, threads, "
-                            "encode_batch, vertices, shared_first_layer, progress)"));
+    const auto& fields = refine_fields();
+    auto it = std::find_if(fields.begin(), fields.end(), [&](const RefineField& f) { return k == f.name; });
+    if (it == fields.end()) {
+      std::string names;
+      for (const auto& f : fields) names += (names.empty() ? "" : ", ") + std::string(f.name);
+      throw ConfigError(str("VideoRefiner: unknown option '", k, "' (", names, ")"));
+    }
+    it->set(o, item.second);
   }
 }
 
 py::dict options_dict(const video::RefineOptions& o) {
   py::dict d;
-  d["weight_2d"] = o.weight_2d();
-  d["weight_init"] = o.weight_init();
-  d["weight_smooth"] = o.weight_smooth();
-  d["weight_height"] = o.weight_height();
-  d["lr"] = o.lr();
-  d["momentum"] = o.momentum();
-  d["iterations"] = o.iterations();
-  d["window"] = o.window();
-  d["overlap"] = o.overlap();
-  d["recompute_weights"] = o.recompute_weights();
-  d["height"] = std::isfinite(o.height()) ? py::cast(o.height()) : py::none();
-  d["tpose_frame"] = o.tpose_frame() >= 0 ? py::cast(o.tpose_frame()) : py::none();
-  d["projection"] = camera::projection_name(o.projection());
-  d["device"] = o.device().str();
-  d["threads"] = o.threads();
-  d["encode_batch"] = o.encode_batch();
-  d["vertices"] = o.vertices();
-  d["shared_first_layer"] = o.shared_first_layer();
-  d["progress"] = o.progress();
+  for (const auto& f : refine_fields()) d[f.name] = f.get(o);
   return d;
 }
 
@@ -131,10 +174,9 @@ z/z_init [N,F], frame_weights [N] (w_t), losses: dict of [windows, iterations] p
 
   py::class_<video::VideoRefiner>(v, "VideoRefiner", R"doc(The latent-space refiner (weights frozen; only Z is optimised).
 
-VideoRefiner(hmr, body, **options); options (defaults = the paper's): weight_2d=10, weight_init=100,
-weight_smooth=25, weight_height=25, lr=0.001, momentum=0, iterations=100, window=1000, overlap=100,
-recompute_weights=False, height=None, tpose_frame=None, projection='paper'|'hmr', device='cpu', threads=0,
-encode_batch=32, vertices=False, shared_first_layer=True, progress=True.
+VideoRefiner(hmr, body, **options); options: smplcap.video.refine_options() lists them with their
+defaults (C++ RefineOptions: the paper's), the stubs show their types; projection is 'paper' or 'hmr',
+height and tpose_frame None when unknown.
 refine(features [N,F], keypoints [N,19,2] (normalised crop frame), confidences [N,19]) -> RefineResult
 encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidences);  decode(z) -> Θ.)doc")
       .def(py::init([](std::shared_ptr<nets::HmrImpl> hmr, const body::SMPL& body, const py::kwargs& kw) {
@@ -173,6 +215,26 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
       .def(
           "decode", [](const video::VideoRefiner& r, const py::object& z) { return r.decode(to_tensor(z, "z")); },
           py::arg("z"), "Z [B, F] → Θ [B, 85] on the refiner's fast path (differentiable in z only).");
+  v.def(
+      "refine_options",
+      []() {
+        const video::RefineOptions defaults;
+        py::list rows;
+        for (const auto& f : refine_fields()) rows.append(py::make_tuple(f.name, f.type, f.get(defaults)));
+        return rows;
+      },
+      "The refinement's keyword options (VideoRefiner, set_options, capture, refine_video) as (name, type,\n"
+      "default) rows, the defaults from C++ RefineOptions.");
+  v.def(
+      "capture_options",
+      []() {
+        const video::CaptureOptions defaults;
+        py::list rows;
+        for (const auto& f : capture_fields()) rows.append(py::make_tuple(f.name, f.type, f.get(defaults)));
+        return rows;
+      },
+      "capture's own keyword options (beside refine_options()) as (name, type, default) rows, the defaults\n"
+      "from C++ CaptureOptions.");
   v.def("make_windows", &video::make_windows, py::arg("n"), py::arg("window"), py::arg("overlap"));
   v.def(
       "capture",
@@ -186,11 +248,12 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
         py::dict refine_kw;
         for (const auto& item : kw) {
           const auto k = item.first.cast<std::string>();
-          if (k == "fix_left_right") o.fix_left_right(item.second.cast<bool>());
-          else if (k == "fps") o.fps(item.second.cast<double>());
-          else if (k == "strict") o.strict(item.second.cast<bool>());
-          else if (k == "person") o.track().person(item.second.is_none() ? std::vector<double>{} : item.second.cast<std::vector<double>>());
-          else refine_kw[item.first] = item.second;
+          const auto& fields = capture_fields();
+          auto it = std::find_if(fields.begin(), fields.end(), [&](const CaptureField& f) { return k == f.name; });
+          if (it != fields.end())
+            it->set(o, item.second);
+          else
+            refine_kw[item.first] = item.second;
         }
         apply_options(o.refine(), refine_kw);
         o.max_frames(max_frames).model_path(model_path).detector(detector).models_dir(models_dir);

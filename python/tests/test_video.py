@@ -54,6 +54,19 @@ def test_options_and_errors(small):
         smplcap.refine_video(hmr, body, keypoints=kp)
 
 
+def test_refine_options_are_the_cpp_defaults_and_the_stubs_show_them(small):
+    # One list (python/src/bind_video.cpp) sets the options, reads them back and writes the stubs.
+    hmr, body = small
+    rows = smplcap.video.refine_options()
+    assert {n: d for n, _, d in rows} == smplcap.VideoRefiner(hmr, body).options
+    assert dict((n, d) for n, _, d in rows)["iterations"] == 100 and dict((n, t) for n, t, _ in rows)["height"] == "Optional[float]"
+    stub = (pathlib.Path(__file__).resolve().parents[1] / "smplcap" / "_smplcap" / "video.pyi").read_text()
+    capture = next(line for line in stub.splitlines() if line.startswith("def capture("))
+    for n, t, d in smplcap._smplcap.video.capture_options() + rows:
+        assert f"{n}: {t} = {d!r}" in capture, n
+    assert "**kwargs" not in capture
+
+
 def _openpose_body25_folder(d):
     """Four frames as OpenPose 1.3 writes them (--write_json, BODY_25), in the layout of the
     openpose_body25_seq sample (not shipped: no licence): "version", per person "person_id" [-1],
