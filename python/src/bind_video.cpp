@@ -29,16 +29,30 @@ c10::Device device_of(const py::handle& obj) {
   return c10::Device(py::str(obj).cast<std::string>());
 }
 
-/// RefineOptions as Python keyword options, one row each: the name, its Python type (the stubs
-/// show it, python/make_stubs.py), how Python sets it and how it reads back. The one list behind
-/// VideoRefiner(**options), set_options, capture's keyword options, .options and refine_options();
-/// the defaults are RefineOptions' own (C++), never repeated here.
-struct RefineField {
+/// An Options struct's field as a Python keyword option: the name, its Python type (the stubs show
+/// it, python/make_stubs.py), how Python sets it and how it reads back.
+template <class Options>
+struct OptionField {
   const char* name;
   const char* type;
-  void (*set)(video::RefineOptions&, py::handle);
-  py::object (*get)(const video::RefineOptions&);
+  void (*set)(Options&, py::handle);
+  py::object (*get)(const Options&);
 };
+using RefineField = OptionField<video::RefineOptions>;
+using CaptureField = OptionField<video::CaptureOptions>;
+
+/// (name, type, default) rows of `fields`, the defaults those of a default-constructed Options.
+template <class Options>
+py::list option_rows(const std::vector<OptionField<Options>>& fields) {
+  const Options defaults;
+  py::list rows;
+  for (const auto& f : fields) rows.append(py::make_tuple(f.name, f.type, f.get(defaults)));
+  return rows;
+}
+
+/// RefineOptions as Python keyword options, one row each (OptionField): the one list behind
+/// VideoRefiner(**options), set_options, capture's keyword options, .options and refine_options();
+/// the defaults are RefineOptions' own (C++), never repeated here.
 #define SMPLCAP_REFINE_FIELD(NAME, PYTYPE, CPPTYPE)                                                     \
   RefineField {                                                                                     \
     #NAME, PYTYPE, [](video::RefineOptions& o, py::handle v) { o.NAME(v.cast<CPPTYPE>()); },          \
@@ -82,12 +96,6 @@ const std::vector<RefineField>& refine_fields() {
 #undef SMPLCAP_REFINE_FIELD
 
 /// capture's own keyword options (beside the refinement's), as refine_fields() does for RefineOptions.
-struct CaptureField {
-  const char* name;
-  const char* type;
-  void (*set)(video::CaptureOptions&, py::handle);
-  py::object (*get)(const video::CaptureOptions&);
-};
 const std::vector<CaptureField>& capture_fields() {
   static const std::vector<CaptureField> fields = {
       {"fix_left_right", "bool", [](video::CaptureOptions& o, py::handle v) { o.fix_left_right(v.cast<bool>()); },
@@ -216,23 +224,11 @@ encode(frames [N,3,S,S]) -> Z [N,F];  refine_frames(frames, keypoints, confidenc
           "decode", [](const video::VideoRefiner& r, const py::object& z) { return r.decode(to_tensor(z, "z")); },
           py::arg("z"), "Z [B, F] → Θ [B, 85] on the refiner's fast path (differentiable in z only).");
   v.def(
-      "refine_options",
-      []() {
-        const video::RefineOptions defaults;
-        py::list rows;
-        for (const auto& f : refine_fields()) rows.append(py::make_tuple(f.name, f.type, f.get(defaults)));
-        return rows;
-      },
+      "refine_options", []() { return option_rows(refine_fields()); },
       "The refinement's keyword options (VideoRefiner, set_options, capture, refine_video) as (name, type,\n"
       "default) rows, the defaults from C++ RefineOptions.");
   v.def(
-      "capture_options",
-      []() {
-        const video::CaptureOptions defaults;
-        py::list rows;
-        for (const auto& f : capture_fields()) rows.append(py::make_tuple(f.name, f.type, f.get(defaults)));
-        return rows;
-      },
+      "capture_options", []() { return option_rows(capture_fields()); },
       "capture's own keyword options (beside refine_options()) as (name, type, default) rows, the defaults\n"
       "from C++ CaptureOptions.");
   v.def("make_windows", &video::make_windows, py::arg("n"), py::arg("window"), py::arg("overlap"));
