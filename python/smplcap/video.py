@@ -37,6 +37,32 @@ refine_options = _C.refine_options  # the refinement's keyword options: (name, t
 capture = _C.capture
 track_person = _C.track_person
 TrackResult = _C.TrackResult
+LiveCapture = _C.LiveCapture
+
+
+def live(source, hmr, body, **options):
+    """Live capture (docs/video.md "Live capture", C++ video::LiveCapture): yields each frame's pose as
+    it becomes final, a dict with index (the source's frame number), theta [85], poses [72], betas [10],
+    cameras [3], joints [24, 3], keypoints_2d [19, 2] (pixels), detection [19, 3], crop_to_image [2, 3],
+    latency_s (from the frame's arrival) and stats (arrived, dropped, returned, latency_mean_s,
+    latency_max_s, seconds, rate, source_fps, so far).
+
+    source: a video file or frame folder (fed at its frame rate, or rate= frames/s; rate < 0: as fast as
+    consumed, nothing dropped), a camera device ("0") or a stream URL. Options: window=30 frames per
+    refinement, overlap=10 context frames, iterations=20 per window, queue=4 frames that may wait (a
+    frame arriving to a full queue is dropped and counted in stats["dropped"]), max_frames=0,
+    detector="lightning", models_dir, min_score, and the refinement's weights (weight_2d=, lr=, ...)::
+
+        for f in smplcap.video.live("walk.mp4", hmr, body, window=30):
+            print(f["index"], f["latency_s"], f["stats"]["dropped"])
+    """
+    cap = _C.LiveCapture(str(source), hmr, body, **options)
+    while True:
+        f = cap.next()
+        if f is None:
+            return
+        f["stats"] = cap.stats()
+        yield f
 
 
 def refine_video(hmr, body, features=None, frames=None, keypoints=None, confidences=None, height=None,

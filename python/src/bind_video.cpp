@@ -17,6 +17,7 @@
 #include "smplcap/mocap/corpus.h"
 #include "smplcap/nets/hmr.h"
 #include "smplcap/video/capture.h"
+#include "smplcap/video/live.h"
 #include "smplcap/video/refiner.h"
 #include "smplcap/video/track.h"
 
@@ -324,6 +325,52 @@ export it with smplcap.bvh.write(path, result). The GIL is released while it run
       "Follows one person: [N, P, 19, 3] or a list of [P_t, 19, 3] → TrackResult (keypoints [N, 19, 3], chosen [N];\n"
       "unpacks as `keypoints, chosen = track_person(people)`). Default: the largest person first; person=(x, y, w, h):\n"
       "the one whose box overlaps that box (first frame's pixels) most.");
+
+  // video/live.h: live capture, one frame at a time (smplcap.video.live wraps it as a generator).
+  py::class_<video::LiveCapture>(v, "LiveCapture",
+                                 "Live capture (video/live.h): next() returns the next final frame as a dict, None at "
+                                 "the end; stats() the counts, latency and rate. smplcap.video.live is the generator.")
+      .def(py::init([](const std::string& source, std::shared_ptr<nets::HmrImpl> hmr, const body::SMPL& body,
+                       int64_t window, int64_t overlap, int64_t iterations, double rate, int64_t queue,
+                       int64_t max_frames, const std::string& detector, const std::string& models_dir,
+                       double min_score, const py::kwargs& kw) {
+             SMPLCAP_CHECK(hmr, ConfigError, "LiveCapture: hmr is None");
+             video::LiveOptions o;
+             py::dict refine_kw = kw;
+             apply_options(o.refine(), refine_kw);
+             o.refine().iterations(iterations);
+             o.window(window).overlap(overlap).rate(rate).queue(queue).max_frames(max_frames).detector(detector)
+                 .models_dir(models_dir).min_score(min_score);
+             return std::make_unique<video::LiveCapture>(source, nets::Hmr(hmr), body, o);
+           }),
+           py::arg("source"), py::arg("hmr"), py::arg("body"), py::arg("window") = video::LiveOptions().window(),
+           py::arg("overlap") = video::LiveOptions().overlap(),
+           py::arg("iterations") = video::LiveOptions().refine().iterations(), py::arg("rate") = 0.0,
+           py::arg("queue") = video::LiveOptions().queue(), py::arg("max_frames") = 0, py::arg("detector") = "lightning",
+           py::arg("models_dir") = "", py::arg("min_score") = 0.2)
+      .def("next",
+           [](video::LiveCapture& live) -> py::object {
+             video::LiveFrame f;
+             bool ok = false;
+             {
+               py::gil_scoped_release rel;
+               ok = live.next(f);
+             }
+             if (!ok) return py::none();
+             py::dict d;
+             d["index"] = f.index, d["theta"] = f.theta, d["poses"] = f.poses, d["betas"] = f.betas;
+             d["cameras"] = f.cameras, d["joints"] = f.joints, d["keypoints_2d"] = f.keypoints_2d;
+             d["detection"] = f.detection, d["crop_to_image"] = f.crop_to_image, d["latency_s"] = f.latency_s;
+             return d;
+           })
+      .def("stats", [](const video::LiveCapture& live) {
+        const auto s = live.stats();
+        py::dict d;
+        d["arrived"] = s.arrived, d["dropped"] = s.dropped, d["returned"] = s.returned;
+        d["latency_mean_s"] = s.latency_mean_s, d["latency_max_s"] = s.latency_max_s, d["seconds"] = s.seconds;
+        d["rate"] = s.rate(), d["source_fps"] = s.source_fps;
+        return d;
+      });
 
   // mocap/corpus.h, bound here beside capture (it takes capture's keyword options); a name of
   // smplcap.mocap as the C++ function is mocap::capture_manifest.

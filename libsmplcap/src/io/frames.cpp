@@ -52,8 +52,18 @@ FrameReader::FrameReader(const std::string& path) : impl_(std::make_unique<Impl>
     impl_->height = first.rows;
     return;
   }
-  SMPLCAP_CHECK(fs::exists(path), IoError, path, ": no such video file or image folder");
-  SMPLCAP_CHECK(impl_->cap.open(path), IoError, path, ": OpenCV cannot open this video");
+  // A camera device ("0", "1", ...) or a stream URL ("rtsp://...", "http://..."): opened by OpenCV
+  // as they are (video/live.h reads them at their own rate).
+  const bool device = !path.empty() && path.size() < 4 && !fs::exists(path) &&
+                      std::all_of(path.begin(), path.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+  const bool url = path.find("://") != std::string::npos;
+  if (device || url) {
+    SMPLCAP_CHECK(device ? impl_->cap.open(std::stoi(path)) : impl_->cap.open(path), IoError, path,
+                  device ? ": OpenCV cannot open this camera device" : ": OpenCV cannot open this stream");
+  } else {
+    SMPLCAP_CHECK(fs::exists(path), IoError, path, ": no such video file or image folder");
+    SMPLCAP_CHECK(impl_->cap.open(path), IoError, path, ": OpenCV cannot open this video");
+  }
   impl_->fps = impl_->cap.get(cv::CAP_PROP_FPS);
   impl_->count = std::max<int64_t>(0, int64_t(impl_->cap.get(cv::CAP_PROP_FRAME_COUNT)));
   impl_->width = int64_t(impl_->cap.get(cv::CAP_PROP_FRAME_WIDTH));

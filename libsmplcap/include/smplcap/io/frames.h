@@ -22,7 +22,8 @@ namespace smplcap::io {
 
 class FrameReader {
  public:
-  /// Opens a video file or an image folder. IoError when it cannot be opened or has no frames.
+  /// Opens a video file or an image folder, a camera device ("0", "1", ...) or a stream URL (with
+  /// "://"). IoError when it cannot be opened or has no frames.
   explicit FrameReader(const std::string& path);
   ~FrameReader();
   FrameReader(FrameReader&&) noexcept;
