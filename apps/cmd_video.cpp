@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <limits>
 
 #include "commands.h"
@@ -14,12 +15,14 @@
 #include "smplcap/body/synthetic.h"
 #include "smplcap/camera/projection.h"
 #include "smplcap/core/error.h"
+#include "smplcap/core/fs.h"
 #include "smplcap/core/log.h"
 #include "smplcap/io/capture_result.h"
 #include "smplcap/mocap/capture_folder.h"
 #include "smplcap/mocap/corpus.h"
 #include "smplcap/nets/hmr.h"
 #include "smplcap/video/capture.h"
+#include "smplcap/video/live.h"
 
 namespace fs = std::filesystem;
 
@@ -55,12 +58,41 @@ void print_stage_times(std::ostream& os, const io::CaptureReport& q, int64_t fra
   row("total", q.total_seconds);
   os << std::defaultfloat << std::setprecision(6) << std::flush;
 }
+
+/// `smplcap capture --live`: each frame as it is returned (a progress line every 30), then the
+/// counts, the latency and the rate; the per-frame latencies and cameras in <out>/live.tsv.
+void run_live(const std::string& source, const std::string& out, nets::Hmr hmr, const body::SMPL& body,
+              const video::LiveOptions& lo, bool quiet) {
+  video::LiveCapture live(source, std::move(hmr), body, lo);
+  fs::create_directories(out);
+  std::ostringstream table;
+  table << "frame\tlatency_s\ts\ttx\tty\n";
+  video::LiveFrame f;
+  while (live.next(f)) {
+    table << f.index << "\t" << f.latency_s << "\t" << f.cameras[0].item<double>() << "\t" << f.cameras[1].item<double>()
+          << "\t" << f.cameras[2].item<double>() << "\n";
+    const auto s = live.stats();
+    if (!quiet && s.returned % 30 == 0)
+      std::cerr << "live: frame " << f.index << ", " << s.returned << " returned, " << s.dropped << " dropped, latency "
+                << f.latency_s << " s, " << s.rate() << " frames/s\n";
+  }
+  const auto s = live.stats();
+  const std::string tsv = (fs::path(out) / "live.tsv").string();
+  write_file_atomically(tsv, table.str());
+  std::cout << "live: " << s.arrived << " frames arrived at " << s.source_fps << " frames/s, " << s.returned
+            << " returned, " << s.dropped << " dropped (the machine fell behind); latency mean " << s.latency_mean_s
+            << " s, max " << s.latency_max_s << " s; " << s.rate() << " frames/s kept up with (window " << lo.window()
+            << ", overlap " << lo.overlap() << ", " << lo.refine().iterations() << " iterations); per frame: " << tsv
+            << "\n"
+            << std::flush;
+}
 }  // namespace
 
 void register_video_commands(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand("capture", "Video (+ OpenPose keypoints, or the built-in MoveNet detector) → refined per-frame SMPL motion (result.h5, motion.bvh, overlay.mp4, plots)");
   struct Args {
-    std::string video, keypoints, checkpoint, model, out, manifest, shard;
+    std::string video, keypoints, checkpoint, model, out, manifest, shard, live;
+    video::LiveOptions live_options;
     bool no_overlay = false, keep_left_right = false, strict = false;
     std::string projection = "paper";
   };
@@ -81,6 +113,22 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
       "<out>/<stem>/; complete folders (result.h5) are skipped, failures reported and skipped, a summary table "
       "printed and written to <out>/summary_<I>of<N>.tsv (docs/video.md \"A corpus\")");
   video_opt->excludes(manifest_opt);
+  auto* live_opt = cmd->add_option("--live", a->live,
+                                   "live capture: a camera device (0, 1, ...), a stream URL or a file read at its "
+                                   "own frame rate; each frame's pose within a fixed latency from a sliding-window "
+                                   "refinement (docs/video.md \"Live capture\")");
+  live_opt->excludes(video_opt)->excludes(manifest_opt);
+  video::LiveOptions& lv = a->live_options;
+  cmd->add_option("--live-window", lv.window(), "with --live: frames per refinement window")->capture_default_str();
+  cmd->add_option("--live-overlap", lv.overlap(), "with --live: frames a window keeps as the next one's context")
+      ->capture_default_str();
+  cmd->add_option("--live-iterations", lv.refine().iterations(), "with --live: SGD iterations per window")
+      ->capture_default_str();
+  cmd->add_option("--live-queue", lv.queue(), "with --live: frames that may wait; one arriving to a full queue is dropped (and counted)")
+      ->capture_default_str();
+  cmd->add_option("--live-rate", lv.rate(),
+                  "with --live: frames/s a file is fed at (0 = its own; negative = as fast as processed, nothing dropped)")
+      ->capture_default_str();
   cmd->add_option("--shard", a->shard,
                   "with --manifest: capture only videos i with i mod N = I (default: SLURM_ARRAY_TASK_ID/"
                   "SLURM_ARRAY_TASK_COUNT, else RANK/WORLD_SIZE, else 0/1)")
@@ -115,8 +163,8 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, opts, person, &global]() {
     const auto started = std::chrono::steady_clock::now();
-    SMPLCAP_CHECK(!a->video.empty() || !a->manifest.empty(), ConfigError,
-                  "capture: give a VIDEO (a file or a folder of frames) or --manifest LIST");
+    SMPLCAP_CHECK(!a->video.empty() || !a->manifest.empty() || !a->live.empty(), ConfigError,
+                  "capture: give a VIDEO (a file or a folder of frames), --manifest LIST or --live SOURCE");
     SMPLCAP_CHECK(a->manifest.empty() || a->keypoints.empty(), ConfigError,
                   "capture: --keypoints is for one VIDEO; with --manifest the built-in detector finds each video's keypoints");
     const auto projection = camera::projection_from_name(a->projection, "--projection");
@@ -132,6 +180,14 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .progress(!global.quiet);
     o.model_path(a->model).fix_left_right(!a->keep_left_right).strict(a->strict);
     const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (!a->live.empty()) {
+      video::LiveOptions lo = a->live_options;
+      const int64_t iterations = lo.refine().iterations();
+      lo.refine(o.refine()).detector(o.detector()).models_dir(o.models_dir()).min_score(o.min_score()).max_frames(o.max_frames());
+      lo.refine().iterations(iterations);
+      run_live(a->live, a->out, nets::Hmr(hmr), body, lo, global.quiet);
+      return;
+    }
     if (!a->manifest.empty()) {
       mocap::CorpusOptions corpus;
       corpus.capture(o).shard(a->shard);
