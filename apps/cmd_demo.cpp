@@ -19,6 +19,8 @@ void add_pipeline_options(CLI::App* cmd, demo::PipelineOptions& p) {
   cmd->add_option("--models", p.models_dir(), "folder of movenet-*.json/.bin (default $SMPLCAP_MODELS or ~/.cache/smplcap/models)");
   cmd->add_option("--iterations", p.iterations(), "refinement iterations per window (0 = the refiner's default, the paper's)")->capture_default_str();
   cmd->add_option("--lr", p.lr(), "refinement learning rate (the demo's 0.01; the paper's 0.001; docs/demo.md)")->capture_default_str();
+  cmd->add_flag_callback("--no-detection-check", [&p]() { p.check_detections(false); },
+                         "keep the 2D detections as given (no check against their neighbours in time; docs/video.md)");
 }
 }  // namespace
 

@@ -39,6 +39,13 @@ void print_capture_report(std::ostream& os, const io::CaptureResult& r) {
      << q.weak_frames << " weak frames; root speed up to " << q.root_speed_max << " m/s ("
      << q.fast_root_steps << " steps too fast); body model " << r.model << " (SHA-256 " << r.model_hash.substr(0, 16)
      << "...)\n";
+  // The world quality (mocap::assess_world: mocap/world.h, eval/quality.h), no ground truth needed.
+  os << "quality: " << q.detections_flagged << " detections repaired; jitter " << q.jitter << " m/s^3; ";
+  if (std::isnan(q.floor_tilt_deg))
+    os << "no floor found, no foot contacts\n";
+  else
+    os << "floor tilt " << q.floor_tilt_deg << " deg, feet in contact in " << q.contact_frames << " frames, sliding "
+       << q.foot_sliding_mm << " mm/frame, " << 100.0 * q.below_floor_fraction << " % of frames below the floor\n";
   for (const auto& w : q.warnings) os << "warning: " << w << "\n";
   os << std::flush;
 }
@@ -93,7 +100,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   struct Args {
     std::string video, keypoints, checkpoint, model, out, manifest, shard, live;
     video::LiveOptions live_options;
-    bool no_overlay = false, keep_left_right = false, strict = false;
+    bool no_overlay = false, keep_left_right = false, strict = false, no_detection_check = false;
     std::string projection = "paper";
   };
   auto a = std::make_shared<Args>();
@@ -160,6 +167,9 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--strict", a->strict,
                 "refuse a video whose declared frames cannot all be decoded (default: capture the decoded ones and "
                 "report the missing)");
+  cmd->add_flag("--no-detection-check", a->no_detection_check,
+                "use the 2D keypoints as given (default: a frame whose detection is partial, off-size or jumps against "
+                "its neighbours is interpolated from them; docs/video.md)");
   cmd->add_flag("--no-overlay", a->no_overlay, "skip overlay.mp4 (motion.bvh and the plots are still written)");
   cmd->callback([a, opts, person, &global]() {
     const auto started = std::chrono::steady_clock::now();
@@ -179,6 +189,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
         .projection(projection)
         .progress(!global.quiet);
     o.model_path(a->model).fix_left_right(!a->keep_left_right).strict(a->strict);
+    o.check().enabled(!a->no_detection_check);
     const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (!a->live.empty()) {
       video::LiveOptions lo = a->live_options;
@@ -207,6 +218,7 @@ void register_video_commands(CLI::App& app, GlobalOptions& global) {
     mocap::CaptureFolderOptions folder;
     folder.outputs().model(a->model).write_overlay(!a->no_overlay);
     const auto written = mocap::write_capture_folder(result, a->video, a->out, folder);
+    result.report = written.report;  // with the world quality and its warnings
     print_capture_report(std::cout, result);
     print_stage_times(std::cout, written.report, result.num_frames());
   });

@@ -36,6 +36,7 @@ make_windows = _C.make_windows
 refine_options = _C.refine_options  # the refinement's keyword options: (name, type, C++ default) rows
 capture = _C.capture
 track_person = _C.track_person
+check_detections = _C.check_detections
 TrackResult = _C.TrackResult
 LiveCapture = _C.LiveCapture
 

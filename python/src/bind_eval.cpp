@@ -3,6 +3,7 @@
 
 #include "bind.h"
 #include "smplcap/eval/metrics.h"
+#include "smplcap/eval/quality.h"
 
 namespace smplcap::python {
 namespace {
@@ -88,6 +89,26 @@ void bind_eval(py::module_& m) {
       "Foot skating: the mean horizontal (x, z) distance pred's ankles move per step (mm/frame) over the steps\n"
       "where the reference's ankle rests (within contact_height_m of its lowest point, moving less than\n"
       "contact_still_m). pred, reference [T, J, 3] m, y up. Returns (mm_per_frame, steps); NaN with no step.");
+  e.def(
+      "jitter", [](py::object joints, double fps) { return eval::jitter(to_tensor(joints, "joints"), fps); },
+      py::arg("joints"), py::arg("fps"),
+      "Jitter: the mean norm of the third difference of joints [T, J, 3] times fps^3 (m/s^3); NaN for T < 4.");
+  e.def(
+      "foot_sliding_mm",
+      [](py::object feet, py::object contacts, py::object up) {
+        return eval::foot_sliding_mm(to_tensor(feet, "feet"), to_tensor(contacts, "contacts"),
+                                     up.is_none() ? at::Tensor() : to_tensor(up, "up"));
+      },
+      py::arg("feet"), py::arg("contacts"), py::arg("up") = py::none(),
+      "Foot sliding: the mean distance perpendicular to up (default +y) a foot moves per step while in contact in\n"
+      "both frames, mm/frame. feet [T, F, 3] m, contacts [T, F]; NaN with no such step.");
+  e.def(
+      "below_floor_fraction",
+      [](py::object heights, double below_floor_m) {
+        return eval::below_floor_fraction(to_tensor(heights, "heights"), eval::QualityOptions().below_floor_m(below_floor_m));
+      },
+      py::arg("heights"), py::kw_only(), py::arg("below_floor_m") = eval::QualityOptions().below_floor_m(),
+      "The fraction of frames with a foot's height [T, F] (m above the floor) below -below_floor_m.");
 }
 
 }  // namespace smplcap::python

@@ -141,6 +141,8 @@ constexpr ResultTensor kResultTensors[] = {
     {"detections", &io::CaptureResult::detections},
     {"crop_to_image", &io::CaptureResult::crop_to_image},
     {"frame_index", &io::CaptureResult::frame_index},
+    {"detection_flags", &io::CaptureResult::detection_flags},
+    {"contacts", &io::CaptureResult::contacts},
 };
 constexpr const char* kResultScalars[] = {"fps",        "image_width", "image_height",    "height",
                                           "tpose_frame", "projection",  "smplcap_version", "model", "source",
@@ -164,6 +166,12 @@ py::dict report_to_dict(const io::CaptureReport& q) {
   d["weak_frames"] = q.weak_frames;
   d["root_speed_max"] = q.root_speed_max;
   d["fast_root_steps"] = q.fast_root_steps;
+  d["detections_flagged"] = q.detections_flagged;
+  d["jitter"] = q.jitter;
+  d["foot_sliding_mm"] = q.foot_sliding_mm;
+  d["below_floor_fraction"] = q.below_floor_fraction;
+  d["floor_tilt_deg"] = q.floor_tilt_deg;
+  d["contact_frames"] = q.contact_frames;
   d["warnings"] = q.warnings;
   d["stage_seconds"] = q.stage_seconds;  // [(name, seconds)] in the order run
   d["total_seconds"] = q.total_seconds;
@@ -173,13 +181,16 @@ py::dict report_to_dict(const io::CaptureReport& q) {
 io::CaptureReport report_from_dict(const py::dict& d) {
   io::CaptureReport q;
   const std::set<std::string> known{"frames_declared", "frames_missing", "first_missing_frame", "confidence_median",
-                                    "confidence_max", "weak_frames", "root_speed_max", "fast_root_steps", "warnings"};
+                                    "confidence_max", "weak_frames", "root_speed_max", "fast_root_steps", "warnings",
+                                    "detections_flagged", "jitter", "foot_sliding_mm", "below_floor_fraction",
+                                    "floor_tilt_deg", "contact_frames"};
   for (const auto& item : d) {
     const auto k = py::str(item.first).cast<std::string>();
     SMPLCAP_CHECK(known.count(k) || k == "stage_seconds" || k == "total_seconds", ConfigError,
                   "CaptureResult.report: unknown field '", k,
                   "' (fields: frames_declared, frames_missing, first_missing_frame, confidence_median, confidence_max, "
-                  "weak_frames, root_speed_max, fast_root_steps, warnings)");
+                  "weak_frames, root_speed_max, fast_root_steps, detections_flagged, jitter, foot_sliding_mm, "
+                  "below_floor_fraction, floor_tilt_deg, contact_frames, warnings)");
   }
   auto get = [&](const char* k) -> py::object { return d.contains(k) ? py::object(d[k]) : py::object(py::none()); };
   if (!get("frames_declared").is_none()) q.frames_declared = get("frames_declared").cast<int64_t>();
@@ -190,6 +201,12 @@ io::CaptureReport report_from_dict(const py::dict& d) {
   if (!get("weak_frames").is_none()) q.weak_frames = get("weak_frames").cast<int64_t>();
   if (!get("root_speed_max").is_none()) q.root_speed_max = get("root_speed_max").cast<double>();
   if (!get("fast_root_steps").is_none()) q.fast_root_steps = get("fast_root_steps").cast<int64_t>();
+  if (!get("detections_flagged").is_none()) q.detections_flagged = get("detections_flagged").cast<int64_t>();
+  if (!get("jitter").is_none()) q.jitter = get("jitter").cast<double>();
+  if (!get("foot_sliding_mm").is_none()) q.foot_sliding_mm = get("foot_sliding_mm").cast<double>();
+  if (!get("below_floor_fraction").is_none()) q.below_floor_fraction = get("below_floor_fraction").cast<double>();
+  if (!get("floor_tilt_deg").is_none()) q.floor_tilt_deg = get("floor_tilt_deg").cast<double>();
+  if (!get("contact_frames").is_none()) q.contact_frames = get("contact_frames").cast<int64_t>();
   if (!get("warnings").is_none()) q.warnings = get("warnings").cast<std::vector<std::string>>();
   if (!get("stage_seconds").is_none())
     q.stage_seconds = get("stage_seconds").cast<std::vector<std::pair<std::string, double>>>();
@@ -225,7 +242,7 @@ io::CaptureResult result_from_dict(const py::dict& d) {
     const auto k = py::str(item.first).cast<std::string>();
     SMPLCAP_CHECK(known.count(k), ConfigError, "CaptureResult: unknown field '", k,
                   "' in the dict (fields: theta, poses, betas, cameras and their _init, joints, keypoints, "
-                  "keypoints_2d, detections, crop_to_image, frame_index, loss, fps, image_width, image_height, "
+                  "keypoints_2d, detections, crop_to_image, frame_index, detection_flags, contacts, loss, fps, image_width, image_height, "
                   "height, tpose_frame, projection, model, model_hash, report, keypoints_source, smplcap_version, source)");
   }
   for (const auto& f : kResultTensors)
@@ -582,6 +599,8 @@ tensors are torch tensors or None; N frames):
   cameras+poses+betas is required, derive_parameters() makes the other form;
   joints/_init [N,24,3] and keypoints/_init [N,19,3] (model frame, m); keypoints_2d/_init [N,19,2] and
   detections [N,19,3] (image pixels); crop_to_image [N,2,3] float64; frame_index [N] int64;
+  detection_flags [N] int64 (video::check_detections bits, 0 = held); contacts [N,2] int64 (left, right
+  foot in contact, mocap::assess_world; None = no floor found);
   loss: dict of [windows, iterations] per term; fps (0 = unknown, frame_rate() applies 30),
   image_width, image_height, height (m, NaN unknown), tpose_frame (-1 none), projection ('paper'|'hmr'),
   model, model_hash (SHA-256 of its arrays), report (a dict: frames missing, plausibility; docs/video.md),
@@ -625,7 +644,8 @@ CaptureResult(d) builds one from a dict of these fields; to_dict() returns that 
           [](io::CaptureResult& r, const py::dict& d) { r.report = report_from_dict(d); },
           "The capture's report (a copy; assign a dict to change it): frames_declared, frames_missing, "
           "first_missing_frame (-1 none), confidence_median, confidence_max, weak_frames, root_speed_max (m/s), "
-          "fast_root_steps, warnings (list of sentences). -1 / NaN: not measured. docs/video.md.")
+          "fast_root_steps, detections_flagged, jitter (m/s^3), foot_sliding_mm (mm/frame), below_floor_fraction, "
+          "floor_tilt_deg, contact_frames, warnings (list of sentences). -1 / NaN: not measured. docs/video.md.")
       .def_readwrite("keypoints_source", &io::CaptureResult::keypoints_source,
                      "The 2D source of detections, one of 'movenet-lightning', 'movenet-thunder', 'given', or 'openpose' "
                      "and the folder after a colon; empty when unknown.")

@@ -16,6 +16,7 @@
 #include "smplcap/mocap/fuse.h"
 #include "smplcap/mocap/motion.h"
 #include "smplcap/mocap/outputs.h"
+#include "smplcap/mocap/world.h"
 #include "smplcap/view/page.h"
 
 namespace smplcap::python {
@@ -203,6 +204,9 @@ void bind_fuse_compare(py::module_& m) {
         d["heading_deg"] = c.heading_deg;
         d["shift_x_m"] = c.shift_x_m;
         d["shift_z_m"] = c.shift_z_m;
+        d["ours_lsp14"] = c.ours_lsp14.defined() ? py::cast(c.ours_lsp14) : py::none();
+        d["reference_lsp14"] = c.reference_lsp14.defined() ? py::cast(c.reference_lsp14) : py::none();
+        d["frame_index"] = c.frame_index.defined() ? py::cast(c.frame_index) : py::none();
         d["text"] = c.to_text();
         d["json"] = c.to_json();
         py::dict ms;
@@ -356,6 +360,68 @@ void bind_export(py::module_& m) {
   m.def("find_blender", &mocap::find_blender, py::arg("hint") = "", "The Blender executable FBX export would run ('' = none).");
 }
 
+/// The floor and the feet (mocap/world.h).
+py::dict floor_dict(const mocap::Floor& f) {
+  py::dict d;
+  d["found"] = f.found;
+  d["normal"] = f.normal.defined() ? py::cast(f.normal) : py::none();
+  d["offset"] = f.offset;
+  d["tilt_deg"] = f.tilt_deg;
+  d["candidates"] = f.candidates;
+  d["inliers"] = f.inliers;
+  d["tilt_fitted"] = f.tilt_fitted;
+  d["message"] = f.message;
+  return d;
+}
+
+void bind_world(py::module_& m) {
+  m.def(
+      "fit_floor",
+      [](py::object feet, double fps, py::object visible, double still_speed, double inlier_m, int64_t min_points,
+         double max_tilt_deg) {
+        return floor_dict(mocap::fit_floor(to_tensor(feet, "feet"), fps,
+                                           mocap::FloorOptions().still_speed(still_speed).inlier_m(inlier_m)
+                                               .min_points(min_points).max_tilt_deg(max_tilt_deg),
+                                           opt_tensor(visible, "visible")));
+      },
+      py::arg("feet"), py::arg("fps"), py::arg("visible") = py::none(), py::kw_only(),
+      py::arg("still_speed") = mocap::FloorOptions().still_speed(), py::arg("inlier_m") = mocap::FloorOptions().inlier_m(),
+      py::arg("min_points") = mocap::FloorOptions().min_points(),
+      py::arg("max_tilt_deg") = mocap::FloorOptions().max_tilt_deg(),
+      "The floor plane n.x = offset fitted robustly (RANSAC) to feet [T, F, 3] (m, y up) where they rest; dict of\n"
+      "found, normal [3], offset, tilt_deg (against +y), candidates, inliers, tilt_fitted, message (why none).");
+  m.def(
+      "foot_contacts",
+      [](py::object feet, py::object normal, double offset, double fps) {
+        mocap::Floor f;
+        f.found = true;
+        f.normal = to_tensor(normal, "normal").to(torch::kDouble).flatten();
+        SMPLCAP_CHECK(f.normal.numel() == 3, ConfigError, "foot_contacts: normal must be [3]");
+        f.normal = f.normal / f.normal.norm();
+        f.offset = offset;
+        return mocap::foot_contacts(to_tensor(feet, "feet"), f, fps);
+      },
+      py::arg("feet"), py::arg("normal"), py::arg("offset"), py::arg("fps"),
+      "Per-frame foot contact [T, F] bool of feet [T, F, 3] over the floor n.x = offset, with hysteresis (enter\n"
+      "within 5 cm and below 0.3 m/s, leave beyond 8 cm or 0.6 m/s; docs/outputs.md).");
+  m.def(
+      "assess_world",
+      [](const body::SMPL& model, const py::object& r, double focal) {
+        io::CaptureResult c = as_capture_result(r);
+        const mocap::WorldAssessment w = mocap::assess_world(model, c, mocap::WorldOptions().focal(focal));
+        py::dict d = floor_dict(w.floor);
+        d["contacts"] = w.contacts.defined() ? py::cast(w.contacts) : py::none();
+        d["heights"] = w.heights.defined() ? py::cast(w.heights) : py::none();
+        d["feet"] = w.feet;
+        return py::make_tuple(c, d);
+      },
+      py::arg("body"), py::arg("result"), py::arg("focal") = 0.0,
+      "The floor, the foot contacts and the quality of a capture result's world motion: returns (result, floor)\n"
+      "with result a copy holding contacts [N, 2] and report's jitter, foot_sliding_mm, below_floor_fraction,\n"
+      "floor_tilt_deg, contact_frames (or a warning why no floor), floor a dict as fit_floor's plus contacts,\n"
+      "heights and feet (the ankles in the level camera's world frame).");
+}
+
 }  // namespace
 
 void bind_mocap(py::module_& parent) {
@@ -365,6 +431,7 @@ void bind_mocap(py::module_& parent) {
   bind_fuse_compare(m);
   bind_outputs(m);
   bind_export(m);
+  bind_world(m);
   // The C++ names, for the functions whose Python name is a short form (docs/python.md "One name each").
   m.attr("compare_to_reference") = m.attr("compare");
   m.attr("synthetic_capture_result") = m.attr("synthetic_result");

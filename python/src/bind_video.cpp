@@ -325,6 +325,30 @@ export it with smplcap.bvh.write(path, result). The GIL is released while it run
       "Follows one person: [N, P, 19, 3] or a list of [P_t, 19, 3] → TrackResult (keypoints [N, 19, 3], chosen [N];\n"
       "unpacks as `keypoints, chosen = track_person(people)`). Default: the largest person first; person=(x, y, w, h):\n"
       "the one whose box overlaps that box (first frame's pixels) most.");
+  v.def(
+      "check_detections",
+      [](py::object keypoints, bool enabled, int64_t window, double max_size_ratio, double max_jump,
+         int64_t min_confident_keypoints, double repaired_weight, bool repair_partial) {
+        const auto c = video::check_detections(
+            to_tensor(keypoints, "keypoints"),
+            video::DetectionCheckOptions().enabled(enabled).window(window).max_size_ratio(max_size_ratio).max_jump(max_jump)
+                .min_confident_keypoints(min_confident_keypoints).repaired_weight(repaired_weight).repair_partial(repair_partial));
+        py::dict d;
+        d["keypoints"] = c.keypoints;
+        d["flags"] = c.flags;
+        d["flagged"] = c.flagged;
+        d["repaired"] = c.repaired;
+        return d;
+      },
+      py::arg("keypoints"), py::kw_only(), py::arg("enabled") = true, py::arg("window") = video::DetectionCheckOptions().window(),
+      py::arg("max_size_ratio") = video::DetectionCheckOptions().max_size_ratio(),
+      py::arg("max_jump") = video::DetectionCheckOptions().max_jump(),
+      py::arg("min_confident_keypoints") = video::DetectionCheckOptions().min_confident_keypoints(),
+      py::arg("repaired_weight") = video::DetectionCheckOptions().repaired_weight(),
+      py::arg("repair_partial") = video::DetectionCheckOptions().repair_partial(),
+      "Each frame's detection (keypoints [N, 19, 3] px, px, confidence) against its neighbours: dict of keypoints\n"
+      "(flagged frames interpolated from the good ones at a lower confidence), flags [N] int64 (1 partial, 2 size,\n"
+      "4 jump, 8 missing; 0 = held), flagged (count), repaired (False when no frame held). docs/video.md.");
 
   // video/live.h: live capture, one frame at a time (smplcap.video.live wraps it as a generator).
   py::class_<video::LiveCapture>(v, "LiveCapture",

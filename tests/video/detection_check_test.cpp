@@ -50,7 +50,11 @@ TEST(DetectionCheck, FlagsPartialSizeJumpMissingAndInterpolates) {
   EXPECT_EQ(flags[11].item<int64_t>(), video::kDetectionJump);
   EXPECT_EQ(flags[15].item<int64_t>(), video::kDetectionMissing);
   for (int64_t t : {0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 16, 19}) EXPECT_EQ(flags[t].item<int64_t>(), 0) << t;
-  // The person moves linearly, so the repair (linear between the good neighbours) is the truth.
+  // The person moves linearly, so the repair (linear between the good neighbours) is the truth. A
+  // frame only partial keeps its keypoints with repair_partial(false).
+  const auto kept = video::check_detections(in, video::DetectionCheckOptions().repair_partial(false));
+  EXPECT_TRUE(torch::equal(kept.keypoints[3], in[3]));
+  EXPECT_TRUE(torch::allclose(kept.keypoints[7].narrow(1, 0, 2), k[7].narrow(1, 0, 2), 1e-4, 1e-3));
   for (int64_t t : {3, 7, 11, 15}) {
     EXPECT_TRUE(torch::allclose(c.keypoints[t].narrow(1, 0, 2), k[t].narrow(1, 0, 2), 1e-4, 1e-3)) << t;
     EXPECT_NEAR(c.keypoints[t].select(1, 2).max().item<double>(), 0.45, 1e-6) << t;  // 0.9 x repaired_weight

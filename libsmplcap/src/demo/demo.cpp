@@ -187,6 +187,7 @@ DemoReport run_demo(const DemoOptions& o) {
   co.model_path = model_path;
   co.iterations = iterations;
   co.lr = o.pipeline().lr();
+  co.check_detections = o.pipeline().check_detections();
   co.detector = o.pipeline().detector();
   co.progress = o.progress();
   co.overlay = o.overlay();
@@ -306,6 +307,7 @@ video::CaptureOptions capture_options(const ClipRun& run, int c, const ClipOptio
   co.refine().height(run.height).tpose_frame(run.tpose_frames[static_cast<size_t>(c)]).iterations(o.iterations).lr(o.lr)
       .progress(o.progress);
   co.model_path(o.model_path);
+  co.check().enabled(o.check_detections);
   return co;
 }
 

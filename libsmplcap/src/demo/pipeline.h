@@ -34,6 +34,7 @@ struct ClipOptions {
   std::string model_path;     ///< the body model file the results name
   int64_t iterations = 100;   ///< refinement iterations per window
   double lr = 1e-2;           ///< refinement learning rate
+  bool check_detections = true;  ///< video::CaptureOptions::check().enabled()
   std::string detector = "lightning";
   bool progress = true;
   bool write_outputs = true;  ///< cam<c>/ and fused/ folders with result.h5, motion.bvh, plots

@@ -146,6 +146,7 @@ ReproduceReport run_reproduce(const ReproduceOptions& o) {
   co.model_path = model_path;
   co.iterations = o.pipeline().iterations() > 0 ? o.pipeline().iterations() : 100;
   co.lr = o.pipeline().lr();
+  co.check_detections = o.pipeline().check_detections();
   co.detector = o.pipeline().detector();
   co.progress = o.progress();
   co.write_outputs = false;

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "smplcap/core/log.h"
+#include "smplcap/mocap/motion.h"
 #include "smplcap/video/plots.h"
 
 namespace smplcap::mocap {
@@ -31,7 +32,15 @@ CaptureFolder write_capture_folder(const io::CaptureResult& result, const std::s
   // result.h5 last: a folder with it is complete (the corpus runner's test), and it records the
   // outputs' time. A copy shares the tensors; only the report differs.
   io::CaptureResult timed = result;
-  w.report = result.report;
+  if (o.assess_world()) {
+    WorldOptions wo = o.world();
+    if (wo.focal() <= 0) wo.focal(o.outputs().root().focal());
+    const size_t before = timed.report.warnings.size();
+    assess_world(load_result_model(result, o.outputs().model()), timed, wo);
+    for (size_t i = before; i < timed.report.warnings.size(); ++i) log_warning(dir, ": ", timed.report.warnings[i]);
+    w.contacts = timed.contacts;
+  }
+  w.report = timed.report;
   if (!w.report.stage_seconds.empty() || w.report.total_seconds > 0) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     w.report.stage_seconds.emplace_back("world motion", w.outputs.world_seconds);

@@ -138,7 +138,7 @@ DetectionCheck check_detections(const at::Tensor& keypoints, const DetectionChec
   size_t next = 0;  // the first good frame after t
   for (int64_t t = 0; t < N; ++t) {
     while (next < good.size() && good[next] < t) ++next;
-    if (flag[size_t(t)] == 0) continue;
+    if (flag[size_t(t)] == 0 || (flag[size_t(t)] == kDetectionPartial && !o.repair_partial())) continue;
     const int64_t a = next > 0 ? good[next - 1] : good[next];
     const int64_t b = next < good.size() ? good[next] : good[next - 1];
     const double w = b == a ? 0.0 : double(t - a) / double(b - a);

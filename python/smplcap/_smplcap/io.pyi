@@ -11,7 +11,9 @@ class CaptureResult:
     betas_init: object
     cameras: object
     cameras_init: object
+    contacts: object
     crop_to_image: object
+    detection_flags: object
     detections: object
     fps: float
     frame_index: object

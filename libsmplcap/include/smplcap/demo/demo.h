@@ -57,6 +57,9 @@ struct PipelineOptions {
   /// 2 % (docs/demo.md measures both).
   TORCH_ARG(int64_t, iterations) = 0;
   TORCH_ARG(double, lr) = 1e-2;
+  /// Check each frame's detection against its neighbours (video::CaptureOptions::check; issue 28);
+  /// false keeps the detections as given (the run before that check, for comparison).
+  TORCH_ARG(bool, check_detections) = true;
 };
 
 struct DemoOptions {

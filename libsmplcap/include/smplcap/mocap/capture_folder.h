@@ -23,6 +23,7 @@
 
 #include "smplcap/io/capture_result.h"
 #include "smplcap/mocap/outputs.h"
+#include "smplcap/mocap/world.h"
 
 namespace smplcap::mocap {
 
@@ -31,6 +32,11 @@ struct CaptureFolderOptions {
   TORCH_ARG(MotionOutputOptions, outputs) = {};
   /// Write loss_curves.png when the result has loss curves.
   TORCH_ARG(bool, write_loss_plot) = true;
+  /// Find the floor and the foot contacts and measure the world motion's quality (mocap/world.h,
+  /// assess_world) into result.h5's contacts and report; the world motion's focal length is
+  /// outputs().root().focal() unless world().focal() is set.
+  TORCH_ARG(bool, assess_world) = true;
+  TORCH_ARG(WorldOptions, world) = {};
 };
 
 /// Paths written by write_capture_folder.
@@ -38,9 +44,12 @@ struct CaptureFolder {
   std::string result;     ///< <dir>/result.h5
   std::string loss_plot;  ///< <dir>/loss_curves.png, "" when not written
   MotionOutputs outputs;  ///< motion.bvh, the overlay, the plots
-  /// The report written into result.h5: the result's, with "world motion" and "outputs" appended to
+  /// The report written into result.h5: the result's with the world quality (assess_world), and
+  /// "world motion" and "outputs" appended to
   /// its stage_seconds (and their time to total_seconds) when the result's stages were measured.
   io::CaptureReport report;
+  /// The contacts written into result.h5 ([N, 2] int64; undefined without a floor or assess_world).
+  at::Tensor contacts;
 };
 
 /// Writes the capture folder of `result` into `dir` (created; each file atomically, as its writer

@@ -77,11 +77,15 @@ struct DetectionCheckOptions {
   /// A flagged frame's keypoints are interpolated (linearly in rows) from the nearest good frames
   /// before and after (held at the clip's ends) with the smaller of their confidences times this.
   TORCH_ARG(double, repaired_weight) = 0.5;
+  /// A frame flagged only partial (its box agrees with the neighbours') is repaired too; false keeps
+  /// its keypoints, whose low confidences then weight the 2D term. Measured on reproduce --quick
+  /// (docs/video.md): repairing them lowers turned_left's foot skating from 49 to 27 mm/frame.
+  TORCH_ARG(bool, repair_partial) = true;
 };
 
 /// The checked detections.
 struct DetectionCheck {
-  at::Tensor keypoints;  ///< [N, 19, 3] float32: the good frames as given, the flagged ones repaired
+  at::Tensor keypoints;  ///< [N, 19, 3] float32: the good frames as given, the flagged ones repaired (DetectionCheckOptions::repair_partial)
   at::Tensor flags;      ///< [N] int64 DetectionFlag bits (0 = held)
   int64_t flagged = 0;   ///< frames with a flag
   /// false when no frame held (nothing to interpolate from): `keypoints` are then the input.
