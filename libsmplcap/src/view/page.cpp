@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "smplcap/view/page.h"
 
+#include <ATen/ATen.h>
+
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -14,6 +17,7 @@
 #include "smplcap/core/log.h"
 #include "smplcap/io/gltf.h"
 #include "smplcap/mocap/export.h"
+#include "smplcap/mocap/world.h"
 
 namespace smplcap::view {
 
@@ -92,6 +96,33 @@ std::string replace_all(std::string s, const std::string& from, const std::strin
   return s;
 }
 
+/// The quality panel's rows: one per measure of the report, data-key = its field, data-value = its value
+/// to 17 digits ("nan" / -1 when not measured, shown as "not measured").
+std::string quality_rows(const io::CaptureReport& q) {
+  std::string rows;
+  auto row = [&](const char* key, const char* what, double v, bool measured, double shown, const char* unit, int digits) {
+    char full[40], text[40];
+    std::snprintf(full, sizeof full, "%.17g", v);
+    std::snprintf(text, sizeof text, "%.*f", digits, shown);
+    rows += std::string("<tr><td>") + what + "</td><td data-key=\"" + key + "\" data-value=\"" + full + "\">" +
+            (measured ? std::string(text) + (*unit ? " " : "") + unit : std::string("not measured")) + "</td></tr>";
+  };
+  row("jitter", "jitter (joints' third difference)", q.jitter, std::isfinite(q.jitter), q.jitter, "m/s&sup3;", 2);
+  row("foot_sliding_mm", "foot sliding in contact", q.foot_sliding_mm, std::isfinite(q.foot_sliding_mm), q.foot_sliding_mm,
+      "mm/frame", 2);
+  row("below_floor_fraction", "time below the floor", q.below_floor_fraction, std::isfinite(q.below_floor_fraction),
+      100 * q.below_floor_fraction, "% of frames", 1);
+  row("floor_tilt_deg", "floor tilt against the camera", q.floor_tilt_deg, std::isfinite(q.floor_tilt_deg),
+      q.floor_tilt_deg, "&deg;", 1);
+  row("contact_frames", "frames with a foot in contact", static_cast<double>(q.contact_frames), q.contact_frames >= 0,
+      static_cast<double>(q.contact_frames), "", 0);
+  row("detections_flagged", "rejected detections (repaired frames)", static_cast<double>(q.detections_flagged),
+      q.detections_flagged >= 0, static_cast<double>(q.detections_flagged), "", 0);
+  row("frames_missing", "frames not decoded", static_cast<double>(q.frames_missing), true,
+      static_cast<double>(q.frames_missing), "", 0);
+  return rows;
+}
+
 constexpr const char* kHead = R"HTML(<!doctype html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="generator" content="smplcap (view/page.h)">
@@ -115,6 +146,9 @@ video { width: 640px; max-height: 480px; background: #000; }
 #slider { width: 640px; }
 .plots { display: flex; flex-wrap: wrap; gap: 8px; }
 .plots figure { margin: 0; } .plots img { max-width: 420px; border: 1px solid #ccc; background: #fff; }
+#side { display: flex; gap: 16px; flex-wrap: wrap; align-items: flex-start; }
+#quality { border-collapse: collapse; } #quality td { padding: 1px 8px; border-bottom: 1px solid #ddd; }
+#contact-strip { width: 640px; height: 28px; background: #fff; border: 1px solid #ccc; }
 </style>
 <script type="importmap">@IMPORTMAP@</script>
 </head><body>
@@ -122,6 +156,7 @@ video { width: 640px; max-height: 480px; background: #000; }
 <div id="top"><canvas id="view" width="640" height="480"></canvas>@VIDEO@</div>
 <div id="controls"><button id="play">play</button><input id="slider" type="range" min="0" max="@LAST@" value="0" step="1"><span id="label"></span></div>
 <p id="info">@INFO@</p>
+<div id="side"><div id="contacts">@CONTACTS@</div><table id="quality"><caption>quality (no ground truth; docs/video.md)</caption>@QUALITY@</table></div>
 <div class="plots">@PLOTS@</div>
 <script type="application/json" id="capture">@DATA@</script>
 <pre id="selftest"></pre>
@@ -186,6 +221,38 @@ const marker = new THREE.Mesh(new THREE.RingGeometry(0.06, 0.1, 24), new THREE.M
 marker.rotation.x = -Math.PI / 2;
 scene.add(marker);
 
+// Foot contacts (CaptureResult::contacts): a green disc on the floor under each foot in contact,
+// and the contact strip (left row above, right below) with the time cursor.
+const contacts = D.contacts ? new Uint8Array(bytes(D.contacts)) : null, feet = D.contacts ? f32(D.feet) : null;
+const footMarks = [0, 1].map(() => {
+  const m = new THREE.Mesh(new THREE.CircleGeometry(0.12, 24), new THREE.MeshBasicMaterial({ color: 0x00c000, side: THREE.DoubleSide }));
+  m.rotation.x = -Math.PI / 2; m.visible = false; scene.add(m); return m;
+});
+const strip = document.getElementById('contact-strip'), now = document.getElementById('contact-now');
+function drawStrip() {
+  if (!strip) return;
+  const g = strip.getContext('2d'), w = strip.width, h = strip.height;
+  g.fillStyle = '#fff'; g.fillRect(0, 0, w, h);
+  g.fillStyle = '#00c000';
+  for (let f = 0; f < T; ++f)
+    for (let k = 0; k < 2; ++k)
+      if (contacts[2 * f + k]) g.fillRect(Math.floor(f * w / T), k * h / 2 + 1, Math.max(1, Math.ceil(w / T)), h / 2 - 2);
+  g.fillStyle = '#d00000'; g.fillRect(Math.floor((frame + 0.5) * w / T) - 1, 0, 2, h);
+}
+function setContacts() {
+  if (!contacts) return;
+  const side = ['left', 'right'], on = [];
+  for (let k = 0; k < 2; ++k) {
+    const c = contacts[2 * frame + k] !== 0;
+    footMarks[k].visible = c;
+    footMarks[k].position.set(feet[6 * frame + 3 * k], 0.002, feet[6 * frame + 3 * k + 2]);
+    if (c) on.push(side[k]);
+  }
+  now.textContent = on.length ? `in contact: ${on.join(', ')}` : 'no foot in contact';
+  now.dataset.frame = String(frame); now.dataset.contacts = String(on.length);
+  drawStrip();
+}
+
 const camera = new THREE.PerspectiveCamera(45, canvas.width / canvas.height, 0.05, 100);
 camera.position.set(cx + 0.3 * extent, 1.6 + 0.4 * extent, cz + 2.2 + 1.3 * extent);
 const controls = new OrbitControls(camera, canvas);
@@ -201,6 +268,7 @@ function setFrame(f, fromVideo) {
   for (let j = 0; j < bones.length; ++j) bones[j].quaternion.fromArray(rot[j], 4 * frame);
   bones[0].position.fromArray(root, 3 * frame);
   marker.position.set(root[3 * frame], 0.004, root[3 * frame + 2]);
+  setContacts();
   slider.value = String(frame);
   label.textContent = `frame ${frame} / ${T - 1}, ${(frame / D.fps).toFixed(2)} s`;
   if (video && !fromVideo && video.readyState > 0) video.currentTime = Math.min(video.duration || 0, (frame + 0.5) / D.fps);
@@ -234,8 +302,17 @@ if (location.hash === '#selftest') {
   const b = grab();
   let changed = 0;
   for (let i = 0; i < a.length; i += 4) if (Math.abs(a[i] - b[i]) + Math.abs(a[i + 1] - b[i + 1]) + Math.abs(a[i + 2] - b[i + 2]) > 30) ++changed;
+  // The contact markers: green pixels at the first frame with a foot in contact and at the first without.
+  const green = (p) => { let n = 0; for (let i = 0; i < p.length; i += 4) if (p[i + 1] > p[i] + 80 && p[i + 1] > p[i + 2] + 80) ++n; return n; };
+  const middle = frame, at = (want) => { if (!contacts) return -1; for (let f = 0; f < T; ++f) if ((contacts[2 * f] || contacts[2 * f + 1]) === want) return f; return -1; };
+  const withContact = at(1), without = at(0);
+  let greenWith = -1, greenWithout = -1;
+  if (withContact >= 0) { setFrame(withContact); greenWith = green(grab()); }
+  if (without >= 0) { setFrame(without); greenWithout = green(grab()); }
+  setFrame(middle);
   document.getElementById('selftest').textContent = JSON.stringify({
     mesh_pixels_first: meshy(a), mesh_pixels_middle: meshy(b), changed_pixels: changed, frame: frame,
+    contact_frame: withContact, green_pixels_contact: greenWith, free_frame: without, green_pixels_free: greenWithout,
     pixels: a.length / 4, errors: window.smplcapErrors, revision: THREE.REVISION });
 }
 </script>
@@ -286,7 +363,22 @@ std::string write_page(const body::SMPL& model, const io::CaptureResult& r, cons
       root = b64(c.values);
     }
   }
-  data << "], \"root\": \"" << root << "\"}";
+  data << "], \"root\": \"" << root << "\"";
+  // The contacts [N, 2] (0/1 bytes) and the ankles in the page's world frame [N, 2, 3] under them.
+  const bool has_contacts = r.contacts.defined() && r.contacts.numel() > 0;
+  if (has_contacts) {
+    SMPLCAP_CHECK(r.contacts.dim() == 2 && r.contacts.size(0) == r.num_frames() && r.contacts.size(1) == 2, ConfigError,
+                  r.source.empty() ? std::string("capture result") : r.source, ": contacts must be [N, 2] = [",
+                  r.num_frames(), ", 2], got ", r.contacts.sizes());
+    const at::Tensor c = r.contacts.ne(0).to(at::kByte).contiguous().cpu();
+    const at::Tensor feet = w.joints.index_select(1, at::tensor(std::vector<int64_t>{mocap::kLeftFootJoint, mocap::kRightFootJoint}))
+                                .to(at::kFloat).contiguous().cpu();
+    data << ", \"contacts\": \"" << base64(c.data_ptr(), static_cast<size_t>(c.numel())) << "\", \"feet\": \""
+         << base64(feet.data_ptr(), static_cast<size_t>(feet.numel()) * sizeof(float)) << "\"";
+  } else {
+    data << ", \"contacts\": null";
+  }
+  data << "}";
 
   const std::string title = !o.title().empty() ? o.title()
                             : !r.source.empty() ? fs::path(r.source).filename().string() + " — smplcap"
@@ -319,12 +411,24 @@ std::string write_page(const body::SMPL& model, const io::CaptureResult& r, cons
   info << r.num_frames() << " frames at " << w.fps << " fps; world frame y up, metres, floor y = 0"
        << (w.metric ? "" : " (the subject's height unknown: scale as the recovered shape)")
        << "; drag to turn the view, scroll to zoom.";
+  std::string contacts;
+  if (has_contacts) {
+    const int64_t any = r.contacts.ne(0).any(1).sum().item<int64_t>();
+    contacts = "<b>foot contacts</b> (green: left row, right row; red: now) <span id=\"contact-now\"></span><br>"
+               "<canvas id=\"contact-strip\" width=\"640\" height=\"28\" data-frames-in-contact=\"" +
+               std::to_string(any) + "\"></canvas>";
+  } else {
+    contacts = "<span id=\"no-contacts\">No foot contacts in this result (not assessed, or no floor was found: "
+               "mocap::assess_world).</span>";
+  }
   std::string html = kHead;
   html = replace_all(html, "@TITLE@", html_escape(title));
   html = replace_all(html, "@LAST@", std::to_string(r.num_frames() - 1));
   html = replace_all(html, "@VIDEO@", video);
   html = replace_all(html, "@INFO@", html_escape(info.str()));
   html = replace_all(html, "@PLOTS@", plots);
+  html = replace_all(html, "@CONTACTS@", contacts);
+  html = replace_all(html, "@QUALITY@", quality_rows(r.report));
   // Last: the big blocks (their base64 never holds a placeholder, but no need to scan them).
   const size_t at_map = html.find("@IMPORTMAP@");
   html.replace(at_map, 11, imap.str());

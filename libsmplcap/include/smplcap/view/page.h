@@ -2,9 +2,12 @@
 /// \file
 /// The viewer page of a capture (docs/outputs.md, "The viewer page"): one self-contained HTML file
 /// that shows the body mesh animated in 3D (three.js: the skinned mesh of mocap::motion_to_gltf,
-/// the floor, the root's path over it and a marker under the pelvis), beside the capture's overlay
-/// video when there is one, a time slider (and play button) that moves all of them, and the plots of
-/// the capture folder as images. One camera or fused: any capture result.
+/// the floor, the root's path over it and a marker under the pelvis, the feet in contact marked on
+/// the floor), beside the capture's overlay video when there is one, a time slider (and play button)
+/// that moves all of them, the foot-contact strip with a time cursor (CaptureResult::contacts; the
+/// page says when the result has none), the quality panel (the report's jitter, foot sliding, time
+/// below the floor, floor tilt, contact frames, rejected detections) and the plots of the capture
+/// folder as images. One camera or fused: any capture result.
 ///
 /// Self-contained: three.js (build/three.module.js, three.core.js and OrbitControls from the npm
 /// copy ./dev.sh deps installs, SMPLCAP_NPM_DIR, default ~/.cache/smplcap/npm) is inlined through
