@@ -38,16 +38,21 @@ _keep = []  # rewritten docstrings must outlive the functions that point at them
 
 
 def _keyword_options(ext):
-    """The keyword options of the refinement and of capture as stub parameters, from the extension's
-    own (name, type, default) rows (python/src/bind_video.cpp: the defaults are C++'s)."""
+    """The keyword options of the refinement, capture, fuse and export as stub parameters, from the
+    extension's own (name, type, default) rows (python/src/bind.h's OptionField tables in
+    bind_video.cpp and bind_mocap.cpp: the defaults are C++'s)."""
     def params(rows, defaults=True):
         return ", ".join(f"{n}: {t} = {repr(d) if defaults else '...'}" for n, t, d in rows)
     refine, capture = ext.video.refine_options(), ext.video.capture_options()
+    fuse, export = ext.mocap.fuse_options(), ext.mocap.export_options()  # python/src/bind_mocap.cpp
     return {
-        # (a line's start, **kwargs) -> its keyword-only parameters
+        # (a line's start, **kwargs) -> its keyword-only parameters ("*, " dropped where the line has one)
         "def capture(": "*, " + params(capture) + ", " + params(refine),
         "    def __init__(self, hmr: smplcap._smplcap.Hmr, body: smplcap._smplcap.SMPL,": "*, " + params(refine),
         "    def set_options(self,": "*, " + params(refine, defaults=False),
+        "def fuse(": "*, " + params(fuse),
+        "def fuse_results(": "*, " + params(fuse),
+        "def export_result(": "*, " + params(export),
     }
 
 
@@ -57,7 +62,7 @@ def _expand_kwargs(text, options):
     for line in text.split("\n"):
         for start, kw in options.items():
             if line.startswith(start) and "**kwargs" in line:
-                line = line.replace("**kwargs", kw)
+                line = line.replace("**kwargs", kw[3:] if ", *, " in line and kw.startswith("*, ") else kw)
         out.append(line)
     text = "\n".join(out)
     if "Optional[" in text and not re.search(r"^from typing import .*\bOptional\b", text, re.M):
@@ -142,7 +147,7 @@ def main():
         options = _keyword_options(ext)
         for name, p in sorted(files.items()):
             text = p.read_text()
-            if name == "video.pyi":
+            if name in ("video.pyi", "mocap.pyi"):
                 text = _expand_kwargs(text, options)
             if "torch." in text and not re.search(r"^import torch$", text, re.M):
                 text = "import torch\n" + text

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Python entry points of the motion outputs (docs/outputs.md): fusion, the paper's comparison, and
 the files ``smplcap capture`` writes after its result."""
+import inspect as _inspect
 import os as _os
 
 from ._smplcap import io as _io
@@ -11,19 +12,38 @@ def _arg(x):
     return str(x) if isinstance(x, _os.PathLike) else x
 
 
-def fuse(results, weights=None, out=None, *, reference=0, frame_offsets=None, extrinsics=None, body=None):
+def _with_options(f, rows, keep=()):
+    """Gives wrapper `f` (``f(..., *, body=None, **options)``) a signature that lists the keyword
+    options `rows` ((name, type, C++ default), python/src/bind.h) after its own parameters, so
+    help() and editors show every option with its C++ default; `keep`: rows already among f's own."""
+    sig = _inspect.signature(f)
+    own = [p for p in sig.parameters.values() if p.kind != p.VAR_KEYWORD]
+    extra = [_inspect.Parameter(n, _inspect.Parameter.KEYWORD_ONLY, default=d, annotation=t)
+             for n, t, d in rows if n not in keep]
+    f.__signature__ = sig.replace(parameters=own + extra)
+    return f
+
+
+def fuse(results, weights=None, out=None, *, body=None, **options):
     """Fuses capture results of several cameras (paths to RESULT.h5 or smplcap.io.CaptureResult objects) by
     weighted rotation averaging of the per-frame pose parameters (0.5/0.5 by default for two),
     shapes averaged, the root in the ``reference`` camera's frame (``extrinsics`` [K, 3, 3]
     world→camera rotations, or estimated). ``frame_offsets[k]``: frame t of the reference is frame
     t + offset of result k. The fused result keeps the reference's single-frame ``*_init`` fit,
     detections, loss curves and metadata. Writes ``out`` (.h5) when given. Returns the fused
-    CaptureResult."""
-    f = _C.fuse([_arg(r) for r in results], list(weights or []), int(reference), list(frame_offsets or []),
-                extrinsics, _arg(body))
+    CaptureResult. The options (``reference``, ``frame_offsets``, ``extrinsics``) and their defaults are
+    C++ FuseOptions' (``smplcap.mocap.fuse_options()``)."""
+    if weights is not None:
+        options["weights"] = list(weights)
+    if options.get("frame_offsets") is None:
+        options.pop("frame_offsets", None)
+    f = _C.fuse([_arg(r) for r in results], body=_arg(body), **options)
     if out is not None:
         _io.write_capture_result(str(out), f)
     return f
+
+
+_with_options(fuse, _C.fuse_options(), keep=("weights",))
 
 
 def compare(result, reference, *, body=None, joint="right_wrist", measures=None, max_offset=5.0, ref_unit=0.0, focal=0.0,
@@ -63,8 +83,7 @@ def write_capture_folder(result, video_or_frames="", out_dir=".", *, model="", o
                                    bool(overlay), int(max_frames), bool(loss_plot))
 
 
-def export(result, path, *, format="", rest_pose="smpl", naming="smpl", unit="", fps=0.0, body=None, order="ZXY",
-           precision=6, focal=0.0, up="body", blender="", pose_correctives=True):
+def export(result, path, *, body=None, **options):
     """Writes a capture result's motion (a path to RESULT.h5, a smplcap.io.CaptureResult or a dict;
     one camera or fused) for animation tools, atomically (docs/outputs.md "Export"), with the
     options of ``smplcap export``:
@@ -78,11 +97,13 @@ def export(result, path, *, format="", rest_pose="smpl", naming="smpl", unit="",
     - ``pose_correctives``: glb/FBX carry SMPL's pose-corrective blend shapes as 207 morph targets
       (exact SMPL vertices; ~17 MB for SMPL's mesh); False: linear blend skinning only (~0.5 MB).
 
-    Returns dict(path, format, num_frames, fps)."""
+    The options and their defaults are C++ ExportOptions' (``smplcap.mocap.export_options()``; the
+    signature lists them). Returns dict(path, format, num_frames, fps)."""
     body = getattr(body, "_native", body)  # a smplcap.SMPL module: its native model
-    return _C.export_result(_arg(result), str(_os.fspath(path)), str(format), str(rest_pose), str(naming), str(unit),
-                            float(fps), _arg(body), str(order), int(precision), float(focal), str(up), str(blender),
-                            bool(pose_correctives))
+    return _C.export_result(_arg(result), str(_os.fspath(path)), body=_arg(body), **options)
+
+
+_with_options(export, _C.export_options())
 
 
 def view(result, out=None, *, body=None, video=None, plots=None, npm_dir="", title="", up="body"):

@@ -8,6 +8,11 @@
 #include <torch/csrc/autograd/python_variable.h>
 #include <torch/csrc/utils/pybind.h>
 
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "smplcap/core/error.h"
 #include "smplcap/io/bvh.h"
 #include "smplcap/io/capture_result.h"
 
@@ -73,6 +78,57 @@ std::string path_arg(const py::handle& obj, const char* what);
 inline py::object unwrap_native(const py::handle& obj) {
   if (!obj.is_none() && py::hasattr(obj, "_native_object")) return obj.attr("_native_object")();
   return py::reinterpret_borrow<py::object>(obj);
+}
+
+/// An Options struct's field as a Python keyword option: the name, its Python type (the stubs show
+/// it, python/make_stubs.py), how Python sets it and how it reads back. One table per Options struct
+/// (refine_fields, capture_fields in bind_video.cpp; fuse_fields, export_fields in bind_mocap.cpp) is
+/// the one list behind the keyword options, their listing (option_rows) and the stubs; the defaults
+/// are read from a default-constructed Options, never repeated in the bindings.
+template <class Options>
+struct OptionField {
+  const char* name;
+  const char* type;
+  void (*set)(Options&, py::handle);
+  py::object (*get)(const Options&);
+};
+
+/// A field whose setter and getter are the TORCH_ARG of the same name (C++ type CPPTYPE).
+#define SMPLCAP_OPTION_FIELD(OPTIONS, NAME, PYTYPE, CPPTYPE)                                            \
+  ::smplcap::python::OptionField<OPTIONS> {                                                           \
+    #NAME, PYTYPE, [](OPTIONS& o, py::handle v) { o.NAME(v.cast<CPPTYPE>()); },                       \
+        [](const OPTIONS& o) -> py::object { return py::cast(o.NAME()); }                              \
+  }
+
+/// (name, type, default) rows of `fields`, the defaults those of a default-constructed Options.
+template <class Options>
+py::list option_rows(const std::vector<OptionField<Options>>& fields) {
+  const Options defaults;
+  py::list rows;
+  for (const auto& f : fields) rows.append(py::make_tuple(f.name, f.type, f.get(defaults)));
+  return rows;
+}
+
+/// Sets the keyword options `kw` on `o` through `fields`; ConfigError naming `what` and the options
+/// it knows for an unknown one, and naming the option and its type for a value of another type.
+template <class Options>
+void apply_option_fields(Options& o, const py::dict& kw, const std::vector<OptionField<Options>>& fields,
+                         const char* what) {
+  for (const auto& item : kw) {
+    const auto k = item.first.cast<std::string>();
+    auto it = std::find_if(fields.begin(), fields.end(), [&](const OptionField<Options>& f) { return k == f.name; });
+    if (it == fields.end()) {
+      std::string names;
+      for (const auto& f : fields) names += (names.empty() ? "" : ", ") + std::string(f.name);
+      throw ConfigError(smplcap::str(what, ": unknown option '", k, "' (", names, ")"));
+    }
+    try {
+      it->set(o, item.second);
+    } catch (const py::cast_error&) {
+      throw ConfigError(smplcap::str(what, ": option '", k, "' expects ", it->type, ", got ",
+                                     py::repr(item.second).cast<std::string>()));
+    }
+  }
 }
 
 }  // namespace smplcap::python

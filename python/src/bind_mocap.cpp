@@ -128,6 +128,43 @@ void bind_bvh(py::module_& m) {
       py::arg("focal") = 0.0, py::arg("precision") = 6, py::arg("up") = "body", "Writes a capture result's motion as BVH (root motion included).");
 }
 
+/// FuseOptions as Python keyword options (OptionField, bind.h): the one list behind fuse_results'
+/// and fuse's keyword options, fuse_options() and the stubs; the defaults are FuseOptions' own.
+const std::vector<OptionField<mocap::FuseOptions>>& fuse_fields() {
+  using O = mocap::FuseOptions;
+  static const std::vector<OptionField<O>> fields = {
+      SMPLCAP_OPTION_FIELD(O, weights, "List[float]", std::vector<double>),
+      SMPLCAP_OPTION_FIELD(O, reference, "int", int64_t),
+      SMPLCAP_OPTION_FIELD(O, frame_offsets, "List[int]", std::vector<int64_t>),
+      {"extrinsics", "Optional[torch.Tensor]",  // None = estimated (an undefined tensor in C++)
+       [](O& o, py::handle v) { o.extrinsics(opt_tensor(py::reinterpret_borrow<py::object>(v), "extrinsics")); },
+       [](const O& o) -> py::object { return o.extrinsics().defined() ? py::cast(o.extrinsics()) : py::none(); }},
+  };
+  return fields;
+}
+
+/// ExportOptions as Python keyword options (as fuse_fields; focal and up are its root motion's).
+const std::vector<OptionField<mocap::ExportOptions>>& export_fields() {
+  using O = mocap::ExportOptions;
+  static const std::vector<OptionField<O>> fields = {
+      SMPLCAP_OPTION_FIELD(O, format, "str", std::string),
+      SMPLCAP_OPTION_FIELD(O, rest_pose, "str", std::string),
+      SMPLCAP_OPTION_FIELD(O, naming, "str", std::string),
+      SMPLCAP_OPTION_FIELD(O, unit, "str", std::string),
+      SMPLCAP_OPTION_FIELD(O, fps, "float", double),
+      SMPLCAP_OPTION_FIELD(O, order, "str", std::string),
+      SMPLCAP_OPTION_FIELD(O, precision, "int", int),
+      {"focal", "float", [](O& o, py::handle v) { o.root().focal(v.cast<double>()); },
+       [](const O& o) -> py::object { return py::cast(o.root().focal()); }},
+      {"up", "str", [](O& o, py::handle v) { o.root().up(v.cast<std::string>()); },
+       [](const O& o) -> py::object { return py::cast(o.root().up()); }},
+      {"blender", "str", [](O& o, py::handle v) { o.blender(path_arg(v, "export: blender")); },
+       [](const O& o) -> py::object { return py::cast(o.blender()); }},
+      SMPLCAP_OPTION_FIELD(O, pose_correctives, "bool", bool),
+  };
+  return fields;
+}
+
 /// Fusion of several views and comparison with ground truth (mocap/fuse.h, mocap/compare.h).
 void bind_fuse_compare(py::module_& m) {
   py::class_<mocap::FuseResult>(m, "FuseResult", "What mocap::fuse_results returns (mocap/fuse.h).")
@@ -140,34 +177,36 @@ void bind_fuse_compare(py::module_& m) {
         return smplcap::str("FuseResult(", f.num_frames, " frames from reference frame ", f.first_frame, ", ",
                             f.weights.size(), " cameras)");
       });
-  auto fuse_results = [](const std::vector<py::object>& results, std::vector<double> weights, int64_t reference,
-                         std::vector<int64_t> offsets, py::object extrinsics, py::object body) {
+  auto fuse_results = [](const std::vector<py::object>& results, py::object body, const py::kwargs& kw) {
+    mocap::FuseOptions o;
+    apply_option_fields(o, kw, fuse_fields(), "fuse");
+    body = unwrap_native(body);  // a smplcap.SMPL module: its native model
+    SMPLCAP_CHECK(body.is_none() || py::isinstance<py::str>(body) || py::isinstance<body::SMPL>(body), ConfigError,
+                  "fuse: body should be a model path or an SMPL model, got ", py::repr(body).cast<std::string>(),
+                  " (the weights and the other options are keyword arguments: weights=[...])");
     std::vector<io::CaptureResult> rs;
     for (const auto& o : results) rs.push_back(as_capture_result(o));
     SMPLCAP_CHECK(!rs.empty(), ConfigError, "fuse: no results");
     body::SMPL model = body.is_none() ? mocap::load_result_model(rs[0])
                        : py::isinstance<py::str>(body) ? mocap::load_result_model(rs[0], body.cast<std::string>())
                                                        : body.cast<body::SMPL>();
-    return mocap::fuse_results(
-        model, rs,
-        mocap::FuseOptions().weights(weights).reference(reference).frame_offsets(offsets).extrinsics(opt_tensor(extrinsics, "extrinsics")));
+    return mocap::fuse_results(model, rs, o);
   };
-  m.def("fuse_results", fuse_results, py::arg("results"), py::arg("weights") = std::vector<double>{},
-        py::arg("reference") = 0, py::arg("frame_offsets") = std::vector<int64_t>{}, py::arg("extrinsics") = py::none(),
-        py::arg("body") = py::none(),
-        "Fuses capture results (CaptureResult objects, paths or dicts) as C++ mocap::fuse_results: returns a\n"
-        "FuseResult (result, relative_rotations [K,3,3], weights, first_frame, num_frames). The fused result keeps\n"
-        "the reference's *_init, detections, loss and metadata.");
+  m.def(
+      "fuse_options", []() { return option_rows(fuse_fields()); },
+      "fuse_results' and fuse's keyword options (C++ FuseOptions) as (name, type, default) rows, the defaults\n"
+      "from C++.");
+  m.def("fuse_results", fuse_results, py::arg("results"), py::arg("body") = py::none(),
+        "Fuses capture results (CaptureResult objects, paths or dicts) as C++ mocap::fuse_results with the\n"
+        "keyword options of FuseOptions (fuse_options()): returns a FuseResult (result, relative_rotations\n"
+        "[K,3,3], weights, first_frame, num_frames). The fused result keeps the reference's *_init, detections,\n"
+        "loss and metadata.");
   m.def(
       "fuse",
-      [fuse_results](const std::vector<py::object>& results, std::vector<double> weights, int64_t reference,
-                     std::vector<int64_t> offsets, py::object extrinsics, py::object body) {
-        return fuse_results(results, std::move(weights), reference, std::move(offsets), std::move(extrinsics),
-                            std::move(body))
-            .result;
+      [fuse_results](const std::vector<py::object>& results, py::object body, const py::kwargs& kw) {
+        return fuse_results(results, std::move(body), kw).result;
       },
-      py::arg("results"), py::arg("weights") = std::vector<double>{}, py::arg("reference") = 0,
-      py::arg("frame_offsets") = std::vector<int64_t>{}, py::arg("extrinsics") = py::none(), py::arg("body") = py::none(),
+      py::arg("results"), py::arg("body") = py::none(),
       "The short form of fuse_results: the fused CaptureResult (what smplcap.fuse returns).");
   m.def(
       "compare",
@@ -296,20 +335,21 @@ void bind_outputs(py::module_& m) {
 void bind_export(py::module_& m) {
   m.def(
       "export_result",
-      [](const py::object& result, const std::string& path, const std::string& format, const std::string& rest_pose,
-         const std::string& naming, const std::string& unit, double fps, py::object body, const std::string& order,
-         int precision, double focal, const std::string& up, const std::string& blender, bool pose_correctives) {
+      [](const py::object& result, const std::string& path, py::object body, const py::kwargs& kw) {
+        mocap::ExportOptions o;
+        apply_option_fields(o, kw, export_fields(), "export");
+        body = unwrap_native(body);
         io::CaptureResult r = as_capture_result(result);
+        SMPLCAP_CHECK(body.is_none() || py::isinstance<py::str>(body) || py::isinstance<body::SMPL>(body), ConfigError,
+                      "export: body should be a model path or an SMPL model, got ", py::repr(body).cast<std::string>(),
+                      " (the other options are keyword arguments)");
         body::SMPL model = body.is_none() ? mocap::load_result_model(r)
                            : py::isinstance<py::str>(body) ? body::load_body_model(body.cast<std::string>(), 10, torch::kDouble)
                                                            : body.cast<body::SMPL>();
         mocap::ExportSummary s;
         {
           py::gil_scoped_release release;
-          s = mocap::export_result(model, r, path,
-                                   mocap::ExportOptions().format(format).rest_pose(rest_pose).naming(naming).unit(unit).fps(fps)
-                                       .order(order).precision(precision).root(mocap::RootMotionOptions().focal(focal).up(up))
-                                       .blender(blender).pose_correctives(pose_correctives));
+          s = mocap::export_result(model, r, path, o);
         }
         py::dict d;
         d["path"] = s.path;
@@ -318,12 +358,13 @@ void bind_export(py::module_& m) {
         d["fps"] = s.fps;
         return d;
       },
-      py::arg("result"), py::arg("path"), py::arg("format") = "", py::arg("rest_pose") = "smpl", py::arg("naming") = "smpl",
-      py::arg("unit") = "", py::arg("fps") = 0.0, py::arg("body") = py::none(), py::arg("order") = "ZXY",
-      py::arg("precision") = 6, py::arg("focal") = 0.0, py::arg("up") = "body", py::arg("blender") = "",
-      py::arg("pose_correctives") = true,
-      "Writes a capture result's motion as glb, retargeting BVH or FBX (through Blender), atomically;\n"
-      "returns dict(path, format, num_frames, fps).");
+      py::arg("result"), py::arg("path"), py::arg("body") = py::none(),
+      "Writes a capture result's motion as glb, retargeting BVH or FBX (through Blender), atomically, with\n"
+      "the keyword options of C++ ExportOptions (export_options()); returns dict(path, format, num_frames, fps).");
+  m.def(
+      "export_options", []() { return option_rows(export_fields()); },
+      "export_result's keyword options (C++ ExportOptions; focal and up of its root motion) as (name, type,\n"
+      "default) rows, the defaults from C++.");
   m.def("resample_motion",
         [](py::object poses, py::object transl, double fps_in, double fps_out) {
           auto pr = mocap::resample_motion(to_tensor(poses, "poses"), to_tensor(transl, "transl"), fps_in, fps_out);

@@ -30,26 +30,9 @@ c10::Device device_of(const py::handle& obj) {
   return c10::Device(py::str(obj).cast<std::string>());
 }
 
-/// An Options struct's field as a Python keyword option: the name, its Python type (the stubs show
-/// it, python/make_stubs.py), how Python sets it and how it reads back.
-template <class Options>
-struct OptionField {
-  const char* name;
-  const char* type;
-  void (*set)(Options&, py::handle);
-  py::object (*get)(const Options&);
-};
+// OptionField, option_rows: bind.h.
 using RefineField = OptionField<video::RefineOptions>;
 using CaptureField = OptionField<video::CaptureOptions>;
-
-/// (name, type, default) rows of `fields`, the defaults those of a default-constructed Options.
-template <class Options>
-py::list option_rows(const std::vector<OptionField<Options>>& fields) {
-  const Options defaults;
-  py::list rows;
-  for (const auto& f : fields) rows.append(py::make_tuple(f.name, f.type, f.get(defaults)));
-  return rows;
-}
 
 /// RefineOptions as Python keyword options, one row each (OptionField): the one list behind
 /// VideoRefiner(**options), set_options, capture's keyword options, .options and refine_options();
@@ -117,19 +100,7 @@ const std::vector<CaptureField>& capture_fields() {
 }
 
 /// Applies keyword options to RefineOptions; ConfigError naming an unknown one.
-void apply_options(video::RefineOptions& o, const py::dict& kw) {
-  for (const auto& item : kw) {
-    const auto k = item.first.cast<std::string>();
-    const auto& fields = refine_fields();
-    auto it = std::find_if(fields.begin(), fields.end(), [&](const RefineField& f) { return k == f.name; });
-    if (it == fields.end()) {
-      std::string names;
-      for (const auto& f : fields) names += (names.empty() ? "" : ", ") + std::string(f.name);
-      throw ConfigError(str("VideoRefiner: unknown option '", k, "' (", names, ")"));
-    }
-    it->set(o, item.second);
-  }
-}
+void apply_options(video::RefineOptions& o, const py::dict& kw) { apply_option_fields(o, kw, refine_fields(), "VideoRefiner"); }
 
 py::dict options_dict(const video::RefineOptions& o) {
   py::dict d;

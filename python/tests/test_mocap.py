@@ -178,8 +178,8 @@ def test_fuse_lowers_the_error(tmp_path, body):
     assert abs(ef - ec) < 0.1
     # One fuse: the raw binding's short form gives what smplcap.fuse gives, the C++ name the whole FuseResult.
     paths = [str(tmp_path / "cam0.h5"), str(tmp_path / "cam1.h5")]
-    raw = smplcap.mocap.fuse(paths, [0.5, 0.5])
-    full = smplcap.mocap.fuse_results(paths, [0.5, 0.5])
+    raw = smplcap.mocap.fuse(paths, weights=[0.5, 0.5])
+    full = smplcap.mocap.fuse_results(paths, weights=[0.5, 0.5])
     assert isinstance(raw, smplcap.io.CaptureResult) and isinstance(full, smplcap.mocap.FuseResult)
     assert torch.equal(raw.joints, fused.joints) and torch.equal(full.result.joints, fused.joints)
     assert full.weights == [0.5, 0.5] and full.num_frames == T and full.relative_rotations.shape == (2, 3, 3)

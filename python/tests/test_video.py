@@ -1,9 +1,11 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Video refinement from Python: refine_video on numpy and torch inputs, options, OpenPose
 input, the capture result file and `smplcap capture` end to end."""
+import inspect
 import json
 import math
 import pathlib
+import re
 
 import h5py
 import numpy as np
@@ -65,6 +67,56 @@ def test_refine_options_are_the_cpp_defaults_and_the_stubs_show_them(small):
     for n, t, d in smplcap._smplcap.video.capture_options() + rows:
         assert f"{n}: {t} = {d!r}" in capture, n
     assert "**kwargs" not in capture
+
+
+def _cpp_option_defaults(header, struct):
+    """{name: (C++ type, default as Python)} of the TORCH_ARG fields of `struct` in `header`, read from
+    the header's text: the independent record of what the bindings' tables must show."""
+    text = (pathlib.Path(__file__).resolve().parents[2] / "libsmplcap" / "include" / "smplcap" / header).read_text()
+    body = re.search(r"struct %s \{(.*?)\n\};" % struct, text, re.S).group(1)
+    out = {}
+    for cpp, name, v in re.findall(r"TORCH_ARG\((.+?), (\w+)\) = (.*?);", body):
+        v = v.strip()
+        py = (v[1:-1] if v.startswith('"') else {"true": True, "false": False}.get(v)
+              if v in ("true", "false") else (None if cpp == "at::Tensor" else []) if v == "{}"
+              else float(v) if cpp == "double" else int(v) if re.fullmatch(r"-?\d+", v) else v)
+        out[name] = (cpp, py)
+    return out
+
+
+def test_fuse_and_export_options_are_the_cpp_defaults_and_the_stubs_show_them():
+    # python/src/bind_mocap.cpp's OptionField tables (bind.h) against the C++ headers' own defaults.
+    py_type = {"double": "float", "int": "int", "int64_t": "int", "bool": "bool", "std::string": "str",
+               "std::vector<double>": "List[float]", "std::vector<int64_t>": "List[int]",
+               "at::Tensor": "Optional[torch.Tensor]"}
+    fuse_cpp = _cpp_option_defaults("mocap/fuse.h", "FuseOptions")
+    export_cpp = _cpp_option_defaults("mocap/export.h", "ExportOptions")
+    root_cpp = _cpp_option_defaults("mocap/motion.h", "RootMotionOptions")
+    export_cpp.pop("root")  # its focal and up are export's options
+    export_cpp.update({k: root_cpp[k] for k in ("focal", "up")})
+    stub = (pathlib.Path(__file__).resolve().parents[1] / "smplcap" / "_smplcap" / "mocap.pyi").read_text().splitlines()
+    for rows, cpp, defs, wrapper in [(smplcap.mocap.fuse_options(), fuse_cpp, ("def fuse(", "def fuse_results("), smplcap.fuse),
+                                     (smplcap.mocap.export_options(), export_cpp, ("def export_result(",), smplcap.export)]:
+        assert sorted(n for n, _, _ in rows) == sorted(cpp), "every C++ option, and only those"
+        for n, t, d in rows:
+            assert t == py_type[cpp[n][0]] and d == cpp[n][1] and type(d) is type(cpp[n][1]), (n, t, d, cpp[n])
+        for start in defs:
+            line = next(x for x in stub if x.startswith(start))
+            assert "**kwargs" not in line
+            for n, t, d in rows:
+                assert f"{n}: {t} = {d!r}" in line, (start, n)
+        params = inspect.signature(wrapper).parameters
+        for n, t, d in rows:
+            if n != "weights":  # smplcap.fuse(results, weights=None, ...): None = C++'s default
+                assert params[n].default == d and params[n].kind == inspect.Parameter.KEYWORD_ONLY, n
+    assert export_cpp["precision"][1] == 6 and fuse_cpp["reference"][1] == 0  # the parser reads the headers
+    # The tables set the options: an unknown one or a value of another type is refused, naming it.
+    with pytest.raises(smplcap.ConfigError, match="unknown option 'precison'.*precision"):
+        smplcap.mocap.export_result(None, "x.bvh", precison=3)
+    with pytest.raises(smplcap.ConfigError, match="option 'reference' expects int"):
+        smplcap.mocap.fuse_results([], reference="first")
+    with pytest.raises(smplcap.ConfigError, match="weights are a keyword option|weights="):
+        smplcap.mocap.fuse(["a.h5"], [0.5, 0.5])
 
 
 def _openpose_body25_folder(d):
