@@ -88,6 +88,8 @@ const std::vector<CaptureField>& capture_fields() {
        [](const video::CaptureOptions& o) -> py::object { return py::cast(o.fps()); }},
       {"strict", "bool", [](video::CaptureOptions& o, py::handle v) { o.strict(v.cast<bool>()); },
        [](const video::CaptureOptions& o) -> py::object { return py::cast(o.strict()); }},
+      {"check_detections", "bool", [](video::CaptureOptions& o, py::handle v) { o.check().enabled(v.cast<bool>()); },
+       [](const video::CaptureOptions& o) -> py::object { return py::cast(o.check().enabled()); }},
       {"person", "Optional[List[float]]",  // None = the largest person (an empty box in C++)
        [](video::CaptureOptions& o, py::handle v) {
          o.track().person(v.is_none() ? std::vector<double>{} : v.cast<std::vector<double>>());
@@ -257,7 +259,9 @@ model_path: stored in the result's `model` (default: body.source, the model's fi
 result's model_hash is always body.hash, and bvh.write, write_motion_outputs, fuse and compare refuse another
 model's. person=(x, y, w, h): a box around the person to follow in the first frame (pixels, top-left
 corner and size); default: the largest person (docs/video.md "Which person"). strict=True: a video whose declared frames cannot all be decoded is an IoError (default: the decoded
-frames are captured and result.report says how many are missing). result.report: the plausibility report
+frames are captured and result.report says how many are missing). check_detections=True (default): a
+frame whose detection is partial, off-size or jumps against its neighbours is interpolated from them
+(result.detection_flags; docs/video.md). result.report: the plausibility report
 (detector confidence, weak frames, root speeds, warnings; docs/video.md). Keyword options are VideoRefiner's (iterations=100,
 height=None (m), tpose_frame=None, window=1000, overlap=100, projection='paper', progress=True, ...).
 Returns a CaptureResult: theta/poses/betas/cameras (refined) and their *_init (single-frame),

@@ -359,7 +359,11 @@ def test_report_flags_root_jumps_and_confidence(clip, net, synthetic_model_path)
     d, _ = clip
     body = smplcap.SMPL(synthetic_model_path)
     kp = _person_keypoints(5, jump_frame=2)  # frame 2's person 6x smaller: the depth jumps 6x and back
-    r = smplcap.video.capture(str(d / "frames"), None, net, body, keypoints=kp, iterations=1, progress=False, fps=25)
+    # The detection check repairs that frame (test_world.py); the report's root speeds are tested without it.
+    r = smplcap.video.capture(str(d / "frames"), None, net, body, keypoints=kp, iterations=1, progress=False, fps=25,
+                              check_detections=False)
+    assert smplcap.video.capture(str(d / "frames"), None, net, body, keypoints=kp, iterations=1, progress=False,
+                                 fps=25).report["detections_flagged"] == 1
     q = r.report
     speeds = _root_speeds(r, 320)
     assert q["root_speed_max"] == pytest.approx(speeds.max(), rel=1e-4)
