@@ -195,7 +195,13 @@ def test_capture_cli_end_to_end(tmp_path, synthetic_model_path):
         xn = cam[:, None, :1] * k3[..., :2] + cam[:, None, 1:]
         np.testing.assert_allclose(f["keypoints_2d"][:], np.einsum("nij,npj->npi", A[:, :, :2], xn) + A[:, None, :, 2],
                                    rtol=1e-4, atol=1e-3)
-        assert f["detections"][2].sum() == 0
+        # Frame 2 had no detection: the detection check flags it missing (bit 8) and fills it from
+        # its good neighbours, linearly in time, at a lower confidence (video/track.h).
+        flags = f["detection_flags"][:]
+        assert flags[2] & 8 and not flags[[0, 1, 3, 4]].any()
+        det = f["detections"][:]
+        np.testing.assert_allclose(det[2, :, :2], 0.5 * (det[1, :, :2] + det[3, :, :2]), atol=1e-3)
+        assert (det[2, :, 2] <= det[1, :, 2]).all() and det[2, :, 2].max() < det[1, :, 2].max()
     assert (out / "loss_curves.png").stat().st_size > 1000
     d = smplcap.io.read_capture_result(str(out / "result.h5"))
     assert isinstance(d, smplcap.io.CaptureResult)
