@@ -149,7 +149,9 @@ std::string format_glb(const GltfScene& s) {
     const int ibm = b.floats(s.inverse_bind_matrices, "MAT4", 16, 0, false);
     nlohmann::json skin = {{"joints", s.skin_joints}, {"inverseBindMatrices", ibm}};
     if (!roots.empty()) skin["skeleton"] = roots[0];
-    doc["skins"] = {skin};
+    // json::array, not `= {skin}`: a one-element braced list of a json is a copy under clang
+    // (CWG 1467) and an array under GCC.
+    doc["skins"] = nlohmann::json::array({skin});
     nodes.push_back({{"name", m.name}, {"mesh", 0}, {"skin", 0}});
     roots.push_back(static_cast<int>(nodes.size() - 1));
   }
