@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "smplcap/core/error.h"
@@ -277,6 +278,16 @@ at::Tensor crop_image(const at::Tensor& image, const CropTransform& t, const Cro
   sample_crop([&](int c, int64_t y, int64_t x) -> double { return p[(c * H + y) * W + x]; }, H, W, t, o, 1.f,
               out.data_ptr<float>());
   return out;
+}
+
+std::optional<Box> person_box(const std::vector<double>& p, const std::string& what) {
+  if (p.empty()) return std::nullopt;
+  SMPLCAP_CHECK(p.size() == 4, ConfigError, what, ": expected 4 numbers x, y, w, h (a box around the person in the "
+                "first frame, pixels), got ", p.size());
+  for (double v : p) SMPLCAP_CHECK(std::isfinite(v), ConfigError, what, ": x, y, w, h must be finite, got ", v);
+  SMPLCAP_CHECK(p[2] > 0 && p[3] > 0, ConfigError, what, ": width and height must be > 0 pixels, got ", p[2], " x ",
+                p[3], " (x, y, w, h: top-left corner and size)");
+  return Box{p[0], p[1], p[0] + p[2], p[1] + p[3]};
 }
 
 }  // namespace smplcap::camera

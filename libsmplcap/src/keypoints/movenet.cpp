@@ -219,16 +219,6 @@ CropRegion MoveNetImpl::next_region(const at::Tensor& coco, int64_t height, int6
   return CropRegion{cx - half, cy - half, cx + half, cy + half};
 }
 
-std::optional<camera::Box> person_box(const std::vector<double>& p, const std::string& what) {
-  if (p.empty()) return std::nullopt;
-  SMPLCAP_CHECK(p.size() == 4, ConfigError, what, ": expected 4 numbers x, y, w, h (a box around the person in the "
-                "first frame, pixels), got ", p.size());
-  for (double v : p) SMPLCAP_CHECK(std::isfinite(v), ConfigError, what, ": x, y, w, h must be finite, got ", v);
-  SMPLCAP_CHECK(p[2] > 0 && p[3] > 0, ConfigError, what, ": width and height must be > 0 pixels, got ", p[2], " x ",
-                p[3], " (x, y, w, h: top-left corner and size)");
-  return camera::Box{p[0], p[1], p[0] + p[2], p[1] + p[3]};
-}
-
 namespace {
 
 constexpr int kMinSearchKeypoints = 5;  // keypoints above crop_keypoint_score a search candidate needs
@@ -294,7 +284,7 @@ FrameDetection MoveNetImpl::detect_frame_impl(const at::Tensor& rgb, const Frame
     d.target = previous.target;
     d.target_seen = previous.target_seen;
   } else {
-    d.target = person_box(options_.person());
+    d.target = camera::person_box(options_.person());
     if (d.target) {
       const auto& b = *d.target;
       SMPLCAP_CHECK(!(b.x1 <= 1.5 && b.y1 <= 1.5 && d.width > 16 && d.height > 16), ConfigError,

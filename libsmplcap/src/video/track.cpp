@@ -10,7 +10,6 @@
 
 #include "smplcap/camera/crop.h"
 #include "smplcap/core/error.h"
-#include "smplcap/keypoints/movenet.h"
 
 namespace smplcap::video {
 
@@ -33,7 +32,7 @@ TrackResult track_person(const std::vector<at::Tensor>& people, const TrackOptio
   r.chosen.assign(size_t(N), -1);
   std::optional<camera::Box> last;  // the last tracked box
   int64_t lost = 0;
-  const auto chosen = keypoints::person_box(o.person(), "track_person: person");
+  const auto chosen = camera::person_box(o.person(), "track_person: person");
   for (int64_t t = 0; t < N; ++t) {
     const at::Tensor& P = people[size_t(t)];
     SMPLCAP_CHECK(P.defined() && P.dim() == 3 && P.size(1) == 19 && P.size(2) == 3, ConfigError, "track_person: frame ", t,

@@ -43,6 +43,7 @@
 #include <cstdint>
 #include <optional>
 #include <vector>
+#include <string>
 
 namespace smplcap::camera {
 
@@ -107,6 +108,11 @@ struct CropTransform {
 struct Box {
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
 };
+
+/// A person box given as {x, y, w, h} (top-left corner and size, pixels; keypoints::DetectOptions and
+/// video::TrackOptions' `person`) as a Box (x0, y0, x1, y1); none for an empty vector; ConfigError
+/// naming `what` for another size, non-finite values or w, h ≤ 0.
+std::optional<Box> person_box(const std::vector<double>& person, const std::string& what = "person");
 
 /// The box of the usable keypoints of `keypoints` [K, 2] or [K, ≥3] (x, y[, confidence]): a point
 /// counts when its confidence is > `min_confidence` (with a third channel), both coordinates are

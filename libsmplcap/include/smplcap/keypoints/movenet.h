@@ -113,10 +113,6 @@ struct DetectOptions {
   TORCH_ARG(std::vector<double>, person) = {};
 };
 
-/// DetectOptions::person as a box (x0, y0, x1, y1); none for an empty vector; ConfigError naming
-/// `what` for another size, non-finite values or w, h ≤ 0.
-std::optional<camera::Box> person_box(const std::vector<double>& person, const std::string& what = "person");
-
 /// detect()'s result for N frames.
 struct Detections {
   at::Tensor keypoints;  ///< [N, 19, 3] float32 (x px, y px, confidence); rows below min_score are 0
